@@ -1,0 +1,48 @@
+"""embcore: simulation, identification and control of automotive electromechanical brakes.
+
+A Rust-accelerated implementation of C. F. Lee, *Brake force control and judder compensation
+of an automotive electromechanical brake* (PhD thesis, University of Melbourne, 2013).
+"""
+
+from __future__ import annotations
+
+from embcore import _core
+from embcore.errors import (
+    EmbcoreError,
+    InputError,
+    IntegrationError,
+    OutOfRangeError,
+    ParameterError,
+)
+from embcore.model import (
+    brake_torque,
+    clamp_force,
+    clamp_force_slope,
+    karnopp_friction,
+    motor_angle,
+    smooth_friction,
+    static_friction,
+)
+from embcore.params import Params
+from embcore.plant import OpenLoopResult, Plant, simulate_open_loop
+
+__version__: str = _core.__version__
+
+__all__ = [
+    "EmbcoreError",
+    "InputError",
+    "IntegrationError",
+    "OpenLoopResult",
+    "OutOfRangeError",
+    "ParameterError",
+    "Params",
+    "Plant",
+    "brake_torque",
+    "clamp_force",
+    "clamp_force_slope",
+    "karnopp_friction",
+    "motor_angle",
+    "simulate_open_loop",
+    "smooth_friction",
+    "static_friction",
+]

@@ -1,0 +1,35 @@
+"""Exceptions raised by embcore.
+
+Every error the Rust core reports arrives as one of these; the parameter and input errors are
+also ``ValueError`` so that generic validation code catches them.
+"""
+
+from __future__ import annotations
+
+__all__ = [
+    "EmbcoreError",
+    "ParameterError",
+    "InputError",
+    "OutOfRangeError",
+    "IntegrationError",
+]
+
+
+class EmbcoreError(Exception):
+    """Base class of every embcore error."""
+
+
+class ParameterError(EmbcoreError, ValueError):
+    """A model parameter is non-finite or outside its allowed range."""
+
+
+class InputError(EmbcoreError, ValueError):
+    """An argument or array is malformed: NaN/inf, wrong shape or length, bad step size."""
+
+
+class OutOfRangeError(InputError):
+    """A value lies outside the envelope where the model is defined (e.g. a force above Fcl_max)."""
+
+
+class IntegrationError(EmbcoreError, RuntimeError):
+    """The integrator could not advance (Newton failure at the smallest step, event storm)."""

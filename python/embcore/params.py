@@ -1,0 +1,170 @@
+"""EMB parameter sets: Table 3.1 ("nominal") and Table 4.3 ("optimised").
+
+Field names are the thesis' symbols (SPEC §1.1); units are SI. Validation happens in one
+place, the Rust core, whenever a :class:`Params` is created or replaced.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from embcore import _core
+from embcore.errors import ParameterError
+
+__all__ = ["Params"]
+
+
+@dataclass(frozen=True)
+class Params:
+    """Physical, friction, current-loop and limit parameters of the EMB.
+
+    Use :meth:`nominal` (Table 3.1, the identification start point) or :meth:`optimised`
+    (Table 4.3, the simulation truth of Ch. 5–7) and :meth:`replace` to change fields.
+
+    Attributes
+    ----------
+    J : float
+        Lumped moment of inertia [kg·m²].
+    Kt : float
+        Motor torque constant [N·m/A].
+    Kb : float
+        Back-EMF constant [V·s/rad]; ``(2/3)·Kt`` by (3.5), SPEC §6. Not updated when ``Kt``
+        is replaced.
+    Lm, Rm : float
+        Armature inductance [H] and resistance [Ω].
+    N : float
+        Gear ratio [m/rad]: load torque ``N·Fcl``.
+    k1, k2 : float
+        Stiffness ``Fcl = k1·θ³ + k2·θ²`` (3.8) [N/rad³, N/rad²].
+    TC, Ts0, Tv : float
+        Coulomb [N·m], zero-load static [N·m] and viscous [N·m·s/rad] friction.
+    mu_s : float
+        Load-dependent static friction ``Ts = Ts0 + mu_s·Fcl`` (3.11) [N·m/N].
+    omega_s : float
+        Stribeck velocity [rad/s].
+    eps : float
+        Slope of ``tanh(eps·ω)`` in the smooth friction (3.12) [s/rad]; the thesis gives none.
+    eps_v : float
+        Zero-velocity band of the Karnopp model (3.10) [rad/s].
+    kcp, kci : float
+        Current-loop PI gains (3.14) [V/A, V/(A·s)].
+    current_loop_period : float
+        Current-loop sample period [s] (200 µs: 5 kHz).
+    Fcl_max, Tm_max, vq_max, omega_max : float
+        Limits: clamp force [N], motor torque [N·m], voltage [V], motor speed [rad/s].
+    """
+
+    J: float
+    Kt: float
+    Kb: float
+    Lm: float
+    N: float
+    Rm: float
+    k1: float
+    k2: float
+    TC: float
+    Ts0: float
+    Tv: float
+    mu_s: float
+    omega_s: float
+    eps: float = 1000.0
+    eps_v: float = 1e-3
+    kcp: float = 0.3385
+    kci: float = 199.0
+    current_loop_period: float = 2e-4
+    Fcl_max: float = 30_000.0
+    Tm_max: float = 3.0
+    vq_max: float = 42.0
+    omega_max: float = 300.0
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+                raise ParameterError(
+                    f"parameter `{f.name}` = {value!r} is invalid: allowed a real number"
+                )
+            object.__setattr__(self, f.name, float(value))
+        _core.check_params(self)
+
+    @classmethod
+    def nominal(cls) -> Params:
+        """Table 3.1: values from the manufacturer and the steady-state tests of Procedure 3.1."""
+        kt = 4.65e-2
+        return cls(
+            J=2.91e-4,
+            Kt=kt,
+            Kb=2.0 / 3.0 * kt,
+            Lm=5.64e-5,
+            N=2.63e-5,
+            Rm=5.00e-2,
+            k1=-3.54e-1,
+            k2=3.52e1,
+            TC=7.67e-2,
+            Ts0=4.68e-2,
+            Tv=4.46e-4,
+            mu_s=3.55e-5,
+            omega_s=2.89e1,
+        )
+
+    @classmethod
+    def optimised(cls) -> Params:
+        """Table 4.3: the rapidly identified parameters, the simulation truth of Ch. 5–7."""
+        return cls.nominal().replace(
+            k1=-2.98e-1, k2=3.29e1, TC=1.28e-1, Ts0=4.31e-2, Tv=1.09e-3, mu_s=5.40e-5, omega_s=1.17e1
+        )
+
+    def replace(self, **changes: float) -> Params:
+        """A copy with some fields changed (validated again).
+
+        Raises
+        ------
+        ParameterError
+            For an unknown field name or a value outside its allowed range.
+        """
+        names = {f.name for f in fields(self)}
+        unknown = sorted(set(changes) - names)
+        if unknown:
+            raise ParameterError(
+                f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(names))}"
+            )
+        return dataclasses.replace(self, **changes)
+
+    def to_dict(self) -> dict[str, float]:
+        """All fields by name."""
+        return {f.name: float(getattr(self, f.name)) for f in fields(self)}
+
+    def clamp_force(self, motor_angle: ArrayLike) -> Any:
+        """Clamp force ``Fcl(θ)`` (3.8) [N]; 0 in the air gap θ < 0. Vectorised."""
+        from embcore.model import clamp_force
+
+        return clamp_force(self, motor_angle)
+
+    def motor_angle(self, clamp_force: ArrayLike) -> Any:
+        """Motor angle [rad] at which the clamp force is ``clamp_force`` ∈ [0, Fcl_max]. Vectorised.
+
+        Raises
+        ------
+        OutOfRangeError
+            For a force outside [0, Fcl_max].
+        """
+        from embcore.model import motor_angle
+
+        return motor_angle(self, clamp_force)
+
+    @property
+    def mechanical_time_constant(self) -> float:
+        """``J·Rm/(Kt·Kb)`` [s] (thesis: ≈ 1.01e-2 s)."""
+        return self.J * self.Rm / (self.Kt * self.Kb)
+
+    @property
+    def electrical_time_constant(self) -> float:
+        """``Lm/Rm`` [s] (thesis: ≈ 1.13e-3 s)."""
+        return self.Lm / self.Rm
+
+

@@ -1,0 +1,42 @@
+//! The crate's one error type. The Python layer maps each variant to an exception
+//! (`rust/python/errors.rs`); nothing in the core panics on bad input.
+
+use thiserror::Error;
+
+/// Everything that can go wrong in the embcore core.
+#[derive(Debug, Clone, PartialEq, Error)]
+pub enum EmbError {
+    /// A physical or numerical parameter is outside its allowed range.
+    #[error("parameter `{name}` = {value} is invalid: allowed {allowed}")]
+    InvalidParameter {
+        name: &'static str,
+        value: f64,
+        allowed: String,
+    },
+    /// An input array or argument is malformed (non-finite entry, wrong length, bad step).
+    #[error("input `{name}` is invalid: {reason}")]
+    InvalidInput { name: &'static str, reason: String },
+    /// A value lies outside the envelope where a model is defined.
+    #[error("input `{name}` = {value} is outside the allowed range {allowed}")]
+    OutOfRange {
+        name: &'static str,
+        value: f64,
+        allowed: String,
+    },
+    /// The integrator could not advance (Newton failure at the smallest step, event storm).
+    #[error("integration failed at t = {time} s: {reason}")]
+    Integration { time: f64, reason: String },
+}
+
+pub type Result<T> = std::result::Result<T, EmbError>;
+
+/// Reject NaN and infinities in an input array, naming the offending index.
+pub fn check_finite(name: &'static str, values: &[f64]) -> Result<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        None => Ok(()),
+        Some(i) => Err(EmbError::InvalidInput {
+            name,
+            reason: format!("element {i} is {} (all elements must be finite)", values[i]),
+        }),
+    }
+}

@@ -1,0 +1,11 @@
+//! embcore: simulation, identification and control of automotive electromechanical brakes,
+//! after C. F. Lee (2013). The pure core in this crate knows nothing of Python; the bindings
+//! live in `python/` behind the `python` feature.
+
+pub mod disc;
+pub mod error;
+pub mod params;
+pub mod plant;
+
+#[cfg(feature = "python")]
+mod python;

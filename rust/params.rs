@@ -1,0 +1,241 @@
+//! EMB parameters: Table 3.1 ("nominal", the identification start point) and Table 4.3
+//! ("optimised", the simulation truth used by every controller chapter), with validation.
+
+use crate::error::{EmbError, Result};
+
+/// Physical, friction, current-loop and limit parameters of the EMB (SPEC §1.1).
+///
+/// Field names are the thesis' symbols; units are SI.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct EmbParams {
+    /// Lumped moment of inertia J [kg·m²].
+    pub j: f64,
+    /// Motor torque constant Kt [N·m/A].
+    pub kt: f64,
+    /// Back-EMF constant Kb [V·s/rad]; (2/3)·Kt by (3.5) (SPEC §6).
+    pub kb: f64,
+    /// Armature inductance Lm [H].
+    pub lm: f64,
+    /// Gear ratio N [m/rad]: load torque = N·Fcl.
+    pub n: f64,
+    /// Armature resistance Rm [Ω].
+    pub rm: f64,
+    /// Cubic stiffness coefficient k1 [N/rad³] (3.8).
+    pub k1: f64,
+    /// Quadratic stiffness coefficient k2 [N/rad²] (3.8).
+    pub k2: f64,
+    /// Coulomb friction TC [N·m].
+    pub tc: f64,
+    /// Static friction at zero clamp force Ts0 [N·m] (3.11).
+    pub ts0: f64,
+    /// Viscous friction Tv [N·m·s/rad].
+    pub tv: f64,
+    /// Load-dependent static friction coefficient mu_s [N·m/N] (3.11).
+    pub mu_s: f64,
+    /// Stribeck velocity omega_s [rad/s].
+    pub omega_s: f64,
+    /// Slope of tanh in the smooth friction model (3.12) [s/rad].
+    pub eps: f64,
+    /// Zero-velocity band of the Karnopp model (3.10) [rad/s].
+    pub eps_v: f64,
+    /// Current-loop proportional gain kcp [V/A] (3.14).
+    pub kcp: f64,
+    /// Current-loop integral gain kci [V/(A·s)] (3.14).
+    pub kci: f64,
+    /// Current-loop sample period [s] (5 kHz on the hardware).
+    pub current_loop_period: f64,
+    /// Clamp-force limit [N].
+    pub fcl_max: f64,
+    /// Motor-torque limit [N·m].
+    pub tm_max: f64,
+    /// Quadrature-voltage limit [V].
+    pub vq_max: f64,
+    /// Motor-speed limit (amplifier) [rad/s].
+    pub omega_max: f64,
+}
+
+impl EmbParams {
+    /// Table 3.1: the manufacturer/steady-state-test values.
+    pub fn nominal() -> Self {
+        let kt = 4.65e-2;
+        Self {
+            j: 2.91e-4,
+            kt,
+            kb: 2.0 / 3.0 * kt,
+            lm: 5.64e-5,
+            n: 2.63e-5,
+            rm: 5.00e-2,
+            k1: -3.54e-1,
+            k2: 3.52e1,
+            tc: 7.67e-2,
+            ts0: 4.68e-2,
+            tv: 4.46e-4,
+            mu_s: 3.55e-5,
+            omega_s: 2.89e1,
+            eps: 1000.0,
+            eps_v: 1e-3,
+            kcp: 0.3385,
+            kci: 199.0,
+            current_loop_period: 2e-4,
+            fcl_max: 30_000.0,
+            tm_max: 3.0,
+            vq_max: 42.0,
+            omega_max: 300.0,
+        }
+    }
+
+    /// Table 4.3: the parameters after rapid identification (simulation truth).
+    pub fn optimised() -> Self {
+        Self {
+            k1: -2.98e-1,
+            k2: 3.29e1,
+            tc: 1.28e-1,
+            ts0: 4.31e-2,
+            tv: 1.09e-3,
+            mu_s: 5.40e-5,
+            omega_s: 1.17e1,
+            ..Self::nominal()
+        }
+    }
+
+    /// All fields with their names, in declaration order.
+    pub fn fields(&self) -> [(&'static str, f64); 22] {
+        [
+            ("J", self.j),
+            ("Kt", self.kt),
+            ("Kb", self.kb),
+            ("Lm", self.lm),
+            ("N", self.n),
+            ("Rm", self.rm),
+            ("k1", self.k1),
+            ("k2", self.k2),
+            ("TC", self.tc),
+            ("Ts0", self.ts0),
+            ("Tv", self.tv),
+            ("mu_s", self.mu_s),
+            ("omega_s", self.omega_s),
+            ("eps", self.eps),
+            ("eps_v", self.eps_v),
+            ("kcp", self.kcp),
+            ("kci", self.kci),
+            ("current_loop_period", self.current_loop_period),
+            ("Fcl_max", self.fcl_max),
+            ("Tm_max", self.tm_max),
+            ("vq_max", self.vq_max),
+            ("omega_max", self.omega_max),
+        ]
+    }
+
+    /// Check every field; the error names the first offending field and its allowed range.
+    pub fn validate(&self) -> Result<()> {
+        for (name, value) in self.fields() {
+            if !value.is_finite() {
+                return Err(invalid(name, value, "a finite number"));
+            }
+        }
+        let strictly_positive = [
+            ("J", self.j),
+            ("Kt", self.kt),
+            ("Kb", self.kb),
+            ("Lm", self.lm),
+            ("N", self.n),
+            ("Rm", self.rm),
+            ("omega_s", self.omega_s),
+            ("eps", self.eps),
+            ("eps_v", self.eps_v),
+            ("current_loop_period", self.current_loop_period),
+            ("Fcl_max", self.fcl_max),
+            ("Tm_max", self.tm_max),
+            ("vq_max", self.vq_max),
+            ("omega_max", self.omega_max),
+        ];
+        for (name, value) in strictly_positive {
+            if value <= 0.0 {
+                return Err(invalid(name, value, "> 0"));
+            }
+        }
+        let non_negative = [
+            ("TC", self.tc),
+            ("Ts0", self.ts0),
+            ("Tv", self.tv),
+            ("mu_s", self.mu_s),
+            ("kcp", self.kcp),
+            ("kci", self.kci),
+        ];
+        for (name, value) in non_negative {
+            if value < 0.0 {
+                return Err(invalid(name, value, ">= 0"));
+            }
+        }
+        self.validate_stiffness()
+    }
+
+    /// Fcl = k1·θ³ + k2·θ² must be strictly increasing on [0, Fcl_max] (3.8):
+    /// its slope θ·(3·k1·θ + 2·k2) is positive just above 0 only if k2 > 0 (or k2 = 0, k1 > 0),
+    /// and for k1 < 0 the force must reach Fcl_max before its peak at θ* = −2·k2/(3·k1).
+    fn validate_stiffness(&self) -> Result<()> {
+        if self.k2 < 0.0 || (self.k2 == 0.0 && self.k1 <= 0.0) {
+            return Err(invalid(
+                "k2",
+                self.k2,
+                "> 0 (or k2 = 0 with k1 > 0) so that the stiffness curve rises from θ = 0",
+            ));
+        }
+        if self.k1 < 0.0 {
+            let theta_peak = -2.0 * self.k2 / (3.0 * self.k1);
+            let peak_force = self.k1 * theta_peak.powi(3) + self.k2 * theta_peak.powi(2);
+            if peak_force <= self.fcl_max {
+                return Err(invalid(
+                    "k1",
+                    self.k1,
+                    &format!(
+                        "a value for which Fcl(θ) keeps increasing up to Fcl_max = {} N \
+                         (this k1 makes the curve peak at {peak_force:.1} N, θ = {theta_peak:.2} rad)",
+                        self.fcl_max
+                    ),
+                ));
+            }
+        }
+        Ok(())
+    }
+}
+
+fn invalid(name: &'static str, value: f64, allowed: &str) -> EmbError {
+    EmbError::InvalidParameter {
+        name,
+        value,
+        allowed: allowed.to_string(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn presets_are_valid() {
+        EmbParams::nominal().validate().unwrap();
+        EmbParams::optimised().validate().unwrap();
+    }
+
+    #[test]
+    fn time_constants_match_thesis() {
+        let p = EmbParams::optimised();
+        let t_mech = p.j * p.rm / (p.kt * p.kb);
+        let t_elec = p.lm / p.rm;
+        assert!((t_mech - 1.009e-2).abs() < 5e-5, "t_mech = {t_mech}");
+        assert!((t_elec - 1.128e-3).abs() < 5e-6, "t_elec = {t_elec}");
+    }
+
+    #[test]
+    fn rejects_bad_fields() {
+        let bad_j = EmbParams { j: -1.0, ..EmbParams::optimised() };
+        assert!(matches!(bad_j.validate(), Err(EmbError::InvalidParameter { name: "J", .. })));
+        let nan = EmbParams { tv: f64::NAN, ..EmbParams::optimised() };
+        assert!(matches!(nan.validate(), Err(EmbError::InvalidParameter { name: "Tv", .. })));
+        let soft = EmbParams { k1: -1.0, ..EmbParams::optimised() };
+        assert!(matches!(soft.validate(), Err(EmbError::InvalidParameter { name: "k1", .. })));
+        let falling = EmbParams { k2: -1.0, ..EmbParams::optimised() };
+        assert!(matches!(falling.validate(), Err(EmbError::InvalidParameter { name: "k2", .. })));
+    }
+}

@@ -1,0 +1,70 @@
+//! Friction: the Karnopp stick–slip model (3.9)–(3.11) used by the simulation model and the
+//! smooth model (3.12) used by the control-oriented model and every model-based design.
+
+use super::stiffness::clamp_force;
+use crate::params::EmbParams;
+
+/// Load-dependent static friction Ts = Ts0 + mu_s·Fcl(θ) (3.11) [N·m].
+#[inline]
+pub fn static_friction(p: &EmbParams, motor_angle: f64) -> f64 {
+    p.ts0 + p.mu_s * clamp_force(p, motor_angle)
+}
+
+/// Stribeck level TC + (Ts − TC)/(1 + (ω/ωs)²), the speed-dependent dry-friction magnitude.
+#[inline]
+pub fn stribeck_level(p: &EmbParams, static_friction: f64, motor_speed: f64) -> f64 {
+    let r = motor_speed / p.omega_s;
+    p.tc + (static_friction - p.tc) / (1.0 + r * r)
+}
+
+/// Karnopp friction (3.9)–(3.10): slip friction outside the band |ω| ≤ eps_v; inside it the
+/// friction balances the external torque Te = Tm − Tl up to the static level Ts.
+pub fn karnopp_friction(p: &EmbParams, motor_angle: f64, motor_speed: f64, motor_torque: f64) -> f64 {
+    let ts = static_friction(p, motor_angle);
+    if motor_speed.abs() > p.eps_v {
+        p.tv * motor_speed + stribeck_level(p, ts, motor_speed) * motor_speed.signum()
+    } else {
+        let external = motor_torque - p.n * clamp_force(p, motor_angle);
+        external.abs().min(ts).copysign(external)
+    }
+}
+
+/// Smooth friction T̄f = Tv·ω + (TC + (Ts − TC)/(1 + (ω/ωs)²))·tanh(eps·ω) (3.12).
+#[inline]
+pub fn smooth_friction(p: &EmbParams, motor_angle: f64, motor_speed: f64) -> f64 {
+    smooth_friction_with(p, p.eps, motor_angle, motor_speed)
+}
+
+/// (3.12) with an explicit tanh slope, for controllers that need their own smoothing.
+#[inline]
+pub fn smooth_friction_with(p: &EmbParams, eps: f64, motor_angle: f64, motor_speed: f64) -> f64 {
+    let ts = static_friction(p, motor_angle);
+    p.tv * motor_speed + stribeck_level(p, ts, motor_speed) * (eps * motor_speed).tanh()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn karnopp_sticks_below_breakaway_and_slips_above() {
+        let p = EmbParams::optimised();
+        // In the air gap Ts = Ts0: a smaller torque is balanced exactly.
+        assert_eq!(karnopp_friction(&p, -1.0, 0.0, 0.02), 0.02);
+        assert_eq!(karnopp_friction(&p, -1.0, 0.0, -0.02), -0.02);
+        assert_eq!(karnopp_friction(&p, -1.0, 0.0, 1.0), p.ts0);
+        // Moving: Tv·ω + Stribeck level, sign of ω.
+        let slip = karnopp_friction(&p, -1.0, 100.0, 0.0);
+        assert!((slip - (p.tv * 100.0 + stribeck_level(&p, p.ts0, 100.0))).abs() < 1e-15);
+    }
+
+    #[test]
+    fn smooth_matches_karnopp_away_from_zero() {
+        let p = EmbParams::optimised();
+        for w in [-250.0, -3.0, 3.0, 250.0] {
+            let a = smooth_friction(&p, 20.0, w);
+            let b = karnopp_friction(&p, 20.0, w, 0.0);
+            assert!((a - b).abs() < 1e-12, "{w}: {a} vs {b}");
+        }
+    }
+}

@@ -1,0 +1,456 @@
+//! The full-order simulation model Σemb,sim (3.6) with the discrete 5 kHz PI current loop
+//! (3.13)–(3.14) and the ±vq_max voltage saturation.
+//!
+//! Each current-loop period the PI samples iq, computes vq (held by a zero-order hold) and
+//! integrates its error by forward Euler, with clamping anti-wind-up while vq is saturated
+//! (the thesis does not say how its amplifier handles wind-up; clamping is the common choice).
+//! The torque reference is limited to ±Tm_max before it becomes the current reference.
+//!
+//! Between samples the mechanics are integrated by [`super::integrate`]. With Karnopp friction
+//! the model is hybrid: *slip* (sign s of ω fixed, a smooth ODE) and *stick* (ω = 0, θ fixed,
+//! the current obeys a linear ODE solved in closed form). Switching is event-driven:
+//! a zero crossing of ω in slip is located by Illinois regula falsi on the step length, and the
+//! break-away instant |Kt·iq − Tl| = Ts in stick is solved analytically, so a stuck motor never
+//! creeps. The band |ω| ≤ eps_v of (3.10) also sticks a slipping motor that slows without
+//! crossing zero while |Te| ≤ Ts.
+
+use nalgebra::{Matrix3, Vector3};
+
+use super::friction::{static_friction, stribeck_level};
+use super::integrate::{step_robust, StiffRhs};
+use super::stiffness::{clamp_force, clamp_force_slope, load_torque};
+use crate::error::{EmbError, Result};
+use crate::params::EmbParams;
+
+/// Friction model of the simulation plant.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum FrictionModel {
+    /// Karnopp stick–slip (3.9)–(3.10): the thesis' simulation model.
+    Karnopp,
+    /// Smooth tanh friction (3.12): continuous, stiff near ω = 0.
+    Smooth,
+}
+
+/// State of the full-order model.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct FullState {
+    /// θ [rad], 0 where the pads touch the disc.
+    pub motor_angle: f64,
+    /// ω [rad/s].
+    pub motor_speed: f64,
+    /// iq [A].
+    pub current: f64,
+    /// e0, the current-PI integrator state [A·s].
+    pub integrator: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Mode {
+    Stick,
+    Slip(f64),
+    Smooth,
+}
+
+/// Mechanics and armature with the voltage held: x = [θ, ω, iq].
+struct ArmatureRhs<'a> {
+    p: &'a EmbParams,
+    voltage: f64,
+    /// Some(s): Karnopp slip friction with sign s; None: smooth friction.
+    slip_sign: Option<f64>,
+}
+
+impl ArmatureRhs<'_> {
+    /// Friction and its partials (∂/∂θ, ∂/∂ω).
+    fn friction(&self, theta: f64, omega: f64) -> (f64, f64, f64) {
+        let p = self.p;
+        let ts = static_friction(p, theta);
+        let level = stribeck_level(p, ts, omega);
+        let r = omega / p.omega_s;
+        let denom = 1.0 + r * r;
+        let dlevel_dtheta = p.mu_s * clamp_force_slope(p, theta) / denom;
+        let dlevel_domega = -(ts - p.tc) * 2.0 * omega / (p.omega_s * p.omega_s * denom * denom);
+        match self.slip_sign {
+            Some(s) => (
+                p.tv * omega + level * s,
+                dlevel_dtheta * s,
+                p.tv + dlevel_domega * s,
+            ),
+            None => {
+                let t = (p.eps * omega).tanh();
+                (
+                    p.tv * omega + level * t,
+                    dlevel_dtheta * t,
+                    p.tv + dlevel_domega * t + level * p.eps * (1.0 - t * t),
+                )
+            }
+        }
+    }
+}
+
+impl StiffRhs<3> for ArmatureRhs<'_> {
+    fn rhs(&self, x: &Vector3<f64>) -> Vector3<f64> {
+        let p = self.p;
+        let (tf, _, _) = self.friction(x[0], x[1]);
+        Vector3::new(
+            x[1],
+            (-load_torque(p, x[0]) - tf + p.kt * x[2]) / p.j, // (3.6)
+            (-p.rm * x[2] - p.kb * x[1] + self.voltage) / p.lm,
+        )
+    }
+
+    fn jacobian(&self, x: &Vector3<f64>) -> Matrix3<f64> {
+        let p = self.p;
+        let (_, df_dtheta, df_domega) = self.friction(x[0], x[1]);
+        Matrix3::new(
+            0.0,
+            1.0,
+            0.0,
+            -(p.n * clamp_force_slope(p, x[0]) + df_dtheta) / p.j,
+            -df_domega / p.j,
+            p.kt / p.j,
+            0.0,
+            -p.kb / p.lm,
+            -p.rm / p.lm,
+        )
+    }
+
+    fn newton_atol(&self) -> Vector3<f64> {
+        Vector3::new(1e-10, 1e-8, 1e-9)
+    }
+}
+
+/// Most mode switches allowed in one current-loop period before we call it an event storm.
+const MAX_EVENTS_PER_PERIOD: usize = 64;
+
+/// The full-order EMB with its current loop, advanced one current-loop period at a time.
+#[derive(Debug, Clone)]
+pub struct FullOrderPlant {
+    params: EmbParams,
+    friction: FrictionModel,
+    substeps: usize,
+    state: FullState,
+    mode: Mode,
+    time: f64,
+}
+
+impl FullOrderPlant {
+    /// A plant at `initial` (validated params, finite state, substeps ≥ 1 per period).
+    pub fn new(
+        params: EmbParams,
+        friction: FrictionModel,
+        substeps: usize,
+        initial: FullState,
+    ) -> Result<Self> {
+        params.validate()?;
+        if substeps == 0 || substeps > 10_000 {
+            return Err(EmbError::InvalidInput {
+                name: "substeps",
+                reason: format!("{substeps} substeps per current-loop period; allowed 1..=10000"),
+            });
+        }
+        crate::error::check_finite(
+            "x0",
+            &[initial.motor_angle, initial.motor_speed, initial.current, initial.integrator],
+        )?;
+        let mut plant = Self { params, friction, substeps, state: initial, mode: Mode::Smooth, time: 0.0 };
+        plant.mode = plant.initial_mode();
+        Ok(plant)
+    }
+
+    fn initial_mode(&mut self) -> Mode {
+        if self.friction == FrictionModel::Smooth {
+            return Mode::Smooth;
+        }
+        if self.state.motor_speed.abs() <= self.params.eps_v {
+            self.mode_at_rest()
+        } else {
+            Mode::Slip(self.state.motor_speed.signum())
+        }
+    }
+
+    /// Karnopp (3.10) at rest: stuck while |Te| ≤ Ts, else slipping in the direction of Te.
+    fn mode_at_rest(&mut self) -> Mode {
+        let p = &self.params;
+        let s = &mut self.state;
+        let external = p.kt * s.current - load_torque(p, s.motor_angle);
+        if external.abs() <= static_friction(p, s.motor_angle) {
+            s.motor_speed = 0.0;
+            Mode::Stick
+        } else {
+            Mode::Slip(external.signum())
+        }
+    }
+
+    pub fn params(&self) -> &EmbParams {
+        &self.params
+    }
+
+    pub fn state(&self) -> FullState {
+        self.state
+    }
+
+    pub fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Whether the Karnopp model currently holds the motor stuck.
+    pub fn is_stuck(&self) -> bool {
+        self.mode == Mode::Stick
+    }
+
+    /// The PI output (3.14) for the present state: (vq saturated, unsaturated, error).
+    fn current_controller(&self, torque_reference: f64) -> (f64, f64, f64) {
+        let p = &self.params;
+        let current_reference = torque_reference.clamp(-p.tm_max, p.tm_max) / p.kt;
+        let error = current_reference - self.state.current;
+        let unsaturated = p.kci * self.state.integrator + p.kcp * error; // (3.14)
+        (unsaturated.clamp(-p.vq_max, p.vq_max), unsaturated, error)
+    }
+
+    /// The voltage the current loop would apply now for this torque reference [V].
+    pub fn voltage_for(&self, torque_reference: f64) -> f64 {
+        self.current_controller(torque_reference).0
+    }
+
+    /// Advance by `duration`, an integer number of current-loop periods, holding the reference.
+    pub fn advance(&mut self, torque_reference: f64, duration: f64) -> Result<()> {
+        if !torque_reference.is_finite() {
+            return Err(EmbError::InvalidInput {
+                name: "torque",
+                reason: format!("{torque_reference} is not finite"),
+            });
+        }
+        let periods = periods_in(duration, self.params.current_loop_period)?;
+        for _ in 0..periods {
+            self.current_loop_period(torque_reference)?;
+        }
+        Ok(())
+    }
+
+    fn current_loop_period(&mut self, torque_reference: f64) -> Result<()> {
+        let period = self.params.current_loop_period;
+        let (voltage, unsaturated, error) = self.current_controller(torque_reference);
+        let saturated = voltage != unsaturated;
+        if !saturated || error.signum() != unsaturated.signum() {
+            self.state.integrator += period * error; // e0' = iq_r − iq (3.13), forward Euler
+        }
+        let start = self.time;
+        let mut remaining = period;
+        let mut events = 0;
+        while remaining > 1e-12 * period {
+            let elapsed = period - remaining;
+            let used = match self.mode {
+                Mode::Stick => self.stick_for(voltage, remaining),
+                Mode::Slip(_) | Mode::Smooth => {
+                    let h = (period / self.substeps as f64).min(remaining);
+                    self.slip_for(voltage, h, start + elapsed)?
+                }
+            };
+            if used.switched {
+                events += 1;
+                if events > MAX_EVENTS_PER_PERIOD {
+                    return Err(EmbError::Integration {
+                        time: start + elapsed,
+                        reason: format!("more than {MAX_EVENTS_PER_PERIOD} stick–slip events in one period"),
+                    });
+                }
+            }
+            remaining -= used.duration;
+        }
+        self.time = start + period;
+        Ok(())
+    }
+
+    /// Stuck: θ and ω fixed, Lm·iq' = −Rm·iq + vq solved exactly up to break-away.
+    fn stick_for(&mut self, voltage: f64, duration: f64) -> Advance {
+        let p = &self.params;
+        let theta = self.state.motor_angle;
+        let load = load_torque(p, theta);
+        let ts = static_friction(p, theta);
+        let tau = p.lm / p.rm;
+        let settled = voltage / p.rm;
+        let start = self.state.current;
+        let upper = (load + ts) / p.kt;
+        let lower = (load - ts) / p.kt;
+        let breakaway = if settled > upper {
+            Some((tau * ((settled - start) / (settled - upper)).ln().max(0.0), upper, 1.0))
+        } else if settled < lower {
+            Some((tau * ((start - settled) / (lower - settled)).ln().max(0.0), lower, -1.0))
+        } else {
+            None
+        };
+        match breakaway {
+            Some((t, threshold, sign)) if t < duration => {
+                self.state.current = threshold;
+                self.mode = Mode::Slip(sign);
+                Advance { duration: t, switched: true }
+            }
+            _ => {
+                self.state.current = settled + (start - settled) * (-duration / tau).exp();
+                Advance { duration, switched: false }
+            }
+        }
+    }
+
+    /// Slipping (or smooth friction): one implicit step, cut short at a zero crossing of ω.
+    fn slip_for(&mut self, voltage: f64, h: f64, time: f64) -> Result<Advance> {
+        let sign = match self.mode {
+            Mode::Slip(s) => Some(s),
+            _ => None,
+        };
+        let rhs = ArmatureRhs { p: &self.params, voltage, slip_sign: sign };
+        let x0 = Vector3::new(self.state.motor_angle, self.state.motor_speed, self.state.current);
+        let x1 = step_robust(&rhs, &x0, h, time)?;
+        let Some(s) = sign else {
+            self.set_armature(&x1);
+            return Ok(Advance { duration: h, switched: false });
+        };
+        if x1[1] * s >= 0.0 {
+            self.set_armature(&x1);
+            let stopped = x1[1].abs() <= self.params.eps_v;
+            if stopped && self.mode_at_rest() == Mode::Stick {
+                self.mode = Mode::Stick;
+                return Ok(Advance { duration: h, switched: true });
+            }
+            return Ok(Advance { duration: h, switched: false });
+        }
+        let (tau, x_cross) = locate_crossing(&rhs, &x0, &x1, h, s, time)?;
+        self.set_armature(&x_cross);
+        self.state.motor_speed = 0.0;
+        self.mode = match self.mode_at_rest() {
+            // Crossing means the net torque opposes s; re-slipping the same way is round-off.
+            Mode::Slip(again) if again == s => {
+                self.state.motor_speed = 0.0;
+                Mode::Stick
+            }
+            other => other,
+        };
+        Ok(Advance { duration: tau, switched: true })
+    }
+
+    fn set_armature(&mut self, x: &Vector3<f64>) {
+        self.state.motor_angle = x[0];
+        self.state.motor_speed = x[1];
+        self.state.current = x[2];
+    }
+}
+
+struct Advance {
+    duration: f64,
+    switched: bool,
+}
+
+/// Step length τ ∈ (0, h] at which ω reaches 0, by Illinois regula falsi on re-stepped ω(τ).
+fn locate_crossing(
+    rhs: &ArmatureRhs<'_>,
+    x0: &Vector3<f64>,
+    x1: &Vector3<f64>,
+    h: f64,
+    sign: f64,
+    time: f64,
+) -> Result<(f64, Vector3<f64>)> {
+    let (mut a, mut fa) = (0.0, x0[1] * sign);
+    let (mut b, mut fb) = (h, x1[1] * sign);
+    let mut xb = *x1;
+    let mut side = 0;
+    for _ in 0..60 {
+        let tau = if fa - fb > 0.0 { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
+        let tau = tau.clamp(a + 1e-3 * (b - a), b - 1e-3 * (b - a));
+        let x = step_robust(rhs, x0, tau, time)?;
+        let f = x[1] * sign;
+        if f.abs() <= 1e-9 * (1.0 + x0[1].abs()) || (b - a) <= 1e-14 * h.max(1e-300) {
+            return Ok((tau, x));
+        }
+        if f < 0.0 {
+            (b, fb, xb) = (tau, f, x);
+            if side == -1 {
+                fa *= 0.5;
+            }
+            side = -1;
+        } else {
+            (a, fa) = (tau, f);
+            if side == 1 {
+                fb *= 0.5;
+            }
+            side = 1;
+        }
+    }
+    Ok((b, xb))
+}
+
+/// Number of current-loop periods in `duration` (must be a positive integer multiple).
+pub fn periods_in(duration: f64, period: f64) -> Result<usize> {
+    let count = (duration / period).round();
+    if !(duration.is_finite() && duration > 0.0)
+        || count < 1.0
+        || (count * period - duration).abs() > 1e-9 * duration
+    {
+        return Err(EmbError::InvalidInput {
+            name: "dt",
+            reason: format!(
+                "{duration} s; the full-order model needs a positive integer multiple of the \
+                 current-loop period {period} s"
+            ),
+        });
+    }
+    Ok(count as usize)
+}
+
+/// Clamp force of a full-order state [N].
+pub fn state_clamp_force(p: &EmbParams, s: &FullState) -> f64 {
+    clamp_force(p, s.motor_angle)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::stiffness::motor_angle;
+
+    fn plant_at(force: f64, friction: FrictionModel) -> FullOrderPlant {
+        let p = EmbParams::optimised();
+        let theta = motor_angle(&p, force).unwrap();
+        let x0 = FullState { motor_angle: theta, ..Default::default() };
+        FullOrderPlant::new(p, friction, 1, x0).unwrap()
+    }
+
+    #[test]
+    fn torque_below_breakaway_leaves_the_motor_still() {
+        let mut plant = plant_at(0.0, FrictionModel::Karnopp);
+        plant.state.motor_angle = -2.0; // air gap: Ts = Ts0
+        let ts0 = plant.params.ts0;
+        plant.advance(0.5 * ts0, 1.0).unwrap();
+        assert_eq!(plant.state().motor_angle, -2.0);
+        assert_eq!(plant.state().motor_speed, 0.0);
+        plant.advance(3.0 * ts0, 0.05).unwrap();
+        assert!(plant.state().motor_angle > -2.0 + 1e-3);
+    }
+
+    #[test]
+    fn self_locking_holds_clamp_force_at_zero_torque() {
+        let mut plant = plant_at(10_000.0, FrictionModel::Karnopp);
+        let theta = plant.state().motor_angle;
+        plant.advance(0.0, 1.0).unwrap();
+        assert_eq!(plant.state().motor_angle, theta);
+        // Releasing needs a negative torque beyond Ts − Tl.
+        plant.advance(-1.0, 0.05).unwrap();
+        assert!(plant.state().motor_angle < theta - 1e-3);
+    }
+
+    #[test]
+    fn voltage_never_exceeds_its_limit() {
+        let mut plant = plant_at(0.0, FrictionModel::Karnopp);
+        for k in 0..500 {
+            let tref = if (k / 50) % 2 == 0 { 3.0 } else { -3.0 };
+            assert!(plant.voltage_for(tref).abs() <= 42.0);
+            plant.advance(tref, 2e-4).unwrap();
+        }
+    }
+
+    #[test]
+    fn rejects_non_multiple_durations() {
+        let mut plant = plant_at(0.0, FrictionModel::Smooth);
+        assert!(plant.advance(0.0, 3e-4).is_err());
+        assert!(plant.advance(0.0, -2e-4).is_err());
+        assert!(plant.advance(f64::NAN, 2e-4).is_err());
+    }
+}

@@ -1,0 +1,262 @@
+//! The stiff integrator: a 3-stage, order-3, L-stable SDIRK method (Alexander, 1977;
+//! Hairer & Wanner, *Solving ODEs II*, Table IV.6.5 with γ = 0.4358665215).
+//!
+//! Why this scheme: the smooth friction tanh(eps·ω) gives a friction slope eps·Ts/J of up to
+//! ≈ 6·10⁶ s⁻¹ near ω = 0, so an explicit method at the 200 µs current-loop period is unstable.
+//! L-stability (R(∞) = 0, stiffly accurate: the last stage is the solution) damps those modes in
+//! one step instead of letting them ring, while order 3 keeps a single step per current-loop
+//! period well inside the accuracy the models need. Being diagonally implicit, every stage is an
+//! N×N Newton solve with the same matrix I − h·γ·J, so it stays generic over a fixed-size state
+//! (N = 3 for the full-order model, 2 for the control-oriented one) with one LU per step.
+//!
+//! Newton: simplified (Jacobian and LU at the step start) first; if it fails to contract, the
+//! stage is redone with full Newton and a backtracking line search (tanh makes plain Newton
+//! cycle between ±Ts); if that fails too, the caller halves the step ([`step_robust`]).
+
+use nalgebra::{Const, DimMin, SMatrix, SVector, LU};
+
+use crate::error::{EmbError, Result};
+
+/// A time-invariant right-hand side x' = f(x) with its analytic Jacobian.
+///
+/// Inputs (voltage, torque) are held constant over a step by the caller (zero-order hold).
+pub trait StiffRhs<const N: usize> {
+    /// The derivative f(x).
+    fn rhs(&self, x: &SVector<f64, N>) -> SVector<f64, N>;
+    /// The Jacobian ∂f/∂x.
+    fn jacobian(&self, x: &SVector<f64, N>) -> SMatrix<f64, N, N>;
+    /// Absolute Newton tolerance per component (units of the state).
+    fn newton_atol(&self) -> SVector<f64, N>;
+}
+
+const GAMMA: f64 = 0.435_866_521_508_459;
+const C2: f64 = (1.0 + GAMMA) / 2.0;
+const A21: f64 = C2 - GAMMA;
+const B1: f64 = -(6.0 * GAMMA * GAMMA - 16.0 * GAMMA + 1.0) / 4.0;
+const B2: f64 = (6.0 * GAMMA * GAMMA - 20.0 * GAMMA + 5.0) / 4.0;
+const NEWTON_RTOL: f64 = 1e-10;
+const SIMPLIFIED_ITERATIONS: usize = 8;
+const FULL_ITERATIONS: usize = 40;
+const MAX_HALVINGS: u32 = 24;
+
+/// Order of the scheme (for convergence tests).
+pub const ORDER: f64 = 3.0;
+
+fn scaled_norm<const N: usize>(
+    delta: &SVector<f64, N>,
+    x: &SVector<f64, N>,
+    atol: &SVector<f64, N>,
+) -> f64 {
+    let mut worst = 0.0_f64;
+    for i in 0..N {
+        worst = worst.max(delta[i].abs() / (atol[i] + NEWTON_RTOL * x[i].abs()));
+    }
+    worst
+}
+
+/// Solve Y = base + hγ·f(Y) with the frozen iteration matrix; None if it does not contract.
+fn simplified_newton<S: StiffRhs<N>, const N: usize>(
+    sys: &S,
+    lu: &LU<f64, Const<N>, Const<N>>,
+    base: &SVector<f64, N>,
+    guess: SVector<f64, N>,
+    hg: f64,
+    atol: &SVector<f64, N>,
+) -> Option<SVector<f64, N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let mut y = guess;
+    let mut previous = f64::INFINITY;
+    for _ in 0..SIMPLIFIED_ITERATIONS {
+        let residual = y - base - sys.rhs(&y) * hg;
+        let delta = lu.solve(&(-residual))?;
+        y += delta;
+        let norm = scaled_norm(&delta, &y, atol);
+        if !norm.is_finite() {
+            return None;
+        }
+        if norm <= 1.0 {
+            return Some(y);
+        }
+        if norm > 0.9 * previous {
+            return None;
+        }
+        previous = norm;
+    }
+    None
+}
+
+/// Full Newton with a backtracking line search on the scaled residual.
+fn damped_newton<S: StiffRhs<N>, const N: usize>(
+    sys: &S,
+    base: &SVector<f64, N>,
+    guess: SVector<f64, N>,
+    hg: f64,
+    atol: &SVector<f64, N>,
+) -> Option<SVector<f64, N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let identity = SMatrix::<f64, N, N>::identity();
+    let residual_of = |y: &SVector<f64, N>| y - base - sys.rhs(y) * hg;
+    let mut y = guess;
+    let mut residual = residual_of(&y);
+    for _ in 0..FULL_ITERATIONS {
+        let matrix = identity - sys.jacobian(&y) * hg;
+        let delta = matrix.lu().solve(&(-residual))?;
+        let start_norm = scaled_norm(&residual, &y, atol);
+        let mut step = 1.0;
+        let mut candidate = y + delta;
+        let mut candidate_residual = residual_of(&candidate);
+        for _ in 0..30 {
+            if scaled_norm(&candidate_residual, &candidate, atol) < start_norm || step < 1e-9 {
+                break;
+            }
+            step *= 0.5;
+            candidate = y + delta * step;
+            candidate_residual = residual_of(&candidate);
+        }
+        y = candidate;
+        residual = candidate_residual;
+        let norm = scaled_norm(&(delta * step), &y, atol);
+        if !norm.is_finite() {
+            return None;
+        }
+        if norm <= 1.0 && step == 1.0 {
+            return Some(y);
+        }
+    }
+    None
+}
+
+/// One SDIRK3 step of size h; None if Newton fails (the caller should reduce h).
+pub fn sdirk3_step<S: StiffRhs<N>, const N: usize>(
+    sys: &S,
+    x0: &SVector<f64, N>,
+    h: f64,
+) -> Option<SVector<f64, N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    let hg = h * GAMMA;
+    let atol = sys.newton_atol();
+    let iteration_matrix = SMatrix::<f64, N, N>::identity() - sys.jacobian(x0) * hg;
+    let lu = iteration_matrix.lu();
+    let solve_stage = |base: &SVector<f64, N>, guess: SVector<f64, N>| {
+        simplified_newton(sys, &lu, base, guess, hg, &atol)
+            .or_else(|| damped_newton(sys, base, guess, hg, &atol))
+    };
+    let y1 = solve_stage(x0, *x0)?;
+    let k1 = (y1 - x0) / hg;
+    let base2 = x0 + k1 * (h * A21);
+    let y2 = solve_stage(&base2, y1)?;
+    let k2 = (y2 - base2) / hg;
+    let base3 = x0 + k1 * (h * B1) + k2 * (h * B2);
+    let y3 = solve_stage(&base3, y2)?;
+    // Stiffly accurate: the last stage is the step's result.
+    Some(y3)
+}
+
+/// One step of size h, split into halves recursively where Newton fails.
+pub fn step_robust<S: StiffRhs<N>, const N: usize>(
+    sys: &S,
+    x0: &SVector<f64, N>,
+    h: f64,
+    time: f64,
+) -> Result<SVector<f64, N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    fn recurse<S: StiffRhs<N>, const N: usize>(
+        sys: &S,
+        x0: &SVector<f64, N>,
+        h: f64,
+        depth: u32,
+        time: f64,
+    ) -> Result<SVector<f64, N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+        if let Some(x1) = sdirk3_step(sys, x0, h) {
+            return Ok(x1);
+        }
+        if depth >= MAX_HALVINGS {
+            return Err(EmbError::Integration {
+                time,
+                reason: format!("Newton failed to converge even at step {h:.3e} s"),
+            });
+        }
+        let mid = recurse(sys, x0, 0.5 * h, depth + 1, time)?;
+        recurse(sys, &mid, 0.5 * h, depth + 1, time + 0.5 * h)
+    }
+    recurse(sys, x0, h, 0, time)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// x' = λ·(x − cos t) − sin t written autonomously; here the linear test x' = λx.
+    struct Linear(f64);
+    impl StiffRhs<1> for Linear {
+        fn rhs(&self, x: &SVector<f64, 1>) -> SVector<f64, 1> {
+            x * self.0
+        }
+        fn jacobian(&self, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+            SMatrix::<f64, 1, 1>::new(self.0)
+        }
+        fn newton_atol(&self) -> SVector<f64, 1> {
+            SVector::<f64, 1>::new(1e-14)
+        }
+    }
+
+    #[test]
+    fn l_stable_damps_very_stiff_modes_in_one_step() {
+        let x = sdirk3_step(&Linear(-1e9), &SVector::<f64, 1>::new(1.0), 1.0).unwrap();
+        assert!(x[0].abs() < 1e-8, "{}", x[0]);
+    }
+
+    #[test]
+    fn third_order_on_a_linear_decay() {
+        let errors: Vec<f64> = [10, 20, 40, 80]
+            .iter()
+            .map(|&n| {
+                let h = 1.0 / n as f64;
+                let mut x = SVector::<f64, 1>::new(1.0);
+                for _ in 0..n {
+                    x = sdirk3_step(&Linear(-2.0), &x, h).unwrap();
+                }
+                (x[0] - (-2.0_f64).exp()).abs()
+            })
+            .collect();
+        for pair in errors.windows(2) {
+            let order = (pair[0] / pair[1]).log2();
+            assert!((order - ORDER).abs() < 0.3, "observed order {order}");
+        }
+    }
+
+    /// A tanh "friction" problem that makes plain Newton cycle.
+    struct Tanh;
+    impl StiffRhs<1> for Tanh {
+        fn rhs(&self, x: &SVector<f64, 1>) -> SVector<f64, 1> {
+            SVector::<f64, 1>::new(-5000.0 * (1000.0 * x[0]).tanh())
+        }
+        fn jacobian(&self, x: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+            let c = (1000.0 * x[0]).cosh();
+            SMatrix::<f64, 1, 1>::new(-5e6 / (c * c))
+        }
+        fn newton_atol(&self) -> SVector<f64, 1> {
+            SVector::<f64, 1>::new(1e-10)
+        }
+    }
+
+    #[test]
+    fn tanh_friction_converges_to_rest() {
+        let mut x = SVector::<f64, 1>::new(0.3);
+        for i in 0..100 {
+            x = step_robust(&Tanh, &x, 2e-4, i as f64 * 2e-4).unwrap();
+        }
+        assert!(x[0].abs() < 1e-6, "{}", x[0]);
+    }
+}

@@ -1,0 +1,200 @@
+//! The control-oriented model Σemb (3.22)–(3.23), integrated with the stiff SDIRK3 scheme,
+//! and the discrete model Σemb,d (3.24)–(3.25) by forward Euler or classical RK4.
+//!
+//! Both take the motor torque directly (the current loop reduced away: Tm = Tm_ref), limited to
+//! ±Tm_max, and use the smooth friction (3.12) with the parameters' `eps`. The discrete model is
+//! explicit by definition: it is stable near ω = 0 only for small `eps·Ts·ts/J` (SPEC §6).
+
+use nalgebra::{Matrix2, Vector2};
+
+use super::friction::{static_friction, stribeck_level};
+use super::integrate::{step_robust, StiffRhs};
+use super::stiffness::{clamp_force_slope, load_torque};
+use crate::error::{EmbError, Result};
+use crate::params::EmbParams;
+
+/// x' = f(x, Tm) of (3.22) with the torque held: x = [θ, ω].
+pub struct ReducedRhs<'a> {
+    pub p: &'a EmbParams,
+    pub torque: f64,
+}
+
+impl StiffRhs<2> for ReducedRhs<'_> {
+    fn rhs(&self, x: &Vector2<f64>) -> Vector2<f64> {
+        reduced_rhs(self.p, x, self.torque)
+    }
+
+    fn jacobian(&self, x: &Vector2<f64>) -> Matrix2<f64> {
+        let p = self.p;
+        let (theta, omega) = (x[0], x[1]);
+        let ts = static_friction(p, theta);
+        let level = stribeck_level(p, ts, omega);
+        let r = omega / p.omega_s;
+        let denom = 1.0 + r * r;
+        let t = (p.eps * omega).tanh();
+        let df_dtheta = p.mu_s * clamp_force_slope(p, theta) / denom * t;
+        let dlevel_domega = -(ts - p.tc) * 2.0 * omega / (p.omega_s * p.omega_s * denom * denom);
+        let df_domega = p.tv + dlevel_domega * t + level * p.eps * (1.0 - t * t);
+        Matrix2::new(
+            0.0,
+            1.0,
+            -(p.n * clamp_force_slope(p, theta) + df_dtheta) / p.j,
+            -df_domega / p.j,
+        )
+    }
+
+    fn newton_atol(&self) -> Vector2<f64> {
+        Vector2::new(1e-10, 1e-8)
+    }
+}
+
+/// f(x, Tm) = [ω, (−N·Fcl(θ) − T̄f(θ, ω) + Tm)/J] (3.22).
+#[inline]
+pub fn reduced_rhs(p: &EmbParams, x: &Vector2<f64>, torque: f64) -> Vector2<f64> {
+    let friction = super::friction::smooth_friction(p, x[0], x[1]);
+    Vector2::new(x[1], (-load_torque(p, x[0]) - friction + torque) / p.j)
+}
+
+/// Explicit discretisation of the discrete model (3.24)–(3.25).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum DiscreteMethod {
+    /// x(k+1) = x(k) + ts·f(x(k), Tm(k)) (3.25).
+    Euler,
+    /// Classical 4-stage Runge–Kutta with the torque held over the step.
+    Rk4,
+}
+
+fn check_step(dt: f64, torque: f64) -> Result<()> {
+    if !(dt.is_finite() && dt > 0.0) {
+        return Err(EmbError::InvalidInput { name: "dt", reason: format!("{dt} s; must be finite and > 0") });
+    }
+    if !torque.is_finite() {
+        return Err(EmbError::InvalidInput { name: "torque", reason: format!("{torque} is not finite") });
+    }
+    Ok(())
+}
+
+fn check_state(x: &Vector2<f64>) -> Result<()> {
+    crate::error::check_finite("x0", x.as_slice())
+}
+
+/// The control-oriented model, advanced by SDIRK3 steps no longer than `max_step`.
+#[derive(Debug, Clone)]
+pub struct ReducedPlant {
+    params: EmbParams,
+    max_step: f64,
+    state: Vector2<f64>,
+    time: f64,
+}
+
+impl ReducedPlant {
+    /// `substeps` implicit steps per current-loop period bound the step length.
+    pub fn new(params: EmbParams, substeps: usize, initial: Vector2<f64>) -> Result<Self> {
+        params.validate()?;
+        if substeps == 0 || substeps > 10_000 {
+            return Err(EmbError::InvalidInput {
+                name: "substeps",
+                reason: format!("{substeps}; allowed 1..=10000"),
+            });
+        }
+        check_state(&initial)?;
+        let max_step = params.current_loop_period / substeps as f64;
+        Ok(Self { params, max_step, state: initial, time: 0.0 })
+    }
+
+    pub fn params(&self) -> &EmbParams {
+        &self.params
+    }
+
+    pub fn state(&self) -> Vector2<f64> {
+        self.state
+    }
+
+    /// Integrate over `dt` with the torque held (limited to ±Tm_max).
+    pub fn advance(&mut self, torque: f64, dt: f64) -> Result<()> {
+        check_step(dt, torque)?;
+        let torque = torque.clamp(-self.params.tm_max, self.params.tm_max);
+        let steps = (dt / self.max_step * (1.0 - 1e-12)).ceil().max(1.0) as usize;
+        let h = dt / steps as f64;
+        let rhs = ReducedRhs { p: &self.params, torque };
+        for k in 0..steps {
+            self.state = step_robust(&rhs, &self.state, h, self.time + k as f64 * h)?;
+        }
+        self.time += dt;
+        Ok(())
+    }
+}
+
+/// The discrete model (3.24)–(3.25): one explicit step of `dt` per call.
+#[derive(Debug, Clone)]
+pub struct DiscretePlant {
+    params: EmbParams,
+    method: DiscreteMethod,
+    state: Vector2<f64>,
+}
+
+impl DiscretePlant {
+    pub fn new(params: EmbParams, method: DiscreteMethod, initial: Vector2<f64>) -> Result<Self> {
+        params.validate()?;
+        check_state(&initial)?;
+        Ok(Self { params, method, state: initial })
+    }
+
+    pub fn params(&self) -> &EmbParams {
+        &self.params
+    }
+
+    pub fn state(&self) -> Vector2<f64> {
+        self.state
+    }
+
+    pub fn advance(&mut self, torque: f64, dt: f64) -> Result<()> {
+        check_step(dt, torque)?;
+        let p = &self.params;
+        let tm = torque.clamp(-p.tm_max, p.tm_max);
+        let x = self.state;
+        self.state = match self.method {
+            DiscreteMethod::Euler => x + reduced_rhs(p, &x, tm) * dt, // (3.25)
+            DiscreteMethod::Rk4 => {
+                let k1 = reduced_rhs(p, &x, tm);
+                let k2 = reduced_rhs(p, &(x + k1 * (0.5 * dt)), tm);
+                let k3 = reduced_rhs(p, &(x + k2 * (0.5 * dt)), tm);
+                let k4 = reduced_rhs(p, &(x + k3 * dt), tm);
+                x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
+            }
+        };
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn reduced_model_settles_where_load_balances_torque() {
+        // Tm = 0.5 N·m from the air gap: the motor closes the gap and stops where
+        // N·Fcl + friction ≈ Tm (friction at rest is within ±Ts).
+        let p = EmbParams::optimised();
+        let mut plant = ReducedPlant::new(p, 1, Vector2::new(-1.0, 0.0)).unwrap();
+        plant.advance(0.5, 0.5).unwrap();
+        let x = plant.state();
+        let load = load_torque(&p, x[0]);
+        let ts = static_friction(&p, x[0]);
+        assert!(x[1].abs() < 0.05, "speed {}", x[1]);
+        assert!((0.5 - load).abs() <= ts + 1e-6, "load {load}");
+    }
+
+    #[test]
+    fn rk4_matches_sdirk_on_a_fast_move() {
+        let p = EmbParams { eps: 5.0, ..EmbParams::optimised() };
+        let mut implicit = ReducedPlant::new(p, 4, Vector2::new(0.0, 10.0)).unwrap();
+        let mut rk4 = DiscretePlant::new(p, DiscreteMethod::Rk4, Vector2::new(0.0, 10.0)).unwrap();
+        for _ in 0..100 {
+            implicit.advance(3.0, 1e-4).unwrap();
+            rk4.advance(3.0, 1e-4).unwrap();
+        }
+        let diff = (implicit.state() - rk4.state()).abs();
+        assert!(diff[0] < 1e-6 && diff[1] < 1e-4, "{diff}");
+    }
+}

@@ -1,0 +1,110 @@
+//! Calliper stiffness (3.7)–(3.8): clamp force as a function of motor angle, its slope,
+//! and the inverse used to turn force references/measurements into motor angles (Sec. 5.1.1).
+
+use crate::error::{EmbError, Result};
+use crate::params::EmbParams;
+
+/// Clamp force Fcl(θ) = k1·θ³ + k2·θ² for θ ≥ 0, 0 in the air gap (3.8) [N].
+#[inline]
+pub fn clamp_force(p: &EmbParams, motor_angle: f64) -> f64 {
+    if motor_angle <= 0.0 {
+        0.0
+    } else {
+        motor_angle * motor_angle * (p.k1 * motor_angle + p.k2)
+    }
+}
+
+/// dFcl/dθ = 3·k1·θ² + 2·k2·θ for θ ≥ 0, 0 in the air gap [N/rad].
+#[inline]
+pub fn clamp_force_slope(p: &EmbParams, motor_angle: f64) -> f64 {
+    if motor_angle <= 0.0 {
+        0.0
+    } else {
+        motor_angle * (3.0 * p.k1 * motor_angle + 2.0 * p.k2)
+    }
+}
+
+/// Load torque Tl = N·Fcl(θ) (3.7) [N·m].
+#[inline]
+pub fn load_torque(p: &EmbParams, motor_angle: f64) -> f64 {
+    p.n * clamp_force(p, motor_angle)
+}
+
+/// Motor angle θ ≥ 0 at which the clamp force equals `force` ∈ [0, Fcl_max].
+///
+/// Safeguarded Newton on the validated (strictly increasing) cubic: the iterate stays in a
+/// shrinking bracket, so it converges for every force in range; the result is exact to a few ulps.
+pub fn motor_angle(p: &EmbParams, force: f64) -> Result<f64> {
+    if !(0.0..=p.fcl_max).contains(&force) {
+        return Err(EmbError::OutOfRange {
+            name: "clamp_force",
+            value: force,
+            allowed: format!("[0, Fcl_max = {}] N", p.fcl_max),
+        });
+    }
+    if force == 0.0 {
+        return Ok(0.0);
+    }
+    let mut lo = 0.0_f64;
+    let mut hi = 1.0_f64;
+    while clamp_force(p, hi) < force {
+        lo = hi;
+        hi *= 2.0;
+    }
+    // Quadratic-term guess, good at small forces where the slope at 0 vanishes.
+    let mut theta = (force / p.k2.max(f64::MIN_POSITIVE)).sqrt().clamp(lo, hi);
+    for _ in 0..100 {
+        let residual = clamp_force(p, theta) - force;
+        if residual == 0.0 {
+            return Ok(theta);
+        }
+        if residual > 0.0 {
+            hi = theta;
+        } else {
+            lo = theta;
+        }
+        let slope = clamp_force_slope(p, theta);
+        let newton = theta - residual / slope;
+        let next = if slope > 0.0 && newton > lo && newton < hi {
+            newton
+        } else {
+            0.5 * (lo + hi)
+        };
+        if (next - theta).abs() <= 4.0 * f64::EPSILON * theta.max(1e-300) {
+            return Ok(next);
+        }
+        theta = next;
+    }
+    Ok(theta)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    #[test]
+    fn published_check_point() {
+        // SPEC §1.2 / §6: Fcl(5.12 rad) = 822.5 N with Table 4.3.
+        let f = clamp_force(&EmbParams::optimised(), 5.12);
+        assert!((f - 822.5).abs() < 0.5, "{f}");
+    }
+
+    #[test]
+    fn out_of_range_force_is_an_error() {
+        let p = EmbParams::optimised();
+        assert!(motor_angle(&p, -1.0).is_err());
+        assert!(motor_angle(&p, 30_001.0).is_err());
+        assert!(motor_angle(&p, f64::NAN).is_err());
+    }
+
+    proptest! {
+        #[test]
+        fn inverse_round_trips(force in 0.0..30_000.0_f64) {
+            let p = EmbParams::optimised();
+            let theta = motor_angle(&p, force).unwrap();
+            let back = clamp_force(&p, theta);
+            prop_assert!((back - force).abs() <= 1e-9 * force.max(1.0), "{force} -> {theta} -> {back}");
+        }
+    }
+}

@@ -1,0 +1,24 @@
+//! Python bindings: every #[pyclass]/#[pyfunction] lives here; nothing else imports pyo3.
+
+mod errors;
+mod model;
+mod params;
+mod simulate;
+
+use pyo3::prelude::*;
+
+#[pymodule]
+fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add_function(wrap_pyfunction!(params::check_params, m)?)?;
+    m.add_function(wrap_pyfunction!(model::clamp_force, m)?)?;
+    m.add_function(wrap_pyfunction!(model::clamp_force_slope, m)?)?;
+    m.add_function(wrap_pyfunction!(model::motor_angle, m)?)?;
+    m.add_function(wrap_pyfunction!(model::static_friction, m)?)?;
+    m.add_function(wrap_pyfunction!(model::smooth_friction, m)?)?;
+    m.add_function(wrap_pyfunction!(model::karnopp_friction, m)?)?;
+    m.add_function(wrap_pyfunction!(model::brake_torque, m)?)?;
+    m.add_function(wrap_pyfunction!(simulate::simulate_open_loop, m)?)?;
+    m.add_class::<simulate::PyPlant>()?;
+    Ok(())
+}

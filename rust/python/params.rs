@@ -1,0 +1,42 @@
+//! Reading an `embcore.Params` (any object with the thesis-named attributes) into `EmbParams`.
+
+use pyo3::prelude::*;
+
+use super::errors::guarded;
+use crate::params::EmbParams;
+
+pub fn params_from(obj: &Bound<'_, PyAny>) -> PyResult<EmbParams> {
+    let get = |name: &str| -> PyResult<f64> { obj.getattr(name)?.extract::<f64>() };
+    let p = EmbParams {
+        j: get("J")?,
+        kt: get("Kt")?,
+        kb: get("Kb")?,
+        lm: get("Lm")?,
+        n: get("N")?,
+        rm: get("Rm")?,
+        k1: get("k1")?,
+        k2: get("k2")?,
+        tc: get("TC")?,
+        ts0: get("Ts0")?,
+        tv: get("Tv")?,
+        mu_s: get("mu_s")?,
+        omega_s: get("omega_s")?,
+        eps: get("eps")?,
+        eps_v: get("eps_v")?,
+        kcp: get("kcp")?,
+        kci: get("kci")?,
+        current_loop_period: get("current_loop_period")?,
+        fcl_max: get("Fcl_max")?,
+        tm_max: get("Tm_max")?,
+        vq_max: get("vq_max")?,
+        omega_max: get("omega_max")?,
+    };
+    guarded(|| p.validate())?;
+    Ok(p)
+}
+
+/// Validate a parameter object; raises ParameterError naming the field.
+#[pyfunction]
+pub fn check_params(params: &Bound<'_, PyAny>) -> PyResult<()> {
+    params_from(params).map(|_| ())
+}

@@ -1,0 +1,149 @@
+//! Open-loop simulation and the standalone plant stepper.
+
+use numpy::{PyArray1, PyReadonlyArray1};
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::errors::{guarded, InputError};
+use super::params::params_from;
+use crate::error::check_finite;
+use crate::plant::full::FrictionModel;
+use crate::plant::open_loop::{self, ModelKind, Plant};
+use crate::plant::reduced::DiscreteMethod;
+
+fn model_kind(model: &str, friction: &str, method: &str, substeps: usize) -> PyResult<ModelKind> {
+    let friction = match friction {
+        "karnopp" => FrictionModel::Karnopp,
+        "smooth" => FrictionModel::Smooth,
+        other => return Err(InputError::new_err(format!("friction = {other:?}; allowed \"karnopp\" or \"smooth\""))),
+    };
+    let method = match method {
+        "euler" => DiscreteMethod::Euler,
+        "rk4" => DiscreteMethod::Rk4,
+        other => return Err(InputError::new_err(format!("method = {other:?}; allowed \"euler\" or \"rk4\""))),
+    };
+    match model {
+        "full" => Ok(ModelKind::Full { friction, substeps }),
+        "reduced" => Ok(ModelKind::Reduced { substeps }),
+        "discrete" => Ok(ModelKind::Discrete { method }),
+        other => Err(InputError::new_err(format!(
+            "model = {other:?}; allowed \"full\", \"reduced\" or \"discrete\""
+        ))),
+    }
+}
+
+/// Run `torque` (held `dt` each) through a model; returns a dict of 1-D float64 columns.
+#[pyfunction]
+#[pyo3(signature = (params, torque, dt, model="full", x0=None, friction="karnopp", method="euler", substeps=1))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_open_loop<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    torque: PyReadonlyArray1<'py, f64>,
+    dt: f64,
+    model: &str,
+    x0: Option<Vec<f64>>,
+    friction: &str,
+    method: &str,
+    substeps: usize,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = params_from(params)?;
+    let kind = model_kind(model, friction, method, substeps)?;
+    let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
+    let torque = torque
+        .as_slice()
+        .map_err(|_| InputError::new_err("input `torque` is invalid: must be a contiguous 1-D float64 array"))?;
+    let trajectory = py.detach(|| {
+        guarded(|| {
+            let mut plant = Plant::new(p, kind, &x0)?;
+            open_loop::simulate_open_loop(&mut plant, torque, dt)
+        })
+    })?;
+    let out = PyDict::new(py);
+    out.set_item("time", PyArray1::from_vec(py, trajectory.time))?;
+    out.set_item("motor_angle", PyArray1::from_vec(py, trajectory.motor_angle))?;
+    out.set_item("motor_speed", PyArray1::from_vec(py, trajectory.motor_speed))?;
+    out.set_item("clamp_force", PyArray1::from_vec(py, trajectory.clamp_force))?;
+    out.set_item("motor_torque", PyArray1::from_vec(py, trajectory.motor_torque))?;
+    out.set_item("torque_reference", PyArray1::from_vec(py, trajectory.torque_reference))?;
+    if let Some(current) = trajectory.current {
+        out.set_item("current", PyArray1::from_vec(py, current))?;
+    }
+    if let Some(voltage) = trajectory.voltage {
+        out.set_item("voltage", PyArray1::from_vec(py, voltage))?;
+    }
+    Ok(out)
+}
+
+/// A plant model stepped from Python, for a user's own control loop.
+#[pyclass(module = "embcore._core", name = "Plant")]
+pub struct PyPlant {
+    plant: Plant,
+    initial: Plant,
+    time: f64,
+}
+
+#[pymethods]
+impl PyPlant {
+    #[new]
+    #[pyo3(signature = (params, model="full", x0=None, friction="karnopp", method="euler", substeps=1))]
+    fn new(
+        params: &Bound<'_, PyAny>,
+        model: &str,
+        x0: Option<Vec<f64>>,
+        friction: &str,
+        method: &str,
+        substeps: usize,
+    ) -> PyResult<Self> {
+        let p = params_from(params)?;
+        let kind = model_kind(model, friction, method, substeps)?;
+        let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
+        let plant = guarded(|| Plant::new(p, kind, &x0))?;
+        Ok(Self { initial: plant.clone(), plant, time: 0.0 })
+    }
+
+    /// Hold `torque_reference` [N·m] for `dt` [s].
+    fn advance(&mut self, py: Python<'_>, torque_reference: f64, dt: f64) -> PyResult<()> {
+        let plant = &mut self.plant;
+        py.detach(|| guarded(|| plant.advance(torque_reference, dt)))?;
+        self.time += dt;
+        Ok(())
+    }
+
+    /// Outputs now: motor angle/speed, clamp force, motor torque, and (full model) current and
+    /// the voltage the current loop applies for `torque_reference`.
+    #[pyo3(signature = (torque_reference=0.0))]
+    fn sample<'py>(&self, py: Python<'py>, torque_reference: f64) -> PyResult<Bound<'py, PyDict>> {
+        guarded(|| check_finite("torque_reference", &[torque_reference]))?;
+        let s = self.plant.sample(torque_reference);
+        let out = PyDict::new(py);
+        out.set_item("time", self.time)?;
+        out.set_item("motor_angle", s.motor_angle)?;
+        out.set_item("motor_speed", s.motor_speed)?;
+        out.set_item("clamp_force", s.clamp_force)?;
+        out.set_item("motor_torque", s.motor_torque)?;
+        if let (Some(c), Some(v)) = (s.current, s.voltage) {
+            out.set_item("current", c)?;
+            out.set_item("voltage", v)?;
+        }
+        Ok(out)
+    }
+
+    /// Back to the initial state and t = 0.
+    fn reset(&mut self) {
+        self.plant = self.initial.clone();
+        self.time = 0.0;
+    }
+
+    #[getter]
+    fn time(&self) -> f64 {
+        self.time
+    }
+
+    /// Whether the Karnopp friction holds the motor stuck (full model only; False otherwise).
+    #[getter]
+    fn is_stuck(&self) -> bool {
+        matches!(&self.plant, Plant::Full(p) if p.is_stuck())
+    }
+}
+
