@@ -54,34 +54,27 @@ enum Mode {
 /// Mechanics and armature with the voltage held: x = [θ, ω, iq].
 struct ArmatureRhs<'a> {
     p: &'a EmbParams,
+    inv: &'a Reciprocals,
     voltage: f64,
     /// Some(s): Karnopp slip friction with sign s; None: smooth friction.
     slip_sign: Option<f64>,
 }
 
 impl ArmatureRhs<'_> {
-    /// Friction and its partials (∂/∂θ, ∂/∂ω).
-    fn friction(&self, theta: f64, omega: f64) -> (f64, f64, f64) {
+    /// Partials of the friction torque (∂/∂θ, ∂/∂ω).
+    fn friction_partials(&self, theta: f64, omega: f64) -> (f64, f64) {
         let p = self.p;
         let ts = static_friction(p, theta);
         let level = stribeck_level(p, ts, omega);
-        let r = omega / p.omega_s;
-        let denom = 1.0 + r * r;
-        let dlevel_dtheta = p.mu_s * clamp_force_slope(p, theta) / denom;
-        let dlevel_domega = -(ts - p.tc) * 2.0 * omega / (p.omega_s * p.omega_s * denom * denom);
+        let r = omega * self.inv.omega_s;
+        let inv_denom = 1.0 / (1.0 + r * r);
+        let dlevel_dtheta = p.mu_s * clamp_force_slope(p, theta) * inv_denom;
+        let dlevel_domega = -(ts - p.tc) * 2.0 * r * self.inv.omega_s * inv_denom * inv_denom;
         match self.slip_sign {
-            Some(s) => (
-                p.tv * omega + level * s,
-                dlevel_dtheta * s,
-                p.tv + dlevel_domega * s,
-            ),
+            Some(s) => (dlevel_dtheta * s, p.tv + dlevel_domega * s),
             None => {
                 let t = (p.eps * omega).tanh();
-                (
-                    p.tv * omega + level * t,
-                    dlevel_dtheta * t,
-                    p.tv + dlevel_domega * t + level * p.eps * (1.0 - t * t),
-                )
+                (dlevel_dtheta * t, p.tv + dlevel_domega * t + level * p.eps * (1.0 - t * t))
             }
         }
     }
@@ -90,32 +83,54 @@ impl ArmatureRhs<'_> {
 impl StiffRhs<3> for ArmatureRhs<'_> {
     fn rhs(&self, x: &Vector3<f64>) -> Vector3<f64> {
         let p = self.p;
-        let (tf, _, _) = self.friction(x[0], x[1]);
+        let (theta, omega) = (x[0], x[1]);
+        let r = omega * self.inv.omega_s;
+        let level = p.tc + (static_friction(p, theta) - p.tc) / (1.0 + r * r);
+        let direction = match self.slip_sign {
+            Some(s) => s,
+            None => (p.eps * omega).tanh(),
+        };
+        let tf = p.tv * omega + level * direction; // (3.9) slipping, or (3.12)
         Vector3::new(
-            x[1],
-            (-load_torque(p, x[0]) - tf + p.kt * x[2]) / p.j, // (3.6)
-            (-p.rm * x[2] - p.kb * x[1] + self.voltage) / p.lm,
+            omega,
+            (-load_torque(p, theta) - tf + p.kt * x[2]) * self.inv.j, // (3.6)
+            (-p.rm * x[2] - p.kb * omega + self.voltage) * self.inv.lm,
         )
     }
 
     fn jacobian(&self, x: &Vector3<f64>) -> Matrix3<f64> {
         let p = self.p;
-        let (_, df_dtheta, df_domega) = self.friction(x[0], x[1]);
+        let (df_dtheta, df_domega) = self.friction_partials(x[0], x[1]);
+        let (inv_j, inv_lm) = (self.inv.j, self.inv.lm);
         Matrix3::new(
             0.0,
             1.0,
             0.0,
-            -(p.n * clamp_force_slope(p, x[0]) + df_dtheta) / p.j,
-            -df_domega / p.j,
-            p.kt / p.j,
+            -(p.n * clamp_force_slope(p, x[0]) + df_dtheta) * inv_j,
+            -df_domega * inv_j,
+            p.kt * inv_j,
             0.0,
-            -p.kb / p.lm,
-            -p.rm / p.lm,
+            -p.kb * inv_lm,
+            -p.rm * inv_lm,
         )
     }
 
     fn newton_atol(&self) -> Vector3<f64> {
         Vector3::new(1e-10, 1e-8, 1e-9)
+    }
+}
+
+/// Reciprocals of the parameters the right-hand side divides by, computed once per plant.
+#[derive(Debug, Clone, Copy)]
+struct Reciprocals {
+    j: f64,
+    lm: f64,
+    omega_s: f64,
+}
+
+impl Reciprocals {
+    fn of(p: &EmbParams) -> Self {
+        Self { j: 1.0 / p.j, lm: 1.0 / p.lm, omega_s: 1.0 / p.omega_s }
     }
 }
 
@@ -126,6 +141,7 @@ const MAX_EVENTS_PER_PERIOD: usize = 64;
 #[derive(Debug, Clone)]
 pub struct FullOrderPlant {
     params: EmbParams,
+    inv: Reciprocals,
     friction: FrictionModel,
     substeps: usize,
     state: FullState,
@@ -152,7 +168,7 @@ impl FullOrderPlant {
             "x0",
             &[initial.motor_angle, initial.motor_speed, initial.current, initial.integrator],
         )?;
-        let mut plant = Self { params, friction, substeps, state: initial, mode: Mode::Smooth, time: 0.0 };
+        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, state: initial, mode: Mode::Smooth, time: 0.0 };
         plant.mode = plant.initial_mode();
         Ok(plant)
     }
@@ -298,7 +314,7 @@ impl FullOrderPlant {
             Mode::Slip(s) => Some(s),
             _ => None,
         };
-        let rhs = ArmatureRhs { p: &self.params, voltage, slip_sign: sign };
+        let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign };
         let x0 = Vector3::new(self.state.motor_angle, self.state.motor_speed, self.state.current);
         let x1 = step_robust(&rhs, &x0, h, time)?;
         let Some(s) = sign else {

@@ -13,7 +13,7 @@
 //! stage is redone with full Newton and a backtracking line search (tanh makes plain Newton
 //! cycle between ±Ts); if that fails too, the caller halves the step ([`step_robust`]).
 
-use nalgebra::{Const, DimMin, SMatrix, SVector, LU};
+use nalgebra::{Const, DimMin, SMatrix, SVector};
 
 use crate::error::{EmbError, Result};
 
@@ -42,45 +42,67 @@ const MAX_HALVINGS: u32 = 24;
 /// Order of the scheme (for convergence tests).
 pub const ORDER: f64 = 3.0;
 
+/// Reciprocal error weights 1/(atol + rtol·|x|), computed once per stage.
+fn weights<const N: usize>(x: &SVector<f64, N>, atol: &SVector<f64, N>) -> SVector<f64, N> {
+    SVector::<f64, N>::from_fn(|i, _| 1.0 / (atol[i] + NEWTON_RTOL * x[i].abs()))
+}
+
+fn weighted_norm<const N: usize>(delta: &SVector<f64, N>, weights: &SVector<f64, N>) -> f64 {
+    let mut worst = 0.0_f64;
+    for i in 0..N {
+        worst = worst.max(delta[i].abs() * weights[i]);
+    }
+    worst
+}
+
 fn scaled_norm<const N: usize>(
     delta: &SVector<f64, N>,
     x: &SVector<f64, N>,
     atol: &SVector<f64, N>,
 ) -> f64 {
-    let mut worst = 0.0_f64;
-    for i in 0..N {
-        worst = worst.max(delta[i].abs() / (atol[i] + NEWTON_RTOL * x[i].abs()));
-    }
-    worst
+    weighted_norm(delta, &weights(x, atol))
 }
 
 /// Solve Y = base + hγ·f(Y) with the frozen iteration matrix; None if it does not contract.
+///
+/// Stops when the estimated remaining error ρ/(1−ρ)·‖ΔY‖ is within tolerance (Hairer & Wanner,
+/// Sec. IV.8), with the contraction rate ρ measured here or carried over from the previous stage.
 fn simplified_newton<S: StiffRhs<N>, const N: usize>(
     sys: &S,
-    lu: &LU<f64, Const<N>, Const<N>>,
+    inverse: &SMatrix<f64, N, N>,
     base: &SVector<f64, N>,
     guess: SVector<f64, N>,
     hg: f64,
     atol: &SVector<f64, N>,
+    rate: &mut Option<f64>,
 ) -> Option<SVector<f64, N>>
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
     let mut y = guess;
     let mut previous = f64::INFINITY;
-    for _ in 0..SIMPLIFIED_ITERATIONS {
+    let scale = weights(&guess, atol);
+    for iteration in 0..SIMPLIFIED_ITERATIONS {
         let residual = y - base - sys.rhs(&y) * hg;
-        let delta = lu.solve(&(-residual))?;
+        let delta = -(inverse * residual);
         y += delta;
-        let norm = scaled_norm(&delta, &y, atol);
+        let norm = weighted_norm(&delta, &scale);
         if !norm.is_finite() {
             return None;
         }
-        if norm <= 1.0 {
-            return Some(y);
+        if iteration > 0 {
+            let measured = norm / previous;
+            if measured >= 0.9 {
+                return None;
+            }
+            *rate = Some(measured);
         }
-        if norm > 0.9 * previous {
-            return None;
+        let converged = match *rate {
+            Some(r) => r / (1.0 - r) * norm <= 1.0,
+            None => norm <= 1e-3,
+        };
+        if converged || norm == 0.0 {
+            return Some(y);
         }
         previous = norm;
     }
@@ -141,19 +163,23 @@ where
 {
     let hg = h * GAMMA;
     let atol = sys.newton_atol();
+    let slope = sys.rhs(x0);
     let iteration_matrix = SMatrix::<f64, N, N>::identity() - sys.jacobian(x0) * hg;
-    let lu = iteration_matrix.lu();
-    let solve_stage = |base: &SVector<f64, N>, guess: SVector<f64, N>| {
-        simplified_newton(sys, &lu, base, guess, hg, &atol)
+    let inverse = iteration_matrix.try_inverse()?;
+    let mut rate = None;
+    let mut solve_stage = |base: &SVector<f64, N>, guess: SVector<f64, N>| {
+        simplified_newton(sys, &inverse, base, guess, hg, &atol, &mut rate)
             .or_else(|| damped_newton(sys, base, guess, hg, &atol))
     };
-    let y1 = solve_stage(x0, *x0)?;
+    // Predictors: a linearly implicit (Rosenbrock-Euler) stage 1, then the stage derivatives
+    // extrapolated, so simplified Newton usually needs one or two corrections per stage.
+    let y1 = solve_stage(x0, x0 + inverse * slope * hg)?;
     let k1 = (y1 - x0) / hg;
     let base2 = x0 + k1 * (h * A21);
-    let y2 = solve_stage(&base2, y1)?;
+    let y2 = solve_stage(&base2, base2 + k1 * hg)?;
     let k2 = (y2 - base2) / hg;
     let base3 = x0 + k1 * (h * B1) + k2 * (h * B2);
-    let y3 = solve_stage(&base3, y2)?;
+    let y3 = solve_stage(&base3, base3 + k2 * hg)?;
     // Stiffly accurate: the last stage is the step's result.
     Some(y3)
 }

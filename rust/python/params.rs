@@ -1,12 +1,19 @@
 //! Reading an `embcore.Params` (any object with the thesis-named attributes) into `EmbParams`.
 
+use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
 use super::errors::guarded;
 use crate::params::EmbParams;
 
 pub fn params_from(obj: &Bound<'_, PyAny>) -> PyResult<EmbParams> {
-    let get = |name: &str| -> PyResult<f64> { obj.getattr(name)?.extract::<f64>() };
+    let get = |name: &str| -> PyResult<f64> {
+        obj.getattr(name).and_then(|v| v.extract::<f64>()).map_err(|_| {
+            PyTypeError::new_err(format!(
+                "params must be an embcore.Params (field `{name}` missing or not a float)"
+            ))
+        })
+    };
     let p = EmbParams {
         j: get("J")?,
         kt: get("Kt")?,

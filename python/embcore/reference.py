@@ -1,0 +1,153 @@
+"""Pure-Python reference of the full-order model, on ``scipy.integrate.solve_ivp``.
+
+For validation and benchmarks only: it shares no code with the Rust integrator, only the
+equations (3.6), (3.9)–(3.14) and the discrete current loop's conventions (PI sampled once per
+period, forward-Euler integrator with clamping anti-wind-up, torque reference limited to
+±Tm_max). Each current-loop period is one ``solve_ivp`` call with the voltage held. With Karnopp
+friction, slip and stick phases are separate calls ended by terminal events (ω = 0 in slip,
+|Kt·iq − N·Fcl| = Ts in stick).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.integrate import solve_ivp  # type: ignore[import-untyped]
+
+from embcore.params import Params
+
+__all__ = ["simulate_full_order_scipy"]
+
+
+def _clamp_force(p: Params, theta: float) -> float:
+    return 0.0 if theta <= 0.0 else p.k1 * theta**3 + p.k2 * theta**2
+
+
+def _static(p: Params, theta: float) -> float:
+    return p.Ts0 + p.mu_s * _clamp_force(p, theta)
+
+
+def _friction(p: Params, theta: float, omega: float, sign: float | None) -> float:
+    level = p.TC + (_static(p, theta) - p.TC) / (1.0 + (omega / p.omega_s) ** 2)
+    direction = np.tanh(p.eps * omega) if sign is None else sign
+    return float(p.Tv * omega + level * float(direction))
+
+
+def simulate_full_order_scipy(
+    params: Params,
+    torque: ArrayLike,
+    dt: float,
+    x0: ArrayLike = (0.0, 0.0, 0.0, 0.0),
+    *,
+    friction: Literal["karnopp", "smooth"] = "smooth",
+    method: str = "Radau",
+    rtol: float = 1e-10,
+    atol: float = 1e-12,
+) -> dict[str, NDArray[np.float64]]:
+    """Simulate the full-order model with scipy; columns as :func:`embcore.simulate_open_loop`.
+
+    Parameters
+    ----------
+    params, torque, dt
+        As :func:`embcore.simulate_open_loop` (``dt`` a multiple of the current-loop period).
+    x0 : array_like
+        ``[θ, ω, iq, e0]``.
+    friction : {"karnopp", "smooth"}
+    method, rtol, atol
+        Passed to ``solve_ivp``.
+    """
+    p = params
+    samples = np.asarray(torque, dtype=float)
+    period = p.current_loop_period
+    periods_per_sample = int(round(dt / period))
+    theta, omega, iq, e0 = (float(v) for v in np.asarray(x0, dtype=float))
+    sign: float | None = None
+    stuck = False
+    if friction == "karnopp":
+        external = p.Kt * iq - p.N * _clamp_force(p, theta)
+        if abs(omega) > p.eps_v:
+            sign = float(np.sign(omega))
+        elif abs(external) <= _static(p, theta):
+            stuck, omega = True, 0.0
+        else:
+            sign = float(np.sign(external))
+
+    def rhs(_t: float, x: NDArray[np.float64], vq: float, s: float | None) -> list[float]:
+        load = p.N * _clamp_force(p, x[0])
+        return [
+            x[1],
+            (-load - _friction(p, x[0], x[1], s) + p.Kt * x[2]) / p.J,
+            (-p.Rm * x[2] - p.Kb * x[1] + vq) / p.Lm,
+        ]
+
+    def voltage(tm_ref: float) -> tuple[float, float, float]:
+        error = np.clip(tm_ref, -p.Tm_max, p.Tm_max) / p.Kt - iq
+        unsat = p.kci * e0 + p.kcp * error
+        return float(np.clip(unsat, -p.vq_max, p.vq_max)), float(unsat), float(error)
+
+    rows: dict[str, list[float]] = {k: [] for k in ("time", "motor_angle", "motor_speed", "clamp_force", "motor_torque", "torque_reference", "current", "voltage")}
+
+    def record(k: int, tm_ref: float) -> None:
+        rows["time"].append(k * dt)
+        rows["motor_angle"].append(theta)
+        rows["motor_speed"].append(omega)
+        rows["clamp_force"].append(_clamp_force(p, theta))
+        rows["motor_torque"].append(p.Kt * iq)
+        rows["torque_reference"].append(tm_ref)
+        rows["current"].append(iq)
+        rows["voltage"].append(voltage(tm_ref)[0])
+
+    for k, tm_ref in enumerate(samples):
+        record(k, float(tm_ref))
+        for _ in range(periods_per_sample):
+            vq, unsat, error = voltage(float(tm_ref))
+            if vq == unsat or np.sign(error) != np.sign(unsat):
+                e0 += period * error
+            t, end = 0.0, period
+            while end - t > 1e-12 * period:
+                if stuck:
+                    load = p.N * _clamp_force(p, theta)
+                    ts = _static(p, theta)
+
+                    def breakaway(_t: float, x: NDArray[np.float64], load: float = load, ts: float = ts) -> float:
+                        return float(abs(p.Kt * x[0] - load) - ts)
+
+                    breakaway.terminal = True  # type: ignore[attr-defined]
+                    sol = solve_ivp(lambda _t, x, vq=vq: [(-p.Rm * x[0] + vq) / p.Lm], (t, end), [iq],
+                                    method=method, rtol=rtol, atol=atol, events=breakaway)
+                    iq = float(sol.y[0, -1])
+                    if sol.status == 1:
+                        t = float(sol.t_events[0][0])
+                        stuck, sign = False, float(np.sign(p.Kt * iq - load))
+                    else:
+                        t = end
+                else:
+                    events = None
+                    if sign is not None:
+                        def stop(_t: float, x: NDArray[np.float64], *_args: object) -> float:
+                            return float(x[1])
+
+                        stop.terminal = True  # type: ignore[attr-defined]
+                        stop.direction = -sign  # type: ignore[attr-defined]
+                        events = stop
+                    sol = solve_ivp(rhs, (t, end), [theta, omega, iq], method=method, rtol=rtol,
+                                    atol=atol, args=(vq, sign), events=events)
+                    theta, omega, iq = (float(v) for v in sol.y[:, -1])
+                    if sol.status == 1:
+                        t = float(sol.t_events[0][0])
+                        omega = 0.0
+                        external = p.Kt * iq - p.N * _clamp_force(p, theta)
+                        if abs(external) <= _static(p, theta) or np.sign(external) == sign:
+                            stuck = True
+                        else:
+                            sign = float(np.sign(external))
+                    else:
+                        t = end
+                        if sign is not None and abs(omega) <= p.eps_v:
+                            external = p.Kt * iq - p.N * _clamp_force(p, theta)
+                            if abs(external) <= _static(p, theta):
+                                stuck, omega = True, 0.0
+    record(len(samples), float(samples[-1]))
+    return {k: np.asarray(v) for k, v in rows.items()}
