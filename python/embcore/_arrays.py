@@ -25,7 +25,7 @@ def as_float_array(name: str, value: ArrayLike) -> NDArray[np.float64]:
             f"input `{name}` is invalid: dtype {array.dtype} is not real-valued; "
             "allowed float or integer arrays"
         )
-    return np.ascontiguousarray(array, dtype=np.float64)
+    return np.asarray(array, dtype=np.float64, order="C")
 
 
 def as_vector(name: str, value: ArrayLike) -> NDArray[np.float64]:

@@ -34,7 +34,10 @@ pub fn load_torque(p: &EmbParams, motor_angle: f64) -> f64 {
 ///
 /// Safeguarded Newton on the validated (strictly increasing) cubic: the iterate stays in a
 /// shrinking bracket, so it converges for every force in range; the result is exact to a few ulps.
+/// Forces above Fcl_max by round-off only (1e-12 relative) are taken as Fcl_max, so that
+/// `motor_angle(clamp_force(θ))` works up to the limit.
 pub fn motor_angle(p: &EmbParams, force: f64) -> Result<f64> {
+    let force = if force > p.fcl_max && force <= p.fcl_max * (1.0 + 1e-12) { p.fcl_max } else { force };
     if !(0.0..=p.fcl_max).contains(&force) {
         return Err(EmbError::OutOfRange {
             name: "clamp_force",
