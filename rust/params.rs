@@ -149,11 +149,6 @@ impl EmbParams {
             ("vq_max", self.vq_max),
             ("omega_max", self.omega_max),
         ];
-        for (name, value) in strictly_positive {
-            if value <= 0.0 {
-                return Err(invalid(name, value, "> 0"));
-            }
-        }
         let non_negative = [
             ("TC", self.tc),
             ("Ts0", self.ts0),
@@ -162,10 +157,10 @@ impl EmbParams {
             ("kcp", self.kcp),
             ("kci", self.kci),
         ];
-        for (name, value) in non_negative {
-            if value < 0.0 {
-                return Err(invalid(name, value, ">= 0"));
-            }
+        let positive = strictly_positive.iter().map(|&(n, v)| (n, v, v > 0.0, "> 0"));
+        let non_neg = non_negative.iter().map(|&(n, v)| (n, v, v >= 0.0, ">= 0"));
+        if let Some((name, value, _, allowed)) = positive.chain(non_neg).find(|c| !c.2) {
+            return Err(invalid(name, value, allowed));
         }
         self.validate_stiffness()
     }

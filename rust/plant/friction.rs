@@ -42,6 +42,28 @@ pub fn smooth_friction_with(p: &EmbParams, eps: f64, motor_angle: f64, motor_spe
     p.tv * motor_speed + stribeck_level(p, ts, motor_speed) * (eps * motor_speed).tanh()
 }
 
+/// Partials (∂/∂θ, ∂/∂ω) of a friction Tv·ω + level(θ, ω)·d(ω), given the direction factor
+/// d (sgn ω while slipping, tanh(eps·ω) for (3.12)) and its slope dd/dω.
+#[inline]
+pub fn friction_partials(
+    p: &EmbParams,
+    motor_angle: f64,
+    motor_speed: f64,
+    direction: f64,
+    direction_slope: f64,
+) -> (f64, f64) {
+    let ts = static_friction(p, motor_angle);
+    let r = motor_speed / p.omega_s;
+    let inv_denom = 1.0 / (1.0 + r * r);
+    let level = p.tc + (ts - p.tc) * inv_denom;
+    let dlevel_dtheta = p.mu_s * super::stiffness::clamp_force_slope(p, motor_angle) * inv_denom;
+    let dlevel_domega = -(ts - p.tc) * 2.0 * r / p.omega_s * inv_denom * inv_denom;
+    (
+        dlevel_dtheta * direction,
+        p.tv + dlevel_domega * direction + level * direction_slope,
+    )
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -56,6 +78,19 @@ mod tests {
         // Moving: Tv·ω + Stribeck level, sign of ω.
         let slip = karnopp_friction(&p, -1.0, 100.0, 0.0);
         assert!((slip - (p.tv * 100.0 + stribeck_level(&p, p.ts0, 100.0))).abs() < 1e-15);
+    }
+
+    #[test]
+    fn partials_match_finite_differences() {
+        let p = EmbParams::optimised();
+        let (theta, omega, h) = (12.0, 0.7e-3, 1e-7);
+        let t = (p.eps * omega).tanh();
+        let (dtheta, domega) = friction_partials(&p, theta, omega, t, p.eps * (1.0 - t * t));
+        let fd_theta = (smooth_friction(&p, theta + h, omega) - smooth_friction(&p, theta - h, omega)) / (2.0 * h);
+        let hw = 1e-9;
+        let fd_omega = (smooth_friction(&p, theta, omega + hw) - smooth_friction(&p, theta, omega - hw)) / (2.0 * hw);
+        assert!((dtheta - fd_theta).abs() < 1e-6 * fd_theta.abs().max(1e-6), "{dtheta} vs {fd_theta}");
+        assert!((domega - fd_omega).abs() < 1e-4 * fd_omega.abs(), "{domega} vs {fd_omega}");
     }
 
     #[test]

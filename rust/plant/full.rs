@@ -16,7 +16,7 @@
 
 use nalgebra::{Matrix3, Vector3};
 
-use super::friction::{static_friction, stribeck_level};
+use super::friction::{friction_partials, static_friction};
 use super::integrate::{step_robust, StiffRhs};
 use super::stiffness::{clamp_force, clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
@@ -60,26 +60,6 @@ struct ArmatureRhs<'a> {
     slip_sign: Option<f64>,
 }
 
-impl ArmatureRhs<'_> {
-    /// Partials of the friction torque (∂/∂θ, ∂/∂ω).
-    fn friction_partials(&self, theta: f64, omega: f64) -> (f64, f64) {
-        let p = self.p;
-        let ts = static_friction(p, theta);
-        let level = stribeck_level(p, ts, omega);
-        let r = omega * self.inv.omega_s;
-        let inv_denom = 1.0 / (1.0 + r * r);
-        let dlevel_dtheta = p.mu_s * clamp_force_slope(p, theta) * inv_denom;
-        let dlevel_domega = -(ts - p.tc) * 2.0 * r * self.inv.omega_s * inv_denom * inv_denom;
-        match self.slip_sign {
-            Some(s) => (dlevel_dtheta * s, p.tv + dlevel_domega * s),
-            None => {
-                let t = (p.eps * omega).tanh();
-                (dlevel_dtheta * t, p.tv + dlevel_domega * t + level * p.eps * (1.0 - t * t))
-            }
-        }
-    }
-}
-
 impl StiffRhs<3> for ArmatureRhs<'_> {
     fn rhs(&self, x: &Vector3<f64>) -> Vector3<f64> {
         let p = self.p;
@@ -100,7 +80,14 @@ impl StiffRhs<3> for ArmatureRhs<'_> {
 
     fn jacobian(&self, x: &Vector3<f64>) -> Matrix3<f64> {
         let p = self.p;
-        let (df_dtheta, df_domega) = self.friction_partials(x[0], x[1]);
+        let (direction, slope) = match self.slip_sign {
+            Some(s) => (s, 0.0),
+            None => {
+                let t = (p.eps * x[1]).tanh();
+                (t, p.eps * (1.0 - t * t))
+            }
+        };
+        let (df_dtheta, df_domega) = friction_partials(p, x[0], x[1], direction, slope);
         let (inv_j, inv_lm) = (self.inv.j, self.inv.lm);
         Matrix3::new(
             0.0,

@@ -7,7 +7,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use super::friction::{static_friction, stribeck_level};
+use super::friction::friction_partials;
 use super::integrate::{step_robust, StiffRhs};
 use super::stiffness::{clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
@@ -27,14 +27,8 @@ impl StiffRhs<2> for ReducedRhs<'_> {
     fn jacobian(&self, x: &Vector2<f64>) -> Matrix2<f64> {
         let p = self.p;
         let (theta, omega) = (x[0], x[1]);
-        let ts = static_friction(p, theta);
-        let level = stribeck_level(p, ts, omega);
-        let r = omega / p.omega_s;
-        let denom = 1.0 + r * r;
         let t = (p.eps * omega).tanh();
-        let df_dtheta = p.mu_s * clamp_force_slope(p, theta) / denom * t;
-        let dlevel_domega = -(ts - p.tc) * 2.0 * omega / (p.omega_s * p.omega_s * denom * denom);
-        let df_domega = p.tv + dlevel_domega * t + level * p.eps * (1.0 - t * t);
+        let (df_dtheta, df_domega) = friction_partials(p, theta, omega, t, p.eps * (1.0 - t * t));
         Matrix2::new(
             0.0,
             1.0,
@@ -170,6 +164,7 @@ impl DiscretePlant {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::plant::friction::static_friction;
 
     #[test]
     fn reduced_model_settles_where_load_balances_torque() {
