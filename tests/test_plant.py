@@ -87,6 +87,8 @@ def test_stepper_matches_open_loop_and_resets() -> None:
 
 
 def test_the_run_releases_the_gil() -> None:
+    # While the Rust run (~0.1 s of wall time) holds no GIL, a Python thread keeps counting;
+    # with the GIL held it could not run a single bytecode until the call returned.
     ticks = 0
     done = threading.Event()
 
@@ -94,16 +96,18 @@ def test_the_run_releases_the_gil() -> None:
         nonlocal ticks
         while not done.is_set():
             ticks += 1
-            time.sleep(0)
 
     worker = threading.Thread(target=count)
     worker.start()
     try:
-        simulate_open_loop(P, np.tile(np.r_[np.full(50, 3.0), np.full(50, -3.0)], 30), 1e-3)
+        time.sleep(0.02)
+        before = ticks
+        simulate_open_loop(P, np.tile(np.r_[np.full(50, 3.0), np.full(50, -3.0)], 800), 1e-3)
+        during = ticks - before
     finally:
         done.set()
         worker.join()
-    assert ticks > 10
+    assert during > 1000
 
 
 _SCALED = ["J", "Kt", "Lm", "Rm", "k1", "k2", "TC", "Ts0", "Tv", "mu_s", "omega_s"]

@@ -49,8 +49,21 @@ pub fn motor_angle(p: &EmbParams, force: f64) -> Result<f64> {
         return Ok(0.0);
     }
     let mut lo = 0.0_f64;
-    let mut hi = 1.0_f64;
+    let mut hi = if p.k1 < 0.0 {
+        // The validated curve rises to at least Fcl_max before its peak θ* = −2·k2/(3·k1):
+        // doubling past θ* would walk onto the falling branch and never bracket the force.
+        -2.0 * p.k2 / (3.0 * p.k1)
+    } else {
+        1.0
+    };
     while clamp_force(p, hi) < force {
+        if p.k1 < 0.0 || !hi.is_finite() {
+            return Err(EmbError::InvalidParameter {
+                name: "k1",
+                value: p.k1,
+                allowed: format!("a stiffness curve reaching Fcl_max = {} N", p.fcl_max),
+            });
+        }
         lo = hi;
         hi *= 2.0;
     }
@@ -99,6 +112,18 @@ mod tests {
         assert!(motor_angle(&p, -1.0).is_err());
         assert!(motor_angle(&p, 30_001.0).is_err());
         assert!(motor_angle(&p, f64::NAN).is_err());
+    }
+
+    #[test]
+    fn softening_curve_up_to_its_limit() {
+        // k1 < 0 with the peak just above Fcl_max: the bracket must stay on the rising branch.
+        let base = EmbParams::optimised();
+        let theta_peak = 40.0_f64;
+        let k1 = -base.k2 / (1.5 * theta_peak);
+        let p = EmbParams { k1, fcl_max: 0.999 * (k1 * theta_peak.powi(3) + base.k2 * theta_peak.powi(2)), ..base };
+        p.validate().unwrap();
+        let theta = motor_angle(&p, p.fcl_max).unwrap();
+        assert!(theta < theta_peak && (clamp_force(&p, theta) - p.fcl_max).abs() < 1e-6 * p.fcl_max);
     }
 
     proptest! {
