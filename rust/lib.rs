@@ -2,10 +2,14 @@
 //! after C. F. Lee (2013). The pure core in this crate knows nothing of Python; the bindings
 //! live in `python/` behind the `python` feature.
 
+pub mod control;
 pub mod disc;
 pub mod error;
 pub mod params;
 pub mod plant;
+pub mod reference;
+pub mod sensors;
+pub mod sim;
 
 #[cfg(feature = "python")]
 mod python;
