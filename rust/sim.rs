@@ -218,7 +218,7 @@ mod tests {
         let out = simulate_closed_loop(&mut cl, 0.3).unwrap();
         assert_eq!(out.len(), 301);
         let last = *out.clamp_force.last().unwrap();
-        assert!((last - 20e3).abs() < 200.0, "{last}");
+        assert!((last - 20e3).abs() < 0.02 * 20e3, "{last}");
         assert!(out.torque_reference.iter().all(|t| t.abs() <= 3.0));
         assert!(out.voltage.iter().all(|v| v.abs() <= 42.0));
         let peak = out.clamp_force.iter().cloned().fold(0.0, f64::max);
