@@ -8,17 +8,24 @@ from numpy.typing import NDArray
 _F64 = NDArray[np.float64]
 
 __all__ = [
+    "Controller",
     "Plant",
     "__version__",
     "brake_torque",
     "check_params",
     "clamp_force",
     "clamp_force_slope",
+    "fit_switching_polynomial",
     "karnopp_friction",
     "motor_angle",
+    "ntoc_controller",
+    "pi_controller",
+    "simulate_closed_loop",
     "simulate_open_loop",
     "smooth_friction",
     "static_friction",
+    "switching_curve",
+    "toc_controller",
 ]
 
 __version__: str
@@ -71,3 +78,56 @@ class Plant:
     def time(self) -> float: ...
     @property
     def is_stuck(self) -> bool: ...
+
+@final
+class Controller:
+    def step(
+        self,
+        clamp_force: float,
+        motor_angle: float,
+        motor_speed: float,
+        reference: float,
+        reference_rate: float = 0.0,
+        reference_acceleration: float = 0.0,
+    ) -> float: ...
+    def reset(self) -> None: ...
+    def active_layer(self) -> tuple[float, float] | None: ...
+
+def ntoc_controller(
+    params: Any,
+    ks: float,
+    s_sat: float,
+    omega_sat: float,
+    kc: float,
+    velocity_band: float,
+    coefficients: list[float],
+    law: str,
+    friction_eps: float,
+    contact_force: float,
+    clearance: float,
+    schedule: tuple[float, float, float, float] | None = None,
+) -> Controller: ...
+def pi_controller(
+    force_gain: float, speed_kp: float, speed_ki: float, speed_limit: float, torque_limit: float, period: float
+) -> Controller: ...
+def toc_controller(params: Any, friction_eps: float, contact_force: float, clearance: float) -> Controller: ...
+def switching_curve(params: Any, eps: float, final_angle: float, speed_extent: float) -> tuple[_F64, _F64]: ...
+def fit_switching_polynomial(params: Any, eps: float, speed_extent: float) -> list[float]: ...
+def simulate_closed_loop(
+    params: Any,
+    controller: Controller,
+    reference: dict[str, object],
+    duration: float,
+    model: str = "full",
+    friction: str = "karnopp",
+    substeps: int = 1,
+    x0: list[float] | None = None,
+    control_period: float = 1e-3,
+    reference_period: float = 1e-3,
+    record_period: float = 1e-3,
+    force_noise_std: float = 0.0,
+    force_quantum: float = 0.0,
+    counts_per_revolution: float | None = None,
+    speed_noise_std: float = 0.0,
+    seed: int = 0,
+) -> dict[str, _F64]: ...

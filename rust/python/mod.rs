@@ -1,5 +1,6 @@
 //! Python bindings: every #[pyclass]/#[pyfunction] lives here; nothing else imports pyo3.
 
+mod control;
 mod errors;
 mod model;
 mod params;
@@ -20,5 +21,12 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::brake_torque, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate_open_loop, m)?)?;
     m.add_class::<simulate::PyPlant>()?;
+    m.add_class::<control::PyController>()?;
+    m.add_function(wrap_pyfunction!(control::ntoc_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(control::pi_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(control::toc_controller, m)?)?;
+    m.add_function(wrap_pyfunction!(control::switching_curve, m)?)?;
+    m.add_function(wrap_pyfunction!(control::fit_switching_polynomial, m)?)?;
+    m.add_function(wrap_pyfunction!(control::simulate_closed_loop, m)?)?;
     Ok(())
 }

@@ -11,7 +11,7 @@ use crate::plant::full::FrictionModel;
 use crate::plant::open_loop::{self, ModelKind, Plant};
 use crate::plant::reduced::DiscreteMethod;
 
-fn model_kind(model: &str, friction: &str, method: &str, substeps: usize) -> PyResult<ModelKind> {
+pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: usize) -> PyResult<ModelKind> {
     let friction = match friction {
         "karnopp" => FrictionModel::Karnopp,
         "smooth" => FrictionModel::Smooth,

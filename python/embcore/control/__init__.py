@@ -1,0 +1,43 @@
+"""Clamp-force control (Ch. 5): controllers, closed-loop simulation, tuning, switching curves."""
+
+from __future__ import annotations
+
+from .closed_loop import ClosedLoopResult, Sensors, simulate_closed_loop
+from .controllers import (
+    CascadedPi,
+    ClampForceController,
+    Ntoc,
+    NtocGains,
+    PiGains,
+    ScheduledLayer,
+    TimeOptimalFeedback,
+)
+from .references import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
+from .switching import SwitchingCurveFit, exact_switching_curve, fit_switching_curve
+from .tuning import lqr_gains, ntoc_gains_from_lqr, tune_baseline_pi
+
+__all__ = [
+    "CascadedPi",
+    "ClampForceController",
+    "ClosedLoopResult",
+    "Ntoc",
+    "NtocGains",
+    "PiGains",
+    "Piecewise",
+    "Ramp",
+    "Reference",
+    "Samples",
+    "ScheduledLayer",
+    "Sensors",
+    "Sine",
+    "Step",
+    "SwitchingCurveFit",
+    "TimeOptimalFeedback",
+    "Triangle",
+    "exact_switching_curve",
+    "fit_switching_curve",
+    "lqr_gains",
+    "ntoc_gains_from_lqr",
+    "simulate_closed_loop",
+    "tune_baseline_pi",
+]

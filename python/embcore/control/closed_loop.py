@@ -1,0 +1,154 @@
+"""The multi-rate closed loop (Rust): plant, 5 kHz current loop, force controller, sensors."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, fields
+from typing import TYPE_CHECKING, Literal
+
+import numpy as np
+from numpy.typing import NDArray
+
+from embcore import _core
+from embcore.errors import InputError
+from embcore.params import Params
+
+from .controllers import ClampForceController
+from .references import Reference
+
+if TYPE_CHECKING:
+    import polars as pl
+
+__all__ = ["ClosedLoopResult", "Sensors", "simulate_closed_loop"]
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class Sensors:
+    """Sensor models.
+
+    Attributes
+    ----------
+    force_noise_std : float
+        Load-cell noise std [N].
+    force_quantum : float
+        Load-cell quantisation step [N]; 0 for none.
+    counts_per_revolution : float, optional
+        Encoder resolution; the speed is then the differentiated quantised position over the
+        force-loop period, as on the hardware. None: ideal speed.
+    speed_noise_std : float
+        Additive speed-noise std [rad/s].
+    seed : int
+        Seed of the noise stream: the same seed gives the same run.
+    """
+
+    force_noise_std: float = 0.0
+    force_quantum: float = 0.0
+    counts_per_revolution: float | None = None
+    speed_noise_std: float = 0.0
+    seed: int = 0
+
+
+@dataclass(frozen=True)
+class ClosedLoopResult:
+    """Closed-loop columns, one row per record instant (SI units).
+
+    ``clamp_force_reference`` is the held reference the controller saw, ``measured_*`` the
+    sensor outputs, ``torque_reference`` the controller command held until the next force-loop
+    step, ``motor_torque`` = Kt·iq, ``current`` iq [A], ``voltage`` vq [V] (NaN for the reduced
+    model).
+    """
+
+    time: FloatArray
+    clamp_force_reference: FloatArray
+    clamp_force: FloatArray
+    measured_clamp_force: FloatArray
+    motor_angle: FloatArray
+    motor_speed: FloatArray
+    measured_motor_speed: FloatArray
+    torque_reference: FloatArray
+    motor_torque: FloatArray
+    current: FloatArray
+    voltage: FloatArray
+
+    def columns(self) -> dict[str, FloatArray]:
+        """All columns by name."""
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def to_polars(self) -> pl.DataFrame:
+        """The columns as a polars DataFrame (zero-copy where polars allows)."""
+        import polars as pl
+
+        return pl.DataFrame(self.columns())
+
+
+def _period(name: str, rate: float | None, default: float) -> float:
+    if rate is None:
+        return default
+    if not (np.isfinite(rate) and rate > 0):
+        raise InputError(f"input `{name}` = {rate} is invalid: must be finite and > 0 [Hz]")
+    return 1.0 / rate
+
+
+def simulate_closed_loop(
+    params: Params,
+    controller: ClampForceController,
+    reference: Reference,
+    duration: float,
+    *,
+    model: Literal["full", "reduced"] = "full",
+    friction: Literal["karnopp", "smooth"] = "karnopp",
+    control_rate: float = 1000.0,
+    reference_rate: float | None = None,
+    record_rate: float | None = None,
+    sensors: Sensors | None = None,
+    x0: tuple[float, float] | None = None,
+    substeps: int = 1,
+) -> ClosedLoopResult:
+    """Simulate a clamp-force controller on the EMB.
+
+    Parameters
+    ----------
+    params : Params
+        The plant (may differ from the controller's model).
+    controller : ClampForceController
+        Copied at the start: the run does not change its state.
+    reference : Step, Ramp, Triangle, Sine, Piecewise or Samples
+    duration : float
+        Simulated time [s], a whole number of current-loop periods.
+    model : {"full", "reduced"}
+        Full-order plant with the 5 kHz current loop (default) or the control-oriented model.
+    control_rate, reference_rate, record_rate : float
+        Force loop [Hz] (250, 1000, 5000, …), reference update (default: control rate; 125 Hz on
+        the hardware) and recording (default: control rate); each period a whole number of
+        current-loop periods.
+    sensors : Sensors, optional
+        Ideal by default.
+    x0 : (θ, ω), optional
+        Initial state (default at rest at the contact point).
+
+    Returns
+    -------
+    ClosedLoopResult
+    """
+    control_period = _period("control_rate", control_rate, 1e-3)
+    s = sensors if sensors is not None else Sensors()
+    columns = _core.simulate_closed_loop(
+        params,
+        controller.rust,
+        reference.to_dict(),
+        duration,
+        model=model,
+        friction=friction,
+        substeps=substeps,
+        x0=None if x0 is None else [float(x0[0]), float(x0[1])],
+        control_period=control_period,
+        reference_period=_period("reference_rate", reference_rate, control_period),
+        record_period=_period("record_rate", record_rate, control_period),
+        force_noise_std=s.force_noise_std,
+        force_quantum=s.force_quantum,
+        counts_per_revolution=s.counts_per_revolution,
+        speed_noise_std=s.speed_noise_std,
+        seed=s.seed,
+    )
+    return ClosedLoopResult(**columns)

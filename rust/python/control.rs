@@ -1,0 +1,236 @@
+//! Controllers usable standalone from Python, switching curves and the closed-loop simulator.
+
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::errors::{guarded, InputError};
+use super::params::params_from;
+use super::simulate::model_kind;
+use crate::control::ntoc::{BoundaryLayer, Ntoc, NtocGains, NtocLaw};
+use crate::control::pi::{CascadedPi, PiGains};
+use crate::control::switching::{ExactSwitchingCurve, SwitchingPolynomial};
+use crate::control::toc::TimeOptimalFeedback;
+use crate::control::{ClampForceController, ControlModel, Controller, Measurement};
+use crate::error::check_finite;
+use crate::plant::open_loop::Plant;
+use crate::reference::{ForceReference, ReferenceProfile};
+use crate::sensors::{SensorConfig, SpeedSensor};
+use crate::sim::{self, ClosedLoop, LoopTiming};
+
+/// A clamp-force controller: `step(measurement, reference) -> Tm_ref`, `reset()`.
+#[pyclass(module = "embcore._core", name = "Controller")]
+#[derive(Clone)]
+pub struct PyController {
+    inner: Controller,
+}
+
+#[pymethods]
+impl PyController {
+    /// One force-loop step: measured force [N], encoder angle [rad], measured speed [rad/s] and
+    /// the force reference with its rate [N/s] and acceleration [N/s²]; returns Tm_ref [N·m].
+    #[pyo3(signature = (clamp_force, motor_angle, motor_speed, reference, reference_rate=0.0, reference_acceleration=0.0))]
+    fn step(
+        &mut self,
+        clamp_force: f64,
+        motor_angle: f64,
+        motor_speed: f64,
+        reference: f64,
+        reference_rate: f64,
+        reference_acceleration: f64,
+    ) -> PyResult<f64> {
+        guarded(|| {
+            check_finite("measurement", &[clamp_force, motor_angle, motor_speed])?;
+            check_finite("reference", &[reference, reference_rate, reference_acceleration])?;
+            let m = Measurement { clamp_force, motor_angle, motor_speed };
+            let r = ForceReference { clamp_force: reference, rate: reference_rate, acceleration: reference_acceleration };
+            Ok(self.inner.step(&m, &r))
+        })
+    }
+
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    /// Active NTOC boundary layer (s_sat [rad], 1/omega_sat [s/rad]); None for other laws.
+    fn active_layer(&self) -> Option<(f64, f64)> {
+        match &self.inner {
+            Controller::Ntoc(c) => Some(c.active_layer()),
+            _ => None,
+        }
+    }
+}
+
+fn control_model(params: &Bound<'_, PyAny>, friction_eps: f64, contact_force: f64, clearance: f64) -> PyResult<ControlModel> {
+    let p = params_from(params)?;
+    guarded(|| ControlModel::new(p, friction_eps, contact_force, clearance))
+}
+
+#[pyfunction]
+#[pyo3(signature = (params, ks, s_sat, omega_sat, kc, velocity_band, coefficients, law, friction_eps, contact_force, clearance, schedule=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn ntoc_controller(
+    params: &Bound<'_, PyAny>,
+    ks: f64,
+    s_sat: f64,
+    omega_sat: f64,
+    kc: f64,
+    velocity_band: f64,
+    coefficients: [f64; 5],
+    law: &str,
+    friction_eps: f64,
+    contact_force: f64,
+    clearance: f64,
+    schedule: Option<(f64, f64, f64, f64)>,
+) -> PyResult<PyController> {
+    let model = control_model(params, friction_eps, contact_force, clearance)?;
+    let law = match law {
+        "general" => NtocLaw::General,
+        "simplified" => NtocLaw::Simplified,
+        other => return Err(InputError::new_err(format!("law = {other:?}; allowed \"general\" or \"simplified\""))),
+    };
+    let layer = match schedule {
+        None => BoundaryLayer::Fixed,
+        Some((divisor, min_s_sat, max_s_sat, jump)) => BoundaryLayer::Scheduled { divisor, min_s_sat, max_s_sat, jump },
+    };
+    let gains = NtocGains { ks, s_sat, omega_sat, kc, velocity_band };
+    let curve = SwitchingPolynomial { coefficients };
+    let inner = guarded(|| {
+        check_finite("coefficients", &coefficients)?;
+        Ntoc::new(model, gains, curve, law, layer)
+    })?;
+    Ok(PyController { inner: Controller::Ntoc(inner) })
+}
+
+#[pyfunction]
+pub fn pi_controller(force_gain: f64, speed_kp: f64, speed_ki: f64, speed_limit: f64, torque_limit: f64, period: f64) -> PyResult<PyController> {
+    let gains = PiGains { force_gain, speed_kp, speed_ki, speed_limit, torque_limit };
+    let inner = guarded(|| CascadedPi::new(gains, period))?;
+    Ok(PyController { inner: Controller::Pi(inner) })
+}
+
+#[pyfunction]
+pub fn toc_controller(params: &Bound<'_, PyAny>, friction_eps: f64, contact_force: f64, clearance: f64) -> PyResult<PyController> {
+    let model = control_model(params, friction_eps, contact_force, clearance)?;
+    let inner = guarded(|| TimeOptimalFeedback::new(model))?;
+    Ok(PyController { inner: Controller::TimeOptimal(inner) })
+}
+
+/// The exact switching curve through (final_angle, 0) as (omega, theta) arrays.
+#[pyfunction]
+pub fn switching_curve<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    eps: f64,
+    final_angle: f64,
+    speed_extent: f64,
+) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
+    let p = params_from(params)?;
+    let (omega, theta) = guarded(|| {
+        check_finite("final_angle", &[final_angle, eps])?;
+        Ok(ExactSwitchingCurve::new(&p, eps, final_angle, speed_extent)?.points())
+    })?;
+    Ok((PyArray1::from_vec(py, omega), PyArray1::from_vec(py, theta)))
+}
+
+/// 5th-order fit φa(e2) = Σ c_k e2^k of the exact curve for x_f = (0, 0) over |e2| ≤ speed_extent.
+#[pyfunction]
+pub fn fit_switching_polynomial(params: &Bound<'_, PyAny>, eps: f64, speed_extent: f64) -> PyResult<[f64; 5]> {
+    let p = params_from(params)?;
+    Ok(guarded(|| SwitchingPolynomial::for_model(&p, eps, speed_extent))?.coefficients)
+}
+
+fn reference_from(spec: &Bound<'_, PyDict>) -> PyResult<ReferenceProfile> {
+    let get = |key: &str| -> PyResult<f64> {
+        spec.get_item(key)?
+            .ok_or_else(|| InputError::new_err(format!("reference.{key} is missing")))?
+            .extract::<f64>()
+            .map_err(|_| InputError::new_err(format!("reference.{key} must be a float")))
+    };
+    let get_vec = |key: &str| -> PyResult<Vec<f64>> {
+        spec.get_item(key)?
+            .ok_or_else(|| InputError::new_err(format!("reference.{key} is missing")))?
+            .extract::<Vec<f64>>()
+            .map_err(|_| InputError::new_err(format!("reference.{key} must be a sequence of floats")))
+    };
+    let kind: String = spec
+        .get_item("kind")?
+        .ok_or_else(|| InputError::new_err("reference.kind is missing"))?
+        .extract()?;
+    Ok(match kind.as_str() {
+        "step" => ReferenceProfile::Step { initial: get("initial")?, target: get("target")?, at: get("at")? },
+        "ramp" => ReferenceProfile::Ramp { initial: get("initial")?, target: get("target")?, at: get("at")?, slope: get("slope")? },
+        "triangle" => ReferenceProfile::Triangle { low: get("low")?, high: get("high")?, frequency: get("frequency")? },
+        "sine" => ReferenceProfile::Sine { mean: get("mean")?, amplitude: get("amplitude")?, frequency: get("frequency")?, phase: get("phase")? },
+        "piecewise" => ReferenceProfile::Piecewise { times: get_vec("times")?, values: get_vec("values")? },
+        "samples" => ReferenceProfile::Samples { dt: get("dt")?, values: get_vec("values")? },
+        other => {
+            return Err(InputError::new_err(format!(
+                "reference.kind = {other:?}; allowed step, ramp, triangle, sine, piecewise, samples"
+            )))
+        }
+    })
+}
+
+/// Run a closed loop; returns a dict of 1-D float64 columns (no copy).
+#[pyfunction]
+#[pyo3(signature = (params, controller, reference, duration, model="full", friction="karnopp", substeps=1, x0=None,
+    control_period=1e-3, reference_period=1e-3, record_period=1e-3,
+    force_noise_std=0.0, force_quantum=0.0, counts_per_revolution=None, speed_noise_std=0.0, seed=0))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_closed_loop<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    controller: &PyController,
+    reference: &Bound<'py, PyDict>,
+    duration: f64,
+    model: &str,
+    friction: &str,
+    substeps: usize,
+    x0: Option<Vec<f64>>,
+    control_period: f64,
+    reference_period: f64,
+    record_period: f64,
+    force_noise_std: f64,
+    force_quantum: f64,
+    counts_per_revolution: Option<f64>,
+    speed_noise_std: f64,
+    seed: u64,
+) -> PyResult<Bound<'py, PyDict>> {
+    let p = params_from(params)?;
+    let kind = model_kind(model, friction, "euler", substeps)?;
+    let profile = reference_from(reference)?;
+    let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
+    let speed = match counts_per_revolution {
+        None => SpeedSensor::Ideal,
+        Some(counts_per_revolution) => SpeedSensor::Differentiated { counts_per_revolution },
+    };
+    let sensors = SensorConfig { force_noise_std, force_quantum, speed, speed_noise_std, seed };
+    let controller = controller.inner.clone();
+    let columns = py.detach(|| {
+        guarded(|| {
+            let plant = Plant::new(p, kind, &x0)?;
+            let timing = LoopTiming::from_periods(p.current_loop_period, control_period, reference_period, record_period)?;
+            let mut closed_loop = ClosedLoop::new(plant, controller, profile, sensors, timing)?;
+            sim::simulate_closed_loop(&mut closed_loop, duration)
+        })
+    })?;
+    let out = PyDict::new(py);
+    let named = [
+        ("time", columns.time),
+        ("clamp_force_reference", columns.clamp_force_reference),
+        ("clamp_force", columns.clamp_force),
+        ("measured_clamp_force", columns.measured_clamp_force),
+        ("motor_angle", columns.motor_angle),
+        ("motor_speed", columns.motor_speed),
+        ("measured_motor_speed", columns.measured_motor_speed),
+        ("torque_reference", columns.torque_reference),
+        ("motor_torque", columns.motor_torque),
+        ("current", columns.current),
+        ("voltage", columns.voltage),
+    ];
+    for (name, column) in named {
+        out.set_item(name, PyArray1::from_vec(py, column))?;
+    }
+    Ok(out)
+}
