@@ -30,9 +30,18 @@ def test_cli_demo_prints_and_writes_parquet(tmp_path: Path, capsys: pytest.Captu
     assert pl.read_parquet(out).height == 518
 
 
+def test_cli_run_prints_closed_loop_metrics(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "run.parquet"
+    assert main(["run", "--parquet", str(out)]) == 0
+    printed = capsys.readouterr().out
+    assert "rise_ms" in printed and "nIAE_%" in printed
+    frame = pl.read_parquet(out)
+    assert frame["run"].n_unique() == 3 and frame["clamp_force"].max() > 19e3
+
+
 def test_console_script_help() -> None:
     done = subprocess.run([sys.executable, "-m", "embcore", "--help"], capture_output=True, text=True, timeout=60)
-    assert done.returncode == 0 and "demo" in done.stdout
+    assert done.returncode == 0 and "demo" in done.stdout and "run" in done.stdout
 
 
 def test_stubs_match_the_extension() -> None:

@@ -24,6 +24,25 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _run(args: argparse.Namespace) -> int:
+    from embcore.run import run_demo
+
+    runs, wall = run_demo()
+    print("embcore run: closed-loop NTOC demo on the full-order EMB (Table 4.3, force loop 1 kHz)")
+    for run in runs:
+        print("  " + run.line())
+    simulated = sum(float(r.result.time[-1]) for r in runs)
+    print(f"  simulated {simulated:.1f} s in {wall:.2f} s of wall time")
+    if args.parquet is not None:
+        import polars as pl
+
+        args.parquet.parent.mkdir(parents=True, exist_ok=True)
+        frames = [r.result.to_polars().with_columns(pl.lit(r.name).alias("run")) for r in runs]
+        pl.concat(frames).write_parquet(args.parquet)
+        print(f"  trajectories written to {args.parquet}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``embcore`` command."""
     parser = argparse.ArgumentParser(prog="embcore", description=__doc__)
@@ -32,6 +51,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     demo = commands.add_parser("demo", help="run an open-loop clamp/hold/release manoeuvre and summarise it")
     demo.add_argument("--parquet", type=Path, default=None, help="also write the trajectory to this parquet file")
     demo.set_defaults(handler=_demo)
+    run = commands.add_parser("run", help="run the built-in closed-loop NTOC demo and print its metrics")
+    run.add_argument("--parquet", type=Path, default=None, help="also write the trajectories to this parquet file")
+    run.set_defaults(handler=_run)
     args = parser.parse_args(argv)
     return int(args.handler(args))
 
