@@ -25,6 +25,7 @@ __all__ = [
     "smooth_friction",
     "static_friction",
     "switching_curve",
+    "time_controller_steps",
     "toc_controller",
 ]
 
@@ -131,3 +132,4 @@ def simulate_closed_loop(
     speed_noise_std: float = 0.0,
     seed: int = 0,
 ) -> dict[str, _F64]: ...
+def time_controller_steps(controller: Controller, steps: int) -> float: ...

@@ -15,7 +15,7 @@ pub mod toc;
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::friction::smooth_friction_with;
-use crate::plant::stiffness::{clamp_force, clamp_force_slope, load_torque, motor_angle};
+use crate::plant::stiffness::{clamp_force, clamp_force_slope, load_torque, motor_angle, motor_angle_near};
 use crate::reference::ForceReference;
 
 /// What a clamp-force controller measures at a sample instant.
@@ -83,12 +83,13 @@ impl ControlModel {
         })
     }
 
-    /// Feedback angle: θ(F) above contact, the encoder below it.
+    /// Feedback angle: θ(F) above contact (Newton warm-started at `previous`, the last
+    /// feedback angle), the encoder below it.
     #[inline]
-    pub fn feedback_angle(&self, m: &Measurement) -> f64 {
+    pub fn feedback_angle(&self, m: &Measurement, previous: f64) -> f64 {
         if m.clamp_force > self.contact_force {
             let force = m.clamp_force.min(self.params.fcl_max);
-            motor_angle(&self.params, force).unwrap_or(m.motor_angle)
+            motor_angle_near(&self.params, force, previous).unwrap_or(m.motor_angle)
         } else {
             m.motor_angle
         }
@@ -126,6 +127,28 @@ impl ControlModel {
     #[inline]
     pub fn clamp_force(&self, motor_angle: f64) -> f64 {
         clamp_force(&self.params, motor_angle)
+    }
+}
+
+/// What the angle-based controllers remember between steps to make the force→angle maps cheap:
+/// the last feedback angle (Newton warm start) and the last reference with its angle form.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct AngleMemo {
+    feedback: f64,
+    force_reference: Option<ForceReference>,
+    angle_reference: AngleReference,
+}
+
+impl AngleMemo {
+    /// (θ feedback, angle reference) for this step.
+    #[inline]
+    pub fn update(&mut self, model: &ControlModel, m: &Measurement, r: &ForceReference) -> (f64, AngleReference) {
+        self.feedback = model.feedback_angle(m, self.feedback);
+        if self.force_reference != Some(*r) {
+            self.force_reference = Some(*r);
+            self.angle_reference = model.angle_reference(r);
+        }
+        (self.feedback, self.angle_reference)
     }
 }
 
@@ -187,9 +210,9 @@ mod tests {
     fn feedback_switches_to_the_encoder_below_contact() {
         let model = ControlModel::new(EmbParams::optimised(), 0.2, 50.0, 2.0).unwrap();
         let m = Measurement { clamp_force: 12.0, motor_angle: -1.5, motor_speed: 0.0 };
-        assert_eq!(model.feedback_angle(&m), -1.5);
+        assert_eq!(model.feedback_angle(&m, 0.0), -1.5);
         let m = Measurement { clamp_force: 822.457, motor_angle: 0.0, motor_speed: 0.0 };
-        assert!((model.feedback_angle(&m) - 5.12).abs() < 1e-4);
+        assert!((model.feedback_angle(&m, 1.0) - 5.12).abs() < 1e-4);
         let zero = model.angle_reference(&ForceReference::default());
         assert_eq!(zero.motor_angle, -2.0);
     }

@@ -12,7 +12,7 @@
 //! nominal gains; large steps keep the nominal s_sat and so the thesis controller.
 
 use super::switching::SwitchingPolynomial;
-use super::{sat, ClampForceController, ControlModel, Measurement};
+use super::{sat, AngleMemo, ClampForceController, ControlModel, Measurement};
 use crate::error::{EmbError, Result};
 use crate::reference::ForceReference;
 
@@ -82,6 +82,7 @@ pub struct Ntoc {
     s_sat: f64,
     inv_omega_sat: f64,
     last_reference_angle: Option<f64>,
+    memo: AngleMemo,
 }
 
 impl Ntoc {
@@ -112,6 +113,7 @@ impl Ntoc {
             s_sat: gains.s_sat,
             inv_omega_sat: 1.0 / gains.omega_sat,
             last_reference_angle: None,
+            memo: AngleMemo::default(),
         })
     }
 
@@ -135,8 +137,7 @@ impl Ntoc {
 
 impl ClampForceController for Ntoc {
     fn step(&mut self, m: &Measurement, r: &ForceReference) -> f64 {
-        let reference = self.model.angle_reference(r);
-        let theta = self.model.feedback_angle(m);
+        let (theta, reference) = self.memo.update(&self.model, m, r);
         if let BoundaryLayer::Scheduled { divisor, min_s_sat, max_s_sat, jump } = self.layer {
             let jumped = self.last_reference_angle.is_none_or(|last| (reference.motor_angle - last).abs() > jump);
             if jumped {
@@ -186,6 +187,7 @@ impl ClampForceController for Ntoc {
         self.s_sat = self.gains.s_sat;
         self.inv_omega_sat = 1.0 / self.gains.omega_sat;
         self.last_reference_angle = None;
+        self.memo = AngleMemo::default();
     }
 }
 

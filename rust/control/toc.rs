@@ -6,7 +6,7 @@
 //! the expected behaviour of a sampled bang–bang law and the reason NTOC exists.
 
 use super::switching::ExactSwitchingCurve;
-use super::{ClampForceController, ControlModel, Measurement};
+use super::{AngleMemo, ClampForceController, ControlModel, Measurement};
 use crate::error::Result;
 use crate::reference::ForceReference;
 
@@ -14,25 +14,26 @@ use crate::reference::ForceReference;
 pub struct TimeOptimalFeedback {
     pub model: ControlModel,
     curve: ExactSwitchingCurve,
+    memo: AngleMemo,
 }
 
 impl TimeOptimalFeedback {
     pub fn new(model: ControlModel) -> Result<Self> {
         let p = &model.params;
         let curve = ExactSwitchingCurve::new(p, p.eps, -model.clearance, p.omega_max)?;
-        Ok(Self { model, curve })
+        Ok(Self { model, curve, memo: AngleMemo::default() })
     }
 }
 
 impl ClampForceController for TimeOptimalFeedback {
     fn step(&mut self, m: &Measurement, r: &ForceReference) -> f64 {
+        let (theta, reference) = self.memo.update(&self.model, m, r);
+        let target = reference.motor_angle;
         let model = &self.model;
         let p = &model.params;
-        let target = model.angle_reference(r).motor_angle;
         if target != self.curve.final_angle {
             self.curve.retarget(p, p.eps, target);
         }
-        let theta = model.feedback_angle(m);
         let omega = m.motor_speed;
         let s_e = theta - self.curve.angle_at(omega);
         let torque = if omega.abs() >= p.omega_max && s_e * omega < 0.0 {
@@ -45,5 +46,7 @@ impl ClampForceController for TimeOptimalFeedback {
         torque.clamp(-p.tm_max, p.tm_max)
     }
 
-    fn reset(&mut self) {}
+    fn reset(&mut self) {
+        self.memo = AngleMemo::default();
+    }
 }

@@ -94,6 +94,33 @@ pub fn motor_angle(p: &EmbParams, force: f64) -> Result<f64> {
     Ok(theta)
 }
 
+/// [`motor_angle`] warm-started at `guess` (e.g. the previous sample's angle): plain Newton,
+/// which converges in two or three iterations from a nearby guess, with the bracketed solve as
+/// the fallback when the guess is poor.
+#[inline]
+pub fn motor_angle_near(p: &EmbParams, force: f64, guess: f64) -> Result<f64> {
+    if force > 0.0 && force <= p.fcl_max && guess > 0.0 {
+        let mut theta = guess;
+        for _ in 0..6 {
+            let slope = clamp_force_slope(p, theta);
+            if slope <= 0.0 {
+                break;
+            }
+            let next = theta - (clamp_force(p, theta) - force) / slope;
+            if (next - theta).abs() <= 1e-9 * theta {
+                // Quadratic convergence: the remaining error is far below round-off.
+                let slope = clamp_force_slope(p, next);
+                return Ok(next - (clamp_force(p, next) - force) / slope);
+            }
+            if next <= 0.0 {
+                break;
+            }
+            theta = next;
+        }
+    }
+    motor_angle(p, force)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -127,6 +154,14 @@ mod tests {
     }
 
     proptest! {
+        #[test]
+        fn warm_start_agrees_with_the_bracketed_inverse(force in 1.0..30_000.0_f64, guess in 0.01..40.0_f64) {
+            let p = EmbParams::optimised();
+            let a = motor_angle_near(&p, force, guess).unwrap();
+            let b = motor_angle(&p, force).unwrap();
+            prop_assert!((a - b).abs() <= 1e-12 * b, "{force} {guess}: {a} vs {b}");
+        }
+
         #[test]
         fn inverse_round_trips(force in 0.0..30_000.0_f64) {
             let p = EmbParams::optimised();

@@ -234,3 +234,22 @@ pub fn simulate_closed_loop<'py>(
     }
     Ok(out)
 }
+
+/// Mean cost of one controller step [ns] over `steps` calls on a deterministic sweep of states
+/// (for benchmarks; the controller is copied, so the caller's state is untouched).
+#[pyfunction]
+pub fn time_controller_steps(py: Python<'_>, controller: &PyController, steps: usize) -> PyResult<f64> {
+    let mut inner = controller.inner.clone();
+    Ok(py.detach(|| {
+        let start = std::time::Instant::now();
+        let mut sink = 0.0;
+        for k in 0..steps {
+            let phase = (k % 1000) as f64 * 1e-3;
+            let m = Measurement { clamp_force: 20e3 * phase, motor_angle: 30.0 * phase, motor_speed: 600.0 * phase - 300.0 };
+            let r = ForceReference { clamp_force: 15e3, rate: 0.0, acceleration: 0.0 };
+            sink += inner.step(std::hint::black_box(&m), std::hint::black_box(&r));
+        }
+        std::hint::black_box(sink);
+        start.elapsed().as_secs_f64() * 1e9 / steps.max(1) as f64
+    }))
+}

@@ -28,5 +28,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(control::switching_curve, m)?)?;
     m.add_function(wrap_pyfunction!(control::fit_switching_polynomial, m)?)?;
     m.add_function(wrap_pyfunction!(control::simulate_closed_loop, m)?)?;
+    m.add_function(wrap_pyfunction!(control::time_controller_steps, m)?)?;
     Ok(())
 }
