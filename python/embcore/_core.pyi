@@ -106,7 +106,7 @@ def ntoc_controller(
     friction_eps: float,
     contact_force: float,
     clearance: float,
-    schedule: tuple[float, float, float, float] | None = None,
+    schedule: tuple[float, float, float, float, float] | None = None,
 ) -> Controller: ...
 def pi_controller(
     force_gain: float, speed_kp: float, speed_ki: float, speed_limit: float, torque_limit: float, period: float

@@ -43,6 +43,23 @@ def _run(args: argparse.Namespace) -> int:
     return 0
 
 
+def _reproduce(args: argparse.Namespace) -> int:
+    import json
+
+    from embcore.reproduce import REGISTRY, reproduce
+    from embcore.reproduce import ch5  # noqa: F401
+
+    ids = sorted(REGISTRY) if args.id == "all" else [args.id]
+    results = [reproduce(i, args.out, quick=args.quick) for i in ids]
+    if args.json:
+        payload = results[0].to_dict() if len(results) == 1 else {"id": "all", "reproductions": [r.to_dict() for r in results]}
+        print(json.dumps(payload, default=float))
+    else:
+        for r in results:
+            print(r.markdown())
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``embcore`` command."""
     parser = argparse.ArgumentParser(prog="embcore", description=__doc__)
@@ -54,6 +71,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     run = commands.add_parser("run", help="run the built-in closed-loop NTOC demo and print its metrics")
     run.add_argument("--parquet", type=Path, default=None, help="also write the trajectories to this parquet file")
     run.set_defaults(handler=_run)
+    rep = commands.add_parser("reproduce", help="regenerate a thesis figure or table (e.g. fig5.10, table5.2, all)")
+    rep.add_argument("id", help="reproduction id, or 'all'")
+    rep.add_argument("--json", action="store_true", help="print the numbers as one JSON object")
+    rep.add_argument("--quick", action="store_true", help="smaller sweeps (for CI)")
+    rep.add_argument("--out", type=Path, default=Path("logs/report"), help="report folder (default logs/report)")
+    rep.set_defaults(handler=_reproduce)
     args = parser.parse_args(argv)
     return int(args.handler(args))
 

@@ -8,8 +8,9 @@
 //! Beyond the thesis, the boundary layer can be scheduled on the step size: the linear layer
 //! |s_a| < s_sat adds a slow pole that makes small steps 3–5× slower than time-optimal (SPEC §6).
 //! With [`BoundaryLayer::Scheduled`], each reference jump sets s_sat = clip(Δθ²/divisor,
-//! min, max) and re-derives ω_sat so that the layer's linearised damping ratio stays that of the
-//! nominal gains; large steps keep the nominal s_sat and so the thesis controller.
+//! min, max) and re-derives ω_sat for a chosen damping ratio of the layer's linearised dynamics
+//! (default 1, critically damped; the nominal gains are overdamped, ζ ≈ 1.7); steps whose s_sat
+//! reaches the nominal one keep the nominal gains and so the thesis controller.
 
 use super::switching::SwitchingPolynomial;
 use super::{sat, AngleMemo, ClampForceController, ControlModel, Measurement};
@@ -67,8 +68,9 @@ pub enum NtocLaw {
 pub enum BoundaryLayer {
     /// The gains' s_sat throughout (the thesis).
     Fixed,
-    /// Re-chosen at each reference jump larger than `jump` [rad].
-    Scheduled { divisor: f64, min_s_sat: f64, max_s_sat: f64, jump: f64 },
+    /// Re-chosen at each reference jump larger than `jump` [rad], with ω_sat set for the
+    /// layer's linearised damping ratio `damping` (1: critically damped).
+    Scheduled { divisor: f64, min_s_sat: f64, max_s_sat: f64, jump: f64, damping: f64 },
 }
 
 #[derive(Debug, Clone, PartialEq)]
@@ -94,13 +96,13 @@ impl Ntoc {
         layer: BoundaryLayer,
     ) -> Result<Self> {
         gains.validate()?;
-        if let BoundaryLayer::Scheduled { divisor, min_s_sat, max_s_sat, jump } = layer {
-            let ok = [divisor, min_s_sat, max_s_sat, jump].iter().all(|v| v.is_finite() && *v > 0.0);
+        if let BoundaryLayer::Scheduled { divisor, min_s_sat, max_s_sat, jump, damping } = layer {
+            let ok = [divisor, min_s_sat, max_s_sat, jump, damping].iter().all(|v| v.is_finite() && *v > 0.0);
             if !ok || min_s_sat > max_s_sat {
                 return Err(EmbError::InvalidParameter {
                     name: "boundary_layer",
                     value: min_s_sat,
-                    allowed: "divisor, jump > 0 and 0 < min_s_sat ≤ max_s_sat".into(),
+                    allowed: "divisor, jump, damping > 0 and 0 < min_s_sat ≤ max_s_sat".into(),
                 });
             }
         }
@@ -123,12 +125,10 @@ impl Ntoc {
     }
 
     /// Linearised in the layer, θ̈ = −b·(ks/s_sat·e1 + c·e2) with b = Tm_max/J and
-    /// c = 1/ω_sat − ks·ξ(0)/s_sat: keep its damping ratio ζ = c·√(b·s_sat/ks)/2 at a new s_sat.
-    fn schedule(&mut self, s_sat: f64) {
+    /// c = 1/ω_sat − ks·ξ(0)/s_sat, so ζ = c·√(b·s_sat/ks)/2: choose ω_sat for damping ratio ζ.
+    fn schedule(&mut self, s_sat: f64, zeta: f64) {
         let b = self.model.params.tm_max / self.model.params.j;
         let (ks, xi0) = (self.gains.ks, self.curve.slope(0.0));
-        let nominal = 1.0 / self.gains.omega_sat - ks * xi0 / self.gains.s_sat;
-        let zeta = 0.5 * nominal * (b * self.gains.s_sat / ks).sqrt();
         let c = 2.0 * zeta / (b * s_sat / ks).sqrt();
         self.s_sat = s_sat;
         self.inv_omega_sat = (c + ks * xi0 / s_sat).max(0.0);
@@ -138,11 +138,18 @@ impl Ntoc {
 impl ClampForceController for Ntoc {
     fn step(&mut self, m: &Measurement, r: &ForceReference) -> f64 {
         let (theta, reference) = self.memo.update(&self.model, m, r);
-        if let BoundaryLayer::Scheduled { divisor, min_s_sat, max_s_sat, jump } = self.layer {
+        if let BoundaryLayer::Scheduled { divisor, min_s_sat, max_s_sat, jump, damping } = self.layer {
             let jumped = self.last_reference_angle.is_none_or(|last| (reference.motor_angle - last).abs() > jump);
             if jumped {
                 let size = reference.motor_angle - theta;
-                self.schedule((size * size / divisor).clamp(min_s_sat, max_s_sat));
+                let s_sat = (size * size / divisor).clamp(min_s_sat, max_s_sat);
+                if s_sat >= self.gains.s_sat {
+                    // Large steps: the thesis controller, unchanged.
+                    self.s_sat = self.gains.s_sat;
+                    self.inv_omega_sat = 1.0 / self.gains.omega_sat;
+                } else {
+                    self.schedule(s_sat, damping);
+                }
             }
         }
         self.last_reference_angle = Some(reference.motor_angle);
@@ -227,12 +234,15 @@ mod tests {
             min_s_sat: 0.5,
             max_s_sat: 4.0,
             jump: 0.05,
+            damping: 1.0,
         });
         let m = Measurement { clamp_force: 400.0, motor_angle: 3.5, motor_speed: 0.0 };
         c.step(&m, &ForceReference { clamp_force: 1000.0, ..Default::default() });
         let (s_sat, inv) = c.active_layer();
         assert_eq!(s_sat, 0.5);
-        assert!(inv > 1.0 / 50.0, "a thinner layer needs more speed feedback: {inv}");
+        let b = c.model.params.tm_max / c.model.params.j;
+        let damping = 0.5 * (inv - 2.0 * c.curve.slope(0.0) / s_sat) * (b * s_sat / 2.0).sqrt();
+        assert!((damping - 1.0).abs() < 1e-12, "layer damping {damping}");
         c.step(&m, &ForceReference { clamp_force: 20e3, ..Default::default() });
         assert_eq!(c.active_layer().0, 4.0);
         c.reset();

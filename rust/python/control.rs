@@ -81,7 +81,7 @@ pub fn ntoc_controller(
     friction_eps: f64,
     contact_force: f64,
     clearance: f64,
-    schedule: Option<(f64, f64, f64, f64)>,
+    schedule: Option<(f64, f64, f64, f64, f64)>,
 ) -> PyResult<PyController> {
     let model = control_model(params, friction_eps, contact_force, clearance)?;
     let law = match law {
@@ -91,7 +91,9 @@ pub fn ntoc_controller(
     };
     let layer = match schedule {
         None => BoundaryLayer::Fixed,
-        Some((divisor, min_s_sat, max_s_sat, jump)) => BoundaryLayer::Scheduled { divisor, min_s_sat, max_s_sat, jump },
+        Some((divisor, min_s_sat, max_s_sat, jump, damping)) => {
+            BoundaryLayer::Scheduled { divisor, min_s_sat, max_s_sat, jump, damping }
+        }
     };
     let gains = NtocGains { ks, s_sat, omega_sat, kc, velocity_band };
     let curve = SwitchingPolynomial { coefficients };

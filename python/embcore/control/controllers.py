@@ -123,13 +123,16 @@ class ScheduledLayer:
     """Boundary layer scheduled on the step size (beyond the thesis, SPEC §6).
 
     At each reference jump larger than ``jump`` [rad], s_sat = clip(Δθ²/divisor, min_s_sat,
-    max_s_sat) with Δθ the angle still to go, and ω_sat re-derived to keep the layer's damping.
+    max_s_sat) with Δθ the angle still to go, and ω_sat re-derived so that the layer's
+    linearised dynamics have damping ratio ``damping``. A step whose s_sat reaches the nominal
+    one runs the nominal gains: the thesis controller.
     """
 
     divisor: float = 10.0
     min_s_sat: float = 0.5
     max_s_sat: float = 4.0
     jump: float = 0.05
+    damping: float = 1.0
 
 
 class Ntoc(ClampForceController):
@@ -175,7 +178,7 @@ class Ntoc(ClampForceController):
         schedule = None
         if boundary_layer is not None:
             b = boundary_layer
-            schedule = (b.divisor, b.min_s_sat, b.max_s_sat, b.jump)
+            schedule = (b.divisor, b.min_s_sat, b.max_s_sat, b.jump, b.damping)
         self._controller = _core.ntoc_controller(
             params, g.ks, g.s_sat, g.omega_sat, g.kc, g.velocity_band, list(self.curve.coefficients),
             law, friction_eps, contact_force, clearance, schedule,

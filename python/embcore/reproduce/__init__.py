@@ -1,0 +1,84 @@
+"""Thesis reproductions: ``embcore reproduce ID [--json] [--quick]``.
+
+Each reproduction regenerates one thesis figure or table in simulation, writes a PNG and a
+markdown table under ``<out>/<id>/`` and returns its items: the thesis' value, ours, the
+tolerance and pass/fail (``--json`` prints them as one object).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+__all__ = ["Item", "Reproduction", "REGISTRY", "reproduce"]
+
+
+@dataclass(frozen=True)
+class Item:
+    """One checked number: ``pass`` is None for a reported (unchecked) value."""
+
+    name: str
+    thesis: float | str | None
+    ours: float | str
+    tolerance: str
+    passed: bool | None
+
+    def to_dict(self) -> dict[str, object]:
+        d = asdict(self)
+        d["pass"] = d.pop("passed")
+        return d
+
+
+@dataclass
+class Reproduction:
+    """What one reproduction produced."""
+
+    id: str
+    title: str
+    items: list[Item] = field(default_factory=list)
+    files: list[str] = field(default_factory=list)
+    notes: list[str] = field(default_factory=list)
+
+    def add(self, name: str, thesis: float | str | None, ours: float | str, tolerance: str, passed: bool | None) -> None:
+        self.items.append(Item(name, thesis, ours, tolerance, passed))
+
+    def to_dict(self) -> dict[str, object]:
+        return {"id": self.id, "title": self.title, "items": [i.to_dict() for i in self.items], "files": self.files}
+
+    def markdown(self) -> str:
+        def cell(v: object) -> str:
+            return f"{v:.4g}" if isinstance(v, float) else ("—" if v is None else str(v))
+
+        lines = [f"# {self.id}: {self.title}", "", "| item | thesis | ours | tolerance | pass |", "|---|---|---|---|---|"]
+        for i in self.items:
+            verdict = "—" if i.passed is None else ("pass" if i.passed else "**FAIL**")
+            lines.append(f"| {i.name} | {cell(i.thesis)} | {cell(i.ours)} | {i.tolerance} | {verdict} |")
+        lines += ["", *self.notes, *(f"![{f}]({f})" for f in self.files if f.endswith(".png"))]
+        return "\n".join(lines) + "\n"
+
+
+Runner = Callable[[Path, bool], Reproduction]
+REGISTRY: dict[str, Runner] = {}
+
+
+def register(identifier: str) -> Callable[[Runner], Runner]:
+    def wrap(f: Runner) -> Runner:
+        REGISTRY[identifier] = f
+        return f
+
+    return wrap
+
+
+def reproduce(identifier: str, out: Path, quick: bool = False) -> Reproduction:
+    """Run one reproduction and write its PNG and markdown under ``out/identifier``."""
+    from embcore.errors import InputError
+    from embcore.reproduce import ch5  # noqa: F401  (registers the Ch. 5 items)
+
+    if identifier not in REGISTRY:
+        raise InputError(f"input `ID` = {identifier!r} is unknown; allowed: {', '.join(sorted(REGISTRY))}")
+    folder = out / identifier
+    folder.mkdir(parents=True, exist_ok=True)
+    result = REGISTRY[identifier](folder, quick)
+    (folder / "index.md").write_text(result.markdown())
+    return result
