@@ -11,6 +11,7 @@ from embcore.control import (
     CascadedPi,
     ClampForceController,
     Ntoc,
+    Piecewise,
     ScheduledLayer,
     Sine,
     Step,
@@ -167,7 +168,7 @@ def fig5_17(folder: Path, quick: bool) -> Reproduction:
                               mu_s=P.mu_s * s[4], omega_s=P.omega_s * s[5])
         except ParameterError:
             continue
-        reference = embcore_piecewise()
+        reference = Piecewise([0.0, 0.4, 0.4001], [2e3, 2e3, 20e3])
         r = simulate_closed_loop(plant, controller, reference, 0.8)
         first, second = r.time < 0.4, r.time >= 0.4
         os2 = metrics.overshoot(r.clamp_force[first], 0.0, 2e3)
@@ -196,12 +197,6 @@ def fig5_17(folder: Path, quick: bool) -> Reproduction:
     return rep
 
 
-def embcore_piecewise():  # type: ignore[no-untyped-def]
-    from embcore.control import Piecewise
-
-    return Piecewise([0.0, 0.4, 0.4001], [2e3, 2e3, 20e3])
-
-
 @register("fig5.15")
 def fig5_15(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig5.15", "Closed-loop bandwidth of the general NTOC (10 % amplitude sines)")
@@ -209,7 +204,7 @@ def fig5_15(folder: Path, quick: bool) -> Reproduction:
     freqs = np.array([2.0, 5.0, 10.0, 16.0, 25.0, 40.0]) if quick else np.geomspace(1.0, 60.0, 14)
     gains = {}
     for level in levels:
-        gains[level] = np.array([_sine_gain(Ntoc(P, law="general"), level, f) for f in freqs])
+        gains[level] = np.array([_sine_gain(Ntoc(P_BANDWIDTH, law="general"), level, f) for f in freqs])
     for level in levels:
         below = gains[level][freqs < 10.0]
         rep.add(f"{level / 1e3:.0f} kN: max |gain| below 10 Hz [dB]", 0.0, float(np.max(np.abs(below))), "≤ 1 dB", bool(np.max(np.abs(below)) <= 1.0))
@@ -233,10 +228,15 @@ def fig5_15(folder: Path, quick: bool) -> Reproduction:
     return rep
 
 
+# The 30 kN level peaks at 33 kN: this study lets references reach 33 kN (the MPC grid's force
+# axis also ends there); the stiffness curve stays increasing far beyond.
+P_BANDWIDTH = P.replace(Fcl_max=33e3)
+
+
 def _sine_gain(controller: ClampForceController, level: float, frequency: float) -> float:
     periods = 6
     duration = round((1.0 + periods / frequency) / 2e-4) * 2e-4
-    r = simulate_closed_loop(P, controller, Sine(level, 0.1 * level, frequency), duration, record_rate=5000.0, control_rate=1000.0)
+    r = simulate_closed_loop(P_BANDWIDTH, controller, Sine(level, 0.1 * level, frequency), duration, record_rate=5000.0, control_rate=1000.0)
     keep = r.time >= duration - periods / frequency
     t, y = r.time[keep], r.clamp_force[keep]
     basis = np.column_stack([np.sin(2 * np.pi * frequency * t), np.cos(2 * np.pi * frequency * t), np.ones_like(t)])

@@ -1,0 +1,38 @@
+"""Thesis reproductions (quick versions): every checked item passes, JSON is well-formed."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+
+from embcore.cli import main
+from embcore.errors import InputError
+from embcore.reproduce import reproduce
+
+CHECKED = ["gains", "fig5.5", "fig5.10", "fig5.15", "fig5.17", "table5.2"]
+
+
+@pytest.mark.parametrize("identifier", CHECKED)
+def test_reproduction_passes(identifier: str, tmp_path: Path) -> None:
+    result = reproduce(identifier, tmp_path, quick=True)
+    failed = [i.name for i in result.items if i.passed is False]
+    assert not failed, failed
+    assert any(i.passed for i in result.items)
+    folder = tmp_path / identifier
+    assert (folder / "index.md").read_text().startswith(f"# {identifier}")
+    for name in result.files:
+        assert (folder / name).stat().st_size > 1000
+
+
+def test_cli_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert main(["reproduce", "gains", "--json", "--quick", "--out", str(tmp_path)]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    assert payload["id"] == "gains"
+    assert {"name", "thesis", "ours", "tolerance", "pass"} <= set(payload["items"][0])
+
+
+def test_unknown_id_is_named(tmp_path: Path) -> None:
+    with pytest.raises(InputError, match="fig9.99"):
+        reproduce("fig9.99", tmp_path)
