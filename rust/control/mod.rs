@@ -1,0 +1,3 @@
+//! Clamp-force control (Ch. 5).
+
+pub mod time_optimal;
