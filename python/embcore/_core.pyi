@@ -19,6 +19,7 @@ __all__ = [
     "simulate_open_loop",
     "smooth_friction",
     "static_friction",
+    "time_optimal_arc",
 ]
 
 __version__: str
@@ -52,6 +53,20 @@ def simulate_open_loop(
     method: str = "euler",
     substeps: int = 1,
 ) -> dict[str, _F64]: ...
+
+def time_optimal_arc(
+    params: Any,
+    mode: str,
+    start: list[float] | tuple[float, float, float, float],
+    duration: float,
+    *,
+    eps: float,
+    step: float,
+    speed_limit: float,
+    start_time: float = 0.0,
+    stop_at_speed_limit: bool = False,
+    record_every: int = 0,
+) -> tuple[float, list[float], bool, dict[str, _F64] | None]: ...
 
 @final
 class Plant:

@@ -244,7 +244,7 @@ pub fn integrate_arc(
                 }
             }
         }
-        if let Some(rec) = record.as_deref_mut() {
+        if let Some(rec) = record {
             rec.push(p, eps, arc.mode, time, &z);
         }
     }

@@ -4,6 +4,7 @@ mod errors;
 mod model;
 mod params;
 mod simulate;
+mod time_optimal;
 
 use pyo3::prelude::*;
 
@@ -20,5 +21,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(model::brake_torque, m)?)?;
     m.add_function(wrap_pyfunction!(simulate::simulate_open_loop, m)?)?;
     m.add_class::<simulate::PyPlant>()?;
+    m.add_function(wrap_pyfunction!(time_optimal::time_optimal_arc, m)?)?;
     Ok(())
 }
