@@ -3,20 +3,29 @@
 //! fixed control mode, for the shooting solver in `embcore.control.time_optimal`.
 //!
 //! The extended state is z = [θ, ω, p1, p2] with H = 1 + p1·ω + p2·ω' (5.6). Integration is
-//! fixed-step classical RK4; the caller chooses the step. Near ω = 0 the friction slope
-//! eps·Ts/J makes the system stiff: RK4 needs a step below ≈ 2.8·J/(eps·Ts) there (SPEC §6),
-//! i.e. a few µs at eps = 1000. Bang arcs cross ω = 0 in far less than a step (|Tm_max| > Ts),
-//! so only trajectories that linger at rest need the bound.
+//! fixed-step classical RK4; the caller chooses the step. Near ω = 0, inside the tanh band of
+//! (3.12), the friction slope (Tv + eps·Ts)/J is large (≈ 3e5 /s at 822 N, 6e6 /s at 30 kN
+//! with eps = 1000): it would make RK4 unstable (SPEC §6) and, even where the state is barely
+//! affected because its right-hand side stays bounded, lose the fast change of p2 there
+//! (p2' ∝ eps·Ts/J·p2). Steps that touch the band are therefore split into substeps short
+//! enough for that slope. Bang arcs cross the band in well under a microsecond.
 
 use nalgebra::Vector4;
 
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
-use crate::plant::friction::{friction_partials, smooth_friction_with};
+use crate::plant::friction::{friction_partials, smooth_friction_with, static_friction};
 use crate::plant::stiffness::{clamp_force_slope, load_torque};
 
 /// Longest arc, in steps, that one call integrates (guards against run-away durations).
 pub const MAX_STEPS: f64 = 1e8;
+
+/// Half-width of the tanh band in units of 1/eps: tanh(20) = 1 − 8e-18.
+const BAND: f64 = 20.0;
+
+/// Largest friction slope × substep inside the band: one crossing of ω = 0 at 21.6 kN then
+/// costs ≈ 200 substeps and changes p2 by ≈ 1e-8 relative to a 1 ns-step reference (31 % unsplit).
+const STIFF_STEP: f64 = 0.02;
 
 /// The control law on one arc.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -158,6 +167,22 @@ fn rk4_step(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f64) ->
     z + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
 }
 
+/// One RK4 step of length `h`, split into substeps if it touches the tanh band.
+fn advance(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f64) -> Vector4<f64> {
+    let next = rk4_step(p, eps, mode, z, h);
+    let touches_band = z[1] * next[1] <= 0.0 || eps * z[1].abs().min(next[1].abs()) < BAND;
+    if !touches_band {
+        return next;
+    }
+    let slope = (p.tv + eps * static_friction(p, z[0])) / p.j; // max of ∂T̄f/∂ω / J, at ω = 0
+    let substeps = (h * slope / STIFF_STEP).ceil();
+    if substeps <= 1.0 {
+        return next;
+    }
+    let hs = h / substeps;
+    (0..substeps as usize).fold(*z, |y, _| rk4_step(p, eps, mode, &y, hs))
+}
+
 /// Equal steps covering `duration` with none longer than `settings.step`.
 fn step_count(settings: &ArcSettings, duration: f64) -> Result<usize> {
     if !(duration.is_finite() && duration >= 0.0) {
@@ -180,7 +205,7 @@ fn step_to_speed(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f6
     let below = |s: &Vector4<f64>| (s[1] - limit_speed) * (z[1] - limit_speed) > 0.0;
     let (mut lo, mut hi) = (0.0, h);
     let mut length = h;
-    let mut end = rk4_step(p, eps, mode, z, h);
+    let mut end = advance(p, eps, mode, z, h);
     for _ in 0..60 {
         let miss = end[1] - limit_speed;
         if miss.abs() <= 1e-12 * limit_speed.abs() {
@@ -193,7 +218,7 @@ fn step_to_speed(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f6
         }
         let newton = length - miss / state_costate_rhs(p, eps, mode, &end)[1];
         length = if newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-        end = rk4_step(p, eps, mode, z, length);
+        end = advance(p, eps, mode, z, length);
     }
     end[1] = limit_speed;
     (length, end)
@@ -228,7 +253,7 @@ pub fn integrate_arc(
     if !at_speed_limit && steps > 0 {
         let h = arc.duration / steps as f64;
         for k in 1..=steps {
-            let next = rk4_step(p, eps, arc.mode, &z, h);
+            let next = advance(p, eps, arc.mode, &z, h);
             if let Some(limit) = limit_speed.filter(|&limit| beyond(next[1], limit)) {
                 let (length, end) = step_to_speed(p, eps, arc.mode, &z, h, limit);
                 time += length;
@@ -300,6 +325,22 @@ mod tests {
         let end = run(ArcMode::MaxTorque, 0.02, false, start);
         let (h0, h1) = (hamiltonian(&p, ArcMode::MaxTorque, &start), hamiltonian(&p, ArcMode::MaxTorque, &end.state));
         assert!((h0 - h1).abs() < 1e-9, "{h0} vs {h1}");
+    }
+
+    #[test]
+    fn crossing_zero_speed_keeps_the_costates_accurate() {
+        // 21.6 kN: the friction slope at ω = 0 is ≈ 4e6 /s, 4 per 1 µs step.
+        let p = EmbParams::optimised();
+        let start = Vector4::new(30.0, 5.0, -0.004, 0.0003);
+        let end = run(ArcMode::MinTorque, 1e-3, false, start);
+        let arc = Arc { mode: ArcMode::MinTorque, duration: 1e-3, stop_at_speed_limit: false };
+        let fine = ArcSettings { step: 1e-9, ..SETTINGS };
+        let reference = integrate_arc(&p, &fine, &arc, 0.0, &start, None).unwrap().state;
+        assert!(end.state[1] < -5.0);
+        let error = (end.state - reference).component_div(&reference).abs().max();
+        assert!(error < 1e-7, "relative error {error:e}");
+        let (h0, h1) = (hamiltonian(&p, ArcMode::MinTorque, &start), hamiltonian(&p, ArcMode::MinTorque, &end.state));
+        assert!((h0 - h1).abs() < 1e-6 * h0.abs(), "{h0} vs {h1}");
     }
 
     #[test]
