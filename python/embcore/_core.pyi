@@ -27,6 +27,7 @@ __all__ = [
     "switching_curve",
     "time_controller_steps",
     "toc_controller",
+    "time_optimal_arc",
 ]
 
 __version__: str
@@ -60,6 +61,20 @@ def simulate_open_loop(
     method: str = "euler",
     substeps: int = 1,
 ) -> dict[str, _F64]: ...
+
+def time_optimal_arc(
+    params: Any,
+    mode: str,
+    start: list[float] | tuple[float, float, float, float],
+    duration: float,
+    *,
+    eps: float,
+    step: float,
+    speed_limit: float,
+    start_time: float = 0.0,
+    stop_at_speed_limit: bool = False,
+    record_every: int = 0,
+) -> tuple[float, list[float], bool, dict[str, _F64] | None]: ...
 
 @final
 class Plant:

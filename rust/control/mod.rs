@@ -10,6 +10,7 @@
 pub mod ntoc;
 pub mod pi;
 pub mod switching;
+pub mod time_optimal;
 pub mod toc;
 
 use crate::error::{EmbError, Result};

@@ -5,6 +5,7 @@ mod errors;
 mod model;
 mod params;
 mod simulate;
+mod time_optimal;
 
 use pyo3::prelude::*;
 
@@ -29,5 +30,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(control::fit_switching_polynomial, m)?)?;
     m.add_function(wrap_pyfunction!(control::simulate_closed_loop, m)?)?;
     m.add_function(wrap_pyfunction!(control::time_controller_steps, m)?)?;
+    m.add_function(wrap_pyfunction!(time_optimal::time_optimal_arc, m)?)?;
     Ok(())
 }

@@ -13,6 +13,7 @@ from .controllers import (
     TimeOptimalFeedback,
 )
 from .references import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
+from .time_optimal import PontryaginCheck, TimeOptimalResult, time_optimal
 from .switching import SwitchingCurveFit, exact_switching_curve, fit_switching_curve
 from .tuning import lqr_gains, ntoc_gains_from_lqr, tune_baseline_pi
 
@@ -32,12 +33,15 @@ __all__ = [
     "Sine",
     "Step",
     "SwitchingCurveFit",
+    "PontryaginCheck",
     "TimeOptimalFeedback",
+    "TimeOptimalResult",
     "Triangle",
     "exact_switching_curve",
     "fit_switching_curve",
     "lqr_gains",
     "ntoc_gains_from_lqr",
     "simulate_closed_loop",
+    "time_optimal",
     "tune_baseline_pi",
 ]
