@@ -73,7 +73,7 @@ def test_baseline_pi_rule_is_reproducible(pi_baseline: CascadedPi) -> None:
 def test_standalone_step_and_reset() -> None:
     c = Ntoc(P, boundary_layer=ScheduledLayer())
     assert c.step(START, 0.0, 0.0, 1000.0) == pytest.approx(3.0)
-    assert c.active_layer()[0] == pytest.approx(0.5)
+    assert c.active_layer()[0] == pytest.approx(0.3)
     c.reset()
     assert c.active_layer() == (4.0, pytest.approx(1 / 50))
     with pytest.raises(InputError, match="measurement"):

@@ -266,23 +266,24 @@ def _first_order_lag(controller: ClampForceController, level: float) -> float:
 @register("fig5.20")
 def fig5_20(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig5.20", "Beyond the thesis: boundary layer scheduled on the step size")
+    from .ch5_time_optimal import time_optimal_rise_time
+
     thesis, scheduled = Ntoc(P), Ntoc(P, boundary_layer=ScheduledLayer())
-    reference = TimeOptimalFeedback(P)
     with _figure(folder, "fig5.20.png", rep) as fig:
         ax = fig.subplots()
         for target in (1e3, 2e3, 5e3, 20e3):
             mt, ms = _metrics(_step(thesis, target), START, target), _metrics(_step(scheduled, target), START, target)
             rs = _step(scheduled, target)
-            mo = _metrics(_step(reference, target), START, target)
-            ratio = ms.rise_time / mo.rise_time
+            optimal = time_optimal_rise_time(START, target)
+            ratio = ms.rise_time / optimal
             label = f"{START / 1e3:.1f}→{target / 1e3:.0f} kN"
             if target < 5e3:
-                rep.add(f"{label} scheduled / time-optimal feedback rise", None, ratio, "≤ 1.25", ratio <= 1.25)
+                rep.add(f"{label} scheduled / time-optimal rise", 1.12 if target == 1e3 else 1.17, ratio, "≤ 1.25", ratio <= 1.25)
                 rep.add(f"{label} scheduled overshoot", None, ms.overshoot, "< 0.02", ms.overshoot < 0.02)
                 hold = rs.torque_reference[rs.time > 0.3]
                 saturated = bool(np.any(np.abs(hold) >= P.Tm_max - 1e-9))
                 rep.add(f"{label} hold torque reaches ±Tm_max", "no", "yes" if saturated else "no", "no", not saturated)
-                rep.add(f"{label} thesis NTOC / time-optimal feedback rise", None, mt.rise_time / mo.rise_time, "reported", None)
+                rep.add(f"{label} thesis NTOC / time-optimal rise", None, mt.rise_time / optimal, "reported", None)
             else:
                 same = abs(ms.rise_time - mt.rise_time) < 1e-9 and abs(ms.overshoot - mt.overshoot) < 1e-9
                 rep.add(f"{label} identical to the thesis controller", "yes", "yes" if same else "no", "identical", same)
@@ -290,5 +291,5 @@ def fig5_20(folder: Path, quick: bool) -> Reproduction:
         ax.set_xlabel("t [s]")
         ax.set_ylabel("Fcl / target")
         ax.legend()
-    rep.notes.append("Time-optimal reference here: the time-optimal feedback (5.18) in the same loop (1 kHz, full-order plant).")
+    rep.notes.append("'thesis' column: SPEC §6's independent implementation (1.12 / 1.17); time-optimal = the shooting solution on the control-oriented model.")
     return rep
