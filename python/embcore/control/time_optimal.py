@@ -338,7 +338,8 @@ def _solve_sign(problem: _Problem, sign: float, tolerance: float) -> tuple[float
 
     def residual(unknowns: FloatArray) -> FloatArray:
         flight = problem.fly(sign, float(unknowns[0]), float(unknowns[1]), (0.0, 0.0))
-        return np.asarray(problem.miss(flight), dtype=np.float64) / scale
+        miss: FloatArray = np.asarray(problem.miss(flight), dtype=np.float64) / scale
+        return miss
 
     fit = least_squares(
         residual, np.asarray(guess), bounds=(0.0, np.inf), x_scale="jac", xtol=1e-15, ftol=1e-15, gtol=1e-15
