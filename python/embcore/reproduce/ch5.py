@@ -160,13 +160,15 @@ def fig5_17(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig5.17", f"Robustness: {n} seeded plants, stiffness and friction ×U[0.5, 1.5], controller on the nominal model")
     rng = np.random.default_rng(517)
     controller = Ntoc(P)
-    rows = []
-    for _ in range(n):
+    rows: list[tuple[float, float, float, float]] = []
+    rejected = 0
+    while len(rows) < n:
         s = rng.uniform(0.5, 1.5, size=6)
         try:
             plant = P.replace(k1=P.k1 * s[0], k2=P.k2 * s[0], TC=P.TC * s[1], Ts0=P.Ts0 * s[2], Tv=P.Tv * s[3],
                               mu_s=P.mu_s * s[4], omega_s=P.omega_s * s[5])
         except ParameterError:
+            rejected += 1  # a draw that fails validation is redrawn
             continue
         reference = Piecewise([0.0, 0.4, 0.4001], [2e3, 2e3, 20e3])
         r = simulate_closed_loop(plant, controller, reference, 0.8)
@@ -179,7 +181,8 @@ def fig5_17(folder: Path, quick: bool) -> Reproduction:
         rows.append((s[0], max(os2, os20), max(sse2, sse20), rip))
     data = np.array(rows)
     stiff_ok = data[:, 0] <= 1.15
-    rep.add("plants simulated", None, float(len(data)), "reported", None)
+    rep.add("plants simulated (invalid draws redrawn)", 25.0, float(len(data)), "reported", None)
+    rep.add("draws rejected by parameter validation", None, float(rejected), "reported", None)
     rep.add("worst overshoot (all)", 0.05, float(data[:, 1].max()), "< 0.12", bool(data[:, 1].max() < 0.12))
     rep.add("worst steady-state error (all)", 0.05, float(data[:, 2].max()), "< 0.07", bool(data[:, 2].max() < 0.07))
     worst_ok = max(float(data[stiff_ok, 1].max()), float(data[stiff_ok, 2].max()))
