@@ -7,8 +7,8 @@
 //! (3.12), the friction slope (Tv + eps·Ts)/J is large (≈ 3e5 /s at 822 N, 6e6 /s at 30 kN
 //! with eps = 1000): it would make RK4 unstable (SPEC §6) and, even where the state is barely
 //! affected because its right-hand side stays bounded, lose the fast change of p2 there
-//! (p2' ∝ eps·Ts/J·p2). Steps that touch the band are therefore split into substeps short
-//! enough for that slope. Bang arcs cross the band in well under a microsecond.
+//! (p2' ∝ eps·Ts/J·p2). Steps that meet the band are therefore split into substeps that
+//! resolve it (`advance`). Bang arcs cross the band in well under a microsecond.
 
 use nalgebra::Vector4;
 
@@ -20,12 +20,16 @@ use crate::plant::stiffness::{clamp_force_slope, load_torque};
 /// Longest arc, in steps, that one call integrates (guards against run-away durations).
 pub const MAX_STEPS: f64 = 1e8;
 
-/// Half-width of the tanh band in units of 1/eps: tanh(20) = 1 − 8e-18.
+/// Half-width of the tanh band of (3.12) in units of 1/eps: tanh(20) = 1 − 8e-18.
 const BAND: f64 = 20.0;
 
-/// Largest friction slope × substep inside the band: one crossing of ω = 0 at 21.6 kN then
-/// costs ≈ 200 substeps and changes p2 by ≈ 1e-8 relative to a 1 ns-step reference (31 % unsplit).
-const STIFF_STEP: f64 = 0.02;
+/// Steps whose tanh friction slope × step, eps·Ts·sech²(eps·ω)·h/J, stays below this are not
+/// split (RK4 then errs by ≲ a sixth of it in p2).
+const NEGLIGIBLE_STIFFNESS: f64 = 1e-9;
+
+/// Inside the band both the friction slope × substep and the change of the tanh argument
+/// eps·ω per substep stay below this.
+const SUBSTEP: f64 = 0.05;
 
 /// The control law on one arc.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -167,18 +171,25 @@ fn rk4_step(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f64) ->
     z + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
 }
 
-/// One RK4 step of length `h`, split into substeps if it touches the tanh band.
+/// One RK4 step of length `h`, split into substeps where it meets the tanh band.
+///
+/// There the friction slope eps·Ts·sech²(eps·ω)/J (up to ≈ 4e6 /s) drives p2 and changes
+/// within ≈ 1/(eps·|ω'|) ≈ 0.1 µs: a plain step samples it at three points and misjudges its
+/// integral (31 % error in p2 over one crossing of ω = 0 at 1 µs). The state's right-hand side
+/// stays bounded, so the unsplit trial step tells where ω goes.
 fn advance(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f64) -> Vector4<f64> {
     let next = rk4_step(p, eps, mode, z, h);
-    let touches_band = z[1] * next[1] <= 0.0 || eps * z[1].abs().min(next[1].abs()) < BAND;
-    if !touches_band {
+    let nearest = if z[1] * next[1] <= 0.0 { 0.0 } else { z[1].abs().min(next[1].abs()) };
+    if eps * nearest >= BAND {
         return next;
     }
-    let slope = (p.tv + eps * static_friction(p, z[0])) / p.j; // max of ∂T̄f/∂ω / J, at ω = 0
-    let substeps = (h * slope / STIFF_STEP).ceil();
-    if substeps <= 1.0 {
+    let sech2 = 1.0 - (eps * nearest).tanh().powi(2);
+    let stiffness = h * eps * static_friction(p, z[0]) * sech2 / p.j;
+    if stiffness <= NEGLIGIBLE_STIFFNESS {
         return next;
     }
+    let sweep = eps * (next[1] - z[1]).abs();
+    let substeps = (stiffness.max(sweep) / SUBSTEP).ceil();
     let hs = h / substeps;
     (0..substeps as usize).fold(*z, |y, _| rk4_step(p, eps, mode, &y, hs))
 }
@@ -329,7 +340,8 @@ mod tests {
 
     #[test]
     fn crossing_zero_speed_keeps_the_costates_accurate() {
-        // 21.6 kN: the friction slope at ω = 0 is ≈ 4e6 /s, 4 per 1 µs step.
+        // 21.6 kN: the friction slope at ω = 0 is ≈ 4e6 /s, 4 per 1 µs step, and the tanh
+        // argument sweeps ≈ 16 per step.
         let p = EmbParams::optimised();
         let start = Vector4::new(30.0, 5.0, -0.004, 0.0003);
         let end = run(ArcMode::MinTorque, 1e-3, false, start);

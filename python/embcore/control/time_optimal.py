@@ -334,7 +334,7 @@ def _solve_sign(problem: _Problem, sign: float, tolerance: float) -> tuple[float
     p = problem.params
     accel = p.Tm_max / p.J
     horizon = max(sum(guess), problem.step)
-    scale = np.array([accel * horizon * horizon, accel * horizon])
+    scale: FloatArray = np.array([accel * horizon * horizon, accel * horizon], dtype=np.float64)
 
     def residual(unknowns: FloatArray) -> FloatArray:
         flight = problem.fly(sign, float(unknowns[0]), float(unknowns[1]), (0.0, 0.0))
