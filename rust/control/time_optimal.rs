@@ -23,10 +23,6 @@ pub const MAX_STEPS: f64 = 1e8;
 /// Half-width of the tanh band of (3.12) in units of 1/eps: tanh(20) = 1 − 8e-18.
 const BAND: f64 = 20.0;
 
-/// Steps whose tanh friction slope × step, eps·Ts·sech²(eps·ω)·h/J, stays below this are not
-/// split (RK4 then errs by ≲ a sixth of it in p2).
-const NEGLIGIBLE_STIFFNESS: f64 = 1e-9;
-
 /// Inside the band both the friction slope × substep and the change of the tanh argument
 /// eps·ω per substep stay below this.
 const SUBSTEP: f64 = 0.05;
@@ -171,25 +167,21 @@ fn rk4_step(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f64) ->
     z + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
 }
 
-/// One RK4 step of length `h`, split into substeps where it meets the tanh band.
+/// One RK4 step of length `h`, split into substeps if it can reach the tanh band.
 ///
-/// There the friction slope eps·Ts·sech²(eps·ω)/J (up to ≈ 4e6 /s) drives p2 and changes
-/// within ≈ 1/(eps·|ω'|) ≈ 0.1 µs: a plain step samples it at three points and misjudges its
-/// integral (31 % error in p2 over one crossing of ω = 0 at 1 µs). The state's right-hand side
-/// stays bounded, so the unsplit trial step tells where ω goes.
+/// There the friction slope eps·Ts·sech²(eps·ω)/J (up to ≈ 6e6 /s) drives p2 and changes
+/// within ≈ 1/(eps·|ω'|) ≈ 0.1 µs: a plain step samples it at a few points and misjudges its
+/// integral (31 % error in p2 over one crossing of ω = 0 at 1 µs); a stage that lands in the
+/// band also misjudges ω. Whether the step (or one of its stages) can get there follows from a
+/// bound on |ω'| (torque, load and friction, with 25 % margin for the stages' drift in θ, ω).
 fn advance(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f64) -> Vector4<f64> {
-    let next = rk4_step(p, eps, mode, z, h);
-    let nearest = if z[1] * next[1] <= 0.0 { 0.0 } else { z[1].abs().min(next[1].abs()) };
-    if eps * nearest >= BAND {
-        return next;
+    let ts = static_friction(p, z[0]);
+    let reach = 1.25 * h * (p.tm_max + load_torque(p, z[0]) + ts + p.tv * z[1].abs()) / p.j;
+    if eps * (z[1].abs() - reach) >= BAND {
+        return rk4_step(p, eps, mode, z, h);
     }
-    let sech2 = 1.0 - (eps * nearest).tanh().powi(2);
-    let stiffness = h * eps * static_friction(p, z[0]) * sech2 / p.j;
-    if stiffness <= NEGLIGIBLE_STIFFNESS {
-        return next;
-    }
-    let sweep = eps * (next[1] - z[1]).abs();
-    let substeps = (stiffness.max(sweep) / SUBSTEP).ceil();
+    let stiffness = h * eps * ts / p.j; // the friction slope at ω = 0 × step
+    let substeps = (stiffness.max(eps * reach) / SUBSTEP).ceil().max(1.0);
     let hs = h / substeps;
     (0..substeps as usize).fold(*z, |y, _| rk4_step(p, eps, mode, &y, hs))
 }
@@ -341,18 +333,20 @@ mod tests {
     #[test]
     fn crossing_zero_speed_keeps_the_costates_accurate() {
         // 21.6 kN: the friction slope at ω = 0 is ≈ 4e6 /s, 4 per 1 µs step, and the tanh
-        // argument sweeps ≈ 16 per step.
+        // argument sweeps ≈ 16 per µs; at the coarser steps RK4 stages land in the band.
         let p = EmbParams::optimised();
         let start = Vector4::new(30.0, 5.0, -0.004, 0.0003);
-        let end = run(ArcMode::MinTorque, 1e-3, false, start);
         let arc = Arc { mode: ArcMode::MinTorque, duration: 1e-3, stop_at_speed_limit: false };
-        let fine = ArcSettings { step: 1e-9, ..SETTINGS };
-        let reference = integrate_arc(&p, &fine, &arc, 0.0, &start, None).unwrap().state;
-        assert!(end.state[1] < -5.0);
-        let error = (end.state - reference).component_div(&reference).abs().max();
-        assert!(error < 1e-7, "relative error {error:e}");
-        let (h0, h1) = (hamiltonian(&p, ArcMode::MinTorque, &start), hamiltonian(&p, ArcMode::MinTorque, &end.state));
-        assert!((h0 - h1).abs() < 1e-6 * h0.abs(), "{h0} vs {h1}");
+        let at = |step: f64| integrate_arc(&p, &ArcSettings { step, ..SETTINGS }, &arc, 0.0, &start, None).unwrap().state;
+        let reference = at(1e-9);
+        assert!(reference[1] < -5.0);
+        for step in [1e-6, 1e-5, 4e-5] {
+            let end = at(step);
+            let error = (end - reference).component_div(&reference).abs().max();
+            assert!(error < 1e-7, "step {step}: relative error {error:e}");
+            let (h0, h1) = (hamiltonian(&p, ArcMode::MinTorque, &start), hamiltonian(&p, ArcMode::MinTorque, &end));
+            assert!((h0 - h1).abs() < 1e-6 * h0.abs(), "step {step}: {h0} vs {h1}");
+        }
     }
 
     #[test]

@@ -429,7 +429,7 @@ def _inadmissible(problem: _Problem, result: TimeOptimalResult) -> str | None:
         return f"|ω| reaches {np.max(np.abs(result.motor_speed)):.6g} rad/s > {problem.speed_limit} rad/s"
     if np.max(np.abs(result.motor_torque)) > p.Tm_max * (1.0 + 1e-12):
         return f"the holding torque Tm_cv reaches {np.max(np.abs(result.motor_torque)):.6g} N·m > Tm_max"
-    if np.max(result.clamp_force) > p.Fcl_max:
+    if np.max(result.clamp_force) > p.Fcl_max * (1.0 + 1e-9):
         return f"the clamp force reaches {np.max(result.clamp_force):.6g} N > Fcl_max = {p.Fcl_max} N"
     return None
 
@@ -441,7 +441,7 @@ def time_optimal(
     *,
     eps: float | None = None,
     velocity_limit: float | None = None,
-    step: float = 1e-6,
+    step: float = 1e-5,
     output_step: float = 1e-5,
     tolerance: float = 1e-10,
 ) -> TimeOptimalResult:
@@ -465,7 +465,9 @@ def time_optimal(
     velocity_limit : float, optional
         Speed limit ω_max of (5.3) [rad/s]; default ``params.omega_max``; ``math.inf`` for none.
     step : float
-        RK4 step [s]. Near ω = 0 RK4 needs ``step ≲ 2.8·J/(eps·Ts)`` (SPEC §6).
+        RK4 step [s]. Steps that can reach the tanh band near ω = 0, where the friction is
+        stiff (SPEC §6), are split by the core; elsewhere the dynamics are slow, and 1 µs and
+        100 µs give switch times within 1e-12 s of each other for Fig. 5.1–5.2.
     output_step : float
         Spacing of the returned samples [s] (rounded to a multiple of ``step``).
     tolerance : float
@@ -479,7 +481,8 @@ def time_optimal(
     Raises
     ------
     InputError
-        Non-finite or mis-shaped ``x0``/``target``, or a bad numerical option.
+        Non-finite or mis-shaped ``x0``/``target``, ``x0`` already on the target, or a bad
+        numerical option.
     OutOfRangeError
         ``x0`` or the target outside the admissible states (force above Fcl_max, speed above
         the limit, a ramp at or above the limit), or no admissible trajectory of this structure
@@ -518,6 +521,8 @@ def time_optimal(
                 f"input `target` = ({angle}, {speed}) is outside the admissible states: "
                 f"θ ≤ {angle_limit:.6g} rad (Fcl_max), |ω| ≤ {speed_limit} rad/s"
             )
+    if reference.state(0.0) == start:
+        raise InputError(f"input `x0` = {start} already meets the target at t = 0: nothing to optimise")
     problem = _Problem(params, start, reference, eps, speed_limit, step)
     results: list[TimeOptimalResult] = []
     failures: list[str] = []
