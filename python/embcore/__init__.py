@@ -6,7 +6,7 @@ of an automotive electromechanical brake* (PhD thesis, University of Melbourne, 
 
 from __future__ import annotations
 
-from embcore import _core
+from embcore import _core, control
 from embcore.errors import (
     EmbcoreError,
     InputError,
@@ -40,6 +40,7 @@ __all__ = [
     "brake_torque",
     "clamp_force",
     "clamp_force_slope",
+    "control",
     "karnopp_friction",
     "motor_angle",
     "simulate_open_loop",

@@ -34,7 +34,6 @@ from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares  # type: ignore[import-untyped]
 
 from embcore import _core
 from embcore._arrays import as_vector
@@ -326,6 +325,8 @@ def _double_integrator_guess(problem: _Problem, sign: float, linearised_at: floa
 
 def _solve_sign(problem: _Problem, sign: float, tolerance: float) -> tuple[float, float] | str:
     """Shoot (lead, last) for one sign; the solution, or why there is none."""
+    from scipy.optimize import least_squares  # type: ignore[import-untyped]
+
     guess = _double_integrator_guess(problem, sign, 0.0)
     if guess is not None:  # re-linearise a moving target where the guess meets it
         guess = _double_integrator_guess(problem, sign, sum(guess)) or guess
@@ -350,74 +351,58 @@ def _solve_sign(problem: _Problem, sign: float, tolerance: float) -> tuple[float
     return float(fit.x[0]), float(fit.x[1])
 
 
-def _acceleration(problem: _Problem, columns: dict[str, FloatArray], mode: ArcMode) -> FloatArray:
-    """ω' (5.2) at the samples of one arc (zero on a singular arc, where Tm_cv balances it)."""
-    theta, omega = columns["motor_angle"], columns["motor_speed"]
-    if mode == "singular":
-        return np.zeros_like(omega)
-    p = problem.params
-    load = p.N * clamp_force(p, theta)
-    friction = smooth_friction(p, theta, omega, eps=problem.eps)
-    return np.asarray((columns["motor_torque"] - load - friction) / p.J)
+def _column(flight: _Flight, name: str) -> FloatArray:
+    return np.concatenate([samples[name] for samples in flight.samples])
 
 
 def _assemble(problem: _Problem, sign: float, lead: float, last: float, output_step: float) -> TimeOptimalResult:
     """Integrate the solved arcs with unit costates, recover p(0) and check the conditions."""
+    p = problem.params
     record_every = max(1, round(output_step / problem.step))
     basis = [problem.fly(sign, lead, last, unit, record_every) for unit in ((1.0, 0.0), (0.0, 1.0))]
     arcs = basis[0].arcs
-    modes = [mode for _, _, mode in arcs]
-    columns = {
-        name: np.concatenate([s[name] for s in basis[0].samples])
-        for name in ("time", "motor_angle", "motor_speed", "motor_torque")
-    }
-    accel = np.concatenate([_acceleration(problem, s, m) for s, m in zip(basis[0].samples, modes)])
-    arc_of_sample = np.concatenate([np.full(len(s["time"]), i) for i, s in enumerate(basis[0].samples)])
-    # Costate sensitivities Φ(t): column j from the flight started at the unit vector e_j.
-    phi = np.stack(
-        [np.stack([np.concatenate([s[k] for s in b.samples]) for k in ("costate_angle", "costate_speed")], 1) for b in basis],
-        2,
+    time, theta, omega, torque = (_column(basis[0], n) for n in ("time", "motor_angle", "motor_speed", "motor_torque"))
+    singular = np.concatenate(
+        [np.full(len(samples["time"]), mode == "singular") for samples, (_, _, mode) in zip(basis[0].samples, arcs)]
     )
-    phi_end = np.array([b.ends[-1][2:] for b in basis]).T
+    # ω' (5.2); exactly zero on a singular arc, where Tm_cv balances load and friction.
+    load_and_friction = p.N * clamp_force(p, theta) + smooth_friction(p, theta, omega, eps=problem.eps)
+    accel = np.where(singular, 0.0, (torque - load_and_friction) / p.J)
+    # Φ(t)[i, j] = p_i(t) of the flight started from the unit costate e_j: p(t) = Φ(t)·p(0).
+    phi = np.stack([np.stack([_column(b, "costate_angle"), _column(b, "costate_speed")], axis=1) for b in basis], axis=2)
     tf = arcs[-1][1]
-    end = basis[0].ends[-1]
-    velocity = np.array([end[1], accel[-1]])  # f(x(tf))
-    target_rate = np.asarray(problem.reference.rate(tf))
-    # Transversality (free tf, moving target): 1 + p(tf)·(f − ẋ_r) = 0.
-    transversal = (velocity - target_rate) @ phi_end
-    if len(arcs) > 1:
-        phi_switch = np.array([b.ends[0][2:] for b in basis]).T
-        costate0 = np.linalg.solve(np.array([phi_switch[1], transversal]), np.array([0.0, -1.0]))
+    # Transversality (free tf, moving target): H(tf) = p(tf)·ẋ_r(tf), i.e. 1 + p(tf)·c = 0.
+    c = np.array([omega[-1], accel[-1]]) - np.asarray(problem.reference.rate(tf))
+    if len(arcs) > 1:  # and p2 = 0 at the first switch
+        switch_p2 = [b.ends[0][3] for b in basis]  # row of Φ(t_switch) for p2
+        conditions = np.array([switch_p2, c @ phi[-1]])
+        costate0 = np.linalg.solve(conditions, np.array([0.0, -1.0]))
     else:  # no switch: the smallest p(tf) meeting the transversality condition
-        direction = velocity - target_rate
-        costate0 = np.linalg.solve(phi_end, -direction / float(direction @ direction))
+        costate0 = np.linalg.solve(phi[-1], -c / float(c @ c))
     costates = phi @ costate0
-    hamiltonian = 1.0 + costates[:, 0] * columns["motor_speed"] + costates[:, 1] * accel
-    p = problem.params
-    singular = np.array([modes[i] == "singular" for i in arc_of_sample], dtype=bool)
-    bang_products = columns["motor_torque"][~singular] * costates[~singular, 1] / p.J
-    multipliers = -np.sign(columns["motor_speed"][singular]) * costates[singular, 0]
+    hamiltonian = 1.0 + costates[:, 0] * omega + costates[:, 1] * accel
+    bang_products = torque[~singular] * costates[~singular, 1] / p.J
+    multipliers = -np.sign(omega[singular]) * costates[singular, 0]
     check = PontryaginCheck(
         hamiltonian_drift=float(np.max(np.abs(hamiltonian - hamiltonian[-1]))),
         minimum_condition=max(0.0, float(np.max(bang_products, initial=0.0))),
         multiplier=float(np.min(multipliers)) if multipliers.size else None,
     )
-    reference = np.array([problem.reference.state(float(t)) for t in columns["time"]])
-    miss = problem.miss(basis[0])
+    reference = np.array([problem.reference.state(float(t)) for t in time])
     return TimeOptimalResult(
         switch_times=[start for start, _, _ in arcs[1:]],
         arc_times=arcs,
         final_time=tf,
-        time=columns["time"],
-        motor_angle=columns["motor_angle"],
-        motor_speed=columns["motor_speed"],
-        motor_torque=columns["motor_torque"],
-        clamp_force=np.asarray(clamp_force(p, columns["motor_angle"])),
+        time=time,
+        motor_angle=theta,
+        motor_speed=omega,
+        motor_torque=torque,
+        clamp_force=np.asarray(clamp_force(p, theta)),
         costates=costates,
         hamiltonian=hamiltonian,
         reference_angle=reference[:, 0],
         reference_speed=reference[:, 1],
-        terminal_error=miss,
+        terminal_error=problem.miss(basis[0]),
         pontryagin=check,
     )
 
