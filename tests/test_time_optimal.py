@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from embcore import InputError, OutOfRangeError, Params
-from embcore.control import Ramp, TimeOptimalResult, time_optimal
+from embcore.control import AngleRamp, TimeOptimalResult, time_optimal
 
 P = Params.optimised()  # Table 4.3, as Ch. 5 (SPEC §6)
 
@@ -22,7 +22,7 @@ def fig_5_1() -> TimeOptimalResult:
 
 @pytest.fixture(scope="module")
 def fig_5_2() -> TimeOptimalResult:
-    return time_optimal(P, (0.0, 10.0), Ramp(1.92, 185.0), velocity_limit=300.0)
+    return time_optimal(P, (0.0, 10.0), AngleRamp(1.92, 185.0), velocity_limit=300.0)
 
 
 def at_time(result: TimeOptimalResult, time: float) -> int:
@@ -57,7 +57,7 @@ def test_fig_5_2_singular_arc_on_the_velocity_limit(fig_5_2: TimeOptimalResult) 
     # Tm_cv (5.15) rises with the clamp force along the arc: 0.48–0.55 N·m.
     assert r.motor_torque[singular].min() == pytest.approx(0.48, abs=0.01)
     assert r.motor_torque[singular].max() == pytest.approx(0.55, abs=0.01)
-    theta_r, omega_r = Ramp(1.92, 185.0)(r.final_time)
+    theta_r, omega_r = AngleRamp(1.92, 185.0)(r.final_time)
     assert r.motor_angle[-1] == pytest.approx(theta_r, abs=1e-8)
     assert r.motor_speed[-1] == pytest.approx(omega_r, abs=1e-6)
 
@@ -128,9 +128,9 @@ def test_invariants(
 
 
 def test_lower_velocity_limit_adds_a_singular_arc_and_time() -> None:
-    free = time_optimal(P, (0.0, 10.0), Ramp(1.92, 185.0), velocity_limit=math.inf)
+    free = time_optimal(P, (0.0, 10.0), AngleRamp(1.92, 185.0), velocity_limit=math.inf)
     assert [mode for _, _, mode in free.arc_times] == ["max_torque", "min_torque"]
-    limited = time_optimal(P, (0.0, 10.0), Ramp(1.92, 185.0), velocity_limit=300.0)
+    limited = time_optimal(P, (0.0, 10.0), AngleRamp(1.92, 185.0), velocity_limit=300.0)
     assert limited.final_time > free.final_time
     assert np.max(free.motor_speed) > 300.0
 
@@ -185,8 +185,8 @@ def test_result_table_and_immutability(fig_5_2: TimeOptimalResult) -> None:
         ((0.0, 0.0), (50.0, 0.0), {}, OutOfRangeError),  # above Fcl_max
         ((0.0, 0.0), (5.0, 400.0), {}, OutOfRangeError),  # above the speed limit
         ((0.0, 400.0), (5.0, 0.0), {}, OutOfRangeError),
-        ((0.0, 0.0), Ramp(1.0, 300.0), {}, OutOfRangeError),  # can never be caught
-        ((0.0, 0.0), Ramp(35.0, 100.0), {}, OutOfRangeError),  # caught beyond Fcl_max
+        ((0.0, 0.0), AngleRamp(1.0, 300.0), {}, OutOfRangeError),  # can never be caught
+        ((0.0, 0.0), AngleRamp(35.0, 100.0), {}, OutOfRangeError),  # caught beyond Fcl_max
     ],
 )
 def test_bad_input_raises(

@@ -13,11 +13,12 @@ from .controllers import (
     TimeOptimalFeedback,
 )
 from .references import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
-from .time_optimal import PontryaginCheck, TimeOptimalResult, time_optimal
+from .time_optimal import AngleRamp, PontryaginCheck, TimeOptimalResult, time_optimal
 from .switching import SwitchingCurveFit, exact_switching_curve, fit_switching_curve
 from .tuning import lqr_gains, ntoc_gains_from_lqr, tune_baseline_pi
 
 __all__ = [
+    "AngleRamp",
     "CascadedPi",
     "ClampForceController",
     "ClosedLoopResult",

@@ -47,7 +47,7 @@ if TYPE_CHECKING:
 __all__ = [
     "ArcMode",
     "PontryaginCheck",
-    "Ramp",
+    "AngleRamp",
     "ReferenceFunction",
     "Target",
     "TimeOptimalResult",
@@ -65,10 +65,10 @@ _RATE_STEP = 1e-6
 
 
 @dataclass(frozen=True)
-class Ramp:
+class AngleRamp:
     """Affine tracking reference ``θ_r(t) = motor_angle + motor_speed·t``, ``ω_r = motor_speed``.
 
-    Fig. 5.2 uses ``Ramp(1.92, 185.0)``. Instances are reference functions.
+    Fig. 5.2 uses ``AngleRamp(1.92, 185.0)``. Instances are reference functions.
 
     Attributes
     ----------
@@ -187,8 +187,8 @@ class _Reference:
 
 
 def _as_reference(target: Target) -> _Reference:
-    if isinstance(target, Ramp):
-        ramp = Ramp(*_finite_pair("target", (target.motor_angle, target.motor_speed)))
+    if isinstance(target, AngleRamp):
+        ramp = AngleRamp(*_finite_pair("target", (target.motor_angle, target.motor_speed)))
         return _Reference(ramp, lambda _: (ramp.motor_speed, 0.0))
     if callable(target):
         function = target
@@ -211,7 +211,7 @@ def _finite_pair(name: str, value: ArrayLike) -> tuple[float, float]:
     except InputError:
         raise InputError(
             f"input `{name}` is invalid: {value!r}; allowed a (motor_angle, motor_speed) pair, "
-            "a Ramp or a function of time returning such a pair"
+            "a AngleRamp or a function of time returning such a pair"
         ) from None
     if array.shape != (2,) or not np.all(np.isfinite(array)):
         raise InputError(f"input `{name}` is invalid: {value!r}; must be two finite numbers (θ [rad], ω [rad/s])")
@@ -443,8 +443,8 @@ def time_optimal(
         Model parameters (Ch. 5 uses ``Params.optimised()``, Table 4.3).
     x0 : array_like, shape (2,)
         Initial ``(θ [rad], ω [rad/s])``.
-    target : (float, float), Ramp or callable
-        A set-point ``(θ_r [rad], ω_r [rad/s])``; a :class:`Ramp`; or a function of time
+    target : (float, float), AngleRamp or callable
+        A set-point ``(θ_r [rad], ω_r [rad/s])``; a :class:`AngleRamp`; or a function of time
         ``t [s] -> (θ_r, ω_r)`` (its rate is taken by central differences).
     eps : float, optional
         Slope of tanh in the smooth friction (3.12) [s/rad]; default ``params.eps``.
@@ -495,7 +495,7 @@ def time_optimal(
         raise OutOfRangeError(f"input `x0` speed = {start[1]} rad/s is above the velocity limit {speed_limit} rad/s")
     if start[0] > angle_limit:
         raise OutOfRangeError(f"input `x0` angle = {start[0]} rad gives a clamp force above Fcl_max = {params.Fcl_max} N")
-    if isinstance(target, Ramp) and abs(target.motor_speed) >= speed_limit:
+    if isinstance(target, AngleRamp) and abs(target.motor_speed) >= speed_limit:
         raise OutOfRangeError(
             f"input `target` ramp speed = {target.motor_speed} rad/s: a reference at or above the velocity "
             f"limit {speed_limit} rad/s cannot be caught"

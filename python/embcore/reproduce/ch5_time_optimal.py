@@ -8,7 +8,7 @@ import numpy as np
 
 from embcore import metrics
 from embcore.control import Ntoc
-from embcore.control.time_optimal import Ramp, time_optimal
+from embcore.control.time_optimal import AngleRamp, time_optimal
 
 from . import Reproduction, register
 from .ch5 import START, P, _figure, _metrics, _step
@@ -45,7 +45,7 @@ def fig5_1(folder: Path, quick: bool) -> Reproduction:
 @register("fig5.2")
 def fig5_2(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig5.2", "Time-optimal tracking of (1.92 + 185 t, 185) from (0, 10), velocity limit 300 rad/s")
-    r = time_optimal(P, (0.0, 10.0), Ramp(1.92, 185.0), velocity_limit=300.0)
+    r = time_optimal(P, (0.0, 10.0), AngleRamp(1.92, 185.0), velocity_limit=300.0)
     singular = [a for a in r.arc_times if a[2] == "singular"]
     entry, leave = (singular[0][0], singular[0][1]) if singular else (float("nan"), float("nan"))
     for name, thesis, ours in (("velocity limit reached [s]", 0.0312, entry), ("singular arc ends [s]", 0.0506, leave), ("final time [s]", 0.060, r.final_time)):
