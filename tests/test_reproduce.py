@@ -11,7 +11,11 @@ from embcore.cli import main
 from embcore.errors import InputError
 from embcore.reproduce import reproduce
 
-CHECKED = ["gains", "fig5.1", "fig5.2", "fig5.5", "fig5.10", "fig5.15", "fig5.17", "fig5.20", "table5.2"]
+# fig5.17 runs 40 plants here; the full 1000-plant study is `embcore reproduce fig5.17`.
+CHECKED = [
+    "fig5.17",
+    "gains", "fig5.1", "fig5.2", "fig5.5", "fig5.10", "fig5.13", "fig5.14", "fig5.15", "fig5.16", "fig5.20", "table5.2",
+]
 
 
 @pytest.mark.parametrize("identifier", CHECKED)
@@ -24,13 +28,6 @@ def test_reproduction_passes(identifier: str, tmp_path: Path) -> None:
     assert (folder / "index.md").read_text().startswith(f"# {identifier}")
     for name in result.files:
         assert (folder / name).stat().st_size > 1000
-
-
-def test_fig5_13_reports_the_known_10_kn_overshoot(tmp_path: Path) -> None:
-    # Every check passes except the 10 kN overshoot at 1 kHz (3.4 % against < 3 %): a known gap.
-    result = reproduce("fig5.13", tmp_path, quick=True)
-    failed = [i.name for i in result.items if i.passed is False]
-    assert failed == ["1000 Hz 0.4→10 kN overshoot"], failed
 
 
 def test_cli_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

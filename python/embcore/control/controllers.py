@@ -18,7 +18,7 @@ from embcore import _core
 from embcore.errors import ParameterError
 from embcore.params import Params
 
-from .switching import SwitchingCurveFit, fit_switching_curve
+from .switching import NTOC_ACCELERATION_DISCOUNT, SwitchingCurveFit, fit_switching_curve
 
 __all__ = [
     "CascadedPi",
@@ -155,7 +155,8 @@ class Ntoc(ClampForceController):
     clearance : float
         Retraction angle for a zero-force reference [rad].
     curve : SwitchingCurveFit, optional
-        φa; by default the fit of Fig. 5.10 for ``params``.
+        φa; by default the fit of Fig. 5.10 for ``params`` built with the acceleration discount
+        :data:`~embcore.control.switching.NTOC_ACCELERATION_DISCOUNT` (0.97).
     """
 
     def __init__(
@@ -174,7 +175,11 @@ class Ntoc(ClampForceController):
         self.gains = gains if gains is not None else NtocGains()
         self.law = law
         self.boundary_layer = boundary_layer
-        self.curve = curve if curve is not None else fit_switching_curve(params)
+        self.curve = (
+            curve
+            if curve is not None
+            else fit_switching_curve(params, acceleration_discount=NTOC_ACCELERATION_DISCOUNT)
+        )
         g = self.gains
         schedule = None
         if boundary_layer is not None:

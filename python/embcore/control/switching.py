@@ -9,9 +9,16 @@ import numpy as np
 from numpy.typing import NDArray
 
 from embcore import _core
+from embcore.errors import ParameterError
 from embcore.params import Params
 
-__all__ = ["SwitchingCurveFit", "exact_switching_curve", "fit_switching_curve"]
+__all__ = ["NTOC_ACCELERATION_DISCOUNT", "SwitchingCurveFit", "exact_switching_curve", "fit_switching_curve"]
+
+#: α of NTOC's default switching curve. On the full-order plant the 5 kHz current loop delivers
+#: about 2.92 of the 3 N·m commanded while the motor runs (a PI following the back-EMF ramp), so a
+#: curve built for the full 3 N·m brakes too late: 3.4–3.5 % overshoot on 7–10 kN steps at 1 kHz.
+#: Built for 0.97·Tm_max (≈ the delivered torque) the worst is 2.75 % with rise times within 1 ms.
+NTOC_ACCELERATION_DISCOUNT = 0.97
 
 
 def exact_switching_curve(
@@ -81,6 +88,7 @@ def fit_switching_curve(
     reference_acceleration: float = 4300.0,
     check_extent: float = 650.0,
     eps: float | None = None,
+    acceleration_discount: float = 1.0,
 ) -> SwitchingCurveFit:
     """Fit φa to the exact x_f = (0, 0) curve and check Assumption 5.3.
 
@@ -96,7 +104,16 @@ def fit_switching_curve(
         Range |e2| ≤ check_extent over which SC-2…SC-4 are checked [rad/s].
     eps : float, optional
         Friction tanh slope of the design model (default ``params.eps``).
+    acceleration_discount : float
+        α ∈ (0, 1]: integrate the curve with Tm = ∓α·Tm_max, as the proximate time-optimal
+        servomechanism does (Workman et al., 1987, cited in Sec. 5.2.1). 1 is the thesis' curve;
+        NTOC's default curve uses :data:`NTOC_ACCELERATION_DISCOUNT`.
     """
+    if not (0.0 < acceleration_discount <= 1.0):
+        raise ParameterError(
+            f"parameter `acceleration_discount` = {acceleration_discount} is invalid: allowed (0, 1]"
+        )
+    params = params.replace(Tm_max=acceleration_discount * params.Tm_max)
     eps_value = params.eps if eps is None else eps
     raw = _core.fit_switching_polynomial(params, eps_value, speed_extent)
     coefficients = (raw[0], raw[1], raw[2], raw[3], raw[4])
