@@ -19,11 +19,11 @@ from profiles import clamp_release_cycle  # noqa: E402
 P = Params.optimised()
 
 
-@pytest.mark.parametrize("friction", ["karnopp", "smooth"])
-def test_full_order_matches_scipy_radau_on_a_bang_bang_profile(friction: str) -> None:
+@pytest.mark.parametrize(("friction", "integrator"), [("karnopp", "auto"), ("karnopp", "sdirk3"), ("smooth", "auto")])
+def test_full_order_matches_scipy_radau_on_a_bang_bang_profile(friction: str, integrator: str) -> None:
     # 0.3 s: full torque in and out, a hold (Karnopp sticks), release through the air gap.
     torque = clamp_release_cycle(0.3)
-    ours = simulate_open_loop(P, torque, 1e-3, friction=friction)  # type: ignore[arg-type]
+    ours = simulate_open_loop(P, torque, 1e-3, friction=friction, integrator=integrator)  # type: ignore[arg-type]
     ref = simulate_full_order_scipy(P, torque, 1e-3, friction=friction, rtol=1e-10, atol=1e-12)  # type: ignore[arg-type]
     force_range = np.ptp(ref["clamp_force"])
     assert force_range > 5_000.0
@@ -51,9 +51,12 @@ def test_reduced_model_matches_scipy_radau() -> None:
     assert rms < 2e-3 * np.ptp(forces)
 
 
-@pytest.mark.parametrize("model", ["full", "reduced"])
-def test_global_error_converges_at_third_order(model: str) -> None:
-    # A smooth case: clamping from 150 rad/s with no stop (no friction switch, no air gap).
+@pytest.mark.parametrize(
+    ("model", "integrator", "order"), [("full", "sdirk3", 3.0), ("full", "auto", 4.0), ("reduced", "auto", 3.0)]
+)
+def test_global_error_converges_at_the_scheme_order(model: str, integrator: str, order: float) -> None:
+    # A smooth case: clamping from 150 rad/s with no stop (no friction switch, no air gap), so
+    # the full model slips throughout: SDIRK3 (order 3), or explicit RK4 with "auto" (order 4).
     # The reduced model has no electrical mode, so it is tested on longer steps (1 ms at n = 1)
     # to stay clear of the Newton-tolerance floor.
     torque = np.r_[np.full(10, 2.0), np.full(10, -1.0)]
@@ -61,7 +64,7 @@ def test_global_error_converges_at_third_order(model: str) -> None:
     params = P if model == "full" else P.replace(current_loop_period=1e-3)
 
     def run(substeps: int) -> np.ndarray:
-        r = simulate_open_loop(params, torque, 1e-3, model=model, x0=x0, substeps=substeps)  # type: ignore[arg-type]
+        r = simulate_open_loop(params, torque, 1e-3, model=model, x0=x0, substeps=substeps, integrator=integrator)  # type: ignore[arg-type]
         assert np.all(r.motor_speed > 0)
         return r.clamp_force
 
@@ -69,7 +72,7 @@ def test_global_error_converges_at_third_order(model: str) -> None:
     substeps = np.array([1, 2, 4, 8, 16])
     errors = [np.max(np.abs(run(int(n)) - reference)) for n in substeps]
     slope = np.polyfit(np.log(params.current_loop_period / substeps), np.log(errors), 1)[0]
-    assert abs(slope - 3.0) < 0.3, f"observed order {slope:.2f}, errors {errors}"
+    assert abs(slope - order) < 0.3, f"observed order {slope:.2f}, errors {errors}"
 
 
 def _tracking(model: str, reference: np.ndarray, **options: str) -> np.ndarray:

@@ -60,6 +60,7 @@ def simulate_open_loop(
     friction: str = "karnopp",
     method: str = "euler",
     substeps: int = 1,
+    integrator: str = "auto",
 ) -> dict[str, _F64]: ...
 
 def time_optimal_arc(
@@ -86,6 +87,7 @@ class Plant:
         friction: str = "karnopp",
         method: str = "euler",
         substeps: int = 1,
+        integrator: str = "auto",
     ) -> Plant: ...
     def advance(self, torque_reference: float, dt: float) -> None: ...
     def sample(self, torque_reference: float = 0.0) -> dict[str, float]: ...
@@ -137,6 +139,7 @@ def simulate_closed_loop(
     model: str = "full",
     friction: str = "karnopp",
     substeps: int = 1,
+    integrator: str = "auto",
     x0: list[float] | None = None,
     control_period: float = 1e-3,
     reference_period: float = 1e-3,

@@ -32,6 +32,7 @@ __all__ = ["Model", "Friction", "Method", "OpenLoopResult", "Plant", "simulate_o
 Model = Literal["full", "reduced", "discrete"]
 Friction = Literal["karnopp", "smooth"]
 Method = Literal["euler", "rk4"]
+Integrator = Literal["auto", "sdirk3"]
 
 FloatArray = NDArray[np.float64]
 
@@ -102,6 +103,7 @@ def simulate_open_loop(
     friction: Friction = "karnopp",
     method: Method = "euler",
     substeps: int = 1,
+    integrator: Integrator = "auto",
 ) -> OpenLoopResult:
     """Drive an EMB model with a motor-torque-reference sequence.
 
@@ -123,7 +125,11 @@ def simulate_open_loop(
     method : {"euler", "rk4"}
         Discretisation of the discrete model.
     substeps : int
-        Implicit steps per current-loop period (full and reduced models).
+        Steps per current-loop period (full and reduced models).
+    integrator : {"auto", "sdirk3"}
+        Full model: ``"auto"`` takes Karnopp slip phases by explicit RK4 where h·‖J‖∞ ≤ 1 (they
+        are not stiff: h·‖J‖ ≈ 0.3 at 200 µs) and everything else by the L-stable SDIRK3;
+        ``"sdirk3"`` uses SDIRK3 throughout.
 
     Returns
     -------
@@ -139,7 +145,7 @@ def simulate_open_loop(
     samples = as_vector("torque", torque)
     initial = None if x0 is None else as_vector("x0", x0).tolist()
     columns = _core.simulate_open_loop(
-        params, samples, float(dt), model, initial, friction, method, int(substeps)
+        params, samples, float(dt), model, initial, friction, method, int(substeps), integrator
     )
     return OpenLoopResult(
         time=columns["time"],
@@ -176,9 +182,10 @@ class Plant:
         friction: Friction = "karnopp",
         method: Method = "euler",
         substeps: int = 1,
+        integrator: Integrator = "auto",
     ) -> None:
         initial = None if x0 is None else as_vector("x0", x0).tolist()
-        self._plant = _core.Plant(params, model, initial, friction, method, int(substeps))
+        self._plant = _core.Plant(params, model, initial, friction, method, int(substeps), integrator)
         self.params = params
         self.model = model
 

@@ -17,7 +17,7 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::friction::{friction_partials, static_friction};
-use super::integrate::{step_robust, StiffRhs};
+use super::integrate::{rk4_step, step_robust, StiffRhs};
 use super::stiffness::{clamp_force, clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
@@ -29,6 +29,16 @@ pub enum FrictionModel {
     Karnopp,
     /// Smooth tanh friction (3.12): continuous, stiff near ω = 0.
     Smooth,
+}
+
+/// How slip phases are integrated.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum SlipScheme {
+    /// Explicit RK4 where h·‖J‖∞ ≤ 1 (Karnopp slip), SDIRK3 elsewhere.
+    #[default]
+    Auto,
+    /// SDIRK3 throughout.
+    Implicit,
 }
 
 /// State of the full-order model.
@@ -131,6 +141,7 @@ pub struct FullOrderPlant {
     inv: Reciprocals,
     friction: FrictionModel,
     substeps: usize,
+    scheme: SlipScheme,
     state: FullState,
     mode: Mode,
     time: f64,
@@ -155,7 +166,7 @@ impl FullOrderPlant {
             "x0",
             &[initial.motor_angle, initial.motor_speed, initial.current, initial.integrator],
         )?;
-        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, state: initial, mode: Mode::Smooth, time: 0.0 };
+        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, scheme: SlipScheme::Auto, state: initial, mode: Mode::Smooth, time: 0.0 };
         plant.mode = plant.initial_mode();
         Ok(plant)
     }
@@ -186,6 +197,12 @@ impl FullOrderPlant {
 
     pub fn params(&self) -> &EmbParams {
         &self.params
+    }
+
+    /// Choose how slip phases are integrated (default [`SlipScheme::Auto`]).
+    pub fn with_scheme(mut self, scheme: SlipScheme) -> Self {
+        self.scheme = scheme;
+        self
     }
 
     pub fn state(&self) -> FullState {
@@ -303,7 +320,7 @@ impl FullOrderPlant {
         };
         let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign };
         let x0 = Vector3::new(self.state.motor_angle, self.state.motor_speed, self.state.current);
-        let x1 = step_robust(&rhs, &x0, h, time)?;
+        let x1 = advance_armature(&rhs, &x0, h, time, self.scheme)?;
         let Some(s) = sign else {
             self.set_armature(&x1);
             return Ok(Advance { duration: h, switched: false });
@@ -317,7 +334,7 @@ impl FullOrderPlant {
             }
             return Ok(Advance { duration: h, switched: false });
         }
-        let (tau, x_cross) = locate_crossing(&rhs, &x0, &x1, h, s, time)?;
+        let (tau, x_cross) = locate_crossing(&rhs, &x0, &x1, h, s, time, self.scheme)?;
         self.set_armature(&x_cross);
         self.state.motor_speed = 0.0;
         self.mode = match self.mode_at_rest() {
@@ -343,6 +360,30 @@ struct Advance {
     switched: bool,
 }
 
+/// Largest h·‖J‖∞ for which a Karnopp slip step is taken by explicit RK4 (its real stability
+/// interval is 2.79; the norm bounds the spectral radius, so this keeps a wide margin).
+const EXPLICIT_STEP_LIMIT: f64 = 1.0;
+
+/// One step of the armature ODE: explicit RK4 where the slip phase is not stiff (Karnopp
+/// friction has no tanh, and at 200 µs the electrical and mechanical modes give h·‖J‖ ≈ 0.3),
+/// the L-stable SDIRK3 otherwise (smooth friction, or `SlipScheme::Implicit`).
+fn advance_armature(
+    rhs: &ArmatureRhs<'_>,
+    x0: &Vector3<f64>,
+    h: f64,
+    time: f64,
+    scheme: SlipScheme,
+) -> Result<Vector3<f64>> {
+    if scheme == SlipScheme::Auto && rhs.slip_sign.is_some() {
+        let j = rhs.jacobian(x0);
+        let norm = (0..3).map(|i| j.row(i).abs().sum()).fold(0.0, f64::max);
+        if h * norm <= EXPLICIT_STEP_LIMIT {
+            return Ok(rk4_step(rhs, x0, h));
+        }
+    }
+    step_robust(rhs, x0, h, time)
+}
+
 /// Step length τ ∈ (0, h] at which ω reaches 0, by Illinois regula falsi on re-stepped ω(τ).
 fn locate_crossing(
     rhs: &ArmatureRhs<'_>,
@@ -351,6 +392,7 @@ fn locate_crossing(
     h: f64,
     sign: f64,
     time: f64,
+    scheme: SlipScheme,
 ) -> Result<(f64, Vector3<f64>)> {
     let (mut a, mut fa) = (0.0, x0[1] * sign);
     let (mut b, mut fb) = (h, x1[1] * sign);
@@ -359,7 +401,7 @@ fn locate_crossing(
     for _ in 0..60 {
         let tau = if fa - fb > 0.0 { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
         let tau = tau.clamp(a + 1e-3 * (b - a), b - 1e-3 * (b - a));
-        let x = step_robust(rhs, x0, tau, time)?;
+        let x = advance_armature(rhs, x0, tau, time, scheme)?;
         let f = x[1] * sign;
         if f.abs() <= 1e-9 * (1.0 + x0[1].abs()) || (b - a) <= 1e-14 * h.max(1e-300) {
             return Ok((tau, x));

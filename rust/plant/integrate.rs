@@ -219,6 +219,16 @@ where
     recurse(sys, x0, h, 0, time)
 }
 
+/// One classical RK4 step of size h (explicit; for the non-stiff slip phases, see `full.rs`).
+#[inline]
+pub fn rk4_step<S: StiffRhs<N>, const N: usize>(sys: &S, x0: &SVector<f64, N>, h: f64) -> SVector<f64, N> {
+    let k1 = sys.rhs(x0);
+    let k2 = sys.rhs(&(x0 + k1 * (0.5 * h)));
+    let k3 = sys.rhs(&(x0 + k2 * (0.5 * h)));
+    let k4 = sys.rhs(&(x0 + k3 * h));
+    x0 + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -3,7 +3,7 @@
 
 use nalgebra::Vector2;
 
-use super::full::{FrictionModel, FullOrderPlant, FullState};
+use super::full::{FrictionModel, FullOrderPlant, FullState, SlipScheme};
 use super::reduced::{DiscreteMethod, DiscretePlant, ReducedPlant};
 use super::stiffness::clamp_force;
 use crate::error::{check_finite, EmbError, Result};
@@ -12,8 +12,8 @@ use crate::params::EmbParams;
 /// Which model to simulate, with its numerical options.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ModelKind {
-    /// Σemb,sim with the discrete current loop; `substeps` implicit steps per loop period.
-    Full { friction: FrictionModel, substeps: usize },
+    /// Σemb,sim with the discrete current loop; `substeps` steps per loop period.
+    Full { friction: FrictionModel, substeps: usize, scheme: SlipScheme },
     /// Σemb with SDIRK3, `substeps` steps per current-loop period.
     Reduced { substeps: usize },
     /// Σemb,d, one explicit step per torque sample.
@@ -56,14 +56,14 @@ impl Plant {
         }
         let pair = Vector2::new(x0[0], x0[1]);
         Ok(match model {
-            ModelKind::Full { friction, substeps } => {
+            ModelKind::Full { friction, substeps, scheme } => {
                 let initial = FullState {
                     motor_angle: x0[0],
                     motor_speed: x0[1],
                     current: x0.get(2).copied().unwrap_or(0.0),
                     integrator: x0.get(3).copied().unwrap_or(0.0),
                 };
-                Plant::Full(FullOrderPlant::new(params, friction, substeps, initial)?)
+                Plant::Full(FullOrderPlant::new(params, friction, substeps, initial)?.with_scheme(scheme))
             }
             ModelKind::Reduced { substeps } => Plant::Reduced(ReducedPlant::new(params, substeps, pair)?),
             ModelKind::Discrete { method } => Plant::Discrete(DiscretePlant::new(params, method, pair)?),
@@ -190,7 +190,7 @@ mod tests {
     #[test]
     fn records_n_plus_one_rows() {
         let p = EmbParams::optimised();
-        let model = ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1 };
+        let model = ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: SlipScheme::Auto };
         let mut plant = Plant::new(p, model, &[0.0, 0.0]).unwrap();
         let t = simulate_open_loop(&mut plant, &[1.0; 10], 1e-3).unwrap();
         assert_eq!(t.time.len(), 11);

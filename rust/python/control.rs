@@ -176,7 +176,7 @@ fn reference_from(spec: &Bound<'_, PyDict>) -> PyResult<ReferenceProfile> {
 
 /// Run a closed loop; returns a dict of 1-D float64 columns (no copy).
 #[pyfunction]
-#[pyo3(signature = (params, controller, reference, duration, model="full", friction="karnopp", substeps=1, x0=None,
+#[pyo3(signature = (params, controller, reference, duration, model="full", friction="karnopp", substeps=1, integrator="auto", x0=None,
     control_period=1e-3, reference_period=1e-3, record_period=1e-3,
     force_noise_std=0.0, force_quantum=0.0, counts_per_revolution=None, speed_noise_std=0.0, seed=0))]
 #[allow(clippy::too_many_arguments)]
@@ -189,6 +189,7 @@ pub fn simulate_closed_loop<'py>(
     model: &str,
     friction: &str,
     substeps: usize,
+    integrator: &str,
     x0: Option<Vec<f64>>,
     control_period: f64,
     reference_period: f64,
@@ -200,7 +201,7 @@ pub fn simulate_closed_loop<'py>(
     seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = params_from(params)?;
-    let kind = model_kind(model, friction, "euler", substeps)?;
+    let kind = model_kind(model, friction, "euler", substeps, integrator)?;
     let profile = reference_from(reference)?;
     let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
     let speed = match counts_per_revolution {

@@ -7,11 +7,11 @@ use pyo3::types::PyDict;
 use super::errors::{guarded, InputError};
 use super::params::params_from;
 use crate::error::check_finite;
-use crate::plant::full::FrictionModel;
+use crate::plant::full::{FrictionModel, SlipScheme};
 use crate::plant::open_loop::{self, ModelKind, Plant};
 use crate::plant::reduced::DiscreteMethod;
 
-pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: usize) -> PyResult<ModelKind> {
+pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: usize, integrator: &str) -> PyResult<ModelKind> {
     let friction = match friction {
         "karnopp" => FrictionModel::Karnopp,
         "smooth" => FrictionModel::Smooth,
@@ -23,7 +23,18 @@ pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: us
         other => return Err(InputError::new_err(format!("method = {other:?}; allowed \"euler\" or \"rk4\""))),
     };
     match model {
-        "full" => Ok(ModelKind::Full { friction, substeps }),
+        "full" => {
+            let scheme = match integrator {
+                "auto" => SlipScheme::Auto,
+                "sdirk3" => SlipScheme::Implicit,
+                other => {
+                    return Err(InputError::new_err(format!(
+                        "integrator = {other:?}; allowed \"auto\" or \"sdirk3\""
+                    )))
+                }
+            };
+            Ok(ModelKind::Full { friction, substeps, scheme })
+        }
         "reduced" => Ok(ModelKind::Reduced { substeps }),
         "discrete" => Ok(ModelKind::Discrete { method }),
         other => Err(InputError::new_err(format!(
@@ -34,7 +45,7 @@ pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: us
 
 /// Run `torque` (held `dt` each) through a model; returns a dict of 1-D float64 columns.
 #[pyfunction]
-#[pyo3(signature = (params, torque, dt, model="full", x0=None, friction="karnopp", method="euler", substeps=1))]
+#[pyo3(signature = (params, torque, dt, model="full", x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto"))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_open_loop<'py>(
     py: Python<'py>,
@@ -46,9 +57,10 @@ pub fn simulate_open_loop<'py>(
     friction: &str,
     method: &str,
     substeps: usize,
+    integrator: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = params_from(params)?;
-    let kind = model_kind(model, friction, method, substeps)?;
+    let kind = model_kind(model, friction, method, substeps, integrator)?;
     let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
     let torque = torque
         .as_slice()
@@ -86,7 +98,7 @@ pub struct PyPlant {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (params, model="full", x0=None, friction="karnopp", method="euler", substeps=1))]
+    #[pyo3(signature = (params, model="full", x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto"))]
     fn new(
         params: &Bound<'_, PyAny>,
         model: &str,
@@ -94,9 +106,10 @@ impl PyPlant {
         friction: &str,
         method: &str,
         substeps: usize,
+        integrator: &str,
     ) -> PyResult<Self> {
         let p = params_from(params)?;
-        let kind = model_kind(model, friction, method, substeps)?;
+        let kind = model_kind(model, friction, method, substeps, integrator)?;
         let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
         let plant = guarded(|| Plant::new(p, kind, &x0))?;
         Ok(Self { initial: plant.clone(), plant, time: 0.0 })

@@ -104,6 +104,7 @@ def simulate_closed_loop(
     sensors: Sensors | None = None,
     x0: tuple[float, float] | None = None,
     substeps: int = 1,
+    integrator: Literal["auto", "sdirk3"] = "auto",
 ) -> ClosedLoopResult:
     """Simulate a clamp-force controller on the EMB.
 
@@ -126,6 +127,8 @@ def simulate_closed_loop(
         Ideal by default.
     x0 : (θ, ω), optional
         Initial state (default at rest at the contact point).
+    substeps, integrator
+        Plant integration, as in :func:`embcore.simulate_open_loop`.
 
     Returns
     -------
@@ -141,6 +144,7 @@ def simulate_closed_loop(
         model=model,
         friction=friction,
         substeps=substeps,
+        integrator=integrator,
         x0=None if x0 is None else [float(x0[0]), float(x0[1])],
         control_period=control_period,
         reference_period=_period("reference_rate", reference_rate, control_period),
