@@ -5,7 +5,8 @@ What it measures
 For torque profiles sampled every ``dt = 1 ms`` (see ``benchmarks/profiles.py``):
 
 * the wall time of ``embcore.simulate_open_loop(..., model="full", friction="karnopp")``
-  (SDIRK3, one implicit step per 200 µs current-loop period), best of ``--repeats`` runs;
+  (integrator="auto": explicit RK4 on the non-stiff Karnopp slip phases, L-stable SDIRK3 elsewhere,
+  one step per 200 µs current-loop period), best of ``--repeats`` runs;
 * the wall time of ``embcore.reference.simulate_full_order_scipy`` on the same equations
   (``solve_ivp(method="Radau")``, one call per period, Karnopp stick/slip by terminal events)
   at a tolerance whose accuracy is comparable to ours;
@@ -262,7 +263,7 @@ def print_accuracy(name: str, acc: Accuracy) -> None:
     print(f"Accuracy: {name}, 1 s; RMS clamp-force error against scipy Radau "
           f"rtol={TIGHT[0]:g}, atol={TIGHT[1]:g} (which took {acc.reference_time:.1f} s)")
     print(f"  {'integrator':<40} {'RMS error [N]':>14} {'wall [s]':>10}")
-    print(f"  {'embcore SDIRK3, substeps=1 (ours)':<40} {acc.ours:>14.3e} {'':>10}")
+    print(f"  {'embcore auto (RK4 slip), substeps=1':<40} {acc.ours:>14.3e} {'':>10}")
     for i, (rtol, atol, error, seconds) in enumerate(acc.ladder):
         label = f"scipy Radau rtol={rtol:g}, atol={atol:g}"
         mark = "  <- used for timing" if i == acc.chosen else ""

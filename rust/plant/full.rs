@@ -141,7 +141,7 @@ pub struct FullOrderPlant {
     inv: Reciprocals,
     friction: FrictionModel,
     substeps: usize,
-    scheme: SlipScheme,
+    explicit: Explicit,
     state: FullState,
     mode: Mode,
     time: f64,
@@ -166,7 +166,8 @@ impl FullOrderPlant {
             "x0",
             &[initial.motor_angle, initial.motor_speed, initial.current, initial.integrator],
         )?;
-        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, scheme: SlipScheme::Auto, state: initial, mode: Mode::Smooth, time: 0.0 };
+        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, explicit: Explicit::Never, state: initial, mode: Mode::Smooth, time: 0.0 };
+        plant = plant.with_scheme(SlipScheme::Auto);
         plant.mode = plant.initial_mode();
         Ok(plant)
     }
@@ -201,7 +202,14 @@ impl FullOrderPlant {
 
     /// Choose how slip phases are integrated (default [`SlipScheme::Auto`]).
     pub fn with_scheme(mut self, scheme: SlipScheme) -> Self {
-        self.scheme = scheme;
+        let h = self.params.current_loop_period / self.substeps as f64;
+        self.explicit = match (scheme, self.friction) {
+            (SlipScheme::Implicit, _) | (_, FrictionModel::Smooth) => Explicit::Never,
+            (SlipScheme::Auto, FrictionModel::Karnopp) => match slip_jacobian_bound(&self.params) {
+                Some(bound) if h * bound <= EXPLICIT_STEP_LIMIT => Explicit::Always,
+                _ => Explicit::Check,
+            },
+        };
         self
     }
 
@@ -320,7 +328,7 @@ impl FullOrderPlant {
         };
         let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign };
         let x0 = Vector3::new(self.state.motor_angle, self.state.motor_speed, self.state.current);
-        let x1 = advance_armature(&rhs, &x0, h, time, self.scheme)?;
+        let x1 = advance_armature(&rhs, &x0, h, time, self.explicit)?;
         let Some(s) = sign else {
             self.set_armature(&x1);
             return Ok(Advance { duration: h, switched: false });
@@ -334,7 +342,7 @@ impl FullOrderPlant {
             }
             return Ok(Advance { duration: h, switched: false });
         }
-        let (tau, x_cross) = locate_crossing(&rhs, &x0, &x1, h, s, time, self.scheme)?;
+        let (tau, x_cross) = locate_crossing(&rhs, &x0, &x1, h, s, time, self.explicit)?;
         self.set_armature(&x_cross);
         self.state.motor_speed = 0.0;
         self.mode = match self.mode_at_rest() {
@@ -372,16 +380,49 @@ fn advance_armature(
     x0: &Vector3<f64>,
     h: f64,
     time: f64,
-    scheme: SlipScheme,
+    explicit: Explicit,
 ) -> Result<Vector3<f64>> {
-    if scheme == SlipScheme::Auto && rhs.slip_sign.is_some() {
-        let j = rhs.jacobian(x0);
-        let norm = (0..3).map(|i| j.row(i).abs().sum()).fold(0.0, f64::max);
-        if h * norm <= EXPLICIT_STEP_LIMIT {
+    if rhs.slip_sign.is_some() {
+        let use_rk4 = match explicit {
+            Explicit::Always => true,
+            Explicit::Never => false,
+            Explicit::Check => {
+                let j = rhs.jacobian(x0);
+                h * (0..3).map(|i| j.row(i).abs().sum()).fold(0.0, f64::max) <= EXPLICIT_STEP_LIMIT
+            }
+        };
+        if use_rk4 {
             return Ok(rk4_step(rhs, x0, h));
         }
     }
     step_robust(rhs, x0, h, time)
+}
+
+/// Whether slip steps are explicit, resolved once per plant from [`SlipScheme`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Explicit {
+    Never,
+    /// The slip Jacobian's bound times the step is within the limit everywhere.
+    Always,
+    /// Check h·‖J(x)‖∞ at every step (no global bound, e.g. a stiffening curve k1 ≥ 0).
+    Check,
+}
+
+/// An upper bound of ‖J‖∞ of the Karnopp slip right-hand side over every reachable state, or
+/// None if the stiffness slope is unbounded (k1 ≥ 0). For k1 < 0 the slope dFcl/dθ peaks at
+/// θ = −k2/(3·k1) at −k2²/(3·k1), the force at θ* = −2·k2/(3·k1); the Stribeck term's ω-slope
+/// is at most |Ts − TC|/ωs · max 2r/(1 + r²)² = 0.65·|Ts − TC|/ωs.
+fn slip_jacobian_bound(p: &EmbParams) -> Option<f64> {
+    if p.k1 >= 0.0 {
+        return None;
+    }
+    let slope = -p.k2 * p.k2 / (3.0 * p.k1);
+    let peak_force = clamp_force(p, -2.0 * p.k2 / (3.0 * p.k1));
+    let ts_max = p.ts0 + p.mu_s * peak_force;
+    let stribeck = 0.65 * (ts_max.max(p.ts0) - p.tc).abs().max(p.tc - p.ts0) / p.omega_s;
+    let mechanical = ((p.n + p.mu_s) * slope + p.tv + stribeck + p.kt) / p.j;
+    let electrical = (p.kb + p.rm) / p.lm;
+    Some(mechanical.max(electrical).max(1.0))
 }
 
 /// Step length τ ∈ (0, h] at which ω reaches 0, by Illinois regula falsi on re-stepped ω(τ).
@@ -392,7 +433,7 @@ fn locate_crossing(
     h: f64,
     sign: f64,
     time: f64,
-    scheme: SlipScheme,
+    explicit: Explicit,
 ) -> Result<(f64, Vector3<f64>)> {
     let (mut a, mut fa) = (0.0, x0[1] * sign);
     let (mut b, mut fb) = (h, x1[1] * sign);
@@ -401,7 +442,7 @@ fn locate_crossing(
     for _ in 0..60 {
         let tau = if fa - fb > 0.0 { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
         let tau = tau.clamp(a + 1e-3 * (b - a), b - 1e-3 * (b - a));
-        let x = advance_armature(rhs, x0, tau, time, scheme)?;
+        let x = advance_armature(rhs, x0, tau, time, explicit)?;
         let f = x[1] * sign;
         if f.abs() <= 1e-9 * (1.0 + x0[1].abs()) || (b - a) <= 1e-14 * h.max(1e-300) {
             return Ok((tau, x));
