@@ -8,7 +8,8 @@ Definitions used throughout embcore:
 - **settling time**: from the step instant until the response stays within ±band·|step| of
   the target;
 - **steady-state error**: mean response over the last ``window`` seconds minus the target,
-  as a fraction of the step;
+  as a fraction of the step (default) or of the target (``relative_to="target"``, the usual
+  "percent of set-point");
 - **energy**: ∫ max(vq·iq, 0) dt, the positive electrical energy drawn by the motor [J]
   (regenerated energy is not credited, as a brake amplifier without storage would);
 - **%nIAE** (5.40): 100/(T·mean(F_r))·∫|F − F_r| dt;
@@ -20,6 +21,7 @@ Definitions used throughout embcore:
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -80,11 +82,20 @@ def settling_time(time: ArrayLike, response: ArrayLike, initial: float, target: 
     return float(t[last + 1] - start) if last + 1 < t.size else float("inf")
 
 
-def steady_state_error(time: ArrayLike, response: ArrayLike, initial: float, target: float, *, window: float = 0.05) -> float:
-    """(mean of y over the last ``window`` s − target) / step."""
+def steady_state_error(
+    time: ArrayLike,
+    response: ArrayLike,
+    initial: float,
+    target: float,
+    *,
+    window: float = 0.05,
+    relative_to: Literal["step", "target"] = "step",
+) -> float:
+    """(mean of y over the last ``window`` s − target) / (target − initial) or / target."""
     t, y = _pair(time, response, "response")
     tail = y[t >= t[-1] - window]
-    return float((np.mean(tail) - target) / (target - initial))
+    scale = target - initial if relative_to == "step" else target
+    return float((np.mean(tail) - target) / scale)
 
 
 def ripple(time: ArrayLike, response: ArrayLike, *, window: float = 0.05) -> float:

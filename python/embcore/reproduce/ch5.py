@@ -154,16 +154,20 @@ def table5_2(folder: Path, quick: bool) -> Reproduction:
     return rep
 
 
-def _robustness_figures(plant: Params, controller: ClampForceController) -> tuple[float, float, float]:
-    """(worst overshoot, worst |steady-state error|, ripple) of 0 → 2 kN then → 20 kN."""
+def _robustness_figures(plant: Params, controller: ClampForceController) -> tuple[float, float, float, float]:
+    """Worst overshoot (of the step), worst |steady-state error| of the set-point and of the step,
+    and the ripple, of 0 → 2 kN then → 20 kN."""
     r = simulate_closed_loop(plant, controller, Piecewise([0.0, 0.4, 0.4001], [2e3, 2e3, 20e3]), 0.8)
     first, second = r.time < 0.4, r.time >= 0.4
     overshoot = max(metrics.overshoot(r.clamp_force[first], 0.0, 2e3), metrics.overshoot(r.clamp_force[second], 2e3, 20e3))
-    error = max(
-        abs(metrics.steady_state_error(r.time[first], r.clamp_force[first], 0.0, 2e3)),
-        abs(metrics.steady_state_error(r.time, r.clamp_force, 2e3, 20e3)),
-    )
-    return overshoot, error, metrics.ripple(r.time, r.clamp_force)
+    errors = [
+        max(
+            abs(metrics.steady_state_error(r.time[first], r.clamp_force[first], 0.0, 2e3, relative_to=base)),
+            abs(metrics.steady_state_error(r.time, r.clamp_force, 2e3, 20e3, relative_to=base)),
+        )
+        for base in ("target", "step")
+    ]
+    return overshoot, errors[0], errors[1], metrics.ripple(r.time, r.clamp_force)
 
 
 @register("fig5.17")
@@ -173,7 +177,7 @@ def fig5_17(folder: Path, quick: bool) -> Reproduction:
     rng = np.random.default_rng(517)
     controllers = {"NTOC": Ntoc(P), "scheduled NTOC": Ntoc(P, boundary_layer=ScheduledLayer())}
     scales: list[float] = []
-    rows: dict[str, list[tuple[float, float, float]]] = {name: [] for name in controllers}
+    rows: dict[str, list[tuple[float, float, float, float]]] = {name: [] for name in controllers}
     rejected = 0
     while len(scales) < n:
         s = rng.uniform(0.5, 1.5, size=6)
@@ -196,9 +200,10 @@ def fig5_17(folder: Path, quick: bool) -> Reproduction:
         worst_os, worst_sse = float(data[:, 0].max()), float(data[:, 1].max())
         worst_ok = max(float(data[stiff_ok, 0].max()), float(data[stiff_ok, 1].max()))
         rep.add(f"{name}: worst overshoot (all)", 0.05 if checked else None, worst_os, "< 0.12", worst_os < 0.12 if checked else None)
-        rep.add(f"{name}: worst steady-state error (all)", 0.05 if checked else None, worst_sse, "< 0.07", worst_sse < 0.07 if checked else None)
+        rep.add(f"{name}: worst steady-state error, % of set-point (all)", 0.05 if checked else None, worst_sse, "< 0.07", worst_sse < 0.07 if checked else None)
+        rep.add(f"{name}: worst steady-state error, % of the step (all)", None, float(data[:, 2].max()), "reported", None)
         rep.add(f"{name}: worst overshoot/ss error, stiffness ≤ 1.15", 0.05 if checked else None, worst_ok, "< 0.05", worst_ok < 0.05 if checked else None)
-        rep.add(f"{name}: worst ripple over the last 50 ms", None, float(data[:, 2].max()), "< 0.015 (no limit cycle)", bool(data[:, 2].max() < 0.015))
+        rep.add(f"{name}: worst ripple over the last 50 ms", None, float(data[:, 3].max()), "< 0.015 (no limit cycle)", bool(data[:, 3].max() < 0.015))
         rep.add(f"{name}: overshoot median / 95th percentile", None, f"{np.median(data[:, 0]):.4f} / {np.percentile(data[:, 0], 95):.4f}", "reported", None)
     rep.notes.append(
         "The thesis' claim (25 plants, all < 5 %) is beside ours. The stiffness scale drives the overshoot "
