@@ -6,7 +6,9 @@
 //! (the thesis does not say how its amplifier handles wind-up; clamping is the common choice).
 //! The torque reference is limited to ±Tm_max before it becomes the current reference.
 //!
-//! Between samples the mechanics are integrated by [`super::integrate`]. With Karnopp friction
+//! Between samples the mechanics are integrated by [`super::integrate`]: explicit RK4 in
+//! Karnopp slip when a global bound of h·‖J‖∞ is ≤ 1 (the slip ODE is not stiff), SDIRK3 for the
+//! stiff smooth-friction model or when [`SlipScheme::Implicit`] is chosen. With Karnopp friction
 //! the model is hybrid: *slip* (sign s of ω fixed, a smooth ODE) and *stick* (ω = 0, θ fixed,
 //! the current obeys a linear ODE solved in closed form). Switching is event-driven:
 //! a zero crossing of ω in slip is located by Illinois regula falsi on the step length, and the

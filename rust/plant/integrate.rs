@@ -12,6 +12,10 @@
 //! Newton: simplified (Jacobian and LU at the step start) first; if it fails to contract, the
 //! stage is redone with full Newton and a backtracking line search (tanh makes plain Newton
 //! cycle between ±Ts); if that fails too, the caller halves the step ([`step_robust`]).
+//!
+//! [`rk4_step`] is the explicit companion for phases that are not stiff: the full-order model in
+//! Karnopp slip (no tanh) has h·‖J‖∞ ≈ 0.3 at 200 µs, where RK4 is cheaper (no Jacobian, no
+//! Newton) and more accurate (order 4); `full.rs` chooses between the two.
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
