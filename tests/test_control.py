@@ -114,8 +114,14 @@ def test_table_5_2_ratios(pi_baseline: CascadedPi) -> None:
 
 
 def test_noisy_speed_hold_is_quiet() -> None:
-    r = simulate_closed_loop(P, Ntoc(P), Step(30e3), 1.0, sensors=Sensors(speed_noise_std=0.5, seed=3))
+    # The controller's friction smoothing is set from the sensor noise (eps·σ = 0.1).
+    eps = embcore.control.friction_eps_for(0.5)
+    assert eps == pytest.approx(0.2)
+    r = simulate_closed_loop(P, Ntoc(P, friction_eps=eps), Step(30e3), 1.0, sensors=Sensors(speed_noise_std=0.5, seed=3))
     assert np.std(r.torque_reference[r.time > 0.5]) < 0.3
+    # With the plant's steep eps the feed-forward flips ±Ts on the noise (SPEC §6: 1.6 N·m).
+    r = simulate_closed_loop(P, Ntoc(P, friction_eps=P.eps), Step(30e3), 1.0, sensors=Sensors(speed_noise_std=0.5, seed=3))
+    assert np.std(r.torque_reference[r.time > 0.5]) > 1.0
 
 
 def test_same_seed_same_run() -> None:

@@ -11,6 +11,7 @@ from .controllers import (
     PiGains,
     ScheduledLayer,
     TimeOptimalFeedback,
+    friction_eps_for,
 )
 from .references import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
 from .time_optimal import AngleRamp, PontryaginCheck, TimeOptimalResult, time_optimal
@@ -40,6 +41,7 @@ __all__ = [
     "Triangle",
     "exact_switching_curve",
     "fit_switching_curve",
+    "friction_eps_for",
     "lqr_gains",
     "ntoc_gains_from_lqr",
     "simulate_closed_loop",

@@ -28,11 +28,35 @@ __all__ = [
     "PiGains",
     "ScheduledLayer",
     "TimeOptimalFeedback",
+    "friction_eps_for",
 ]
 
-#: Default tanh slope of the controllers' friction feed-forward [s/rad]: with 0.5 rad/s speed
-#: noise eps·σ ≈ 0.1 keeps the ±Ts flips small (SPEC §6); the plant's eps (1000) would not.
-DEFAULT_FRICTION_EPS = 0.2
+#: Default tanh slope of the controllers' friction feed-forward [s/rad], for clean speed
+#: feedback: steep enough that the feed-forward holds the full dry friction from ≈ 0.5 rad/s,
+#: which slow tracking needs (the general NTOC loses 1–2 dB at 1 Hz with eps = 0.2). With noisy
+#: speed feedback use :func:`friction_eps_for`.
+DEFAULT_FRICTION_EPS = 5.0
+
+
+def friction_eps_for(speed_noise_std: float, product: float = 0.1) -> float:
+    """Friction-feed-forward slope for a speed-noise level: eps = product/σω, at most the default.
+
+    With eps·σω = 0.1 the tanh(eps·ω) term hardly flips on noise at rest: at a 30 kN hold with
+    σω = 0.5 rad/s the torque std is 0.13 N·m, against 1.6 N·m with the plant's eps (SPEC §6).
+
+    Parameters
+    ----------
+    speed_noise_std : float
+        Standard deviation of the measured motor speed [rad/s] (≥ 0).
+    product : float
+        Target eps·σω [-].
+    """
+    if not (speed_noise_std >= 0.0 and speed_noise_std != float("inf")):
+        raise ParameterError(f"parameter `speed_noise_std` = {speed_noise_std} is invalid: allowed finite and ≥ 0 [rad/s]")
+    _positive("product", product, "-")
+    if speed_noise_std == 0.0:
+        return DEFAULT_FRICTION_EPS
+    return min(DEFAULT_FRICTION_EPS, product / speed_noise_std)
 
 
 def _positive(name: str, value: float, unit: str) -> None:
