@@ -107,7 +107,7 @@ pub fn motor_angle_near(p: &EmbParams, force: f64, guess: f64) -> Result<f64> {
                 break;
             }
             let next = theta - (clamp_force(p, theta) - force) / slope;
-            if (next - theta).abs() <= 1e-9 * theta {
+            if (next - theta).abs() <= 1e-6 * theta {
                 // Quadratic convergence: the remaining error is far below round-off.
                 let slope = clamp_force_slope(p, next);
                 return Ok(next - (clamp_force(p, next) - force) / slope);
