@@ -137,22 +137,27 @@ impl ClosedLoop {
     /// Advance `periods` current-loop periods, appending a row at every record instant.
     pub fn run(&mut self, periods: u64, out: &mut ClosedLoopColumns) -> Result<()> {
         let t = self.timing;
-        for _ in 0..periods {
+        let (reference, control, record) = (t.reference_every as u64, t.control_every as u64, t.record_every as u64);
+        let end = self.step + periods;
+        while self.step < end {
             let k = self.step;
             let time = self.time();
-            if k % t.reference_every as u64 == 0 {
+            if k % reference == 0 {
                 self.held_reference = self.reference.at(time);
             }
-            if k % t.control_every as u64 == 0 {
+            if k % control == 0 {
                 let s = self.plant.sample(self.command);
                 self.measurement = self.sensors.measure(s.motor_angle, s.motor_speed, s.clamp_force);
                 self.command = self.controller.step(&self.measurement, &self.held_reference);
             }
-            if k % t.record_every as u64 == 0 {
+            if k % record == 0 {
                 self.record(time, out);
             }
-            self.plant.advance(self.command, self.period)?;
-            self.step += 1;
+            // Hold the command up to the next update of any of the three rates.
+            let until_next = [reference, control, record].iter().map(|every| every - k % every).min().unwrap_or(1);
+            let block = until_next.min(end - k);
+            self.plant.advance_periods(self.command, block as usize)?;
+            self.step += block;
         }
         Ok(())
     }

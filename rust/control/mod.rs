@@ -15,8 +15,7 @@ pub mod toc;
 
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
-use crate::plant::friction::smooth_friction_with;
-use crate::plant::stiffness::{clamp_force, clamp_force_slope, load_torque, motor_angle, motor_angle_near};
+use crate::plant::stiffness::{clamp_force, clamp_force_slope, motor_angle_near};
 use crate::reference::ForceReference;
 
 /// What a clamp-force controller measures at a sample instant.
@@ -97,15 +96,16 @@ impl ControlModel {
     }
 
     /// (θ_r, ω_r, ω̇_r) from the force reference: θ_r = θ(F_r), ω_r = Ḟ_r/Fcl'(θ_r),
-    /// ω̇_r = (F̈_r − Fcl''(θ_r)·ω_r²)/Fcl'(θ_r), limited to the design limits.
+    /// ω̇_r = (F̈_r − Fcl''(θ_r)·ω_r²)/Fcl'(θ_r), limited to the design limits. `guess` warm-starts
+    /// the inverse (e.g. the previous reference angle; any value works).
     #[inline]
-    pub fn angle_reference(&self, r: &ForceReference) -> AngleReference {
+    pub fn angle_reference(&self, r: &ForceReference, guess: f64) -> AngleReference {
         let p = &self.params;
         let force = r.clamp_force.clamp(0.0, p.fcl_max);
         if force <= 0.0 {
             return AngleReference { motor_angle: -self.clearance, motor_speed: 0.0, acceleration: 0.0 };
         }
-        let theta = motor_angle(p, force).unwrap_or(0.0);
+        let theta = motor_angle_near(p, force, guess).unwrap_or(0.0);
         let slope = clamp_force_slope(p, theta);
         if slope <= 0.0 {
             return AngleReference { motor_angle: theta, motor_speed: 0.0, acceleration: 0.0 };
@@ -121,8 +121,11 @@ impl ControlModel {
     /// N·Fcl(θ) + T̄f(θ, ω): the torque that holds the motor at its present speed (5.15).
     #[inline]
     pub fn holding_torque(&self, motor_angle: f64, motor_speed: f64) -> f64 {
-        load_torque(&self.params, motor_angle)
-            + smooth_friction_with(&self.params, self.friction_eps, motor_angle, motor_speed)
+        let p = &self.params;
+        let force = clamp_force(p, motor_angle);
+        let r = motor_speed / p.omega_s;
+        let level = p.tc + (p.ts0 + p.mu_s * force - p.tc) / (1.0 + r * r);
+        p.n * force + p.tv * motor_speed + level * (self.friction_eps * motor_speed).tanh() // (3.12)
     }
 
     #[inline]
@@ -147,7 +150,7 @@ impl AngleMemo {
         self.feedback = model.feedback_angle(m, self.feedback);
         if self.force_reference != Some(*r) {
             self.force_reference = Some(*r);
-            self.angle_reference = model.angle_reference(r);
+            self.angle_reference = model.angle_reference(r, self.angle_reference.motor_angle);
         }
         (self.feedback, self.angle_reference)
     }
@@ -200,11 +203,22 @@ mod tests {
         };
         let h = 1e-5;
         let t = 0.03;
-        let r = model.angle_reference(&at(t));
-        let theta = |t: f64| model.angle_reference(&at(t)).motor_angle;
+        let r = model.angle_reference(&at(t), 0.0);
+        let theta = |t: f64| model.angle_reference(&at(t), 1.0).motor_angle;
         assert!(((theta(t + h) - theta(t - h)) / (2.0 * h) - r.motor_speed).abs() < 1e-4);
-        let speed = |t: f64| model.angle_reference(&at(t)).motor_speed;
+        let speed = |t: f64| model.angle_reference(&at(t), 20.0).motor_speed;
         assert!(((speed(t + h) - speed(t - h)) / (2.0 * h) - r.acceleration).abs() < 1e-2);
+    }
+
+    #[test]
+    fn holding_torque_is_load_plus_smooth_friction() {
+        let model = ControlModel::new(EmbParams::optimised(), 5.0, 50.0, 0.0).unwrap();
+        let p = &model.params;
+        for (theta, omega) in [(10.0, 0.3), (25.0, -120.0), (-1.0, 40.0)] {
+            let expected = crate::plant::stiffness::load_torque(p, theta)
+                + crate::plant::friction::smooth_friction_with(p, 5.0, theta, omega);
+            assert!((model.holding_torque(theta, omega) - expected).abs() < 1e-12);
+        }
     }
 
     #[test]
@@ -214,7 +228,7 @@ mod tests {
         assert_eq!(model.feedback_angle(&m, 0.0), -1.5);
         let m = Measurement { clamp_force: 822.457, motor_angle: 0.0, motor_speed: 0.0 };
         assert!((model.feedback_angle(&m, 1.0) - 5.12).abs() < 1e-4);
-        let zero = model.angle_reference(&ForceReference::default());
+        let zero = model.angle_reference(&ForceReference::default(), 0.0);
         assert_eq!(zero.motor_angle, -2.0);
     }
 }

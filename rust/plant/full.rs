@@ -77,7 +77,8 @@ impl StiffRhs<3> for ArmatureRhs<'_> {
         let p = self.p;
         let (theta, omega) = (x[0], x[1]);
         let r = omega * self.inv.omega_s;
-        let level = p.tc + (static_friction(p, theta) - p.tc) / (1.0 + r * r);
+        let force = clamp_force(p, theta);
+        let level = p.tc + (p.ts0 + p.mu_s * force - p.tc) / (1.0 + r * r); // Ts (3.11)
         let direction = match self.slip_sign {
             Some(s) => s,
             None => (p.eps * omega).tanh(),
@@ -85,7 +86,7 @@ impl StiffRhs<3> for ArmatureRhs<'_> {
         let tf = p.tv * omega + level * direction; // (3.9) slipping, or (3.12)
         Vector3::new(
             omega,
-            (-load_torque(p, theta) - tf + p.kt * x[2]) * self.inv.j, // (3.6)
+            (-p.n * force - tf + p.kt * x[2]) * self.inv.j, // (3.6)
             (-p.rm * x[2] - p.kb * omega + self.voltage) * self.inv.lm,
         )
     }
@@ -251,6 +252,14 @@ impl FullOrderPlant {
             });
         }
         let periods = periods_in(duration, self.params.current_loop_period)?;
+        self.advance_periods(torque_reference, periods)
+    }
+
+    /// Advance a whole number of current-loop periods, holding the reference.
+    pub fn advance_periods(&mut self, torque_reference: f64, periods: usize) -> Result<()> {
+        if !torque_reference.is_finite() {
+            return Err(EmbError::InvalidInput { name: "torque", reason: format!("{torque_reference} is not finite") });
+        }
         for _ in 0..periods {
             self.current_loop_period(torque_reference)?;
         }

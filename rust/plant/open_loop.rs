@@ -87,6 +87,17 @@ impl Plant {
         }
     }
 
+    /// Hold `torque_reference` for `periods` current-loop periods (no float step check).
+    pub fn advance_periods(&mut self, torque_reference: f64, periods: usize) -> Result<()> {
+        match self {
+            Plant::Full(p) => p.advance_periods(torque_reference, periods),
+            Plant::Reduced(_) | Plant::Discrete(_) => {
+                let period = self.params().current_loop_period;
+                self.advance(torque_reference, periods as f64 * period)
+            }
+        }
+    }
+
     /// The plant's outputs now, with the command about to be applied.
     pub fn sample(&self, torque_reference: f64) -> PlantSample {
         let limit = self.params().tm_max;
