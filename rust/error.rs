@@ -23,6 +23,9 @@ pub enum EmbError {
         value: f64,
         allowed: String,
     },
+    /// A log file could not be written or read.
+    #[error("log file `{path}`: {reason}")]
+    Log { path: String, reason: String },
     /// The integrator could not advance (Newton failure at the smallest step, event storm).
     #[error("integration failed at t = {time} s: {reason}")]
     Integration { time: f64, reason: String },

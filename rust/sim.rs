@@ -79,6 +79,47 @@ impl ClosedLoopColumns {
         self.time.len()
     }
 
+    /// The columns by name, in the order of [`crate::log::schema::CHANNELS`].
+    pub fn channels(&self) -> [(&'static str, &Vec<f64>); 11] {
+        [
+            ("time", &self.time),
+            ("clamp_force_reference", &self.clamp_force_reference),
+            ("clamp_force", &self.clamp_force),
+            ("measured_clamp_force", &self.measured_clamp_force),
+            ("motor_angle", &self.motor_angle),
+            ("motor_speed", &self.motor_speed),
+            ("measured_motor_speed", &self.measured_motor_speed),
+            ("torque_reference", &self.torque_reference),
+            ("motor_torque", &self.motor_torque),
+            ("current", &self.current),
+            ("voltage", &self.voltage),
+        ]
+    }
+
+    /// [`Self::channels`], mutable.
+    pub fn channels_mut(&mut self) -> [(&'static str, &mut Vec<f64>); 11] {
+        [
+            ("time", &mut self.time),
+            ("clamp_force_reference", &mut self.clamp_force_reference),
+            ("clamp_force", &mut self.clamp_force),
+            ("measured_clamp_force", &mut self.measured_clamp_force),
+            ("motor_angle", &mut self.motor_angle),
+            ("motor_speed", &mut self.motor_speed),
+            ("measured_motor_speed", &mut self.measured_motor_speed),
+            ("torque_reference", &mut self.torque_reference),
+            ("motor_torque", &mut self.motor_torque),
+            ("current", &mut self.current),
+            ("voltage", &mut self.voltage),
+        ]
+    }
+
+    /// Empty every column, keeping the allocations.
+    pub fn clear(&mut self) {
+        for (_, column) in self.channels_mut() {
+            column.clear();
+        }
+    }
+
     pub fn is_empty(&self) -> bool {
         self.time.is_empty()
     }

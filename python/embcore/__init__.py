@@ -11,6 +11,7 @@ from embcore.errors import (
     EmbcoreError,
     InputError,
     IntegrationError,
+    LogError,
     OutOfRangeError,
     ParameterError,
 )
@@ -23,6 +24,7 @@ from embcore.model import (
     smooth_friction,
     static_friction,
 )
+from embcore.io import read_log
 from embcore.params import Params
 from embcore.plant import OpenLoopResult, Plant, simulate_open_loop
 
@@ -32,6 +34,7 @@ __all__ = [
     "EmbcoreError",
     "InputError",
     "IntegrationError",
+    "LogError",
     "OpenLoopResult",
     "OutOfRangeError",
     "ParameterError",
@@ -43,6 +46,7 @@ __all__ = [
     "control",
     "karnopp_friction",
     "motor_angle",
+    "read_log",
     "simulate_open_loop",
     "smooth_friction",
     "static_friction",

@@ -8,6 +8,7 @@ from numpy.typing import NDArray
 _F64 = NDArray[np.float64]
 
 __all__ = [
+    "ClosedLoopRun",
     "Controller",
     "Plant",
     "__version__",
@@ -20,7 +21,7 @@ __all__ = [
     "motor_angle",
     "ntoc_controller",
     "pi_controller",
-    "simulate_closed_loop",
+    "read_log",
     "simulate_open_loop",
     "smooth_friction",
     "static_friction",
@@ -131,23 +132,41 @@ def pi_controller(
 def toc_controller(params: Any, friction_eps: float, contact_force: float, clearance: float) -> Controller: ...
 def switching_curve(params: Any, eps: float, final_angle: float, speed_extent: float) -> tuple[_F64, _F64]: ...
 def fit_switching_polynomial(params: Any, eps: float, speed_extent: float) -> list[float]: ...
-def simulate_closed_loop(
-    params: Any,
-    controller: Controller,
-    reference: dict[str, object],
-    duration: float,
-    model: str = "full",
-    friction: str = "karnopp",
-    substeps: int = 1,
-    integrator: str = "auto",
-    x0: list[float] | None = None,
-    control_period: float = 1e-3,
-    reference_period: float = 1e-3,
-    record_period: float = 1e-3,
-    force_noise_std: float = 0.0,
-    force_quantum: float = 0.0,
-    counts_per_revolution: float | None = None,
-    speed_noise_std: float = 0.0,
-    seed: int = 0,
-) -> dict[str, _F64]: ...
+@final
+class ClosedLoopRun:
+    def __new__(
+        cls,
+        params: Any,
+        controller: Controller,
+        reference: dict[str, object],
+        model: str = "full",
+        friction: str = "karnopp",
+        substeps: int = 1,
+        integrator: str = "auto",
+        x0: list[float] | None = None,
+        control_period: float = 1e-3,
+        reference_period: float = 1e-3,
+        record_period: float = 1e-3,
+        force_noise_std: float = 0.0,
+        force_quantum: float = 0.0,
+        counts_per_revolution: float | None = None,
+        speed_noise_std: float = 0.0,
+        seed: int = 0,
+        log_path: str | None = None,
+        scenario: str = "",
+        metadata: dict[str, str] | None = None,
+        rows_per_block: int = 500,
+        preview_every: int = 10,
+        flush_period: float = 1.0,
+    ) -> ClosedLoopRun: ...
+    def advance(self, duration: float, final_row: bool = False) -> dict[str, _F64]: ...
+    def finish(self) -> None: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def logged_rows(self) -> int: ...
+
+def read_log(
+    path: str, channels: list[str] | None = None, start: float | None = None, end: float | None = None
+) -> tuple[dict[str, _F64], str | None, dict[str, str], str | None]: ...
 def time_controller_steps(controller: Controller, steps: int) -> float: ...

@@ -12,6 +12,7 @@ __all__ = [
     "InputError",
     "OutOfRangeError",
     "IntegrationError",
+    "LogError",
 ]
 
 
@@ -33,3 +34,7 @@ class OutOfRangeError(InputError):
 
 class IntegrationError(EmbcoreError, RuntimeError):
     """The integrator could not advance (Newton failure at the smallest step, event storm)."""
+
+
+class LogError(EmbcoreError, ValueError):
+    """A log file is not an embcore MCAP log, is corrupt, or cannot be written."""

@@ -6,23 +6,19 @@ use pyo3::types::PyDict;
 
 use super::errors::{guarded, InputError};
 use super::params::params_from;
-use super::simulate::model_kind;
 use crate::control::ntoc::{BoundaryLayer, Ntoc, NtocGains, NtocLaw};
 use crate::control::pi::{CascadedPi, PiGains};
 use crate::control::switching::{ExactSwitchingCurve, SwitchingPolynomial};
 use crate::control::toc::TimeOptimalFeedback;
 use crate::control::{ClampForceController, ControlModel, Controller, Measurement};
 use crate::error::check_finite;
-use crate::plant::open_loop::Plant;
 use crate::reference::{ForceReference, ReferenceProfile};
-use crate::sensors::{SensorConfig, SpeedSensor};
-use crate::sim::{self, ClosedLoop, LoopTiming};
 
 /// A clamp-force controller: `step(measurement, reference) -> Tm_ref`, `reset()`.
 #[pyclass(module = "embcore._core", name = "Controller")]
 #[derive(Clone)]
 pub struct PyController {
-    inner: Controller,
+    pub(super) inner: Controller,
 }
 
 #[pymethods]
@@ -142,7 +138,7 @@ pub fn fit_switching_polynomial(params: &Bound<'_, PyAny>, eps: f64, speed_exten
     Ok(guarded(|| SwitchingPolynomial::for_model(&p, eps, speed_extent))?.coefficients)
 }
 
-fn reference_from(spec: &Bound<'_, PyDict>) -> PyResult<ReferenceProfile> {
+pub(super) fn reference_from(spec: &Bound<'_, PyDict>) -> PyResult<ReferenceProfile> {
     let get = |key: &str| -> PyResult<f64> {
         spec.get_item(key)?
             .ok_or_else(|| InputError::new_err(format!("reference.{key} is missing")))?
@@ -172,70 +168,6 @@ fn reference_from(spec: &Bound<'_, PyDict>) -> PyResult<ReferenceProfile> {
             )))
         }
     })
-}
-
-/// Run a closed loop; returns a dict of 1-D float64 columns (no copy).
-#[pyfunction]
-#[pyo3(signature = (params, controller, reference, duration, model="full", friction="karnopp", substeps=1, integrator="auto", x0=None,
-    control_period=1e-3, reference_period=1e-3, record_period=1e-3,
-    force_noise_std=0.0, force_quantum=0.0, counts_per_revolution=None, speed_noise_std=0.0, seed=0))]
-#[allow(clippy::too_many_arguments)]
-pub fn simulate_closed_loop<'py>(
-    py: Python<'py>,
-    params: &Bound<'py, PyAny>,
-    controller: &PyController,
-    reference: &Bound<'py, PyDict>,
-    duration: f64,
-    model: &str,
-    friction: &str,
-    substeps: usize,
-    integrator: &str,
-    x0: Option<Vec<f64>>,
-    control_period: f64,
-    reference_period: f64,
-    record_period: f64,
-    force_noise_std: f64,
-    force_quantum: f64,
-    counts_per_revolution: Option<f64>,
-    speed_noise_std: f64,
-    seed: u64,
-) -> PyResult<Bound<'py, PyDict>> {
-    let p = params_from(params)?;
-    let kind = model_kind(model, friction, "euler", substeps, integrator)?;
-    let profile = reference_from(reference)?;
-    let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
-    let speed = match counts_per_revolution {
-        None => SpeedSensor::Ideal,
-        Some(counts_per_revolution) => SpeedSensor::Differentiated { counts_per_revolution },
-    };
-    let sensors = SensorConfig { force_noise_std, force_quantum, speed, speed_noise_std, seed };
-    let controller = controller.inner.clone();
-    let columns = py.detach(|| {
-        guarded(|| {
-            let plant = Plant::new(p, kind, &x0)?;
-            let timing = LoopTiming::from_periods(p.current_loop_period, control_period, reference_period, record_period)?;
-            let mut closed_loop = ClosedLoop::new(plant, controller, profile, sensors, timing)?;
-            sim::simulate_closed_loop(&mut closed_loop, duration)
-        })
-    })?;
-    let out = PyDict::new(py);
-    let named = [
-        ("time", columns.time),
-        ("clamp_force_reference", columns.clamp_force_reference),
-        ("clamp_force", columns.clamp_force),
-        ("measured_clamp_force", columns.measured_clamp_force),
-        ("motor_angle", columns.motor_angle),
-        ("motor_speed", columns.motor_speed),
-        ("measured_motor_speed", columns.measured_motor_speed),
-        ("torque_reference", columns.torque_reference),
-        ("motor_torque", columns.motor_torque),
-        ("current", columns.current),
-        ("voltage", columns.voltage),
-    ];
-    for (name, column) in named {
-        out.set_item(name, PyArray1::from_vec(py, column))?;
-    }
-    Ok(out)
 }
 
 /// Mean cost of one controller step [ns] over `steps` calls on a deterministic sweep of states

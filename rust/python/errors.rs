@@ -12,6 +12,7 @@ pyo3::import_exception!(embcore.errors, ParameterError);
 pyo3::import_exception!(embcore.errors, InputError);
 pyo3::import_exception!(embcore.errors, OutOfRangeError);
 pyo3::import_exception!(embcore.errors, IntegrationError);
+pyo3::import_exception!(embcore.errors, LogError);
 
 pub fn to_py(error: EmbError) -> PyErr {
     let message = error.to_string();
@@ -20,6 +21,7 @@ pub fn to_py(error: EmbError) -> PyErr {
         EmbError::InvalidInput { .. } => InputError::new_err(message),
         EmbError::OutOfRange { .. } => OutOfRangeError::new_err(message),
         EmbError::Integration { .. } => IntegrationError::new_err(message),
+        EmbError::Log { .. } => LogError::new_err(message),
     }
 }
 

@@ -4,6 +4,7 @@ mod control;
 mod errors;
 mod model;
 mod params;
+mod run;
 mod simulate;
 mod time_optimal;
 
@@ -28,7 +29,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(control::toc_controller, m)?)?;
     m.add_function(wrap_pyfunction!(control::switching_curve, m)?)?;
     m.add_function(wrap_pyfunction!(control::fit_switching_polynomial, m)?)?;
-    m.add_function(wrap_pyfunction!(control::simulate_closed_loop, m)?)?;
+    m.add_class::<run::PyClosedLoopRun>()?;
+    m.add_function(wrap_pyfunction!(run::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(control::time_controller_steps, m)?)?;
     m.add_function(wrap_pyfunction!(time_optimal::time_optimal_arc, m)?)?;
     Ok(())

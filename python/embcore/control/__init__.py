@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from .closed_loop import ClosedLoopResult, Sensors, simulate_closed_loop
+from .closed_loop import ClosedLoopResult, Sensors, simulate_closed_loop, start_run
 from .controllers import (
     CascadedPi,
     ClampForceController,
@@ -45,6 +45,7 @@ __all__ = [
     "lqr_gains",
     "ntoc_gains_from_lqr",
     "simulate_closed_loop",
+    "start_run",
     "time_optimal",
     "tune_baseline_pi",
 ]

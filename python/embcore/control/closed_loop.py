@@ -18,7 +18,7 @@ from .references import Reference
 if TYPE_CHECKING:
     import polars as pl
 
-__all__ = ["ClosedLoopResult", "Sensors", "simulate_closed_loop"]
+__all__ = ["ClosedLoopResult", "Sensors", "simulate_closed_loop", "start_run"]
 
 FloatArray = NDArray[np.float64]
 
@@ -90,6 +90,57 @@ def _period(name: str, rate: float | None, default: float) -> float:
     return 1.0 / rate
 
 
+def start_run(
+    params: Params,
+    controller: ClampForceController,
+    reference: Reference,
+    *,
+    model: Literal["full", "reduced"] = "full",
+    friction: Literal["karnopp", "smooth"] = "karnopp",
+    control_rate: float = 1000.0,
+    reference_rate: float | None = None,
+    record_rate: float | None = None,
+    sensors: Sensors | None = None,
+    x0: tuple[float, float] | None = None,
+    substeps: int = 1,
+    integrator: Literal["auto", "sdirk3"] = "auto",
+    log_path: str | None = None,
+    scenario: str = "",
+    metadata: dict[str, str] | None = None,
+    preview_every: int = 10,
+) -> _core.ClosedLoopRun:
+    """A closed loop to advance chunk by chunk (``run.advance(seconds)``), optionally logged.
+
+    Arguments as :func:`simulate_closed_loop`; with ``log_path`` every chunk is appended to an
+    MCAP log as it is simulated (``scenario`` as its attachment, ``metadata`` as its metadata
+    record, a preview sample every ``preview_every`` rows). Call ``run.finish()`` at the end.
+    """
+    control_period = _period("control_rate", control_rate, 1e-3)
+    s = sensors if sensors is not None else Sensors()
+    return _core.ClosedLoopRun(
+        params,
+        controller.rust,
+        reference.to_dict(),
+        model=model,
+        friction=friction,
+        substeps=substeps,
+        integrator=integrator,
+        x0=None if x0 is None else [float(x0[0]), float(x0[1])],
+        control_period=control_period,
+        reference_period=_period("reference_rate", reference_rate, control_period),
+        record_period=_period("record_rate", record_rate, control_period),
+        force_noise_std=s.force_noise_std,
+        force_quantum=s.force_quantum,
+        counts_per_revolution=s.counts_per_revolution,
+        speed_noise_std=s.speed_noise_std,
+        seed=s.seed,
+        log_path=log_path,
+        scenario=scenario,
+        metadata=metadata,
+        preview_every=preview_every,
+    )
+
+
 def simulate_closed_loop(
     params: Params,
     controller: ClampForceController,
@@ -134,25 +185,9 @@ def simulate_closed_loop(
     -------
     ClosedLoopResult
     """
-    control_period = _period("control_rate", control_rate, 1e-3)
-    s = sensors if sensors is not None else Sensors()
-    columns = _core.simulate_closed_loop(
-        params,
-        controller.rust,
-        reference.to_dict(),
-        duration,
-        model=model,
-        friction=friction,
-        substeps=substeps,
-        integrator=integrator,
-        x0=None if x0 is None else [float(x0[0]), float(x0[1])],
-        control_period=control_period,
-        reference_period=_period("reference_rate", reference_rate, control_period),
-        record_period=_period("record_rate", record_rate, control_period),
-        force_noise_std=s.force_noise_std,
-        force_quantum=s.force_quantum,
-        counts_per_revolution=s.counts_per_revolution,
-        speed_noise_std=s.speed_noise_std,
-        seed=s.seed,
+    run = start_run(
+        params, controller, reference, model=model, friction=friction, control_rate=control_rate,
+        reference_rate=reference_rate, record_rate=record_rate, sensors=sensors, x0=x0,
+        substeps=substeps, integrator=integrator,
     )
-    return ClosedLoopResult(**columns)
+    return ClosedLoopResult(**run.advance(duration, final_row=True))

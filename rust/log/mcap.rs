@@ -1,0 +1,378 @@
+//! MCAP log writer and reader (zstd-compressed chunks, protobuf messages, see [`super::schema`]).
+//!
+//! The writer is fed column chunks while the simulation runs and keeps only the rows of one
+//! unfinished block in memory, so memory is bounded for any run length. Every `flush_period`
+//! of simulated time it closes the current MCAP chunk and flushes the file, so a killed process
+//! leaves a file whose chunks up to that point are intact. The reader decodes block messages
+//! straight into columns and, on a truncated or damaged tail, returns the intact prefix with a
+//! warning.
+
+use std::borrow::Cow;
+use std::collections::BTreeMap;
+use std::fs::File;
+use std::io::BufWriter;
+
+use mcap::read::{LinearReader, MessageStream, Options};
+use mcap::records::{MessageHeader, Metadata, Record};
+use mcap::{Attachment, WriteOptions, Writer};
+use prost::Message;
+
+use super::schema::{descriptor_set, Column, ColumnBlock, Sample, CHANNELS};
+use crate::error::{EmbError, Result};
+use crate::sim::ClosedLoopColumns;
+
+pub const BLOCK_TOPIC: &str = "/embcore/blocks";
+pub const PREVIEW_TOPIC: &str = "/embcore/preview";
+const MAGIC: &[u8] = b"\x89MCAP0\r\n";
+
+/// How a log is laid out.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LogOptions {
+    /// Rows per block message.
+    pub rows_per_block: usize,
+    /// Every how many rows a preview sample is written.
+    pub preview_every: usize,
+    /// Simulated time between forced chunk ends and file flushes [s].
+    pub flush_period: f64,
+}
+
+impl Default for LogOptions {
+    fn default() -> Self {
+        Self { rows_per_block: 500, preview_every: 10, flush_period: 1.0 }
+    }
+}
+
+fn log_error(path: &str, reason: impl std::fmt::Display) -> EmbError {
+    EmbError::Log { path: path.into(), reason: reason.to_string() }
+}
+
+/// Streams closed-loop columns into an MCAP file.
+pub struct LogWriter {
+    path: String,
+    writer: Writer<BufWriter<File>>,
+    block_channel: u16,
+    preview_channel: u16,
+    options: LogOptions,
+    pending: ClosedLoopColumns,
+    rows: u64,
+    sequence: u32,
+    last_flush: f64,
+    finished: bool,
+}
+
+impl LogWriter {
+    /// Create `path`, with the scenario text as an attachment and `metadata` as the `embcore`
+    /// metadata record.
+    pub fn create(path: &str, scenario: &str, metadata: &BTreeMap<String, String>, options: LogOptions) -> Result<Self> {
+        if options.rows_per_block == 0 || options.preview_every == 0 || !(options.flush_period > 0.0) {
+            return Err(EmbError::InvalidInput {
+                name: "log_options",
+                reason: "rows_per_block and preview_every must be ≥ 1 and flush_period > 0".into(),
+            });
+        }
+        let file = File::create(path).map_err(|e| log_error(path, e))?;
+        let mut writer = WriteOptions::new()
+            .compression(Some(mcap::Compression::Zstd))
+            .chunk_size(Some(4 << 20))
+            .profile("")
+            .library(concat!("embcore ", env!("CARGO_PKG_VERSION")))
+            .create(BufWriter::new(file))
+            .map_err(|e| log_error(path, e))?;
+        let descriptors = descriptor_set();
+        let err = |e: mcap::McapError| log_error(path, e);
+        let block_schema = writer.add_schema("embcore.ColumnBlock", "protobuf", &descriptors).map_err(err)?;
+        let sample_schema = writer.add_schema("embcore.Sample", "protobuf", &descriptors).map_err(err)?;
+        let no_metadata = BTreeMap::new();
+        let block_channel = writer.add_channel(block_schema, BLOCK_TOPIC, "protobuf", &no_metadata).map_err(err)?;
+        let preview_channel = writer.add_channel(sample_schema, PREVIEW_TOPIC, "protobuf", &no_metadata).map_err(err)?;
+        writer
+            .attach(&Attachment {
+                log_time: 0,
+                create_time: 0,
+                name: "scenario.toml".into(),
+                media_type: "application/toml".into(),
+                data: Cow::Borrowed(scenario.as_bytes()),
+            })
+            .map_err(err)?;
+        writer.write_metadata(&Metadata { name: "embcore".into(), metadata: metadata.clone() }).map_err(err)?;
+        writer.flush().map_err(err)?;
+        Ok(Self {
+            path: path.into(),
+            writer,
+            block_channel,
+            preview_channel,
+            options,
+            pending: ClosedLoopColumns::default(),
+            rows: 0,
+            sequence: 0,
+            last_flush: 0.0,
+            finished: false,
+        })
+    }
+
+    fn err(&self, e: mcap::McapError) -> EmbError {
+        log_error(&self.path, e)
+    }
+
+    fn next_sequence(&mut self) -> u32 {
+        self.sequence = self.sequence.wrapping_add(1);
+        self.sequence
+    }
+
+    /// Append rows; writes full blocks and preview samples, and flushes once per flush period.
+    pub fn append(&mut self, rows: &ClosedLoopColumns) -> Result<()> {
+        if self.finished {
+            return Err(log_error(&self.path, "append after finish"));
+        }
+        for (target, source) in self.pending.channels_mut().into_iter().zip(rows.channels()) {
+            target.1.extend_from_slice(source.1);
+        }
+        while self.pending.len() >= self.options.rows_per_block {
+            self.write_block(self.options.rows_per_block)?;
+        }
+        if let Some(&t) = rows.time.last() {
+            if t - self.last_flush >= self.options.flush_period {
+                self.last_flush = t;
+                self.writer.flush().map_err(|e| self.err(e))?;
+            }
+        }
+        Ok(())
+    }
+
+    fn write_block(&mut self, count: usize) -> Result<()> {
+        let first_row = self.rows;
+        let columns: Vec<Column> = self
+            .pending
+            .channels_mut()
+            .into_iter()
+            .map(|(name, values)| Column { name: name.into(), values: values.drain(..count).collect() })
+            .collect();
+        let times = &columns[0].values;
+        let log_time = (times[0].max(0.0) * 1e9) as u64;
+        let every = self.options.preview_every as u64;
+        for (k, &t) in times.iter().enumerate() {
+            let row = first_row + k as u64;
+            if row % every == 0 {
+                let v = |c: usize| columns[c].values[k];
+                let sample = Sample {
+                    time: t,
+                    clamp_force_reference: v(1),
+                    clamp_force: v(2),
+                    measured_clamp_force: v(3),
+                    motor_angle: v(4),
+                    motor_speed: v(5),
+                    measured_motor_speed: v(6),
+                    torque_reference: v(7),
+                    motor_torque: v(8),
+                    current: v(9),
+                    voltage: v(10),
+                };
+                let time_ns = (t.max(0.0) * 1e9) as u64;
+                let header = MessageHeader {
+                    channel_id: self.preview_channel,
+                    sequence: self.next_sequence(),
+                    log_time: time_ns,
+                    publish_time: time_ns,
+                };
+                self.writer.write_to_known_channel(&header, &sample.encode_to_vec()).map_err(|e| self.err(e))?;
+            }
+        }
+        let block = ColumnBlock { first_row, columns };
+        let header = MessageHeader {
+            channel_id: self.block_channel,
+            sequence: self.next_sequence(),
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer.write_to_known_channel(&header, &block.encode_to_vec()).map_err(|e| self.err(e))?;
+        self.rows += count as u64;
+        Ok(())
+    }
+
+    /// Write the remaining rows and the summary; the file is complete afterwards.
+    pub fn finish(&mut self) -> Result<()> {
+        if self.finished {
+            return Ok(());
+        }
+        let remaining = self.pending.len();
+        if remaining > 0 {
+            self.write_block(remaining)?;
+        }
+        self.finished = true;
+        self.writer.finish().map_err(|e| self.err(e))?;
+        Ok(())
+    }
+
+    pub fn rows(&self) -> u64 {
+        self.rows + self.pending.len() as u64
+    }
+}
+
+/// What [`read_log`] recovered.
+#[derive(Debug, Clone, Default)]
+pub struct LogContents {
+    /// (name, values) in channel order.
+    pub columns: Vec<(String, Vec<f64>)>,
+    /// Set when the file ended early or was damaged after a readable prefix.
+    pub warning: Option<String>,
+    pub metadata: BTreeMap<String, String>,
+    pub scenario: Option<String>,
+}
+
+/// Read the block messages of an embcore log into columns.
+///
+/// `channels` selects columns (all by default; `time` is always included); `start`/`end` keep
+/// rows with start ≤ time ≤ end.
+pub fn read_log(path: &str, channels: Option<&[String]>, start: Option<f64>, end: Option<f64>) -> Result<LogContents> {
+    let bytes = std::fs::read(path).map_err(|e| log_error(path, e))?;
+    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
+        return Err(log_error(path, "not an MCAP file (bad magic bytes)"));
+    }
+    let selected: Vec<&str> = match channels {
+        None => CHANNELS.to_vec(),
+        Some(names) => {
+            let mut out = vec!["time"];
+            for name in names {
+                let known = CHANNELS.iter().find(|c| **c == name.as_str()).ok_or_else(|| {
+                    log_error(path, format!("unknown channel {name:?}; allowed: {}", CHANNELS.join(", ")))
+                })?;
+                if !out.contains(known) {
+                    out.push(known);
+                }
+            }
+            out
+        }
+    };
+    let (lo, hi) = (start.unwrap_or(f64::NEG_INFINITY), end.unwrap_or(f64::INFINITY));
+    let mut contents = LogContents {
+        columns: selected.iter().map(|n| (n.to_string(), Vec::new())).collect(),
+        ..Default::default()
+    };
+    read_records(&bytes, &mut contents);
+    let stream = MessageStream::new_with_options(&bytes, Options::IgnoreEndMagic.into())
+        .map_err(|e| log_error(path, format!("unreadable MCAP: {e}")))?;
+    let mut blocks = 0usize;
+    for message in stream {
+        let message = match message {
+            Ok(m) => m,
+            Err(e) => {
+                contents.warning = Some(format!(
+                    "`{path}` ends early or is damaged ({e}); read the intact prefix of {blocks} blocks"
+                ));
+                break;
+            }
+        };
+        if message.channel.topic != BLOCK_TOPIC {
+            continue;
+        }
+        let block = ColumnBlock::decode(message.data.as_ref())
+            .map_err(|e| log_error(path, format!("block {blocks} does not decode as embcore.ColumnBlock: {e}")))?;
+        blocks += 1;
+        let time = block
+            .columns
+            .iter()
+            .find(|c| c.name == "time")
+            .ok_or_else(|| log_error(path, format!("block {blocks} has no time column")))?;
+        let keep: Vec<bool> = time.values.iter().map(|t| *t >= lo && *t <= hi).collect();
+        for (name, out) in contents.columns.iter_mut() {
+            let column = block
+                .columns
+                .iter()
+                .find(|c| c.name == *name)
+                .ok_or_else(|| log_error(path, format!("block {blocks} has no column {name:?}")))?;
+            if column.values.len() != keep.len() {
+                return Err(log_error(path, format!("block {blocks}: column {name:?} has a different length")));
+            }
+            out.extend(column.values.iter().zip(&keep).filter(|(_, k)| **k).map(|(v, _)| *v));
+        }
+    }
+    if blocks == 0 && contents.warning.is_none() {
+        return Err(log_error(path, format!("no embcore block messages on {BLOCK_TOPIC}: not an embcore log")));
+    }
+    Ok(contents)
+}
+
+/// Metadata and the scenario attachment (top-level records; stops quietly at damage).
+fn read_records(bytes: &[u8], contents: &mut LogContents) {
+    let Ok(reader) = LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()) else {
+        return;
+    };
+    for record in reader {
+        match record {
+            Ok(Record::Metadata(m)) if m.name == "embcore" => contents.metadata = m.metadata,
+            Ok(Record::Attachment { header, data, .. }) if header.name == "scenario.toml" => {
+                contents.scenario = Some(String::from_utf8_lossy(&data).into_owned());
+            }
+            Ok(_) => {}
+            Err(_) => break,
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn columns(rows: usize, offset: usize) -> ClosedLoopColumns {
+        let mut c = ClosedLoopColumns::default();
+        for (k, (_, values)) in c.channels_mut().into_iter().enumerate() {
+            values.extend((0..rows).map(|r| (offset + r) as f64 * 1e-3 + k as f64 * 1e3 + 1.0 / 3.0));
+        }
+        c.time = (0..rows).map(|r| (offset + r) as f64 * 1e-3).collect();
+        c
+    }
+
+    fn temp(name: &str) -> String {
+        std::env::temp_dir().join(format!("embcore-{}-{name}.mcap", std::process::id())).to_string_lossy().into()
+    }
+
+    #[test]
+    fn round_trip_is_bitwise() {
+        let path = temp("roundtrip");
+        let mut writer = LogWriter::create(&path, "duration = 1.0", &BTreeMap::new(), LogOptions::default()).unwrap();
+        let mut all = ClosedLoopColumns::default();
+        for chunk in 0..7 {
+            let c = columns(333, chunk * 333);
+            for (t, s) in all.channels_mut().into_iter().zip(c.channels()) {
+                t.1.extend_from_slice(s.1);
+            }
+            writer.append(&c).unwrap();
+        }
+        writer.finish().unwrap();
+        let read = read_log(&path, None, None, None).unwrap();
+        assert!(read.warning.is_none());
+        assert_eq!(read.scenario.as_deref(), Some("duration = 1.0"));
+        for ((name, values), (expected_name, expected)) in read.columns.iter().zip(all.channels()) {
+            assert_eq!(name, expected_name);
+            assert!(values.iter().zip(expected.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+            assert_eq!(values.len(), expected.len());
+        }
+        let window = read_log(&path, Some(&["clamp_force".into()]), Some(0.5), Some(1.0)).unwrap();
+        assert_eq!(window.columns.len(), 2);
+        assert_eq!(window.columns[0].1.len(), 501);
+        std::fs::remove_file(&path).ok();
+    }
+
+    #[test]
+    fn foreign_and_truncated_files() {
+        let path = temp("foreign");
+        std::fs::write(&path, b"hello, not mcap").unwrap();
+        assert!(read_log(&path, None, None, None).unwrap_err().to_string().contains("not an MCAP file"));
+        let path = temp("truncated");
+        let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), LogOptions { flush_period: 0.2, ..Default::default() }).unwrap();
+        writer.append(&columns(3000, 0)).unwrap();
+        writer.finish().unwrap();
+        let bytes = std::fs::read(&path).unwrap();
+        for cut in [bytes.len() / 3, bytes.len() / 2, bytes.len() - 7] {
+            std::fs::write(&path, &bytes[..cut]).unwrap();
+            match read_log(&path, None, None, None) {
+                Ok(read) => {
+                    assert!(read.columns[0].1.len() <= 3000);
+                    assert!(read.warning.is_some() || read.columns[0].1.len() == 3000);
+                }
+                Err(e) => assert!(e.to_string().contains("log file")),
+            }
+        }
+        std::fs::remove_file(&path).ok();
+    }
+}

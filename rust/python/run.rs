@@ -1,0 +1,177 @@
+//! A closed-loop run advanced in chunks from Python, optionally streamed to an MCAP log, and
+//! the log reader.
+
+use std::collections::BTreeMap;
+
+use numpy::PyArray1;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+
+use super::control::{reference_from, PyController};
+use super::errors::guarded;
+use super::params::params_from;
+use super::simulate::model_kind;
+use crate::log::mcap::{read_log as read_mcap, LogOptions, LogWriter};
+use crate::plant::open_loop::Plant;
+use crate::sensors::{SensorConfig, SpeedSensor};
+use crate::sim::{ClosedLoop, ClosedLoopColumns, LoopTiming};
+
+fn columns_dict<'py>(py: Python<'py>, columns: ClosedLoopColumns) -> PyResult<Bound<'py, PyDict>> {
+    let out = PyDict::new(py);
+    let ClosedLoopColumns {
+        time,
+        clamp_force_reference,
+        clamp_force,
+        measured_clamp_force,
+        motor_angle,
+        motor_speed,
+        measured_motor_speed,
+        torque_reference,
+        motor_torque,
+        current,
+        voltage,
+    } = columns;
+    let named = [
+        ("time", time),
+        ("clamp_force_reference", clamp_force_reference),
+        ("clamp_force", clamp_force),
+        ("measured_clamp_force", measured_clamp_force),
+        ("motor_angle", motor_angle),
+        ("motor_speed", motor_speed),
+        ("measured_motor_speed", measured_motor_speed),
+        ("torque_reference", torque_reference),
+        ("motor_torque", motor_torque),
+        ("current", current),
+        ("voltage", voltage),
+    ];
+    for (name, column) in named {
+        out.set_item(name, PyArray1::from_vec(py, column))?;
+    }
+    Ok(out)
+}
+
+/// A closed loop advanced chunk by chunk; each chunk's rows are returned and, with a log path,
+/// appended to the MCAP log as the run goes.
+#[pyclass(module = "embcore._core", name = "ClosedLoopRun", unsendable)]
+pub struct PyClosedLoopRun {
+    closed_loop: ClosedLoop,
+    log: Option<LogWriter>,
+    record_every: u64,
+}
+
+#[pymethods]
+impl PyClosedLoopRun {
+    #[new]
+    #[pyo3(signature = (params, controller, reference, model="full", friction="karnopp", substeps=1, integrator="auto",
+        x0=None, control_period=1e-3, reference_period=1e-3, record_period=1e-3, force_noise_std=0.0,
+        force_quantum=0.0, counts_per_revolution=None, speed_noise_std=0.0, seed=0, log_path=None,
+        scenario="", metadata=None, rows_per_block=500, preview_every=10, flush_period=1.0))]
+    #[allow(clippy::too_many_arguments)]
+    fn new(
+        params: &Bound<'_, PyAny>,
+        controller: &PyController,
+        reference: &Bound<'_, PyDict>,
+        model: &str,
+        friction: &str,
+        substeps: usize,
+        integrator: &str,
+        x0: Option<Vec<f64>>,
+        control_period: f64,
+        reference_period: f64,
+        record_period: f64,
+        force_noise_std: f64,
+        force_quantum: f64,
+        counts_per_revolution: Option<f64>,
+        speed_noise_std: f64,
+        seed: u64,
+        log_path: Option<String>,
+        scenario: &str,
+        metadata: Option<BTreeMap<String, String>>,
+        rows_per_block: usize,
+        preview_every: usize,
+        flush_period: f64,
+    ) -> PyResult<Self> {
+        let p = params_from(params)?;
+        let kind = model_kind(model, friction, "euler", substeps, integrator)?;
+        let profile = reference_from(reference)?;
+        let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
+        let speed = match counts_per_revolution {
+            None => SpeedSensor::Ideal,
+            Some(counts_per_revolution) => SpeedSensor::Differentiated { counts_per_revolution },
+        };
+        let sensors = SensorConfig { force_noise_std, force_quantum, speed, speed_noise_std, seed };
+        let controller = controller.inner.clone();
+        guarded(|| {
+            let plant = Plant::new(p, kind, &x0)?;
+            let timing = LoopTiming::from_periods(p.current_loop_period, control_period, reference_period, record_period)?;
+            let closed_loop = ClosedLoop::new(plant, controller, profile, sensors, timing)?;
+            let options = LogOptions { rows_per_block, preview_every, flush_period };
+            let log = match log_path {
+                Some(path) => Some(LogWriter::create(&path, scenario, &metadata.unwrap_or_default(), options)?),
+                None => None,
+            };
+            Ok(Self { closed_loop, log, record_every: timing.record_every as u64 })
+        })
+    }
+
+    /// Advance `duration` [s] (a whole number of current-loop periods); returns this chunk's
+    /// rows as float64 columns. With `final_row`, also the state at the end of the chunk.
+    #[pyo3(signature = (duration, final_row=false))]
+    fn advance<'py>(&mut self, py: Python<'py>, duration: f64, final_row: bool) -> PyResult<Bound<'py, PyDict>> {
+        let closed_loop = &mut self.closed_loop;
+        let log = &mut self.log;
+        let record_every = self.record_every;
+        let columns = py.detach(|| {
+            guarded(|| {
+                let periods = closed_loop.periods_in(duration)?;
+                let mut out = ClosedLoopColumns::with_capacity((periods / record_every + 1) as usize);
+                closed_loop.run(periods, &mut out)?;
+                if let Some(log) = log.as_mut() {
+                    log.append(&out)?;
+                }
+                if final_row {
+                    closed_loop.record(closed_loop.time(), &mut out);
+                }
+                Ok(out)
+            })
+        })?;
+        columns_dict(py, columns)
+    }
+
+    /// Complete the log (remaining rows, summary); idempotent. The run can no longer log.
+    fn finish(&mut self, py: Python<'_>) -> PyResult<()> {
+        let log = &mut self.log;
+        py.detach(|| guarded(|| log.as_mut().map_or(Ok(()), |l| l.finish())))
+    }
+
+    /// Simulated time so far [s].
+    #[getter]
+    fn time(&self) -> f64 {
+        self.closed_loop.time()
+    }
+
+    /// Rows handed to the log so far.
+    #[getter]
+    fn logged_rows(&self) -> u64 {
+        self.log.as_ref().map_or(0, |l| l.rows())
+    }
+}
+
+/// Read an embcore MCAP log: (columns, warning or None, metadata, scenario text or None).
+#[pyfunction]
+#[pyo3(signature = (path, channels=None, start=None, end=None))]
+#[allow(clippy::type_complexity)]
+pub fn read_log<'py>(
+    py: Python<'py>,
+    path: &str,
+    channels: Option<Vec<String>>,
+    start: Option<f64>,
+    end: Option<f64>,
+) -> PyResult<(Bound<'py, PyDict>, Option<String>, BTreeMap<String, String>, Option<String>)> {
+    let contents = py.detach(|| guarded(|| read_mcap(path, channels.as_deref(), start, end)))?;
+    let out = PyDict::new(py);
+    for (name, values) in contents.columns {
+        out.set_item(name, PyArray1::from_vec(py, values))?;
+    }
+    Ok((out, contents.warning, contents.metadata, contents.scenario))
+}
