@@ -24,22 +24,52 @@ def _demo(args: argparse.Namespace) -> int:
     return 0
 
 
+def _rerun_sink(spec: list[str] | None, name: str) -> object | None:
+    from embcore.errors import InputError
+    from embcore.io.rerun import RerunSink
+
+    if not spec or spec[0] == "none":
+        return None
+    mode, target = spec[0], (spec[1] if len(spec) > 1 else None)
+    if mode not in ("spawn", "save", "connect"):
+        raise InputError(f"input `--rerun` = {mode!r}; allowed none, spawn, save PATH, connect URL")
+    return RerunSink(mode, target, name=name)  # type: ignore[arg-type]
+
+
 def _run(args: argparse.Namespace) -> int:
-    from embcore.run import run_demo
+    from embcore.run import demo_scenarios, run_scenario
+    from embcore.scenario import load_scenario
 
-    runs, wall = run_demo()
-    print("embcore run: closed-loop NTOC demo on the full-order EMB (Table 4.3, force loop 1 kHz)")
-    for run in runs:
-        print("  " + run.line())
-    simulated = sum(float(r.result.time[-1]) for r in runs)
-    print(f"  simulated {simulated:.1f} s in {wall:.2f} s of wall time")
-    if args.parquet is not None:
-        import polars as pl
+    scenarios = demo_scenarios() if args.scenario is None else [load_scenario(args.scenario)]
+    if args.scenario is None:
+        print("embcore run: built-in closed-loop demo on the full-order EMB (Table 4.3, force loop 1 kHz)")
+    if args.mcap is not None and len(scenarios) > 1:
+        print("  (--mcap names one file; the demo writes one log per manoeuvre under logs/)")
+    for scenario in scenarios:
+        mcap = Path(args.mcap) if args.mcap is not None and len(scenarios) == 1 else None
+        rerun = _rerun_sink(args.rerun, scenario.name)
+        result = run_scenario(scenario, log_path=mcap, log=not args.no_log, rerun=rerun, duration=args.duration)  # type: ignore[arg-type]
+        for line in result.lines():
+            print("  " + line)
+        if result.interrupted:
+            return 130
+    return 0
 
-        args.parquet.parent.mkdir(parents=True, exist_ok=True)
-        frames = [r.result.to_polars().with_columns(pl.lit(r.name).alias("run")) for r in runs]
-        pl.concat(frames).write_parquet(args.parquet)
-        print(f"  trajectories written to {args.parquet}")
+
+def _info(args: argparse.Namespace) -> int:
+    from embcore.io import log_info
+
+    for line in log_info(args.log).lines():
+        print(line)
+    return 0
+
+
+def _analyze(args: argparse.Namespace) -> int:
+    from embcore.analysis import analyze_log
+
+    report = analyze_log(args.log, against=args.against, plot=args.plot)
+    for line in report.lines():
+        print(line)
     return 0
 
 
@@ -68,8 +98,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     demo = commands.add_parser("demo", help="run an open-loop clamp/hold/release manoeuvre and summarise it")
     demo.add_argument("--parquet", type=Path, default=None, help="also write the trajectory to this parquet file")
     demo.set_defaults(handler=_demo)
-    run = commands.add_parser("run", help="run the built-in closed-loop NTOC demo and print its metrics")
-    run.add_argument("--parquet", type=Path, default=None, help="also write the trajectories to this parquet file")
+    run = commands.add_parser("run", help="run a scenario (the built-in demo without one), log it as MCAP, print metrics")
+    run.add_argument("scenario", nargs="?", type=Path, default=None, help="scenario TOML file (see scenarios/)")
+    run.add_argument("--mcap", type=Path, default=None, help="log path (default logs/<scenario>-<UTC timestamp>.mcap)")
+    run.add_argument("--no-log", action="store_true", help="do not write an MCAP log")
+    run.add_argument("--rerun", nargs="+", metavar=("MODE", "TARGET"), default=None,
+                     help="none | spawn | save PATH.rrd | connect URL")
+    run.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
     run.set_defaults(handler=_run)
     rep = commands.add_parser("reproduce", help="regenerate a thesis figure or table (e.g. fig5.10, table5.2, all)")
     rep.add_argument("id", help="reproduction id, or 'all'")
@@ -77,8 +112,22 @@ def main(argv: Sequence[str] | None = None) -> int:
     rep.add_argument("--quick", action="store_true", help="smaller sweeps (for CI)")
     rep.add_argument("--out", type=Path, default=Path("logs/report"), help="report folder (default logs/report)")
     rep.set_defaults(handler=_reproduce)
+    info = commands.add_parser("info", help="summarise an MCAP log")
+    info.add_argument("log", type=Path)
+    info.set_defaults(handler=_info)
+    analyze = commands.add_parser("analyze", help="metrics of a log (optionally against another), PNG plots")
+    analyze.add_argument("log", type=Path)
+    analyze.add_argument("--against", type=Path, default=None, help="second log: normalised RMSE of one against the other")
+    analyze.add_argument("--plot", action="store_true", help="write PNG plots next to the log")
+    analyze.set_defaults(handler=_analyze)
     args = parser.parse_args(argv)
-    return int(args.handler(args))
+    from embcore.errors import EmbcoreError
+
+    try:
+        return int(args.handler(args))
+    except EmbcoreError as error:
+        print(f"embcore {args.command}: error: {error}", file=sys.stderr)
+        return 2
 
 
 if __name__ == "__main__":

@@ -1,4 +1,4 @@
-"""The built-in closed-loop demo run by ``embcore run``: NTOC on the full-order EMB.
+"""Runs: the built-in closed-loop demo and scenario runs with logging (``embcore run``).
 
 Three manoeuvres on Table 4.3 with the simplified NTOC (5.31) at 1 kHz (current loop 5 kHz):
 a 0.4 → 2 kN step, a 0.4 → 20 kN step, and a 1 Hz sine of 10 ± 5 kN tracked by the general
@@ -7,64 +7,226 @@ NTOC (5.26). Scenario files and MCAP logging come with ``embcore run SCENARIO``.
 
 from __future__ import annotations
 
+import json
+import math
+import subprocess
 import time
 from dataclasses import dataclass
+from datetime import UTC, datetime
+from pathlib import Path
 
 import numpy as np
 
-from embcore import metrics
-from embcore.control import ClosedLoopResult, Ntoc, Sine, Step, simulate_closed_loop
+from embcore import __version__, metrics
+from embcore.control import (
+    CascadedPi,
+    ClampForceController,
+    Ntoc,
+    NtocGains,
+    PiGains,
+    Piecewise,
+    Ramp,
+    Reference,
+    Samples,
+    ScheduledLayer,
+    Sensors,
+    Sine,
+    Step,
+    TimeOptimalFeedback,
+    Triangle,
+    friction_eps_for,
+    start_run,
+    tune_baseline_pi,
+)
+from embcore.io.rerun import RerunSink
 from embcore.params import Params
+from embcore.scenario import Scenario, ScenarioError
 
-__all__ = ["DemoRun", "run_demo"]
+__all__ = ["ScenarioRun", "demo_scenarios", "run_scenario"]
 
-_START = 400.0
+def demo_scenarios() -> list[Scenario]:
+    """The built-in demo (``embcore run`` without a scenario): on the full-order plant, the
+    simplified NTOC on 0.4 → 2 kN and 0.4 → 20 kN steps, and the general NTOC on a 1 Hz,
+    10 ± 5 kN sine."""
+    step = {"kind": "step", "initial": 400.0, "at": 0.0}
+    return [
+        Scenario.from_dict({"name": "demo-2kN-step", "duration": 0.4, "plant": {"initial_force": 400.0},
+                            "reference": {**step, "target": 2e3}}),
+        Scenario.from_dict({"name": "demo-20kN-step", "duration": 0.4, "plant": {"initial_force": 400.0},
+                            "reference": {**step, "target": 20e3}}),
+        Scenario.from_dict({"name": "demo-sine", "duration": 2.0, "controller": {"law": "general"},
+                            "reference": {"kind": "sine", "mean": 10e3, "amplitude": 5e3, "frequency": 1.0}}),
+    ]  # fmt: skip
+
+
+# --- scenario runs --------------------------------------------------------------------------
+
+CHUNK_SECONDS = 0.5
 
 
 @dataclass(frozen=True)
-class DemoRun:
-    """One manoeuvre of the demo and its figures."""
+class ScenarioRun:
+    """What :func:`run_scenario` did."""
 
-    name: str
-    result: ClosedLoopResult
+    scenario: Scenario
+    log_path: Path | None
+    simulated: float
+    wall_time: float
+    interrupted: bool
     figures: dict[str, float]
 
-    def line(self) -> str:
-        return f"{self.name:<28}" + "  ".join(f"{k} {v:.4g}" for k, v in self.figures.items())
+    def lines(self) -> list[str]:
+        status = "INTERRUPTED (log is complete up to here)" if self.interrupted else "done"
+        out = [
+            f"{self.scenario.name}: {status}, simulated {self.simulated:g} s in {self.wall_time:.2f} s "
+            f"({self.simulated / max(self.wall_time, 1e-9):.0f}x real time)"
+        ]
+        if self.log_path is not None:
+            out.append(f"log: {self.log_path}")
+        out += [f"  {k}: {v:.6g}" for k, v in self.figures.items()]
+        return out
 
 
-def _step(params: Params, target: float) -> DemoRun:
-    x0 = (float(params.motor_angle(_START)), 0.0)
-    r = simulate_closed_loop(params, Ntoc(params), Step(target, initial=_START), 0.4, x0=x0)
-    m = metrics.step_metrics(
-        r.time, r.clamp_force, _START, target, voltage=r.voltage, current=r.current,
-        motor_speed=r.motor_speed, torque=r.torque_reference, hold_from=0.3,
-    )
-    figures = {
-        "rise_ms": 1e3 * m.rise_time,
-        "overshoot_%": 100 * m.overshoot,
-        "ss_error_%": 100 * m.steady_state_error,
-        "peak_speed_rad/s": m.peak_speed,
-        "energy_J": m.energy,
-        "hold_chatter_/s": m.hold_chatter_rate,
+def controller_for(scenario: Scenario, params: Params) -> ClampForceController:
+    """The controller a scenario describes (tuning rule for a PI without a force gain)."""
+    c = scenario.controller
+    if c.kind == "pi":
+        gain = c.gains.force_gain if c.gains.force_gain is not None else tune_baseline_pi(params, control_rate=scenario.rates.control).force_gain
+        return CascadedPi(PiGains.from_speed_bandwidth(params, gain), period=1.0 / scenario.rates.control)
+    eps = c.friction_eps if c.friction_eps is not None else friction_eps_for(scenario.sensors.speed_noise_std)
+    if c.kind == "toc":
+        return TimeOptimalFeedback(params, friction_eps=eps)
+    g = c.gains
+    gains = NtocGains(ks=g.ks, s_sat=g.s_sat, omega_sat=g.omega_sat, kc=g.kc, velocity_band=g.velocity_band)
+    layer = ScheduledLayer() if c.boundary_layer == "scheduled" else None
+    return Ntoc(params, gains, law=c.law, boundary_layer=layer, friction_eps=eps)
+
+
+def reference_for(scenario: Scenario) -> Reference:
+    """The reference profile a scenario describes (``file`` reads a CSV or parquet column)."""
+    r = scenario.reference
+    if r.kind == "step":
+        return Step(r.target, initial=r.initial, at=r.at)
+    if r.kind == "ramp":
+        return Ramp(r.target, r.slope, initial=r.initial, at=r.at)
+    if r.kind == "triangle":
+        return Triangle(r.low, r.high, r.frequency)
+    if r.kind == "sine":
+        return Sine(r.mean, r.amplitude, r.frequency, r.phase)
+    if r.kind == "piecewise":
+        return Piecewise(r.times, r.values)
+    import polars as pl
+
+    try:
+        frame = pl.read_parquet(r.path) if r.path.endswith(".parquet") else pl.read_csv(r.path)
+    except (OSError, pl.exceptions.PolarsError) as error:
+        raise ScenarioError(f"scenario key `reference.path` = {r.path!r}: {error}") from None
+    if r.column not in frame.columns:
+        raise ScenarioError(f"scenario key `reference.column` = {r.column!r}; allowed: {', '.join(frame.columns)}")
+    return Samples(frame[r.column].cast(pl.Float64).to_list(), r.dt)
+
+
+def default_log_path(scenario: Scenario, folder: Path = Path("logs")) -> Path:
+    """``logs/<scenario>-<UTC timestamp>.mcap``."""
+    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
+    return folder / f"{scenario.name}-{stamp}.mcap"
+
+
+def _git_hash() -> str:
+    try:
+        done = subprocess.run(
+            ["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=5
+        )
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+    return done.stdout.strip() if done.returncode == 0 else "unknown"
+
+
+def run_scenario(
+    scenario: Scenario,
+    *,
+    log_path: Path | None = None,
+    log: bool = True,
+    rerun: RerunSink | None = None,
+    duration: float | None = None,
+    progress: bool = True,
+) -> ScenarioRun:
+    """Run a scenario in chunks: MCAP log written as it goes, optional rerun streaming.
+
+    Ctrl-C stops the run cleanly: the log is finished and valid up to the interrupt.
+    """
+    params = scenario.plant.params()
+    total = duration if duration is not None else scenario.duration
+    if not (math.isfinite(total) and total > 0):
+        raise ScenarioError(f"scenario key `duration` = {total}; allowed > 0 s")
+    path = (log_path or default_log_path(scenario)) if log else None
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    metadata = {
+        "embcore_version": __version__,
+        "git_hash": _git_hash(),
+        "scenario": scenario.name,
+        "params": json.dumps(params.to_dict()),
     }
-    return DemoRun(f"simplified NTOC {_START / 1e3:.1f}->{target / 1e3:.0f} kN", r, figures)
+    s = scenario.sensors
+    x0 = None
+    if scenario.plant.initial_force > 0:
+        x0 = (float(params.motor_angle(scenario.plant.initial_force)), 0.0)
+    run = start_run(
+        params, controller_for(scenario, params), reference_for(scenario), x0=x0,
+        model=scenario.plant.model, friction=scenario.plant.friction, integrator=scenario.plant.integrator,
+        control_rate=scenario.rates.control, reference_rate=scenario.rates.reference, record_rate=scenario.log.rate,
+        sensors=Sensors(s.force_noise_std, s.force_quantum, s.counts_per_revolution, s.speed_noise_std, scenario.seed),
+        log_path=None if path is None else str(path), scenario=scenario.to_toml(), metadata=metadata,
+        preview_every=max(1, round(scenario.log.rate / scenario.log.preview_rate)),
+    )  # fmt: skip
+    from tqdm import tqdm  # type: ignore[import-untyped]
 
-
-def _sine(params: Params) -> DemoRun:
-    r = simulate_closed_loop(params, Ntoc(params, law="general"), Sine(10e3, 5e3, 1.0), 2.0)
-    keep = r.time >= 0.5
-    figures = {
-        "nIAE_%": metrics.niae(r.time[keep], r.clamp_force_reference[keep], r.clamp_force[keep]),
-        "max_error_N": float(np.max(np.abs(r.clamp_force - r.clamp_force_reference)[keep])),
-        "energy_J": metrics.energy(r.time, r.voltage, r.current),
-    }
-    return DemoRun("general NTOC 10±5 kN, 1 Hz", r, figures)
-
-
-def run_demo(params: Params | None = None) -> tuple[list[DemoRun], float]:
-    """Run the three manoeuvres; returns them and the total wall time [s]."""
-    p = params if params is not None else Params.optimised()
+    period = params.current_loop_period
+    steps = round(total / period)
+    chunk = round(CHUNK_SECONDS / period)
+    done, interrupted = 0, False
+    collected: list[dict[str, np.ndarray]] = []
     start = time.perf_counter()
-    runs = [_step(p, 2e3), _step(p, 20e3), _sine(p)]
-    return runs, time.perf_counter() - start
+    with tqdm(total=total, unit="s sim", disable=not progress or total <= 2.0, leave=False) as bar:
+        try:
+            while done < steps:
+                n = min(chunk, steps - done)
+                columns = run.advance(n * period)
+                done += n
+                if rerun is not None:
+                    rerun.send(columns)
+                if len(collected) * CHUNK_SECONDS < 60.0:
+                    collected.append(columns)  # metrics from the first minute; memory stays bounded
+                bar.update(n * period)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            run.finish()
+            if rerun is not None:
+                rerun.close()
+    wall = time.perf_counter() - start
+    figures = _figures(scenario, collected) if collected else {}
+    return ScenarioRun(scenario, path, done * period, wall, interrupted, figures)
+
+
+def _figures(scenario: Scenario, chunks: list[dict[str, np.ndarray]]) -> dict[str, float]:
+    c = {k: np.concatenate([ch[k] for ch in chunks]) for k in chunks[0]}
+    t, force, ref = c["time"], c["clamp_force"], c["clamp_force_reference"]
+    out = {
+        "energy_J": metrics.energy(t, c["voltage"], c["current"]) if np.all(np.isfinite(c["voltage"])) else float("nan"),
+        "peak_speed_rad/s": float(np.max(np.abs(c["motor_speed"]))),
+        "peak_torque_Nm": float(np.max(np.abs(c["torque_reference"]))),
+    }
+    r = scenario.reference
+    if r.kind == "step" and r.target != r.initial and t.size > 2:
+        m = metrics.step_metrics(t, force, r.initial, r.target, start=r.at, torque=c["torque_reference"])
+        out.update({
+            "rise_ms": 1e3 * m.rise_time, "overshoot_%": 100 * m.overshoot,
+            "ss_error_%": 100 * m.steady_state_error, "hold_chatter_/s": m.hold_chatter_rate,
+        })  # fmt: skip
+    elif np.mean(ref) > 0 and t.size > 2:
+        keep = t >= min(0.5, t[-1] / 2)  # after the start-up transient
+        out["nIAE_%"] = metrics.niae(t[keep], ref[keep], force[keep])
+        out["max_error_N"] = float(np.max(np.abs(force - ref)[keep]))
+    return out

@@ -1,0 +1,177 @@
+"""Analysis of runs and logs (polars/numpy), shared by the CLI, the reproductions and notebooks.
+
+Step and tracking figures (rise time, overshoot, settling, steady-state error, energy, %nIAE,
+chatter) live in :mod:`embcore.metrics`; this module adds error norms, spectra and power, and
+:func:`analyze_log` for ``embcore analyze``.
+"""
+
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from embcore import metrics
+from embcore._arrays import as_float_array
+from embcore.errors import InputError
+
+__all__ = [
+    "LogReport",
+    "amplitude_spectrum",
+    "analyze_log",
+    "electrical_power",
+    "normalised_rmse",
+    "peak_at_order",
+    "rmse",
+    "rmse_without_offset",
+]
+
+FloatArray = NDArray[np.float64]
+
+
+def _same(a: ArrayLike, b: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    x, y = as_float_array("signal", a), as_float_array("reference", b)
+    if x.shape != y.shape or x.ndim != 1 or x.size == 0:
+        raise InputError(f"input `signal` has shape {x.shape}, `reference` {y.shape}; need equal non-empty 1-D")
+    return x, y
+
+
+def rmse(signal: ArrayLike, reference: ArrayLike) -> float:
+    """Root-mean-square of signal − reference."""
+    x, y = _same(signal, reference)
+    return float(np.sqrt(np.mean((x - y) ** 2)))
+
+
+def rmse_without_offset(signal: ArrayLike, reference: ArrayLike) -> float:
+    """RMS of the error with its mean removed (the fluctuating part only)."""
+    x, y = _same(signal, reference)
+    e = x - y
+    return float(np.sqrt(np.mean((e - e.mean()) ** 2)))
+
+
+def normalised_rmse(signal: ArrayLike, baseline: ArrayLike) -> float:
+    """RMS of ``signal`` about its mean over the RMS of ``baseline`` about its mean.
+
+    The thesis' judder metric: the brake-torque variation left with a compensator relative to
+    the variation without it (1 = no improvement, 0 = cancelled). Lengths may differ.
+    """
+    x, y = as_float_array("signal", signal), as_float_array("baseline", baseline)
+    if x.size == 0 or y.size == 0:
+        raise InputError("input `signal`/`baseline` is empty")
+    spread = float(np.std(y))
+    if spread == 0:
+        raise InputError("input `baseline` is constant: the normalised RMSE is undefined")
+    return float(np.std(x) / spread)
+
+
+def amplitude_spectrum(time: ArrayLike, signal: ArrayLike, *, window: str = "hann") -> tuple[FloatArray, FloatArray]:
+    """One-sided amplitude spectrum of a uniformly sampled signal (mean removed, windowed).
+
+    Amplitudes are corrected for the window's coherent gain, so a sinusoid of amplitude A shows
+    a peak of ≈ A. Returns (frequency [Hz], amplitude [signal units]).
+    """
+    t, x = _same(time, signal)
+    if t.size < 4:
+        raise InputError("input `signal` needs at least 4 samples for a spectrum")
+    dt = float(np.median(np.diff(t)))
+    if dt <= 0 or np.max(np.abs(np.diff(t) - dt)) > 1e-6 * dt:
+        raise InputError("input `time` must be uniformly spaced and increasing")
+    if window == "hann":
+        w = np.hanning(x.size)
+    elif window == "none":
+        w = np.ones(x.size)
+    else:
+        raise InputError(f"input `window` = {window!r}; allowed 'hann' or 'none'")
+    spectrum = np.fft.rfft((x - x.mean()) * w)
+    amplitude = 2.0 * np.abs(spectrum) / np.sum(w)
+    return np.asarray(np.fft.rfftfreq(x.size, dt), dtype=np.float64), amplitude
+
+
+def peak_at_order(frequency: ArrayLike, amplitude: ArrayLike, wheel_speed: float, order: int, *, width: float = 0.2) -> float:
+    """Largest amplitude within ±width·(wheel frequency) of ``order`` × the wheel frequency.
+
+    ``wheel_speed`` in rad/s; the k-th order of the wheel is at k·ω/(2π) Hz.
+    """
+    f, a = _same(frequency, amplitude)
+    base = wheel_speed / (2 * np.pi)
+    if base <= 0 or order < 1:
+        raise InputError("input `wheel_speed` must be > 0 and `order` ≥ 1")
+    near = np.abs(f - order * base) <= width * base
+    return float(np.max(a[near])) if np.any(near) else float("nan")
+
+
+def electrical_power(voltage: ArrayLike, current: ArrayLike) -> tuple[float, float]:
+    """(mean, peak) of the positive electrical power max(vq·iq, 0) [W]."""
+    v, i = _same(voltage, current)
+    p = np.maximum(v * i, 0.0)
+    return float(p.mean()), float(p.max())
+
+
+@dataclass(frozen=True)
+class LogReport:
+    """Figures of one log (and, with ``against``, of it relative to another)."""
+
+    path: str
+    figures: dict[str, float]
+    plots: list[str] = field(default_factory=list)
+
+    def lines(self) -> list[str]:
+        return [self.path] + [f"  {k}: {v:.6g}" for k, v in self.figures.items()] + [f"  plot: {p}" for p in self.plots]
+
+
+def analyze_log(path: str | os.PathLike[str], *, against: str | os.PathLike[str] | None = None, plot: bool = False) -> LogReport:
+    """Tracking, power and energy figures of a log; PNG plots next to it with ``plot``."""
+    from embcore.io import read_log
+
+    frame = read_log(path)
+    t = frame["time"].to_numpy()
+    force, ref = frame["clamp_force"].to_numpy(), frame["clamp_force_reference"].to_numpy()
+    voltage, current = frame["voltage"].to_numpy(), frame["current"].to_numpy()
+    figures = {
+        "duration_s": float(t[-1] - t[0]) if t.size else 0.0,
+        "rmse_N": rmse(force, ref),
+        "rmse_without_offset_N": rmse_without_offset(force, ref),
+        "peak_speed_rad/s": float(np.max(np.abs(frame["motor_speed"].to_numpy()))),
+        "torque_chatter_/s": metrics.chatter_rate(t, frame["torque_reference"].to_numpy()) if t.size > 2 else 0.0,
+    }
+    if np.mean(ref) > 0 and t.size > 2:
+        figures["nIAE_%"] = metrics.niae(t, ref, force)
+    if np.all(np.isfinite(voltage)):
+        mean_p, peak_p = electrical_power(voltage, current)
+        figures.update({"power_mean_W": mean_p, "power_peak_W": peak_p, "energy_J": metrics.energy(t, voltage, current)})
+    if against is not None:
+        other = read_log(against)
+        figures["normalised_rmse_vs_other"] = normalised_rmse(force - ref, other["clamp_force"].to_numpy() - other["clamp_force_reference"].to_numpy())
+    plots = _plots(Path(path), frame) if plot else []
+    return LogReport(os.fspath(path), figures, plots)
+
+
+def _plots(path: Path, frame: object) -> list[str]:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    import polars as pl
+
+    assert isinstance(frame, pl.DataFrame)
+    t = frame["time"].to_numpy()
+    fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 7))
+    axes[0].plot(t, frame["clamp_force_reference"].to_numpy(), label="reference")
+    axes[0].plot(t, frame["clamp_force"].to_numpy(), label="clamp force")
+    axes[0].set_ylabel("Fcl [N]")
+    axes[0].legend()
+    axes[1].plot(t, frame["motor_speed"].to_numpy())
+    axes[1].set_ylabel("ω [rad/s]")
+    axes[2].plot(t, frame["torque_reference"].to_numpy(), label="Tm_ref")
+    axes[2].plot(t, frame["motor_torque"].to_numpy(), label="Kt·iq")
+    axes[2].set_ylabel("Tm [N·m]")
+    axes[2].set_xlabel("t [s]")
+    axes[2].legend()
+    fig.tight_layout()
+    out = path.with_suffix(".png")
+    fig.savefig(out, dpi=110)
+    plt.close(fig)
+    return [str(out)]

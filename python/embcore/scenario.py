@@ -1,0 +1,373 @@
+"""Scenarios: one description of a run, as TOML files or as dataclasses.
+
+A scenario names the plant (preset and overrides), model, controller and gains, loop rates,
+reference profile, disc/BTV and wheel-speed profiles (validated now, used by the judder
+issues), sensors, seed, duration and logging. Everything is checked before a run starts;
+errors name the key path (e.g. ``controller.gains.s_sat``) and the allowed range.
+
+Example (``scenarios/ntoc-step.toml``)::
+
+    name = "ntoc-step"
+    duration = 0.5
+
+    [controller]
+    kind = "ntoc"
+    law = "simplified"
+
+    [reference]
+    kind = "step"
+    target = 20000.0
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field, fields, is_dataclass
+from pathlib import Path
+from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
+
+from embcore.errors import InputError, ParameterError
+from embcore.params import Params
+
+__all__ = [
+    "ControllerSpec",
+    "DiscSpec",
+    "LogSpec",
+    "PlantSpec",
+    "RatesSpec",
+    "ReferenceSpec",
+    "Scenario",
+    "ScenarioError",
+    "SensorSpec",
+    "WheelSpec",
+    "load_scenario",
+]
+
+
+class ScenarioError(InputError):
+    """A scenario key is unknown, of the wrong type, or out of range (the message names it)."""
+
+
+def _range(lo: float | None = None, hi: float | None = None, unit: str = "", *, open_lo: bool = False) -> dict[str, Any]:
+    return {"range": (lo, hi, unit, open_lo)}
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """``[plant]``: parameter preset, overrides of single parameters, model and friction, and
+    the clamp force the run starts at, at rest (0: at the contact point)."""
+
+    preset: Literal["optimised", "nominal"] = "optimised"
+    model: Literal["full", "reduced"] = "full"
+    friction: Literal["karnopp", "smooth"] = "karnopp"
+    integrator: Literal["auto", "sdirk3"] = "auto"
+    initial_force: float = field(default=0.0, metadata=_range(0.0, 30e3, "N"))
+    overrides: dict[str, float] = field(default_factory=dict)
+
+    def params(self) -> Params:
+        base = Params.optimised() if self.preset == "optimised" else Params.nominal()
+        try:
+            return base.replace(**self.overrides)
+        except (ParameterError, TypeError) as error:
+            raise ScenarioError(f"scenario key `plant.overrides`: {error}") from None
+
+
+@dataclass(frozen=True)
+class GainsSpec:
+    """``[controller.gains]``: NTOC gains (Sec. 5.2.4) or the PI force gain."""
+
+    ks: float = field(default=2.0, metadata=_range(0.0, None, "-", open_lo=True))
+    s_sat: float = field(default=4.0, metadata=_range(0.0, None, "rad", open_lo=True))
+    omega_sat: float = field(default=50.0, metadata=_range(0.0, None, "rad/s", open_lo=True))
+    kc: float = field(default=100.0, metadata=_range(0.0, None, "1/s", open_lo=True))
+    velocity_band: float = field(default=20.0, metadata=_range(0.0, 300.0, "rad/s", open_lo=True))
+    force_gain: float | None = field(default=None, metadata=_range(0.0, 1.0, "rad/s per N", open_lo=True))
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """``[controller]``: which controller and its settings."""
+
+    kind: Literal["ntoc", "pi", "toc"] = "ntoc"
+    law: Literal["simplified", "general"] = "simplified"
+    boundary_layer: Literal["fixed", "scheduled"] = "fixed"
+    friction_eps: float | None = field(default=None, metadata=_range(0.0, 1e4, "s/rad"))
+    gains: GainsSpec = field(default_factory=GainsSpec)
+
+
+@dataclass(frozen=True)
+class RatesSpec:
+    """``[rates]``: loop rates [Hz]; periods must be whole multiples of the 200 µs current loop."""
+
+    control: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
+    reference: float | None = field(default=None, metadata=_range(1.0, 5000.0, "Hz"))
+
+
+@dataclass(frozen=True)
+class ReferenceSpec:
+    """``[reference]``: the clamp-force reference [N, s, Hz].
+
+    kinds and their keys: ``step`` (target, initial, at), ``ramp`` (target, slope, initial, at),
+    ``triangle`` (low, high, frequency), ``sine`` (mean, amplitude, frequency, phase),
+    ``piecewise`` (times, values), ``file`` (path to CSV or parquet, column, dt).
+    """
+
+    kind: Literal["step", "ramp", "triangle", "sine", "piecewise", "file"] = "step"
+    target: float = field(default=20e3, metadata=_range(0.0, 30e3, "N"))
+    initial: float = field(default=0.0, metadata=_range(0.0, 30e3, "N"))
+    at: float = field(default=0.0, metadata=_range(0.0, None, "s"))
+    slope: float = field(default=1e5, metadata=_range(0.0, None, "N/s", open_lo=True))
+    low: float = field(default=0.0, metadata=_range(0.0, 30e3, "N"))
+    high: float = field(default=20e3, metadata=_range(0.0, 30e3, "N"))
+    mean: float = field(default=10e3, metadata=_range(0.0, 30e3, "N"))
+    amplitude: float = field(default=5e3, metadata=_range(0.0, 15e3, "N"))
+    frequency: float = field(default=1.0, metadata=_range(0.0, 1000.0, "Hz", open_lo=True))
+    phase: float = 0.0
+    times: list[float] = field(default_factory=list)
+    values: list[float] = field(default_factory=list)
+    path: str = ""
+    column: str = ""
+    dt: float = field(default=1e-3, metadata=_range(0.0, None, "s", open_lo=True))
+
+
+@dataclass(frozen=True)
+class SensorSpec:
+    """``[sensors]``: load cell and speed measurement."""
+
+    force_noise_std: float = field(default=0.0, metadata=_range(0.0, 1e4, "N"))
+    force_quantum: float = field(default=0.0, metadata=_range(0.0, 1e3, "N"))
+    counts_per_revolution: float | None = field(default=None, metadata=_range(1.0, None, "counts"))
+    speed_noise_std: float = field(default=0.0, metadata=_range(0.0, 100.0, "rad/s"))
+
+
+@dataclass(frozen=True)
+class DiscSpec:
+    """``[disc]``: brake torque variation as a Fourier series in disc angle (3.27)–(3.29)."""
+
+    kind: Literal["none", "fourier"] = "none"
+    amplitudes: list[float] = field(default_factory=list)
+    phases: list[float] = field(default_factory=list)
+    mu: float = field(default=0.607, metadata=_range(0.0, 2.0, "-", open_lo=True))
+    radius: float = field(default=0.127, metadata=_range(0.0, 1.0, "m", open_lo=True))
+
+
+@dataclass(frozen=True)
+class WheelSpec:
+    """``[wheel]``: wheel (disc) speed profile: constant, or a ramp from ``speed``."""
+
+    kind: Literal["none", "constant", "ramp"] = "none"
+    speed: float = field(default=0.0, metadata=_range(0.0, 500.0, "rad/s"))
+    acceleration: float = field(default=0.0, metadata=_range(-1000.0, 1000.0, "rad/s²"))
+
+
+CHANNELS = (
+    "clamp_force_reference", "clamp_force", "measured_clamp_force", "motor_angle", "motor_speed",
+    "measured_motor_speed", "torque_reference", "motor_torque", "current", "voltage",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class LogSpec:
+    """``[log]``: logged rate [Hz] (a multiple of the current-loop period), preview rate."""
+
+    rate: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
+    preview_rate: float = field(default=100.0, metadata=_range(1.0, 5000.0, "Hz"))
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A whole run. ``Scenario.from_dict(tomllib.load(...))`` validates; so does the constructor."""
+
+    name: str = "scenario"
+    duration: float = field(default=1.0, metadata=_range(0.0, 1e6, "s", open_lo=True))
+    seed: int = field(default=0, metadata=_range(0, 2**63 - 1, ""))
+    plant: PlantSpec = field(default_factory=PlantSpec)
+    controller: ControllerSpec = field(default_factory=ControllerSpec)
+    rates: RatesSpec = field(default_factory=RatesSpec)
+    reference: ReferenceSpec = field(default_factory=ReferenceSpec)
+    sensors: SensorSpec = field(default_factory=SensorSpec)
+    disc: DiscSpec = field(default_factory=DiscSpec)
+    wheel: WheelSpec = field(default_factory=WheelSpec)
+    log: LogSpec = field(default_factory=LogSpec)
+    source: str = field(default="", repr=False, compare=False, metadata={"internal": True})
+
+    def __post_init__(self) -> None:
+        _check_dataclass(self, "")
+        _check_cross(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "") -> Scenario:
+        """Build and validate from a parsed TOML table (errors name the key path)."""
+        built = _build(cls, data, "")
+        return built if not source else _replace_source(built, source)
+
+    @classmethod
+    def from_toml(cls, text: str) -> Scenario:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as error:
+            raise ScenarioError(f"scenario is not valid TOML: {error}") from None
+        return cls.from_dict(data, source=text)
+
+    def to_toml(self) -> str:
+        """The scenario as TOML (the log attachment when not loaded from a file)."""
+        return self.source or _to_toml(self)
+
+
+T = TypeVar("T")
+
+
+def _replace_source(s: Scenario, text: str) -> Scenario:
+    object.__setattr__(s, "source", text)
+    return s
+
+
+def _build(cls: type[T], data: Any, path: str) -> T:
+    if not isinstance(data, dict):
+        raise ScenarioError(f"scenario key `{path or '<root>'}` must be a table, got {type(data).__name__}")
+    hints = get_type_hints(cls)
+    names = {f.name: f for f in fields(cls) if not f.metadata.get("internal")}  # type: ignore[arg-type]
+    unknown = sorted(set(data) - set(names))
+    if unknown:
+        key = f"{path}.{unknown[0]}" if path else unknown[0]
+        raise ScenarioError(f"scenario key `{key}` is unknown; allowed keys here: {', '.join(sorted(names))}")
+    kwargs: dict[str, Any] = {}
+    for name, value in data.items():
+        key = f"{path}.{name}" if path else name
+        hint = hints[name]
+        if is_dataclass(hint):
+            kwargs[name] = _build(hint, value, key)  # type: ignore[arg-type]
+        else:
+            kwargs[name] = _coerce(hint, value, key)
+    return cls(**kwargs)
+
+
+def _coerce(hint: Any, value: Any, key: str) -> Any:
+    origin, args = get_origin(hint), get_args(hint)
+    if origin is Literal:
+        if value not in args:
+            raise ScenarioError(f"scenario key `{key}` = {value!r}; allowed: {', '.join(map(repr, args))}")
+        return value
+    if args and type(None) in args:  # X | None
+        inner = next(a for a in args if a is not type(None))
+        return _coerce(inner, value, key)
+    if hint is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ScenarioError(f"scenario key `{key}` must be a number, got {type(value).__name__} {value!r}")
+        return float(value)
+    if hint is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ScenarioError(f"scenario key `{key}` must be an integer, got {type(value).__name__} {value!r}")
+        return value
+    if hint is str:
+        if not isinstance(value, str):
+            raise ScenarioError(f"scenario key `{key}` must be a string, got {type(value).__name__}")
+        return value
+    if origin is list:
+        if not isinstance(value, list):
+            raise ScenarioError(f"scenario key `{key}` must be an array, got {type(value).__name__}")
+        return [_coerce(args[0], v, f"{key}[{i}]") for i, v in enumerate(value)]
+    if origin is dict:
+        if not isinstance(value, dict):
+            raise ScenarioError(f"scenario key `{key}` must be a table, got {type(value).__name__}")
+        return {k: _coerce(args[1], v, f"{key}.{k}") for k, v in value.items()}
+    raise ScenarioError(f"scenario key `{key}` has an unsupported type")  # pragma: no cover
+
+
+def _check_dataclass(obj: Any, path: str) -> None:
+    for f in fields(obj):
+        key = f"{path}.{f.name}" if path else f.name
+        value = getattr(obj, f.name)
+        if is_dataclass(value):
+            _check_dataclass(value, key)
+            continue
+        values = value if isinstance(value, list) else list(value.values()) if isinstance(value, dict) else [value]
+        for v in values:
+            if isinstance(v, float) and not math.isfinite(v):
+                raise ScenarioError(f"scenario key `{key}` = {v}; allowed: a finite number")
+        spec = f.metadata.get("range")
+        if spec is None or value is None:
+            continue
+        lo, hi, unit, open_lo = spec
+        ok = (lo is None or (value > lo if open_lo else value >= lo)) and (hi is None or value <= hi)
+        if not ok:
+            low = "" if lo is None else f"{'>' if open_lo else '≥'} {lo:g}"
+            high = "" if hi is None else f"≤ {hi:g}"
+            allowed = " and ".join(p for p in (low, high) if p)
+            raise ScenarioError(f"scenario key `{key}` = {value!r}; allowed {allowed} {unit}".rstrip())
+
+
+def _multiple(key: str, rate: float) -> None:
+    periods = 1.0 / (rate * 2e-4)
+    if abs(periods - round(periods)) > 1e-9 * periods:
+        raise ScenarioError(f"scenario key `{key}` = {rate:g} Hz; allowed rates whose period is a whole number of 200 µs current-loop periods (5000, 2500, 1000, 500, 250, 125, … Hz)")
+
+
+def _check_cross(s: Scenario) -> None:
+    _multiple("rates.control", s.rates.control)
+    if s.rates.reference is not None:
+        _multiple("rates.reference", s.rates.reference)
+    _multiple("log.rate", s.log.rate)
+    if s.log.preview_rate > s.log.rate:
+        raise ScenarioError(f"scenario key `log.preview_rate` = {s.log.preview_rate:g}; allowed ≤ log.rate = {s.log.rate:g} Hz")
+    r = s.reference
+    if r.kind == "sine" and (r.mean - r.amplitude < 0 or r.mean + r.amplitude > 30e3):
+        raise ScenarioError("scenario key `reference.amplitude`: mean ± amplitude must stay within [0, 30000] N")
+    if r.kind == "triangle" and r.high < r.low:
+        raise ScenarioError(f"scenario key `reference.high` = {r.high:g}; allowed ≥ reference.low = {r.low:g} N")
+    if r.kind == "piecewise":
+        if len(r.times) < 1 or len(r.times) != len(r.values):
+            raise ScenarioError("scenario key `reference.values`: needs as many values as `reference.times` (≥ 1)")
+        if any(b <= a for a, b in zip(r.times, r.times[1:])):
+            raise ScenarioError("scenario key `reference.times`: must be strictly increasing")
+        bad = [v for v in r.values if not 0.0 <= v <= 30e3]
+        if bad:
+            raise ScenarioError(f"scenario key `reference.values` holds {bad[0]:g}; allowed [0, 30000] N")
+    if r.kind == "file" and (not r.path or not r.column):
+        raise ScenarioError("scenario key `reference.path`: a file reference needs `path` (CSV or parquet) and `column`")
+    d = s.disc
+    if d.kind == "fourier" and (not d.amplitudes or len(d.amplitudes) != len(d.phases)):
+        raise ScenarioError("scenario key `disc.phases`: needs one phase per amplitude (≥ 1 harmonic)")
+    if s.controller.kind == "pi" and s.controller.gains.force_gain is None:
+        return  # the tuning rule picks it
+    if s.controller.kind != "pi" and s.controller.gains.force_gain is not None:
+        raise ScenarioError("scenario key `controller.gains.force_gain`: only for kind = \"pi\"")
+
+
+def _to_toml(obj: Any, prefix: str = "") -> str:
+    scalars, tables = [], []
+    for f in fields(obj):
+        if f.metadata.get("internal"):
+            continue
+        value = getattr(obj, f.name)
+        if is_dataclass(value):
+            tables.append(f"\n[{prefix}{f.name}]\n" + _to_toml(value, f"{prefix}{f.name}."))
+        elif isinstance(value, dict):
+            body = "".join(f"{k} = {v!r}\n" for k, v in value.items())
+            tables.append(f"\n[{prefix}{f.name}]\n{body}")
+        elif value is not None:
+            scalars.append(f"{f.name} = {_toml_value(value)}\n")
+    return "".join(scalars) + "".join(tables)
+
+
+def _toml_value(v: Any) -> str:
+    if isinstance(v, str):
+        return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
+    return repr(v)
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Read and validate a scenario TOML file."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as error:
+        raise ScenarioError(f"scenario file `{p}` cannot be read: {error.strerror}") from None
+    scenario = Scenario.from_toml(text)
+    if scenario.reference.kind == "file" and not Path(scenario.reference.path).is_absolute():
+        object.__setattr__(scenario.reference, "path", str(p.parent / scenario.reference.path))
+    return scenario
+
