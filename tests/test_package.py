@@ -30,13 +30,17 @@ def test_cli_demo_prints_and_writes_parquet(tmp_path: Path, capsys: pytest.Captu
     assert pl.read_parquet(out).height == 518
 
 
-def test_cli_run_prints_closed_loop_metrics(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    out = tmp_path / "run.parquet"
-    assert main(["run", "--parquet", str(out)]) == 0
+def test_cli_run_prints_metrics_and_writes_logs(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    monkeypatch.chdir(tmp_path)
+    assert main(["run"]) == 0
     printed = capsys.readouterr().out
     assert "rise_ms" in printed and "nIAE_%" in printed
-    frame = pl.read_parquet(out)
-    assert frame["run"].n_unique() == 3 and frame["clamp_force"].max() > 19e3
+    logs = sorted((tmp_path / "logs").glob("demo-*.mcap"))
+    assert len(logs) == 3
+    frames = [embcore.read_log(p) for p in logs]
+    assert max(f["clamp_force"].max() for f in frames) > 19e3
 
 
 def test_console_script_help() -> None:
