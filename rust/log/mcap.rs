@@ -73,6 +73,7 @@ impl LogWriter {
         let file = File::create(path).map_err(|e| log_error(path, e))?;
         let mut writer = WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
+            .compression_level(1)
             .chunk_size(Some(4 << 20))
             .profile("")
             .library(concat!("embcore ", env!("CARGO_PKG_VERSION")))
