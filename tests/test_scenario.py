@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import shutil
 import signal
 import subprocess
 import sys
@@ -52,6 +53,7 @@ INVALID: list[tuple[dict[str, Any], str]] = [
     ({"wheel": {"kind": "spinning"}}, "wheel.kind"),
     ({"log": {"rate": 7.0}}, "log.rate"),
     ({"log": {"preview_rate": 2000.0}}, "log.preview_rate"),
+    ({"log": {"channels": ["clamp_force", "brake_torque"]}}, "log.channels"),
 ]
 
 
@@ -108,6 +110,9 @@ def test_cli_run_info_analyze(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     out = capsys.readouterr().out
     assert "rise_ms" in out and str(log) in out
     assert rrd.stat().st_size > 1000
+    if shutil.which("rerun"):
+        verify = subprocess.run(["rerun", "rrd", "verify", str(rrd)], capture_output=True, text=True, timeout=120)
+        assert verify.returncode == 0, verify.stderr
     assert main(["info", str(log)]) == 0
     assert "500 rows" in capsys.readouterr().out
     assert main(["analyze", str(log), "--against", str(log), "--plot"]) == 0

@@ -179,6 +179,7 @@ def run_scenario(
         sensors=Sensors(s.force_noise_std, s.force_quantum, s.counts_per_revolution, s.speed_noise_std, scenario.seed),
         log_path=None if path is None else str(path), scenario=scenario.to_toml(), metadata=metadata,
         preview_every=max(1, round(scenario.log.rate / scenario.log.preview_rate)),
+        channels=[c for c in scenario.log.channels if c != "time"],
     )  # fmt: skip
     from tqdm import tqdm  # type: ignore[import-untyped]
 

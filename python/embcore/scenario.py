@@ -169,10 +169,12 @@ CHANNELS = (
 
 @dataclass(frozen=True)
 class LogSpec:
-    """``[log]``: logged rate [Hz] (a multiple of the current-loop period), preview rate."""
+    """``[log]``: logged rate [Hz] (a multiple of the current-loop period), preview rate, and
+    the channels of the full-rate blocks (all by default; ``time`` always)."""
 
     rate: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
     preview_rate: float = field(default=100.0, metadata=_range(1.0, 5000.0, "Hz"))
+    channels: list[str] = field(default_factory=lambda: list(CHANNELS))
 
 
 @dataclass(frozen=True)
@@ -309,6 +311,9 @@ def _check_cross(s: Scenario) -> None:
     if s.rates.reference is not None:
         _multiple("rates.reference", s.rates.reference)
     _multiple("log.rate", s.log.rate)
+    unknown = [c for c in s.log.channels if c not in CHANNELS and c != "time"]
+    if unknown:
+        raise ScenarioError(f"scenario key `log.channels` holds {unknown[0]!r}; allowed: {', '.join(CHANNELS)}")
     if s.log.preview_rate > s.log.rate:
         raise ScenarioError(f"scenario key `log.preview_rate` = {s.log.preview_rate:g}; allowed ≤ log.rate = {s.log.rate:g} Hz")
     r = s.reference

@@ -34,11 +34,29 @@ pub struct LogOptions {
     pub preview_every: usize,
     /// Simulated time between forced chunk ends and file flushes [s].
     pub flush_period: f64,
+    /// Which of [`CHANNELS`] the blocks carry (`time` always).
+    pub channels: [bool; 11],
 }
 
 impl Default for LogOptions {
     fn default() -> Self {
-        Self { rows_per_block: 500, preview_every: 10, flush_period: 1.0 }
+        Self { rows_per_block: 500, preview_every: 10, flush_period: 1.0, channels: [true; 11] }
+    }
+}
+
+impl LogOptions {
+    /// Select channels by name; unknown names are an error naming the allowed ones.
+    pub fn with_channels(mut self, names: &[String]) -> Result<Self> {
+        self.channels = [false; 11];
+        self.channels[0] = true;
+        for name in names {
+            let k = CHANNELS.iter().position(|c| *c == name.as_str()).ok_or_else(|| EmbError::InvalidInput {
+                name: "log.channels",
+                reason: format!("unknown channel {name:?}; allowed: {}", CHANNELS.join(", ")),
+            })?;
+            self.channels[k] = true;
+        }
+        Ok(self)
     }
 }
 
@@ -74,6 +92,8 @@ impl LogWriter {
         let mut writer = WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(1)
+            // zstd compresses in a worker thread, beside the simulation (2 cores here).
+            .compression_threads(1)
             .chunk_size(Some(4 << 20))
             .profile("")
             .library(concat!("embcore ", env!("CARGO_PKG_VERSION")))
@@ -150,6 +170,23 @@ impl LogWriter {
             .collect();
         let times = &columns[0].values;
         let log_time = (times[0].max(0.0) * 1e9) as u64;
+        self.write_previews(first_row, &columns)?;
+        let mask = self.options.channels;
+        let columns = columns.into_iter().zip(mask).filter(|(_, keep)| *keep).map(|(c, _)| c).collect();
+        let block = ColumnBlock { first_row, columns };
+        let header = MessageHeader {
+            channel_id: self.block_channel,
+            sequence: self.next_sequence(),
+            log_time,
+            publish_time: log_time,
+        };
+        self.writer.write_to_known_channel(&header, &block.encode_to_vec()).map_err(|e| self.err(e))?;
+        self.rows += count as u64;
+        Ok(())
+    }
+
+    fn write_previews(&mut self, first_row: u64, columns: &[Column]) -> Result<()> {
+        let times = &columns[0].values;
         let every = self.options.preview_every as u64;
         for (k, &t) in times.iter().enumerate() {
             let row = first_row + k as u64;
@@ -178,15 +215,6 @@ impl LogWriter {
                 self.writer.write_to_known_channel(&header, &sample.encode_to_vec()).map_err(|e| self.err(e))?;
             }
         }
-        let block = ColumnBlock { first_row, columns };
-        let header = MessageHeader {
-            channel_id: self.block_channel,
-            sequence: self.next_sequence(),
-            log_time,
-            publish_time: log_time,
-        };
-        self.writer.write_to_known_channel(&header, &block.encode_to_vec()).map_err(|e| self.err(e))?;
-        self.rows += count as u64;
         Ok(())
     }
 
@@ -230,7 +258,7 @@ pub fn read_log(path: &str, channels: Option<&[String]>, start: Option<f64>, end
         return Err(log_error(path, "not an MCAP file (bad magic bytes)"));
     }
     let selected: Vec<&str> = match channels {
-        None => CHANNELS.to_vec(),
+        None => logged_channels(&bytes).unwrap_or_else(|| CHANNELS.to_vec()),
         Some(names) => {
             let mut out = vec!["time"];
             for name in names {
@@ -274,23 +302,42 @@ pub fn read_log(path: &str, channels: Option<&[String]>, start: Option<f64>, end
             .iter()
             .find(|c| c.name == "time")
             .ok_or_else(|| log_error(path, format!("block {blocks} has no time column")))?;
-        let keep: Vec<bool> = time.values.iter().map(|t| *t >= lo && *t <= hi).collect();
+        let rows = time.values.len();
+        let whole = time.values.first().is_some_and(|t| *t >= lo) && time.values.last().is_some_and(|t| *t <= hi);
+        let keep: Vec<bool> = if whole { Vec::new() } else { time.values.iter().map(|t| *t >= lo && *t <= hi).collect() };
+        let mut columns = block.columns;
         for (name, out) in contents.columns.iter_mut() {
-            let column = block
-                .columns
-                .iter()
+            let column = columns
+                .iter_mut()
                 .find(|c| c.name == *name)
-                .ok_or_else(|| log_error(path, format!("block {blocks} has no column {name:?}")))?;
-            if column.values.len() != keep.len() {
+                .ok_or_else(|| log_error(path, format!("channel {name:?} is not in this log (block {blocks})")))?;
+            if column.values.len() != rows {
                 return Err(log_error(path, format!("block {blocks}: column {name:?} has a different length")));
             }
-            out.extend(column.values.iter().zip(&keep).filter(|(_, k)| **k).map(|(v, _)| *v));
+            if whole {
+                out.append(&mut column.values);
+            } else {
+                out.extend(column.values.iter().zip(&keep).filter(|(_, k)| **k).map(|(v, _)| *v));
+            }
         }
     }
     if blocks == 0 && contents.warning.is_none() {
         return Err(log_error(path, format!("no embcore block messages on {BLOCK_TOPIC}: not an embcore log")));
     }
     Ok(contents)
+}
+
+/// The channels of the first block (a log may carry a subset), in [`CHANNELS`] order.
+fn logged_channels(bytes: &[u8]) -> Option<Vec<&'static str>> {
+    let stream = MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into()).ok()?;
+    for message in stream {
+        let message = message.ok()?;
+        if message.channel.topic == BLOCK_TOPIC {
+            let block = ColumnBlock::decode(message.data.as_ref()).ok()?;
+            return Some(CHANNELS.iter().copied().filter(|c| block.columns.iter().any(|col| col.name == *c)).collect());
+        }
+    }
+    None
 }
 
 /// Metadata and the scenario attachment (top-level records; stops quietly at damage).
@@ -351,6 +398,22 @@ mod tests {
         let window = read_log(&path, Some(&["clamp_force".into()]), Some(0.5), Some(1.0)).unwrap();
         assert_eq!(window.columns.len(), 2);
         assert_eq!(window.columns[0].1.len(), 501);
+        std::fs::remove_file(&path).ok();
+    }
+
+    #[test]
+    fn a_channel_subset_is_logged_and_read_back() {
+        let path = temp("subset");
+        let options = LogOptions::default().with_channels(&["clamp_force".into(), "voltage".into()]).unwrap();
+        let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), options).unwrap();
+        writer.append(&columns(1200, 0)).unwrap();
+        writer.finish().unwrap();
+        let read = read_log(&path, None, None, None).unwrap();
+        let names: Vec<&str> = read.columns.iter().map(|(n, _)| n.as_str()).collect();
+        assert_eq!(names, ["time", "clamp_force", "voltage"]);
+        let missing = read_log(&path, Some(&["current".into()]), None, None).unwrap_err();
+        assert!(missing.to_string().contains("not in this log"));
+        assert!(LogOptions::default().with_channels(&["torque".into()]).is_err());
         std::fs::remove_file(&path).ok();
     }
 

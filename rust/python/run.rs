@@ -65,7 +65,7 @@ impl PyClosedLoopRun {
     #[pyo3(signature = (params, controller, reference, model="full", friction="karnopp", substeps=1, integrator="auto",
         x0=None, control_period=1e-3, reference_period=1e-3, record_period=1e-3, force_noise_std=0.0,
         force_quantum=0.0, counts_per_revolution=None, speed_noise_std=0.0, seed=0, log_path=None,
-        scenario="", metadata=None, rows_per_block=500, preview_every=10, flush_period=1.0))]
+        scenario="", metadata=None, rows_per_block=500, preview_every=10, flush_period=1.0, channels=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         params: &Bound<'_, PyAny>,
@@ -90,6 +90,7 @@ impl PyClosedLoopRun {
         rows_per_block: usize,
         preview_every: usize,
         flush_period: f64,
+        channels: Option<Vec<String>>,
     ) -> PyResult<Self> {
         let p = params_from(params)?;
         let kind = model_kind(model, friction, "euler", substeps, integrator)?;
@@ -105,7 +106,10 @@ impl PyClosedLoopRun {
             let plant = Plant::new(p, kind, &x0)?;
             let timing = LoopTiming::from_periods(p.current_loop_period, control_period, reference_period, record_period)?;
             let closed_loop = ClosedLoop::new(plant, controller, profile, sensors, timing)?;
-            let options = LogOptions { rows_per_block, preview_every, flush_period };
+            let mut options = LogOptions { rows_per_block, preview_every, flush_period, ..LogOptions::default() };
+            if let Some(names) = &channels {
+                options = options.with_channels(names)?;
+            }
             let log = match log_path {
                 Some(path) => Some(LogWriter::create(&path, scenario, &metadata.unwrap_or_default(), options)?),
                 None => None,

@@ -108,12 +108,14 @@ def start_run(
     scenario: str = "",
     metadata: dict[str, str] | None = None,
     preview_every: int = 10,
+    channels: list[str] | None = None,
 ) -> _core.ClosedLoopRun:
     """A closed loop to advance chunk by chunk (``run.advance(seconds)``), optionally logged.
 
     Arguments as :func:`simulate_closed_loop`; with ``log_path`` every chunk is appended to an
     MCAP log as it is simulated (``scenario`` as its attachment, ``metadata`` as its metadata
-    record, a preview sample every ``preview_every`` rows). Call ``run.finish()`` at the end.
+    record, a preview sample every ``preview_every`` rows, block columns for ``channels``, all
+    by default). Call ``run.finish()`` at the end.
     """
     control_period = _period("control_rate", control_rate, 1e-3)
     s = sensors if sensors is not None else Sensors()
@@ -138,6 +140,7 @@ def start_run(
         scenario=scenario,
         metadata=metadata,
         preview_every=preview_every,
+        channels=channels,
     )
 
 
