@@ -173,7 +173,7 @@ class LogSpec:
     the channels of the full-rate blocks (all by default; ``time`` always)."""
 
     rate: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
-    preview_rate: float = field(default=100.0, metadata=_range(1.0, 5000.0, "Hz"))
+    preview_rate: float = field(default=50.0, metadata=_range(1.0, 5000.0, "Hz"))
     channels: list[str] = field(default_factory=lambda: list(CHANNELS))
 
 

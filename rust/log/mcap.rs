@@ -92,8 +92,6 @@ impl LogWriter {
         let mut writer = WriteOptions::new()
             .compression(Some(mcap::Compression::Zstd))
             .compression_level(1)
-            // zstd compresses in a worker thread, beside the simulation (2 cores here).
-            .compression_threads(1)
             .chunk_size(Some(4 << 20))
             .profile("")
             .library(concat!("embcore ", env!("CARGO_PKG_VERSION")))
