@@ -5,6 +5,7 @@
 pub mod control;
 pub mod disc;
 pub mod error;
+pub mod ident;
 pub mod log;
 pub mod params;
 pub mod plant;

@@ -1,0 +1,283 @@
+//! The identification model (Ch. 4): the control-oriented model (3.22)–(3.23) discretised at the
+//! sample time, its outputs h̄ (4.9) and their forward sensitivities (4.11) with respect to the
+//! normalised parameters p̄ = p / p_nom (4.8) and the initial state.
+//!
+//! Discretisation: backward Euler with `substeps` steps per sample. It is L-stable, so the steep
+//! smooth-friction slope eps·Ts/J near ω = 0 cannot make it blow up, whatever eps (SPEC §6: forward
+//! Euler at 1 ms is stable only for eps < 0.35 at 30 kN). The sensitivities are those of this
+//! discrete map, exactly: each implicit step x⁺ = x + h·f(x⁺) gives
+//! (I − h·∂f/∂x(x⁺))·∂x⁺/∂θ = ∂x/∂θ + h·∂f/∂θ(x⁺).
+
+use nalgebra::{Matrix2, SMatrix, Vector2};
+
+use crate::error::{check_finite, EmbError, Result};
+use crate::params::EmbParams;
+use crate::plant::friction::friction_partials;
+use crate::plant::stiffness::{clamp_force, clamp_force_slope};
+
+/// Number of identified parameters: [k1, k2, TC, Ts0, Tv, mu_s, omega_s].
+pub const N_PARAMS: usize = 7;
+/// Output scaling h̄ = diag(1/10000, 1/100)·[Fcl, ω] (4.9).
+pub const OUTPUT_SCALE: [f64; 2] = [1e-4, 1e-2];
+
+/// The identified parameters of `p` in the order of [`N_PARAMS`].
+pub fn identified(p: &EmbParams) -> [f64; N_PARAMS] {
+    [p.k1, p.k2, p.tc, p.ts0, p.tv, p.mu_s, p.omega_s]
+}
+
+/// `base` with the identified parameters set to `p_bar · p_nom`.
+pub fn with_parameters(base: &EmbParams, p_bar: &[f64; N_PARAMS], p_nom: &[f64; N_PARAMS]) -> EmbParams {
+    let v: [f64; N_PARAMS] = std::array::from_fn(|i| p_bar[i] * p_nom[i]);
+    EmbParams { k1: v[0], k2: v[1], tc: v[2], ts0: v[3], tv: v[4], mu_s: v[5], omega_s: v[6], ..*base }
+}
+
+/// Trajectory of the outputs and their sensitivities, sample by sample (row-major).
+#[derive(Debug, Clone, Default)]
+pub struct SensitivityRun {
+    /// h̄ at each sample: n × 2.
+    pub outputs: Vec<[f64; 2]>,
+    /// ∂h̄/∂p̄ at each sample: n × 2 × 7.
+    pub output_parameter: Vec<[[f64; N_PARAMS]; 2]>,
+    /// ∂h̄/∂x0 at each sample: n × 2 × 2.
+    pub output_initial: Vec<[[f64; 2]; 2]>,
+}
+
+/// ∂f/∂x and ∂f/∂p (in physical p) of f = [ω, (Tm − N·Fcl − T̄f)/J] at x.
+fn partials(p: &EmbParams, x: &Vector2<f64>) -> (Matrix2<f64>, SMatrix<f64, 2, N_PARAMS>) {
+    let (theta, omega) = (x[0], x[1]);
+    let t = (p.eps * omega).tanh();
+    let (df_dtheta, df_domega) = friction_partials(p, theta, omega, t, p.eps * (1.0 - t * t));
+    let jx = Matrix2::new(0.0, 1.0, -(p.n * clamp_force_slope(p, theta) + df_dtheta) / p.j, -df_domega / p.j);
+    let r = omega / p.omega_s;
+    let inv = 1.0 / (1.0 + r * r);
+    let ts = p.ts0 + p.mu_s * clamp_force(p, theta);
+    let (cube, square) = if theta > 0.0 { (theta.powi(3), theta * theta) } else { (0.0, 0.0) };
+    // ∂T̄f/∂p: through Fcl (k1, k2) in the load and in Ts, the Stribeck level, Tv·ω.
+    let dtf = [
+        p.mu_s * cube * inv * t,
+        p.mu_s * square * inv * t,
+        (1.0 - inv) * t,
+        inv * t,
+        omega,
+        clamp_force(p, theta) * inv * t,
+        (ts - p.tc) * 2.0 * r * r / p.omega_s * inv * inv * t,
+    ];
+    let dload = [p.n * cube, p.n * square, 0.0, 0.0, 0.0, 0.0, 0.0];
+    let mut jp = SMatrix::<f64, 2, N_PARAMS>::zeros();
+    for i in 0..N_PARAMS {
+        jp[(1, i)] = -(dload[i] + dtf[i]) / p.j;
+    }
+    (jx, jp)
+}
+
+fn rhs(p: &EmbParams, x: &Vector2<f64>, torque: f64) -> Vector2<f64> {
+    crate::plant::reduced::reduced_rhs(p, x, torque)
+}
+
+/// One backward-Euler step: solve y = x + h·f(y) by Newton with a backtracking line search
+/// (plain Newton can cycle on the tanh), to round-off so the sensitivities are consistent.
+fn implicit_step(p: &EmbParams, x: &Vector2<f64>, torque: f64, h: f64) -> Result<Vector2<f64>> {
+    let residual_of = |y: &Vector2<f64>| y - x - rhs(p, y, torque) * h;
+    let scale = Vector2::new(1.0 + x[0].abs(), 1.0 + x[1].abs());
+    let norm = |r: &Vector2<f64>| (r[0] / scale[0]).abs().max((r[1] / scale[1]).abs());
+    let mut y = *x + rhs(p, x, torque) * h;
+    let mut residual = residual_of(&y);
+    for _ in 0..60 {
+        let current = norm(&residual);
+        if current <= 1e-15 {
+            return Ok(y);
+        }
+        let (jx, _) = partials(p, &y);
+        let delta = (Matrix2::identity() - jx * h)
+            .lu()
+            .solve(&residual)
+            .ok_or_else(|| EmbError::Integration { time: 0.0, reason: "singular Newton matrix".into() })?;
+        let mut step = 1.0;
+        let mut candidate = y - delta;
+        let mut candidate_residual = residual_of(&candidate);
+        while norm(&candidate_residual) >= current && step > 1e-6 {
+            step *= 0.5;
+            candidate = y - delta * step;
+            candidate_residual = residual_of(&candidate);
+        }
+        let converged = step == 1.0 && norm(&delta.component_div(&scale)) <= 1e-14;
+        y = candidate;
+        residual = candidate_residual;
+        if converged || (step <= 1e-6 && current <= 1e-12) {
+            return Ok(y);
+        }
+    }
+    Err(EmbError::Integration { time: 0.0, reason: "backward-Euler Newton did not converge".into() })
+}
+
+/// Simulate the identification model for `torque` (held `sample_time` each, |Tm| ≤ Tm_max) with
+/// parameters p̄·p_nom from `x0`, returning outputs and sensitivities at every sample (the first
+/// row is at x0).
+pub fn simulate_with_sensitivities(
+    base: &EmbParams,
+    p_bar: &[f64; N_PARAMS],
+    p_nom: &[f64; N_PARAMS],
+    x0: [f64; 2],
+    torque: &[f64],
+    sample_time: f64,
+    substeps: usize,
+) -> Result<SensitivityRun> {
+    check_finite("p_bar", p_bar)?;
+    check_finite("x0", &x0)?;
+    check_finite("torque", torque)?;
+    if !(sample_time.is_finite() && sample_time > 0.0) || substeps == 0 {
+        return Err(EmbError::InvalidInput {
+            name: "sample_time",
+            reason: format!("{sample_time} s with {substeps} substeps; need > 0 and ≥ 1"),
+        });
+    }
+    let p = with_parameters(base, p_bar, p_nom);
+    p.validate()?;
+    let h = sample_time / substeps as f64;
+    let n = torque.len();
+    let mut out = SensitivityRun {
+        outputs: Vec::with_capacity(n + 1),
+        output_parameter: Vec::with_capacity(n + 1),
+        output_initial: Vec::with_capacity(n + 1),
+    };
+    let scale_p = SMatrix::<f64, N_PARAMS, N_PARAMS>::from_diagonal(&SMatrix::<f64, N_PARAMS, 1>::from_column_slice(p_nom));
+    let mut x = Vector2::new(x0[0], x0[1]);
+    let mut s_p = SMatrix::<f64, 2, N_PARAMS>::zeros(); // ∂x/∂p̄ (4.11)
+    let mut s_x = Matrix2::<f64>::identity(); // ∂x/∂x0
+    let mut record = |x: &Vector2<f64>, s_p: &SMatrix<f64, 2, N_PARAMS>, s_x: &Matrix2<f64>| {
+        let slope = clamp_force_slope(&p, x[0]);
+        let hx = Matrix2::new(slope * OUTPUT_SCALE[0], 0.0, 0.0, OUTPUT_SCALE[1]); // ∂h̄/∂x
+        let (cube, square) = if x[0] > 0.0 { (x[0].powi(3), x[0] * x[0]) } else { (0.0, 0.0) };
+        let mut hp = SMatrix::<f64, 2, N_PARAMS>::zeros(); // ∂h̄/∂p̄
+        hp[(0, 0)] = cube * p_nom[0] * OUTPUT_SCALE[0];
+        hp[(0, 1)] = square * p_nom[1] * OUTPUT_SCALE[0];
+        let dp = hx * s_p + hp;
+        let dx = hx * s_x;
+        out.outputs.push([clamp_force(&p, x[0]) * OUTPUT_SCALE[0], x[1] * OUTPUT_SCALE[1]]);
+        out.output_parameter.push([std::array::from_fn(|i| dp[(0, i)]), std::array::from_fn(|i| dp[(1, i)])]);
+        out.output_initial.push([[dx[(0, 0)], dx[(0, 1)]], [dx[(1, 0)], dx[(1, 1)]]]);
+    };
+    record(&x, &s_p, &s_x);
+    for &u in torque {
+        let u = u.clamp(-p.tm_max, p.tm_max);
+        for _ in 0..substeps {
+            let y = implicit_step(&p, &x, u, h)?;
+            let (jx, jp) = partials(&p, &y);
+            let lhs = (Matrix2::identity() - jx * h)
+                .try_inverse()
+                .ok_or_else(|| EmbError::Integration { time: 0.0, reason: "singular sensitivity matrix".into() })?;
+            s_p = lhs * (s_p + jp * scale_p * h);
+            s_x = lhs * s_x;
+            x = y;
+        }
+        record(&x, &s_p, &s_x);
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn setup() -> (EmbParams, [f64; N_PARAMS], Vec<f64>) {
+        let mut base = EmbParams::nominal();
+        base.eps = 10.0;
+        let p_nom = identified(&EmbParams::nominal());
+        let torque: Vec<f64> = (0..300).map(|k| if k < 60 { 3.0 } else if k < 100 { -2.0 } else if k < 200 { 0.8 } else { -3.0 }).collect();
+        (base, p_nom, torque)
+    }
+
+    /// Largest |FD − analytic| over outputs and samples (fourth-order central differences:
+    /// truncation O(d⁴), round-off ≈ 1e-15/d).
+    fn worst_difference(
+        run: &SensitivityRun,
+        shifted: impl Fn(f64) -> SensitivityRun,
+        d: f64,
+        analytic: impl Fn(&SensitivityRun, usize, usize) -> f64,
+    ) -> f64 {
+        let (a, b, a2, b2) = (shifted(d), shifted(-d), shifted(2.0 * d), shifted(-2.0 * d));
+        let mut worst = 0.0_f64;
+        for k in 0..run.outputs.len() {
+            for o in 0..2 {
+                let near = a.outputs[k][o] - b.outputs[k][o];
+                let far = a2.outputs[k][o] - b2.outputs[k][o];
+                let fd = (8.0 * near - far) / (12.0 * d);
+                worst = worst.max((fd - analytic(run, k, o)).abs());
+            }
+        }
+        worst
+    }
+
+    /// The largest entry of the whole sensitivity matrix (parameters and initial state): the
+    /// scale the 1e-6 relative gate refers to.
+    fn jacobian_scale(run: &SensitivityRun, state_scale: [f64; 2]) -> f64 {
+        let mut size = 0.0_f64;
+        for k in 0..run.outputs.len() {
+            for o in 0..2 {
+                size = run.output_parameter[k][o].iter().fold(size, |m, v| m.max(v.abs()));
+                for j in 0..2 {
+                    size = size.max((run.output_initial[k][o][j] * state_scale[j]).abs());
+                }
+            }
+        }
+        size
+    }
+
+    proptest::proptest! {
+        #![proptest_config(proptest::prelude::ProptestConfig::with_cases(64))]
+        /// One sample of the discrete map from random states, parameters and torques.
+        #[test]
+        fn one_sample_sensitivities_match_central_differences(
+            theta in -2.0..35.0_f64, omega in -300.0..300.0_f64, torque in -3.0..3.0_f64,
+            scale in proptest::array::uniform7(0.8..1.25_f64),
+        ) {
+            // Fcl is only C¹ at contact (θ = 0): there differences have an O(step) error.
+            proptest::prop_assume!(theta.abs() > 0.05);
+            let (base, p_nom, _) = setup();
+            let mut p_bar = scale;
+            p_bar[1] = p_bar[1].max(p_bar[0]); // keeps the stiffness curve increasing to 30 kN
+            let x0 = [theta, omega];
+            let run = simulate_with_sensitivities(&base, &p_bar, &p_nom, x0, &[torque], 1e-3, 4).unwrap();
+            let state_scale = [1.0 + x0[0].abs(), 1.0 + x0[1].abs()];
+            let gate = 1e-6 * jacobian_scale(&run, state_scale);
+            for i in 0..N_PARAMS {
+                let shifted = |d: f64| {
+                    let mut q = p_bar;
+                    q[i] += d;
+                    simulate_with_sensitivities(&base, &q, &p_nom, x0, &[torque], 1e-3, 4).unwrap()
+                };
+                let worst = worst_difference(&run, shifted, 1e-5, |r, k, o| r.output_parameter[k][o][i]);
+                proptest::prop_assert!(worst <= gate, "parameter {} at {:?}: {} > {}", i, x0, worst, gate);
+            }
+            for j in 0..2 {
+                let shifted = |d: f64| {
+                    let mut x = x0;
+                    x[j] += d * state_scale[j];
+                    simulate_with_sensitivities(&base, &p_bar, &p_nom, x, &[torque], 1e-3, 4).unwrap()
+                };
+                let worst = worst_difference(&run, shifted, 1e-5, |r, k, o| r.output_initial[k][o][j] * state_scale[j]);
+                proptest::prop_assert!(worst <= gate, "state {} at {:?}: {} > {}", j, x0, worst, gate);
+            }
+        }
+    }
+
+    #[test]
+    fn trajectory_sensitivities_match_central_differences() {
+        // Over 300 samples the differences' round-off floor (Newton to 1e-15 per substep, summed
+        // and divided by the step) approaches 1e-6 of the Jacobian, so the gate here is 1e-5.
+        let (base, p_nom, torque) = setup();
+        let p_bar = [0.85, 0.93, 1.6, 0.92, 2.3, 1.1, 0.42];
+        let x0 = [0.5, 5.0];
+        let run = simulate_with_sensitivities(&base, &p_bar, &p_nom, x0, &torque, 1e-3, 4).unwrap();
+        let gate = 1e-5 * jacobian_scale(&run, [1.0, 1.0]);
+        for i in 0..N_PARAMS {
+            let shifted = |d: f64| {
+                let mut q = p_bar;
+                q[i] += d;
+                simulate_with_sensitivities(&base, &q, &p_nom, x0, &torque, 1e-3, 4).unwrap()
+            };
+            let worst = worst_difference(&run, shifted, 1e-5, |r, k, o| r.output_parameter[k][o][i]);
+            assert!(worst <= gate, "parameter {i}: {worst} > {gate}");
+        }
+    }
+}
