@@ -17,6 +17,7 @@ __all__ = [
     "clamp_force",
     "clamp_force_slope",
     "fit_switching_polynomial",
+    "ident_sensitivities",
     "karnopp_friction",
     "motor_angle",
     "ntoc_controller",
@@ -171,3 +172,12 @@ def read_log(
     path: str, channels: list[str] | None = None, start: float | None = None, end: float | None = None
 ) -> tuple[dict[str, _F64], str | None, dict[str, str], str | None]: ...
 def time_controller_steps(controller: Controller, steps: int) -> float: ...
+def ident_sensitivities(
+    params: Any,
+    p_bar: list[float],
+    p_nom: list[float],
+    x0: list[float],
+    torque: _F64,
+    sample_time: float = 1e-3,
+    substeps: int = 4,
+) -> tuple[_F64, _F64, _F64]: ...

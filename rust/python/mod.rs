@@ -2,6 +2,7 @@
 
 mod control;
 mod errors;
+mod ident;
 mod model;
 mod params;
 mod run;
@@ -31,6 +32,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(control::fit_switching_polynomial, m)?)?;
     m.add_class::<run::PyClosedLoopRun>()?;
     m.add_function(wrap_pyfunction!(run::read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(ident::ident_sensitivities, m)?)?;
     m.add_function(wrap_pyfunction!(control::time_controller_steps, m)?)?;
     m.add_function(wrap_pyfunction!(time_optimal::time_optimal_arc, m)?)?;
     Ok(())
