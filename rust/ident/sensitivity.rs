@@ -100,12 +100,17 @@ fn implicit_step(p: &EmbParams, x: &Vector2<f64>, torque: f64, h: f64) -> Result
             candidate = y - delta * step;
             candidate_residual = residual_of(&candidate);
         }
-        let converged = step == 1.0 && norm(&delta.component_div(&scale)) <= 1e-14;
+        let converged = step == 1.0 && norm(&delta.component_div(&scale)) <= 1e-13;
+        let stalled = step <= 1e-6;
         y = candidate;
         residual = candidate_residual;
-        if converged || (step <= 1e-6 && current <= 1e-12) {
+        if converged || (stalled && current <= 1e-9) {
             return Ok(y);
         }
+    }
+    // Round-off can keep the last digits from settling; accept a residual at that level.
+    if norm(&residual) <= 1e-9 {
+        return Ok(y);
     }
     Err(EmbError::Integration { time: 0.0, reason: "backward-Euler Newton did not converge".into() })
 }
@@ -131,8 +136,13 @@ pub fn simulate_with_sensitivities(
             reason: format!("{sample_time} s with {substeps} substeps; need > 0 and ≥ 1"),
         });
     }
+    // No full validation: an estimator's trial point may bend the stiffness curve over before
+    // 30 kN, which is harmless where the experiment never goes; only the divisors must be sane.
     let p = with_parameters(base, p_bar, p_nom);
-    p.validate()?;
+    base.validate()?;
+    if !(p.omega_s > 0.0 && p.j > 0.0) {
+        return Err(EmbError::InvalidParameter { name: "omega_s", value: p.omega_s, allowed: "> 0 rad/s".into() });
+    }
     let h = sample_time / substeps as f64;
     let n = torque.len();
     let mut out = SensitivityRun {

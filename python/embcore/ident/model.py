@@ -88,11 +88,14 @@ def simulate_identification_model(
     return IdentificationRun(outputs, d_params, d_initial)
 
 
-def fisher_information(run: IdentificationRun, output_noise_std: ArrayLike) -> FloatArray:
-    """Fisher information M = Σ_k (∂h̄/∂p̄)_kᵀ R⁻¹ (∂h̄/∂p̄)_k (4.11), R = diag(σ²) of the scaled
-    outputs; ``output_noise_std`` in physical units [N, rad/s]."""
+def fisher_information(run: IdentificationRun, output_noise_std: ArrayLike, *, include_initial_state: bool = False) -> FloatArray:
+    """Fisher information M = Σ_k (∂h̄/∂θ)_kᵀ R⁻¹ (∂h̄/∂θ)_k (4.11), R = diag(σ²) of the scaled
+    outputs; ``output_noise_std`` in physical units [N, rad/s]. θ is p̄ (7), followed by x0 (2)
+    with ``include_initial_state`` (its inverse is then the bound for an estimator that also
+    estimates the initial state)."""
     sigma = as_vector("output_noise_std", output_noise_std) * np.array([1e-4, 1e-2])
     if sigma.shape != (2,) or np.any(sigma <= 0):
         raise InputError("input `output_noise_std` must be two positive values [N, rad/s]")
-    weighted = run.d_params / sigma[None, :, None]
+    d = np.concatenate([run.d_params, run.d_initial], axis=2) if include_initial_state else run.d_params
+    weighted = d / sigma[None, :, None]
     return np.asarray(np.einsum("koi,koj->ij", weighted, weighted), dtype=np.float64)

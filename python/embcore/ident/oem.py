@@ -1,0 +1,182 @@
+"""Output-error method (Procedure 4.1, (4.12)).
+
+Minimises ½ Σ_k r_kᵀ R⁻¹ r_k + (n/2)·log det R over the normalised parameters p̄ and the initial
+state x0, with r = h̄(measured) − h̄(model) and R = (1/n) Σ r rᵀ. R is eliminated by relaxation
+(Maine & Iliff): fix R, solve the weighted least-squares problem (scipy ``least_squares``, trust
+region with bounds, the exact Jacobian from the Rust sensitivities), update R from the residuals,
+until the cost stops changing. Standard errors are the Cramér–Rao bounds (JᵀR⁻¹J)⁻¹ at the
+estimate.
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import least_squares  # type: ignore[import-untyped]
+
+from embcore._arrays import as_float_array, as_vector
+from embcore.errors import InputError
+from embcore.params import Params
+
+from .model import IDENTIFIED, simulate_identification_model
+
+if TYPE_CHECKING:
+    import polars as pl
+
+__all__ = ["OemResult", "estimate_oem"]
+
+FloatArray = NDArray[np.float64]
+_SCALE = np.array([1e-4, 1e-2])
+
+
+@dataclass(frozen=True)
+class OemResult:
+    """An output-error estimate.
+
+    Attributes
+    ----------
+    p_bar : ndarray (7,)
+        Normalised estimate (relative to ``nominal``), order :data:`IDENTIFIED`.
+    standard_error : ndarray (7,)
+        Cramér–Rao standard errors of p̄ at the estimate.
+    x0 : ndarray (2,)
+        Estimated initial state [rad, rad/s].
+    params : Params
+        ``nominal`` with the estimate substituted.
+    residual_covariance : ndarray (2, 2)
+        R of the scaled outputs at the estimate.
+    at_bound : list of str
+        Parameters that ended on a bound.
+    condition_number : float
+        Of the Fisher information at the estimate (large: ill-conditioned).
+    iterations : int
+        Relaxation iterations.
+    warnings : list of str
+    """
+
+    p_bar: FloatArray
+    standard_error: FloatArray
+    x0: FloatArray
+    params: Params
+    residual_covariance: FloatArray
+    at_bound: list[str]
+    condition_number: float
+    iterations: int
+    warnings: list[str] = field(default_factory=list)
+
+    def to_polars(self) -> pl.DataFrame:
+        """One row per parameter: normalised estimate, its standard error, the physical value."""
+        import polars as pl
+
+        return pl.DataFrame({
+            "parameter": list(IDENTIFIED),
+            "p_bar": self.p_bar,
+            "standard_error": self.standard_error,
+            "value": [getattr(self.params, n) for n in IDENTIFIED],
+            "at_bound": [n in self.at_bound for n in IDENTIFIED],
+        })  # fmt: skip
+
+
+def estimate_oem(
+    torque: ArrayLike,
+    measurements: ArrayLike,
+    *,
+    nominal: Params | None = None,
+    initial: ArrayLike | None = None,
+    x0: ArrayLike = (0.0, 0.0),
+    estimate_initial_state: bool = True,
+    bounds: tuple[float, float] = (0.1, 10.0),
+    sample_time: float = 1e-3,
+    substeps: int = 4,
+    eps: float = 10.0,
+    max_relaxations: int = 20,
+) -> OemResult:
+    """Estimate the friction and stiffness parameters from one experiment.
+
+    Parameters
+    ----------
+    torque : array_like (n,)
+        Measured motor torque, held for ``sample_time`` each [N·m].
+    measurements : array_like (n + 1, 2)
+        Measured [clamp force N, motor speed rad/s] at the n + 1 sample instants.
+    nominal : Params, optional
+        Table 3.1 by default: the normalisation and the known J, N.
+    initial : array_like (7,), optional
+        Starting p̄ (default ones: the nominal set).
+    x0 : array_like (2,)
+        Initial state (or its starting guess with ``estimate_initial_state``).
+    bounds : (float, float)
+        Bounds of every p̄_i.
+    """
+    base = nominal if nominal is not None else Params.nominal()
+    u = as_vector("torque", torque)
+    y = as_float_array("measurements", measurements)
+    if y.shape != (u.size + 1, 2):
+        raise InputError(f"input `measurements` has shape {y.shape}; allowed ({u.size + 1}, 2): n + 1 samples of [Fcl, ω]")
+    if not np.all(np.isfinite(y)):
+        raise InputError("input `measurements` holds NaN or inf")
+    target = y * _SCALE
+    start = np.ones(7) if initial is None else as_vector("initial", initial)
+    lo, hi = bounds
+    if not (0 < lo < 1 < hi):
+        raise InputError(f"input `bounds` = {bounds}; allowed 0 < lower < 1 < upper")
+    guess = as_vector("x0", x0)
+    theta = np.concatenate([np.clip(start, lo * 1.0001, hi * 0.9999), guess])
+    lower = np.concatenate([np.full(7, lo), [-10.0, -500.0] if estimate_initial_state else guess - 1e-12])
+    upper = np.concatenate([np.full(7, hi), [60.0, 500.0] if estimate_initial_state else guess + 1e-12])
+
+    def model(t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        run = simulate_identification_model(base, u, p_bar=t[:7], nominal=base, x0=t[7:], sample_time=sample_time, substeps=substeps, eps=eps)
+        jac = np.concatenate([run.d_params, run.d_initial], axis=2)  # (n+1, 2, 9)
+        return run.outputs, jac
+
+    covariance = np.diag(np.var(target - model(theta)[0], axis=0) + 1e-18)
+    previous = np.inf
+    iterations = 0
+    for iterations in range(1, max_relaxations + 1):
+        whiten = np.linalg.inv(np.linalg.cholesky(covariance))
+
+        def residual(t: FloatArray) -> FloatArray:
+            return np.asarray(((target - model(t)[0]) @ whiten.T).ravel(), dtype=np.float64)
+
+        def jacobian(t: FloatArray) -> FloatArray:
+            return np.asarray(-np.einsum("ij,kjp->kip", whiten, model(t)[1]).reshape(-1, 9), dtype=np.float64)
+
+        fit = least_squares(residual, theta, jac=jacobian, bounds=(lower, upper), x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-10, max_nfev=200)
+        theta = fit.x
+        r = target - model(theta)[0]
+        covariance = r.T @ r / r.shape[0]
+        cost = 0.5 * r.shape[0] * np.log(np.linalg.det(covariance))
+        if abs(previous - cost) <= 1e-9 * max(1.0, abs(cost)):
+            break
+        previous = cost
+    outputs, jac = model(theta)
+    whiten = np.linalg.inv(np.linalg.cholesky(covariance))
+    j = np.einsum("ij,kjp->kip", whiten, jac).reshape(-1, 9)
+    if not estimate_initial_state:
+        j = j[:, :7]
+    information = j.T @ j
+    notes: list[str] = []
+    eig = np.linalg.eigvalsh(information)
+    condition = float(eig.max() / max(eig.min(), 1e-300))
+    if condition > 1e12:
+        notes.append(f"Fisher information is ill-conditioned (condition number {condition:.2e})")
+    covariance_theta = np.linalg.pinv(information)
+    standard_error = np.sqrt(np.maximum(np.diag(covariance_theta)[:7], 0.0))
+    at_bound = [n for n, v in zip(IDENTIFIED, theta[:7]) if v <= lo * 1.001 or v >= hi * 0.999]
+    if at_bound:
+        notes.append("estimate at a bound: " + ", ".join(at_bound))
+    for note in notes:
+        warnings.warn(note, RuntimeWarning, stacklevel=2)
+    values = {n: float(theta[i] * getattr(base, n)) for i, n in enumerate(IDENTIFIED)}
+    try:
+        params = base.replace(**values)
+    except ValueError as error:
+        notes.append(f"estimated parameters are not a valid parameter set: {error}")
+        params = base
+    return OemResult(theta[:7].copy(), standard_error, theta[7:].copy(), params, covariance / np.outer(_SCALE, _SCALE) * 1.0,
+                     at_bound, condition, iterations, notes)  # fmt: skip
