@@ -96,3 +96,17 @@ def test_oem_is_unbiased_and_efficient_without_model_mismatch() -> None:
         name = embcore.ident.IDENTIFIED[i]
         assert abs(mean[i] / p_true[i] - 1) < 0.03 or abs(mean[i] - p_true[i]) < 3 * crb[i] / np.sqrt(20), name
         assert 0.6 <= spread[i] / crb[i] <= 1.6, (name, spread[i] / crb[i])
+
+
+def test_designed_experiments_improve_with_length_and_beat_a_step() -> None:
+    from embcore.ident import design_experiment
+
+    short = design_experiment(TRUTH, 0.1, starts=2, seed=1)
+    long = design_experiment(TRUTH, 0.2, starts=1, seed=1, warm_start=short)
+    assert long.value <= short.value  # −log det M never gets worse with length
+    for design in (short, long):
+        assert design.constraint_violation <= 0.01
+        assert abs(design.torque).max() <= TRUTH.Tm_max
+    step = simulate_identification_model(TRUTH, np.full(long.torque.size, 3.0))
+    _, step_log_det = np.linalg.slogdet(fisher_information(step, NOISE))
+    assert long.log_det > step_log_det
