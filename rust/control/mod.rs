@@ -15,7 +15,8 @@ pub mod toc;
 
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
-use crate::plant::stiffness::{clamp_force, clamp_force_slope, motor_angle_near};
+use crate::plant::friction::smooth_friction_with;
+use crate::plant::stiffness::{clamp_force, clamp_force_slope, load_torque, motor_angle_near};
 use crate::reference::ForceReference;
 
 /// What a clamp-force controller measures at a sample instant.
@@ -121,11 +122,8 @@ impl ControlModel {
     /// N·Fcl(θ) + T̄f(θ, ω): the torque that holds the motor at its present speed (5.15).
     #[inline]
     pub fn holding_torque(&self, motor_angle: f64, motor_speed: f64) -> f64 {
-        let p = &self.params;
-        let force = clamp_force(p, motor_angle);
-        let r = motor_speed / p.omega_s;
-        let level = p.tc + (p.ts0 + p.mu_s * force - p.tc) / (1.0 + r * r);
-        p.n * force + p.tv * motor_speed + level * (self.friction_eps * motor_speed).tanh() // (3.12)
+        load_torque(&self.params, motor_angle)
+            + smooth_friction_with(&self.params, self.friction_eps, motor_angle, motor_speed)
     }
 
     #[inline]
@@ -208,17 +206,6 @@ mod tests {
         assert!(((theta(t + h) - theta(t - h)) / (2.0 * h) - r.motor_speed).abs() < 1e-4);
         let speed = |t: f64| model.angle_reference(&at(t), 20.0).motor_speed;
         assert!(((speed(t + h) - speed(t - h)) / (2.0 * h) - r.acceleration).abs() < 1e-2);
-    }
-
-    #[test]
-    fn holding_torque_is_load_plus_smooth_friction() {
-        let model = ControlModel::new(EmbParams::optimised(), 5.0, 50.0, 0.0).unwrap();
-        let p = &model.params;
-        for (theta, omega) in [(10.0, 0.3), (25.0, -120.0), (-1.0, 40.0)] {
-            let expected = crate::plant::stiffness::load_torque(p, theta)
-                + crate::plant::friction::smooth_friction_with(p, 5.0, theta, omega);
-            assert!((model.holding_torque(theta, omega) - expected).abs() < 1e-12);
-        }
     }
 
     #[test]

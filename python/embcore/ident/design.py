@@ -93,7 +93,6 @@ def design_experiment(
         sign, log_det = np.linalg.slogdet(m)
         force = run.outputs[:, 0] * 1e4
         speed = np.abs(run.outputs[:, 1]) * 1e2
-        violation = max(0.0, force.max() / force_limit - 1.0, speed.max() / speed_limit - 1.0)
         if sign <= 0 or not np.isfinite(log_det):
             return float("inf"), float("-inf"), float(force.max()), float(speed.max())
         value = -log_det if criterion == "D" else float(np.trace(np.linalg.inv(m)))

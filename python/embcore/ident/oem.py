@@ -178,5 +178,5 @@ def estimate_oem(
     except ValueError as error:
         notes.append(f"estimated parameters are not a valid parameter set: {error}")
         params = base
-    return OemResult(theta[:7].copy(), standard_error, theta[7:].copy(), params, covariance / np.outer(_SCALE, _SCALE) * 1.0,
+    return OemResult(theta[:7].copy(), standard_error, theta[7:].copy(), params, covariance / np.outer(_SCALE, _SCALE),
                      at_bound, condition, iterations, notes)  # fmt: skip
