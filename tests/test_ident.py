@@ -58,7 +58,7 @@ NOISE = np.array([20.0, 1.0])  # N, rad/s
 
 def _truth() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     nominal = embcore.Params.nominal()
-    run = simulate_identification_model(TRUTH, EXCITATION, nominal=nominal)
+    run = simulate_identification_model(TRUTH, EXCITATION, nominal=nominal, substeps=8)  # as estimate_oem
     p_true = np.array([getattr(TRUTH, n) / getattr(nominal, n) for n in embcore.ident.IDENTIFIED])
     # The estimator also estimates x0: its bound is that of the 9-vector (p̄, x0).
     crb = np.sqrt(np.diag(np.linalg.inv(fisher_information(run, NOISE, include_initial_state=True))))[:7]

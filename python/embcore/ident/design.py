@@ -20,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import minimize  # type: ignore[import-untyped]
 
 from embcore._arrays import as_vector
-from embcore.errors import InputError
+from embcore.errors import InputError, IntegrationError
 from embcore.params import Params
 
 from .model import fisher_information, simulate_identification_model
@@ -88,7 +88,10 @@ def design_experiment(
     limit = params.Tm_max
 
     def trajectory(levels: FloatArray) -> tuple[float, float, float, float]:
-        run = simulate_identification_model(params, np.repeat(np.clip(levels, -limit, limit), hold), sample_time=sample_time)
+        try:
+            run = simulate_identification_model(params, np.repeat(np.clip(levels, -limit, limit), hold), sample_time=sample_time)
+        except IntegrationError:  # e.g. driven past the peak of a softening stiffness curve
+            return float("inf"), float("-inf"), float("inf"), float("inf")
         m = fisher_information(run, noise)
         sign, log_det = np.linalg.slogdet(m)
         force = run.outputs[:, 0] * 1e4

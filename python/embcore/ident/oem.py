@@ -91,7 +91,7 @@ def estimate_oem(
     estimate_initial_state: bool = True,
     bounds: tuple[float, float] = (0.1, 10.0),
     sample_time: float = 1e-3,
-    substeps: int = 4,
+    substeps: int = 8,
     eps: float = 10.0,
     max_relaxations: int = 20,
 ) -> OemResult:
@@ -111,6 +111,12 @@ def estimate_oem(
         Initial state (or its starting guess with ``estimate_initial_state``).
     bounds : (float, float)
         Bounds of every p̄_i.
+    substeps : int
+        Backward-Euler steps per sample of the identification model. Its O(h) error is the
+        largest model mismatch on full-order data: 8 keeps a noise-free fit's residuals at
+        3 N and 0.07 rad/s (4: 6 N, 16: 1.4 N).
+    eps : float
+        tanh slope of the model's friction [s/rad].
     """
     base = nominal if nominal is not None else Params.nominal()
     u = as_vector("torque", torque)
@@ -129,10 +135,15 @@ def estimate_oem(
     lower = np.concatenate([np.full(7, lo), [-10.0, -500.0] if estimate_initial_state else guess - 1e-12])
     upper = np.concatenate([np.full(7, hi), [60.0, 500.0] if estimate_initial_state else guess + 1e-12])
 
+    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
+
     def model(t: FloatArray) -> tuple[FloatArray, FloatArray]:
-        run = simulate_identification_model(base, u, p_bar=t[:7], nominal=base, x0=t[7:], sample_time=sample_time, substeps=substeps, eps=eps)
-        jac = np.concatenate([run.d_params, run.d_initial], axis=2)  # (n+1, 2, 9)
-        return run.outputs, jac
+        key = t.tobytes()  # least_squares asks for the residual and the Jacobian at each point
+        if key not in cache:
+            run = simulate_identification_model(base, u, p_bar=t[:7], nominal=base, x0=t[7:], sample_time=sample_time, substeps=substeps, eps=eps)
+            cache.clear()
+            cache[key] = (run.outputs, np.concatenate([run.d_params, run.d_initial], axis=2))  # (n+1, 2, 9)
+        return cache[key]
 
     covariance = np.diag(np.var(target - model(theta)[0], axis=0) + 1e-18)
     previous = np.inf

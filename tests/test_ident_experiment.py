@@ -1,0 +1,102 @@
+"""Identification experiments: the designed trajectory tracked on the full-order model, 20-run
+studies with and without model mismatch, optimal against a plain step (issue 5 acceptance)."""
+
+from __future__ import annotations
+
+import warnings
+
+import numpy as np
+import pytest
+
+import embcore
+from embcore.errors import InputError
+from embcore.ident import design_experiment, estimate_oem, simulate_identification_model
+from embcore.ident.experiment import SensorNoise, designed_force, model_experiment, run_experiment, step_force
+from embcore.ident.study import Study, identifiability, normalised, run_study
+
+NOMINAL, TRUTH = embcore.Params.nominal(), embcore.Params.optimised()
+P_TRUE = normalised(TRUTH)
+NON_WEAK = [0, 1, 2, 4, 5, 6]  # all but Ts0
+
+
+@pytest.fixture(scope="module")
+def design() -> embcore.ident.ExperimentDesign:
+    # Designed on what is known before identification: the Table 3.1 model.
+    return design_experiment(NOMINAL, 0.3, starts=1, seed=0)
+
+
+@pytest.fixture(scope="module")
+def optimal_study(design: embcore.ident.ExperimentDesign) -> Study:
+    return _full_order_study(designed_force(design, NOMINAL), "optimal")
+
+
+def _oem(experiment: embcore.ident.experiment.Experiment) -> embcore.ident.OemResult:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return estimate_oem(experiment.torque, experiment.measurements)
+
+
+def _full_order_study(reference: np.ndarray, name: str) -> Study:
+    experiments = (run_experiment(TRUTH, reference, seed=s) for s in range(20))
+    return run_study(experiments, _oem, name=name, truth=P_TRUE, weak=["Ts0"], progress=False)
+
+
+def test_estimator_is_unbiased_and_efficient_on_model_data(design: embcore.ident.ExperimentDesign) -> None:
+    # No model mismatch: exact torque, output noise only. Every parameter: mean within 3 % or
+    # 3 standard errors of the mean; spread 0.6–1.6 × the mean Cramér–Rao bound.
+    study = run_study((model_experiment(TRUTH, design.torque, seed=s) for s in range(20)), _oem, truth=P_TRUE, progress=False)
+    summary = study.summary()
+    sem = np.sqrt(study.variance / 20)
+    for i, name in enumerate(embcore.ident.IDENTIFIED):
+        assert abs(study.mean[i] / P_TRUE[i] - 1) < 0.03 or abs(study.mean[i] - P_TRUE[i]) < 3 * sem[i], name
+        assert 0.6 <= summary["spread_over_bound"][i] <= 1.6, name
+
+
+def test_full_order_truth_tiers_and_weak_flag(design: embcore.ident.ExperimentDesign, optimal_study: Study) -> None:
+    study = optimal_study
+    relative = study.mean / P_TRUE - 1
+    tiers = {"k1": 0.03, "k2": 0.03, "TC": 0.05, "Tv": 0.05, "mu_s": 0.10, "omega_s": 0.15}
+    for i, name in enumerate(embcore.ident.IDENTIFIED):
+        if name in tiers:
+            assert abs(relative[i]) < tiers[name], (name, relative[i])
+    # Ts0 is reported, and flagged: its bound exceeds 15 % and it leads the weakest direction.
+    analysis = identifiability(TRUTH, design.torque)
+    assert analysis.weak == ["Ts0"]
+    assert analysis.dominant(1) == ["Ts0"]
+    assert np.isfinite(study.mean[3])
+    assert study.summary().height == 7 and study.to_polars().height == 140
+
+
+def test_noise_free_full_order_fit_residuals_are_below_a_fifth_of_the_noise(design: embcore.ident.ExperimentDesign) -> None:
+    noise = SensorNoise()
+    clean = run_experiment(TRUTH, designed_force(design, NOMINAL), noise=SensorNoise(0.0, 0.0, 0.0))
+    fit = _oem(clean)
+    model = simulate_identification_model(fit.params, clean.torque, x0=fit.x0, substeps=8).outputs / np.array([1e-4, 1e-2])
+    rms = np.sqrt(np.mean((model - clean.measurements) ** 2, axis=0))
+    assert rms[0] < 0.2 * noise.force_std and rms[1] < 0.2 * noise.speed_std, rms
+    assert fit.at_bound == []
+
+
+def test_optimal_design_beats_a_ten_kilonewton_step(optimal_study: Study) -> None:
+    optimal = optimal_study
+    step = _full_order_study(step_force(10e3, 0.3), "10 kN step")
+    assert optimal.log_det_covariance() < step.log_det_covariance()
+    assert optimal.sum_of_variances() < step.sum_of_variances()
+
+
+def test_experiments_are_reproducible_and_checked() -> None:
+    reference = step_force(5e3, 0.05, delay=0.005)
+    a, b = run_experiment(TRUTH, reference, seed=3), run_experiment(TRUTH, reference, seed=3)
+    assert np.array_equal(a.measurements, b.measurements) and np.array_equal(a.torque, b.torque)
+    c = run_experiment(TRUTH, reference, seed=4)
+    assert not np.array_equal(a.torque, c.torque)
+    assert a.torque.shape == (50,) and a.measurements.shape == (51, 2)
+    assert a.to_polars().height == 51
+    # the measured torque is the current loop's mean torque plus the stated noise
+    assert abs(np.std(a.torque - a.true_torque) - 0.014) < 0.006
+    with pytest.raises(InputError, match="sample_time"):
+        run_experiment(TRUTH, reference, sample_time=3e-4)
+    with pytest.raises(InputError, match="torque_std"):
+        SensorNoise(torque_std=-1.0)
+    with pytest.raises(InputError, match="duration"):
+        step_force(1e3, 0.0)
