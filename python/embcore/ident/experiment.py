@@ -212,5 +212,5 @@ def model_experiment(
     outputs = run.outputs / np.array([1e-4, 1e-2])
     rng = np.random.default_rng([seed, 2])
     measured = outputs + rng.normal(0.0, 1.0, outputs.shape) * np.array([s.force_std, s.speed_std])
-    time = np.arange(u.size + 1) * sample_time
+    time = np.arange(u.size + 1, dtype=np.float64) * sample_time
     return Experiment(name, time, u.copy(), measured, np.full(u.size + 1, np.nan), u.copy(), outputs, sample_time, seed)
