@@ -15,6 +15,7 @@ from embcore.reproduce import reproduce
 CHECKED = [
     "fig5.17",
     "gains", "fig5.1", "fig5.2", "fig5.5", "fig5.10", "fig5.13", "fig5.14", "fig5.15", "fig5.16", "fig5.20", "table5.2",
+    "fig4.1", "fig4.2", "table4.1", "table4.2", "table4.3", "fig4.6", "fig4.7", "fig4.9",
 ]
 
 

@@ -13,7 +13,7 @@ zeros).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -25,7 +25,10 @@ from embcore.params import Params
 
 from .model import fisher_information, simulate_identification_model
 
-__all__ = ["ExperimentDesign", "design_experiment"]
+if TYPE_CHECKING:
+    import polars as pl
+
+__all__ = ["DesignStudy", "ExperimentDesign", "design_experiment", "design_study"]
 
 FloatArray = NDArray[np.float64]
 
@@ -126,3 +129,73 @@ def design_experiment(
     value, log_det, force, speed = trajectory(levels)
     violation = max(0.0, force / force_limit - 1.0, speed / speed_limit - 1.0)
     return ExperimentDesign(levels, np.repeat(levels, hold), criterion, value, log_det, force, speed, violation)
+
+
+@dataclass(frozen=True)
+class DesignStudy:
+    """Optimal designs over experiment lengths (Figs. 4.1–4.2), each length warm-started from
+    the previous optimum, so neither criterion can get worse with length.
+
+    Attributes
+    ----------
+    lengths : ndarray
+        Experiment lengths [s].
+    designs : dict
+        Criterion ("D", "A") → the designs, one per length.
+    """
+
+    lengths: FloatArray
+    designs: dict[str, list[ExperimentDesign]]
+
+    def values(self, criterion: str) -> FloatArray:
+        """The optimised criterion at each length."""
+        return np.array([d.value for d in self.designs[criterion]])
+
+    def knee(self, criterion: str = "D") -> float:
+        """The length beyond which longer experiments gain little: the point of the criterion
+        curve farthest from the chord between its ends (the "Kneedle" rule) [s]."""
+        x, y = self.lengths, self.values(criterion)
+        if x.size < 3:
+            return float(x[-1])
+        xs, ys = (x - x[0]) / (x[-1] - x[0]), (y - y[0]) / (y[-1] - y[0] if y[-1] != y[0] else 1.0)
+        return float(x[int(np.argmax(np.abs(ys - xs)))])
+
+    def to_polars(self) -> pl.DataFrame:
+        """One row per criterion and length: value, log det M, peak force and speed, violation."""
+        import polars as pl
+
+        rows = [
+            {"criterion": c, "length": float(t), "value": d.value, "log_det": d.log_det, "peak_force": d.peak_force,
+             "peak_speed": d.peak_speed, "constraint_violation": d.constraint_violation}
+            for c, ds in self.designs.items() for t, d in zip(self.lengths, ds)
+        ]  # fmt: skip
+        return pl.DataFrame(rows)
+
+
+def design_study(
+    params: Params,
+    lengths: ArrayLike = (0.1, 0.14, 0.18, 0.22, 0.26, 0.3, 0.34, 0.4),
+    *,
+    criteria: tuple[Literal["D", "A"], ...] = ("D", "A"),
+    starts: int = 2,
+    seed: int = 0,
+    progress: bool = True,
+    **options: Any,
+) -> DesignStudy:
+    """Solve Problem 4.1 for each length in increasing order, warm-starting each from the
+    previous optimum (``starts`` random starts at the first length, one more at each later one;
+    ``options`` go to :func:`design_experiment`)."""
+    from tqdm import tqdm  # type: ignore[import-untyped]
+
+    t = np.sort(as_vector("lengths", lengths))
+    designs: dict[str, list[ExperimentDesign]] = {c: [] for c in criteria}
+    with tqdm(total=t.size * len(criteria), desc="designs", disable=not progress, leave=False) as bar:
+        for c in criteria:
+            previous = None
+            for i, length in enumerate(t):
+                n_starts = starts if previous is None else 1
+                previous = design_experiment(params, float(length), criterion=c, starts=n_starts, seed=seed + i,
+                                             warm_start=previous, **options)  # fmt: skip
+                designs[c].append(previous)
+                bar.update()
+    return DesignStudy(t, designs)

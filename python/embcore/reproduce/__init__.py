@@ -41,7 +41,7 @@ class Reproduction:
     notes: list[str] = field(default_factory=list)
 
     def add(self, name: str, thesis: float | str | None, ours: float | str, tolerance: str, passed: bool | None) -> None:
-        self.items.append(Item(name, thesis, ours, tolerance, passed))
+        self.items.append(Item(name, thesis, ours, tolerance, None if passed is None else bool(passed)))
 
     def to_dict(self) -> dict[str, object]:
         return {"id": self.id, "title": self.title, "items": [i.to_dict() for i in self.items], "files": self.files}
@@ -73,7 +73,7 @@ def register(identifier: str) -> Callable[[Runner], Runner]:
 def reproduce(identifier: str, out: Path, quick: bool = False) -> Reproduction:
     """Run one reproduction and write its PNG and markdown under ``out/identifier``."""
     from embcore.errors import InputError
-    from embcore.reproduce import ch5, ch5_bandwidth, ch5_time_optimal  # noqa: F401  (register the Ch. 5 items)
+    from embcore.reproduce import ch4, ch5, ch5_bandwidth, ch5_time_optimal  # noqa: F401  (register the items)
 
     if identifier not in REGISTRY:
         raise InputError(f"input `ID` = {identifier!r} is unknown; allowed: {', '.join(sorted(REGISTRY))}")
