@@ -4,6 +4,7 @@ studies with and without model mismatch, optimal against a plain step (issue 5 a
 from __future__ import annotations
 
 import warnings
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -60,7 +61,8 @@ def test_full_order_truth_tiers_and_weak_flag(design: embcore.ident.ExperimentDe
         if name in tiers:
             assert abs(relative[i]) < tiers[name], (name, relative[i])
     # Ts0 is reported, and flagged: its bound exceeds 15 % and it leads the weakest direction.
-    analysis = identifiability(TRUTH, design.torque)
+    clean = run_experiment(TRUTH, designed_force(design, NOMINAL), noise=SensorNoise(0.0, 0.0, 0.0))
+    analysis = identifiability(TRUTH, clean.true_torque)  # the experiment as run
     assert analysis.weak == ["Ts0"]
     assert analysis.dominant(1) == ["Ts0"]
     assert np.isfinite(study.mean[3])
@@ -100,3 +102,33 @@ def test_experiments_are_reproducible_and_checked() -> None:
         SensorNoise(torque_std=-1.0)
     with pytest.raises(InputError, match="duration"):
         step_force(1e3, 0.0)
+
+
+def test_logged_experiments_round_trip_and_identify_from_the_cli(
+    design: embcore.ident.ExperimentDesign, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import json
+
+    from embcore.cli import main
+    from embcore.ident.experiment import experiment_from_log
+
+    reference = designed_force(design, NOMINAL)
+    paths, direct = [], []
+    for seed in (11, 12):
+        path = tmp_path / f"ident-{seed}.mcap"
+        experiment = run_experiment(TRUTH, reference, seed=seed, log_path=path)
+        again = experiment_from_log(path)
+        for name in ("time", "torque", "measurements", "clamp_force_reference", "true_outputs"):
+            assert np.array_equal(getattr(experiment, name), getattr(again, name)), name
+        paths.append(str(path))
+        direct.append(_oem(experiment).p_bar)
+    assert main(["identify", *paths, "--json", "--parquet", str(tmp_path / "estimates.parquet")]) == 0
+    payload = json.loads(capsys.readouterr().out)
+    for estimate, expected in zip(payload["estimates"], direct):
+        assert np.allclose([estimate["p_bar"][n] for n in embcore.ident.IDENTIFIED], expected, rtol=1e-12)
+    assert len(payload["summary"]) == 7
+    assert (tmp_path / "estimates.parquet").stat().st_size > 0
+    broken = tmp_path / "broken.mcap"
+    broken.write_bytes(b"not an mcap file")
+    assert main(["identify", str(broken)]) == 2
+    assert main(["identify"]) == 2

@@ -90,6 +90,64 @@ def _reproduce(args: argparse.Namespace) -> int:
     return 0
 
 
+def _identify(args: argparse.Namespace) -> int:
+    import json
+    import warnings
+    from dataclasses import replace
+
+    import numpy as np
+    import polars as pl
+
+    from embcore.errors import InputError
+    from embcore.ident import IDENTIFIED, estimators
+    from embcore.ident.experiment import experiment_from_log, simulate_experiment_logs
+    from embcore.ident.study import WEAK_RELATIVE_BOUND, run_study
+
+    paths = list(args.logs)
+    if args.simulate:
+        paths += simulate_experiment_logs(args.simulate, args.out, seed=args.seed)
+    if not paths:
+        raise InputError("give one or more experiment logs, or --simulate N")
+    experiments = [experiment_from_log(p, torque_noise_std=args.torque_noise) for p in paths]
+    estimator = estimators()[args.method]
+    notes: list[str] = []
+
+    def fit(experiment):  # type: ignore[no-untyped-def]
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            result = estimator(experiment)
+        notes.extend(f"{experiment.name}: {w.message}" for w in caught)
+        return result
+
+    study = run_study(experiments, fit, name=args.method.upper())
+    relative = study.standard_errors.mean(axis=0) / np.abs(study.estimates.mean(axis=0))
+    weak = [n for n, r in zip(IDENTIFIED, relative) if r > WEAK_RELATIVE_BOUND]
+    table = study.to_polars().with_columns(log=pl.Series([str(p) for p in paths for _ in IDENTIFIED]))
+    if args.parquet is not None:
+        table.write_parquet(args.parquet)
+    summary = replace(study, weak=weak).summary().drop("truth", "mean_over_truth") if len(paths) > 1 else None
+    if args.json:
+        estimates = [
+            {"log": str(p), "p_bar": dict(zip(IDENTIFIED, e.tolist())), "standard_error": dict(zip(IDENTIFIED, se.tolist())), "at_bound": b}
+            for p, e, se, b in zip(paths, study.estimates, study.standard_errors, study.at_bound)
+        ]  # fmt: skip
+        payload = {"method": args.method, "estimates": estimates, "weak": weak, "notes": notes}
+        if summary is not None:
+            payload["summary"] = summary.to_dicts()
+        print(json.dumps(payload))
+        return 0
+    with pl.Config(tbl_rows=30, tbl_cols=12, float_precision=5):
+        print(f"{args.method.upper()} estimates, normalised to Table 3.1 (p̄ = p / p_nom), Cramér–Rao standard errors:")
+        print(table.select("log", "parameter", "p_bar", "standard_error", "at_bound"))
+        if summary is not None:
+            print(f"Over the {len(paths)} experiments:")
+            print(summary)
+    print("weakly identifiable (standard error > 15 % of the value): " + (", ".join(weak) or "none"))
+    for note in notes:
+        print("note:", note)
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``embcore`` command."""
     parser = argparse.ArgumentParser(prog="embcore", description=__doc__)
@@ -120,6 +178,18 @@ def main(argv: Sequence[str] | None = None) -> int:
     analyze.add_argument("--against", type=Path, default=None, help="second log: normalised RMSE of one against the other")
     analyze.add_argument("--plot", action="store_true", help="write PNG plots next to the log")
     analyze.set_defaults(handler=_analyze)
+    ident = commands.add_parser("identify", help="estimate friction and stiffness parameters from experiment logs (Ch. 4)")
+    ident.add_argument("logs", nargs="*", type=Path, help="closed-loop MCAP logs of identification experiments")
+    ident.add_argument("--method", choices=["oem", "pem"], default="oem", help="output-error (4.12) or prediction-error (4.18)")
+    ident.add_argument("--simulate", type=int, default=0, metavar="N",
+                       help="first simulate N seeded experiments (0.3 s D-optimal design, Table 4.3 truth) into --out")
+    ident.add_argument("--out", type=Path, default=Path("logs/ident"), help="folder for --simulate (default logs/ident)")
+    ident.add_argument("--seed", type=int, default=0, help="first seed for --simulate")
+    ident.add_argument("--torque-noise", type=float, default=None,
+                       help="torque-sensor noise std to add [N·m] (default: the log's ident.torque_noise_std, else 0)")
+    ident.add_argument("--json", action="store_true", help="print the summary as JSON")
+    ident.add_argument("--parquet", type=Path, default=None, help="write every estimate to this parquet file")
+    ident.set_defaults(handler=_identify)
     args = parser.parse_args(argv)
     from embcore.errors import EmbcoreError
 

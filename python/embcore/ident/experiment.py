@@ -13,6 +13,8 @@ controller saw at t_k, with white noise of ``force_std`` and ``speed_std``.
 
 from __future__ import annotations
 
+import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -20,7 +22,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from embcore._arrays import as_vector
-from embcore.control import Ntoc, Sensors, friction_eps_for, simulate_closed_loop
+from embcore.control import Ntoc, Sensors, friction_eps_for, start_run
 from embcore.control.controllers import ClampForceController
 from embcore.control.references import Samples
 from embcore.errors import InputError
@@ -32,7 +34,10 @@ from .model import simulate_identification_model
 if TYPE_CHECKING:
     import polars as pl
 
-__all__ = ["Experiment", "SensorNoise", "designed_force", "model_experiment", "run_experiment", "step_force"]
+__all__ = [
+    "Experiment", "SensorNoise", "designed_force", "experiment_from_log", "model_experiment", "run_experiment",
+    "simulate_experiment_logs", "step_force",
+]
 
 FloatArray = NDArray[np.float64]
 _CURRENT_LOOP_RATE = 5000
@@ -147,6 +152,7 @@ def run_experiment(
     seed: int = 0,
     sample_time: float = 1e-3,
     name: str = "experiment",
+    log_path: str | os.PathLike[str] | None = None,
 ) -> Experiment:
     """Track ``clamp_force_reference`` in closed loop on the full-order model ``truth``.
 
@@ -166,6 +172,9 @@ def run_experiment(
         Seeds the sensor noise of the loop and of the torque measurement.
     sample_time : float
         Control and sampling period [s], a whole number of 200 µs current-loop periods.
+    log_path : path-like, optional
+        Also write the run (5 kHz rows) to this MCAP log, with the ``ident.*`` metadata that
+        :func:`experiment_from_log` needs to rebuild this experiment exactly.
     """
     reference = as_vector("clamp_force_reference", clamp_force_reference)
     n = reference.size - 1
@@ -178,18 +187,76 @@ def run_experiment(
     if controller is None:
         controller = Ntoc(Params.nominal(), law="general", friction_eps=friction_eps_for(1.0))
     sensors = Sensors(force_noise_std=s.force_std, speed_noise_std=s.speed_std, seed=seed)
-    run = simulate_closed_loop(
-        truth, controller, Samples(list(reference), sample_time), n * sample_time,
-        control_rate=1.0 / sample_time, record_rate=float(_CURRENT_LOOP_RATE), sensors=sensors,
+    metadata = {
+        "ident.experiment": name, "ident.seed": str(seed), "ident.sample_time": repr(sample_time),
+        "ident.torque_noise_std": repr(s.torque_std),
+    }  # fmt: skip
+    run = start_run(
+        truth, controller, Samples(list(reference), sample_time), control_rate=1.0 / sample_time,
+        record_rate=float(_CURRENT_LOOP_RATE), sensors=sensors,
+        log_path=None if log_path is None else os.fspath(log_path), scenario=name, metadata=metadata,
     )  # fmt: skip
+    # One record period past the last sample, so the log itself holds the row at t_n.
+    columns = run.advance(n * sample_time + 1.0 / _CURRENT_LOOP_RATE, final_row=False)
+    run.finish()
+    return _sampled(name, columns, sample_time, s.torque_std, seed)
+
+
+def _sampled(name: str, columns: Mapping[str, FloatArray], sample_time: float, torque_std: float, seed: int) -> Experiment:
+    """Resample closed-loop columns (record period dividing ``sample_time``) to the samples."""
+    time = np.asarray(columns["time"], dtype=np.float64)
+    if time.size < 3:
+        raise InputError(f"the run has {time.size} rows; need ≥ 3")
+    period = float(np.median(np.diff(time)))
+    per_sample = int(round(sample_time / period))
+    if per_sample < 1 or abs(per_sample * period - sample_time) > 1e-6 * sample_time:
+        raise InputError(f"input `sample_time` = {sample_time} s is not a whole multiple of the record period {period:g} s")
+    n = (time.size - 1) // per_sample
     at_samples = slice(0, n * per_sample + 1, per_sample)
-    current = run.motor_torque[: n * per_sample + 1]
+    current = np.asarray(columns["motor_torque"], dtype=np.float64)[: n * per_sample + 1]
     true_torque = (current[:-1].reshape(n, per_sample).sum(axis=1) + 0.5 * (current[per_sample::per_sample] - current[:-1:per_sample])) / per_sample
     rng = np.random.default_rng([seed, 1])
-    torque = true_torque + rng.normal(0.0, s.torque_std, n)
-    measurements = np.column_stack([run.measured_clamp_force[at_samples], run.measured_motor_speed[at_samples]])
-    true_outputs = np.column_stack([run.clamp_force[at_samples], run.motor_speed[at_samples]])
-    return Experiment(name, run.time[at_samples], torque, measurements, reference, true_torque, true_outputs, sample_time, seed)
+    torque = true_torque + rng.normal(0.0, torque_std, n) if torque_std > 0 else true_torque.copy()
+    def column(key: str) -> FloatArray:
+        return np.asarray(columns[key], dtype=np.float64)[at_samples]
+
+    measurements = np.column_stack([column("measured_clamp_force"), column("measured_motor_speed")])
+    true_outputs = np.column_stack([column("clamp_force"), column("motor_speed")])
+    return Experiment(name, column("time") - time[0], torque, measurements, column("clamp_force_reference"), true_torque,
+                      true_outputs, sample_time, seed)  # fmt: skip
+
+
+def experiment_from_log(
+    path: str | os.PathLike[str],
+    *,
+    sample_time: float | None = None,
+    torque_noise_std: float | None = None,
+    seed: int | None = None,
+) -> Experiment:
+    """An experiment from a closed-loop MCAP log (``run_experiment(log_path=…)``, ``embcore
+    run`` or a recorded unit with the same channels).
+
+    The torque of each sample is the trapezoidal mean of ``motor_torque`` over the sample;
+    force and speed are ``measured_clamp_force`` and ``measured_motor_speed`` at the sample
+    instants. ``sample_time``, ``torque_noise_std`` and ``seed`` default to the log's
+    ``ident.*`` metadata (a simulated log records exact torque, and the torque sensor's noise
+    is re-drawn from the seed, reproducing the original experiment), else to 1 ms, 0 (the
+    logged torque is already a measurement) and 0.
+    """
+    from embcore.io import log_info, read_log
+
+    info = log_info(path)
+    meta = info.metadata
+    needed = ["time", "clamp_force_reference", "clamp_force", "measured_clamp_force", "motor_speed", "measured_motor_speed", "motor_torque"]
+    missing = [c for c in needed if c not in info.channels]
+    if missing:
+        raise InputError(f"log {os.fspath(path)!r} lacks the channels {', '.join(missing)} an identification experiment needs")
+    frame = read_log(path, needed)
+    columns = {c: frame[c].to_numpy() for c in needed}
+    ts = sample_time if sample_time is not None else float(meta.get("ident.sample_time", "1e-3"))
+    noise = torque_noise_std if torque_noise_std is not None else float(meta.get("ident.torque_noise_std", "0"))
+    s = seed if seed is not None else int(meta.get("ident.seed", "0"))
+    return _sampled(meta.get("ident.experiment", os.path.basename(os.fspath(path))), columns, ts, noise, s)
 
 
 def model_experiment(
@@ -214,3 +281,29 @@ def model_experiment(
     measured = outputs + rng.normal(0.0, 1.0, outputs.shape) * np.array([s.force_std, s.speed_std])
     time = np.arange(u.size + 1, dtype=np.float64) * sample_time
     return Experiment(name, time, u.copy(), measured, np.full(u.size + 1, np.nan), u.copy(), outputs, sample_time, seed)
+
+
+def simulate_experiment_logs(
+    count: int,
+    folder: str | os.PathLike[str],
+    *,
+    seed: int = 0,
+    truth: Params | None = None,
+    duration: float = 0.3,
+) -> list[str]:
+    """Design the D-optimal experiment of ``duration`` on the Table 3.1 model, run it ``count``
+    times (seeds ``seed``, ``seed + 1``, …) on ``truth`` (Table 4.3 by default) and log each run
+    to ``folder/ident-<seed>.mcap``, as a test rig would record them. Returns the paths."""
+    from .design import design_experiment
+
+    if count < 1:
+        raise InputError(f"input `count` = {count}; allowed ≥ 1")
+    os.makedirs(folder, exist_ok=True)
+    design = design_experiment(Params.nominal(), duration, starts=2, seed=0)
+    reference = designed_force(design, Params.nominal())
+    paths = []
+    for s in range(seed, seed + count):
+        path = os.path.join(os.fspath(folder), f"ident-{s}.mcap")
+        run_experiment(truth if truth is not None else Params.optimised(), reference, seed=s, name=f"ident-{s}", log_path=path)
+        paths.append(path)
+    return paths

@@ -132,7 +132,9 @@ class Study:
 
     @property
     def variance(self) -> FloatArray:
-        """Sample variance of each p̄_i (ddof = 1)."""
+        """Sample variance of each p̄_i (ddof = 1; NaN for a single run)."""
+        if self.estimates.shape[0] < 2:
+            return np.full(self.estimates.shape[1], np.nan)
         return np.asarray(self.estimates.var(axis=0, ddof=1))
 
     def log_det_covariance(self) -> float:

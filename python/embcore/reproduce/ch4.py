@@ -13,7 +13,7 @@ import numpy as np
 
 from embcore.ident import IDENTIFIED, estimate_oem, simulate_identification_model
 from embcore.ident.design import DesignStudy, ExperimentDesign, design_experiment, design_study
-from embcore.ident.experiment import Experiment, designed_force, run_experiment, step_force
+from embcore.ident.experiment import Experiment, SensorNoise, designed_force, run_experiment, step_force
 from embcore.ident.study import Identifiability, Study, identifiability, normalised, run_study
 from embcore.params import Params
 
@@ -58,7 +58,9 @@ def _design(quick: bool) -> ExperimentDesign:
 def _campaign(quick: bool) -> Campaign:
     design = _design(quick)
     runs = 6 if quick else 20
-    analysis = identifiability(TRUTH, design.torque)
+    # Cramér–Rao bounds of the experiment as run: the torque the controller applied (noise-free).
+    clean = run_experiment(TRUTH, designed_force(design, NOMINAL), noise=SensorNoise(0.0, 0.0, 0.0))
+    analysis = identifiability(TRUTH, clean.true_torque)
     studies = []
     for name, reference in (("optimal", designed_force(design, NOMINAL)), ("10 kN step", step_force(STEP_LEVEL, 0.3))):
         experiments = (run_experiment(TRUTH, reference, seed=s, name=name) for s in range(runs))
