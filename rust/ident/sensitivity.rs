@@ -76,7 +76,7 @@ fn rhs(p: &EmbParams, x: &Vector2<f64>, torque: f64) -> Vector2<f64> {
 
 /// One backward-Euler step: solve y = x + h·f(y) by Newton with a backtracking line search
 /// (plain Newton can cycle on the tanh), to round-off so the sensitivities are consistent.
-fn implicit_step(p: &EmbParams, x: &Vector2<f64>, torque: f64, h: f64) -> Result<Vector2<f64>> {
+pub(crate) fn implicit_step(p: &EmbParams, x: &Vector2<f64>, torque: f64, h: f64) -> Result<Vector2<f64>> {
     let residual_of = |y: &Vector2<f64>| y - x - rhs(p, y, torque) * h;
     let scale = Vector2::new(1.0 + x[0].abs(), 1.0 + x[1].abs());
     let norm = |r: &Vector2<f64>| (r[0] / scale[0]).abs().max((r[1] / scale[1]).abs());
