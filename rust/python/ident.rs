@@ -1,11 +1,14 @@
-//! Identification kernels: the identification model with its sensitivities.
+//! Identification kernels: the identification model with its sensitivities, and the extended
+//! Kalman filter of the prediction-error method with the gradient of its cost.
 
-use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1};
+use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 
 use super::errors::{guarded, InputError};
 use super::params::params_from;
+use crate::ident::ekf::{ekf_cost, run_ekf, EkfParameters, EkfProblem};
 use crate::ident::sensitivity::{simulate_with_sensitivities, N_PARAMS};
+use crate::params::EmbParams;
 
 type Arrays<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
 
@@ -37,4 +40,118 @@ pub fn ident_sensitivities<'py>(
         PyArray1::from_vec(py, d_params).reshape([rows, 2, N_PARAMS])?.into_any(),
         PyArray1::from_vec(py, d_x0).reshape([rows, 2, 2])?.into_any(),
     ))
+}
+
+/// Predictions, innovations, S_k, filtered states, filtered covariances, cost, gradient or None.
+type EkfArrays<'py> = (
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    Bound<'py, PyAny>,
+    f64,
+    Option<Bound<'py, PyAny>>,
+);
+
+/// The torque and the (n + 1, 2) scaled measurements as slices the core takes.
+fn ekf_data<'a>(
+    torque: &'a PyReadonlyArray1<'_, f64>,
+    measurements: &'a PyReadonlyArray2<'_, f64>,
+) -> PyResult<(&'a [f64], Vec<[f64; 2]>)> {
+    let torque = torque
+        .as_slice()
+        .map_err(|_| InputError::new_err("input `torque` is invalid: must be a contiguous 1-D float64 array"))?;
+    if measurements.shape()[1] != 2 {
+        return Err(InputError::new_err(format!(
+            "input `measurements_scaled` has shape {:?}; allowed (n + 1, 2)",
+            measurements.shape()
+        )));
+    }
+    let flat = measurements.as_slice().map_err(|_| {
+        InputError::new_err("input `measurements_scaled` is invalid: must be a C-contiguous (n + 1, 2) float64 array")
+    })?;
+    Ok((torque, flat.chunks_exact(2).map(|row| [row[0], row[1]]).collect()))
+}
+
+#[allow(clippy::too_many_arguments)]
+fn ekf_problem<'a>(
+    base: EmbParams,
+    p_nom: [f64; N_PARAMS],
+    p0: [[f64; 2]; 2],
+    torque: &'a [f64],
+    measurements: &'a [[f64; 2]],
+    sample_time: f64,
+    substeps: usize,
+) -> EkfProblem<'a> {
+    EkfProblem { base, p_nom, torque, measurements, initial_covariance: p0, sample_time, substeps }
+}
+
+/// One pass of the extended Kalman filter of the prediction-error method (4.13)–(4.18) on the
+/// identification model: predictions ŷ (n+1, 2), innovations (n+1, 2), S (n+1, 2, 2), filtered
+/// states (n+1, 2), filtered covariances (n+1, 2, 2), the cost V and, with `gradient`, ∂V/∂θ (12)
+/// for θ = [p̄ (7), x0 (2), log q, log r1, log r2] (else None). Outputs in scaled units (4.9).
+#[pyfunction]
+#[pyo3(signature = (params, p_bar, p_nom, x0, p0, q, r, torque, measurements_scaled, sample_time=1e-3, substeps=4, gradient=true))]
+#[allow(clippy::too_many_arguments)]
+pub fn ident_ekf<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    p_bar: [f64; N_PARAMS],
+    p_nom: [f64; N_PARAMS],
+    x0: [f64; 2],
+    p0: [[f64; 2]; 2],
+    q: f64,
+    r: [f64; 2],
+    torque: PyReadonlyArray1<'py, f64>,
+    measurements_scaled: PyReadonlyArray2<'py, f64>,
+    sample_time: f64,
+    substeps: usize,
+    gradient: bool,
+) -> PyResult<EkfArrays<'py>> {
+    let base = params_from(params)?;
+    let (torque, measurements) = ekf_data(&torque, &measurements_scaled)?;
+    let problem = ekf_problem(base, p_nom, p0, torque, &measurements, sample_time, substeps);
+    let parameters = EkfParameters { p_bar, x0, torque_noise_variance: q, output_noise_variance: r };
+    let run = py.detach(|| guarded(|| run_ekf(&problem, &parameters, gradient)))?;
+    let rows = run.predictions.len();
+    let pairs = |v: &[[f64; 2]]| -> Vec<f64> { v.iter().flatten().copied().collect() };
+    let matrices = |v: &[[[f64; 2]; 2]]| -> Vec<f64> { v.iter().flatten().flatten().copied().collect() };
+    let gradient = match run.gradient {
+        Some(g) => Some(PyArray1::from_vec(py, g.to_vec()).into_any()),
+        None => None,
+    };
+    Ok((
+        PyArray1::from_vec(py, pairs(&run.predictions)).reshape([rows, 2])?.into_any(),
+        PyArray1::from_vec(py, pairs(&run.innovations)).reshape([rows, 2])?.into_any(),
+        PyArray1::from_vec(py, matrices(&run.innovation_covariances)).reshape([rows, 2, 2])?.into_any(),
+        PyArray1::from_vec(py, pairs(&run.filtered_states)).reshape([rows, 2])?.into_any(),
+        PyArray1::from_vec(py, matrices(&run.filtered_covariances)).reshape([rows, 2, 2])?.into_any(),
+        run.cost,
+        gradient,
+    ))
+}
+
+/// The PEM cost V alone (f64, nothing recorded): the fast path for line searches.
+#[pyfunction]
+#[pyo3(signature = (params, p_bar, p_nom, x0, p0, q, r, torque, measurements_scaled, sample_time=1e-3, substeps=4))]
+#[allow(clippy::too_many_arguments)]
+pub fn ident_ekf_cost<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    p_bar: [f64; N_PARAMS],
+    p_nom: [f64; N_PARAMS],
+    x0: [f64; 2],
+    p0: [[f64; 2]; 2],
+    q: f64,
+    r: [f64; 2],
+    torque: PyReadonlyArray1<'py, f64>,
+    measurements_scaled: PyReadonlyArray2<'py, f64>,
+    sample_time: f64,
+    substeps: usize,
+) -> PyResult<f64> {
+    let base = params_from(params)?;
+    let (torque, measurements) = ekf_data(&torque, &measurements_scaled)?;
+    let problem = ekf_problem(base, p_nom, p0, torque, &measurements, sample_time, substeps);
+    let parameters = EkfParameters { p_bar, x0, torque_noise_variance: q, output_noise_variance: r };
+    py.detach(|| guarded(|| ekf_cost(&problem, &parameters)))
 }

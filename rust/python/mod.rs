@@ -33,6 +33,8 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<run::PyClosedLoopRun>()?;
     m.add_function(wrap_pyfunction!(run::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_sensitivities, m)?)?;
+    m.add_function(wrap_pyfunction!(ident::ident_ekf, m)?)?;
+    m.add_function(wrap_pyfunction!(ident::ident_ekf_cost, m)?)?;
     m.add_function(wrap_pyfunction!(control::time_controller_steps, m)?)?;
     m.add_function(wrap_pyfunction!(time_optimal::time_optimal_arc, m)?)?;
     Ok(())
