@@ -116,10 +116,7 @@ pub fn ident_ekf<'py>(
     let rows = run.predictions.len();
     let pairs = |v: &[[f64; 2]]| -> Vec<f64> { v.iter().flatten().copied().collect() };
     let matrices = |v: &[[[f64; 2]; 2]]| -> Vec<f64> { v.iter().flatten().flatten().copied().collect() };
-    let gradient = match run.gradient {
-        Some(g) => Some(PyArray1::from_vec(py, g.to_vec()).into_any()),
-        None => None,
-    };
+    let gradient = run.gradient.map(|g| PyArray1::from_vec(py, g.to_vec()).into_any());
     Ok((
         PyArray1::from_vec(py, pairs(&run.predictions)).reshape([rows, 2])?.into_any(),
         PyArray1::from_vec(py, pairs(&run.innovations)).reshape([rows, 2])?.into_any(),
