@@ -90,7 +90,6 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from collections import deque
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
@@ -98,10 +97,10 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import least_squares  # type: ignore[import-untyped]
 
+from embcore import _core
 from embcore.control.controllers import Ntoc, friction_eps_for
 from embcore.errors import EmbcoreError, InputError
 from embcore.params import Params
-from embcore.plant import Plant
 
 from .model import IDENTIFIED
 
@@ -154,7 +153,6 @@ _SETTLE = 0.05  # zero-torque settling after an approach or a break-away [s]
 _GAP_MARGIN = 1.0  # kept free at each end of the air gap [rad]
 _DRIFT = 0.15  # re-approach a clamped level when the force drifts this far (relative)
 _VELOCITY_BANDWIDTH = (25.0, 12.5, 150.0)  # speed-loop ω_n = min(max, a + b·v) [rad/s]
-_ENCODER_SPEED_SAMPLES = 5  # encoder difference for the window-end speeds [samples]
 _MIN_WINDOW = 10  # shortest steady window used [samples]
 
 
@@ -228,7 +226,7 @@ class ClassicSchedule:
     clamped_directions: Literal["both", "apply"] = "both"
     velocity_speeds: tuple[float, ...] = field(default_factory=_default_speeds)
     velocity_measure: float = 9.0
-    velocity_settle: float = 0.02
+    velocity_settle: float = 0.01
     velocity_acceleration: float = 6000.0
     velocity_setup: float = 30.0
 
@@ -560,50 +558,71 @@ class _Bench:
     """The full-order truth plant sampled at 1 kHz with noisy sensors and a simulated-time clock."""
 
     def __init__(self, truth: Params, angle: float, rng: np.random.Generator, sigma: tuple[float, float, float]) -> None:
-        self.plant = Plant(truth, "full", x0=[angle, 0.0], friction="karnopp")
+        # The Rust stepper behind :class:`embcore.Plant` (full order, Karnopp friction, default
+        # integrator), called directly: these loops make millions of calls.
+        self.plant = _core.Plant(truth, "full", [angle, 0.0], "karnopp", "euler", 1, "auto")
         self.rng = rng
+        self.sigma = sigma
         self.sigma_force, self.sigma_speed, self.sigma_torque = sigma
         self.dt = 1.0 / _SAMPLE_RATE
-        self.simulated = 0.0
-        self._noise = np.empty((0, 3))
+        self.samples = 0
+        self._noise: list[list[float]] = []
         self._next = 0
+
+    @property
+    def simulated(self) -> float:
+        """Simulated time so far [s]."""
+        return self.samples * self.dt
+
+    def noise(self) -> list[float]:
+        """The next [force, speed, torque] sensor-noise sample [N, rad/s, N·m]."""
+        if self._next >= len(self._noise):
+            self._noise = (self.rng.standard_normal((4096, 3)) * np.asarray(self.sigma)).tolist()
+            self._next = 0
+        self._next += 1
+        return self._noise[self._next - 1]
 
     def read(self) -> tuple[float, float, float, float, float]:
         """One sample: (angle, true speed, measured force, measured speed, measured torque)."""
-        if self._next >= self._noise.shape[0]:
-            self._noise = self.rng.standard_normal((4096, 3))
-            self._next = 0
-        n = self._noise[self._next]
-        self._next += 1
-        s = self.plant.sample()
+        n = self.noise()
+        s = self.plant.sample(0.0)
         speed = s["motor_speed"]
-        return (s["motor_angle"], speed, s["clamp_force"] + self.sigma_force * float(n[0]),
-                speed + self.sigma_speed * float(n[1]), s["motor_torque"] + self.sigma_torque * float(n[2]))  # fmt: skip
+        return s["motor_angle"], speed, s["clamp_force"] + n[0], speed + n[1], s["motor_torque"] + n[2]
 
     def step(self, torque: float) -> None:
         """Hold ``torque`` for one sample period."""
         self.plant.advance(torque, self.dt)
-        self.simulated += self.dt
+        self.samples += 1
 
     def state(self) -> tuple[float, float]:
         """True (angle, clamp force) now."""
-        s = self.plant.sample()
+        s = self.plant.sample(0.0)
         return s["motor_angle"], s["clamp_force"]
 
-    def hold(self, torque: float, duration: float) -> tuple[float, float, int]:
-        """Hold ``torque`` for ``duration``: (final angle, mean true torque, samples in the hold)."""
+    def hold(self, torque: float, duration: float, watch: tuple[float, float] | None = None) -> tuple[float, float, int, bool]:
+        """Hold ``torque`` for ``duration``: (final angle, mean true torque, samples simulated, moved).
+
+        With ``watch = (start angle, threshold)`` the hold stops at the first check at which the
+        encoder has moved more than the threshold from the start (checks after 2 ms, 10 ms and
+        at three more instants: a Karnopp break-away happens as the current rises, and the
+        motor is stopped before it runs far)."""
         n = max(1, round(duration * _SAMPLE_RATE))
-        chunks = min(n, _HOLD_CHUNKS)
+        sizes = [2, 8] + _split(n - 10, _HOLD_CHUNKS - 1) if n >= 20 else _split(n, min(n, _HOLD_CHUNKS))
         mean = 0.0
+        done = 0
         angle = 0.0
-        for i in range(chunks):
-            size = n // chunks + (1 if i < n % chunks else 0)
+        moved = False
+        for size in sizes:
             self.plant.advance(torque, size * self.dt)
-            s = self.plant.sample()
+            s = self.plant.sample(0.0)
             mean += s["motor_torque"] * size
+            done += size
             angle = s["motor_angle"]
-        self.simulated += n * self.dt
-        return angle, mean / n, n
+            if watch is not None and abs(angle - watch[0]) > watch[1]:
+                moved = True
+                break
+        self.samples += done
+        return angle, mean / done, done, moved
 
     def mean_noise(self, sigma: float, samples: int) -> float:
         """The mean of ``samples`` i.i.d. N(0, σ²) sensor samples, drawn as one value."""
@@ -629,7 +648,7 @@ def _stiffness(truth: Params, controller: Ntoc, s: ClassicSchedule, bench: _Benc
     for level in s.stiffness_levels:
         bench.approach(controller, level, s.stiffness_approach)
         start, _ = bench.state()
-        angle, _, n = bench.hold(0.0, s.stiffness_dwell)
+        angle, _, n, _ = bench.hold(0.0, s.stiffness_dwell)
         _, force = bench.state()
         if abs(angle - start) > 1e-6:
             notes.append(f"stiffness: the brake moved {angle - start:.3g} rad during the dwell at {level:.0f} N")
@@ -649,22 +668,34 @@ def _stiffness(truth: Params, controller: Ntoc, s: ClassicSchedule, bench: _Benc
     return data, float(k1), float(k2), notes
 
 
+def _split(n: int, parts: int) -> list[int]:
+    return [n // parts + (1 if i < n % parts else 0) for i in range(parts)]
+
+
 def _breakaway(bench: _Bench, direction: float, increment: float, hold: float, threshold: float,
                limit: float, what: str) -> tuple[float, int, int]:  # fmt: skip
-    """Raise the torque in steps from rest until the encoder moves: (break-away torque, increments,
-    samples at rest before the motion). Starts with a zero-torque hold."""
+    """Step the torque from rest until the encoder moves: (break-away torque, increments, samples
+    at rest before the motion).
+
+    The trial starts with a zero-torque hold. The break-away torque is the level that initiated
+    the motion, measured as the mean measured torque of the last hold at rest plus the increment:
+    once the motor moves, the current loop follows the back-EMF and the torque of that hold is no
+    longer the break-away torque.
+    """
     start, _ = bench.state()
-    _, _, rest = bench.hold(0.0, hold)
+    _, mean, rest, _ = bench.hold(0.0, hold)
+    last = mean + bench.mean_noise(bench.sigma_torque, rest)
     k = 0
     while True:
         k += 1
         torque = direction * k * increment
         if abs(torque) > limit:
             raise EmbcoreError(f"{what}: no break-away up to the torque limit {limit} N·m")
-        angle, mean, n = bench.hold(torque, hold)
-        if abs(angle - start) > threshold:
+        _, mean, n, moved = bench.hold(torque, hold, (start, threshold))
+        if moved:
             bench.hold(0.0, _SETTLE)
-            return mean + bench.mean_noise(bench.sigma_torque, n), k, rest
+            return last + direction * increment, k, rest
+        last = mean + bench.mean_noise(bench.sigma_torque, n)
         rest += n
 
 
@@ -745,72 +776,102 @@ def _cruise(truth: Params, nominal: Params, s: ClassicSchedule, speed: float, ai
     integrator = {1: 0.0, -1: 0.0}
     needed = round(s.velocity_measure * _SAMPLE_RATE)
     settle = round(s.velocity_settle * _SAMPLE_RATE)
-    span = _ENCODER_SPEED_SAMPLES
-    # Per direction: [samples, Σ samples·mean speed, Σ torque, Σ J·α·samples, windows]
+    # Per direction: [samples, Σ samples·mean speed, Σ samples·friction, Σ samples·J·α, windows]
     totals = {1: [0.0, 0.0, 0.0, 0.0, 0.0], -1: [0.0, 0.0, 0.0, 0.0, 0.0]}
-    history: deque[float] = deque(maxlen=span + 1)
-    window: list[float] = []  # [θ first, ω̂ first, Σ torque, count, θ last, ω̂ last]
+    angles: list[float] = []  # the window's encoder angles, with one sample before it
+    torques: list[float] = []  # its measured torques
     direction = 1
     reference = 0.0
+    previous_angle = low
     cruising = 0
     limit = 50.0 * (2.0 * s.velocity_measure + (high - low) / speed + 1.0)
     tm_max = nominal.Tm_max
 
-    def close() -> None:
-        if window and window[3] >= _MIN_WINDOW:
-            count = window[3]
-            duration = (count - 1) * dt
-            mean_speed = (window[4] - window[0]) / duration
-            correction = nominal.J * (window[5] - window[1]) / duration
+    def close(after: float) -> None:
+        # A steady window of n samples at t_1…t_n (angles[0] is t_0, ``after`` is t_n+1). Its mean
+        # speed is the encoder displacement over it; J·ω̇ = Kt·iq − Tf in the air gap, so the mean
+        # friction is the mean torque (trapezoidal, over [t_1, t_n]) minus J·(ω(t_n) − ω(t_1))/T,
+        # the end speeds by centred encoder differences.
+        n = len(torques)
+        if n >= _MIN_WINDOW:
+            duration = (n - 1) * dt
+            mean_speed = (angles[n] - angles[1]) / duration
+            mean_torque = (sum(torques) - 0.5 * (torques[0] + torques[-1])) / (n - 1)
+            first = (angles[2] - angles[0]) / (2.0 * dt)
+            last = (after - angles[n - 1]) / (2.0 * dt)
+            correction = nominal.J * (last - first) / duration
             t = totals[direction]
-            t[0] += count
-            t[1] += count * mean_speed
-            t[2] += window[2]
-            t[3] += count * correction
+            t[0] += n
+            t[1] += n * mean_speed
+            t[2] += n * (mean_torque - correction)
+            t[3] += n * correction
             t[4] += 1
-        window.clear()
+        angles.clear()
+        torques.clear()
 
-    while min(totals[1][0], totals[-1][0]) < needed:
-        if bench.simulated > limit:
+    sample, advance, noise = bench.plant.sample, bench.plant.advance, bench.noise
+    step_change = acceleration * dt
+    inertia = nominal.J
+    steps = 0
+    max_steps = round(limit * _SAMPLE_RATE)
+    while True:
+        if steps > max_steps:
             raise EmbcoreError(f"constant-velocity test at {speed} rad/s: no steady state within {limit:.0f} s")
-        angle, _, _, measured_speed, measured_torque = bench.read()
+        n = noise()
+        x = sample(0.0)
+        angle = x["motor_angle"]
+        measured_speed = x["motor_speed"] + n[1]
         if angle >= 0.0 or angle <= -air_gap:
             raise EmbcoreError(f"constant-velocity test at {speed} rad/s left the air gap (θ = {angle:.2f} rad)")
-        history.append(angle)
-        if (direction > 0 and angle >= high - braking) or (direction < 0 and angle <= low + braking):
-            close()
+        turn = (direction > 0 and angle >= high - braking) or (direction < 0 and angle <= low + braking)
+        if turn or min(totals[1][0] + (len(torques) if direction > 0 else 0),
+                       totals[-1][0] + (len(torques) if direction < 0 else 0)) >= needed:  # fmt: skip
+            close(angle)
+            if not turn:
+                break
             direction = -direction
             cruising = 0
         target = direction * speed
-        new = reference + max(-acceleration * dt, min(acceleration * dt, target - reference))
-        feed_acceleration = (new - reference) / dt
-        reference = new
-        cruising = cruising + 1 if reference == target else 0
-        if cruising > settle and len(history) > span:
-            encoder_speed = (history[-1] - history[0]) / (span * dt)
-            if not window:
-                window.extend([angle, encoder_speed, 0.0, 0.0, angle, encoder_speed])
-            window[2] += measured_torque
-            window[3] += 1
-            window[4] = angle
-            window[5] = encoder_speed
+        if reference == target:
+            change = 0.0
+            cruising += 1
+            if cruising > settle:
+                if not angles:
+                    angles.append(previous_angle)
+                angles.append(angle)
+                torques.append(x["motor_torque"] + n[2])
+        else:
+            change = target - reference
+            if change > step_change:
+                change = step_change
+                reference += change
+            elif change < -step_change:
+                change = -step_change
+                reference += change
+            else:
+                reference = target
+            cruising = 0
+        previous_angle = angle
         error = reference - measured_speed
         sign = 1 if reference >= 0.0 else -1
         # Feed-forward: J·ω̇_ref and the nominal friction (3.9) at the reference speed; one
         # integrator per direction learns the rest.
         w = abs(reference)
         friction = math.copysign(tv * w + tc + (ts0 - tc) / (1.0 + (w / omega_s) ** 2), reference) if w > 0.0 else 0.0
-        command = nominal.J * feed_acceleration + friction + integrator[sign] + kp * error
-        limited = max(-tm_max, min(tm_max, command))
-        if limited == command:
+        command = inertia * change / dt + friction + integrator[sign] + kp * error
+        if command > tm_max:
+            command = tm_max
+        elif command < -tm_max:
+            command = -tm_max
+        else:
             integrator[sign] += ki * error * dt
-        bench.step(limited)
-    close()
+        advance(command, dt)
+        steps += 1
+    bench.samples += steps
     rows = []
     for sign in (1, -1):
-        count, speed_sum, torque_sum, correction_sum, windows = totals[sign]
-        correction = correction_sum / count
-        rows.append((float(sign), speed_sum / count, torque_sum / count - correction, correction, count, windows))
+        count, speed_sum, friction_sum, correction_sum, windows = totals[sign]
+        rows.append((float(sign), speed_sum / count, friction_sum / count, correction_sum / count, count, windows))
     return rows, bench.simulated
 
 
@@ -941,7 +1002,7 @@ def classic_procedure(
     if fastest >= truth.omega_max:
         raise InputError(f"input `schedule.velocity_speeds` is invalid: {fastest} rad/s is not below omega_max = {truth.omega_max} rad/s")
     stroke = air_gap - 2.0 * _GAP_MARGIN
-    needed = fastest**2 / s.velocity_acceleration + fastest * (s.velocity_settle + _MIN_WINDOW / _SAMPLE_RATE)
+    needed = fastest**2 / s.velocity_acceleration + fastest * (s.velocity_settle + (_MIN_WINDOW + 2) / _SAMPLE_RATE)
     if stroke < needed:
         raise InputError(f"input `air_gap` = {air_gap} rad is invalid: the {fastest} rad/s runs need at least "
                          f"{needed + 2.0 * _GAP_MARGIN:.2f} rad (raise it, or lower the speeds)")  # fmt: skip
