@@ -94,10 +94,11 @@ from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares  # type: ignore[import-untyped]
 
 from embcore import _core
+from embcore._arrays import as_vector
 from embcore.control.controllers import Ntoc, friction_eps_for
 from embcore.errors import EmbcoreError, InputError
 from embcore.params import Params
@@ -118,6 +119,7 @@ __all__ = [
     "ExperimentTime",
     "StiffnessData",
     "classic_procedure",
+    "fit_friction_curve",
 ]
 
 FloatArray = NDArray[np.float64]
@@ -239,6 +241,9 @@ class ClassicSchedule:
                 raise InputError(f"input `schedule.{name}` = {values!r} is invalid: allowed a sequence of numbers") from None
             if not converted or not all(math.isfinite(v) and v > 0.0 for v in converted):
                 raise InputError(f"input `schedule.{name}` = {values!r} is invalid: allowed a non-empty sequence of finite values > 0")
+            minimum = {"stiffness_levels": 2, "clamped_levels": 2, "velocity_speeds": 3}[name]
+            if len(set(converted)) < minimum:
+                raise InputError(f"input `schedule.{name}` = {values!r} is invalid: allowed at least {minimum} distinct values")
             object.__setattr__(self, name, converted)
         for name in ("air_gap_trials", "clamped_trials"):
             value = getattr(self, name)
@@ -760,6 +765,47 @@ def _friction_curve(speed: FloatArray, tc: float, ts0: float, tv: float, omega_s
     return np.asarray(tv * speed + tc + (ts0 - tc) / (1.0 + (speed / omega_s) ** 2), dtype=np.float64)
 
 
+def fit_friction_curve(speed: ArrayLike, torque: ArrayLike, static_friction: float, *,
+                       start: Params | None = None) -> tuple[float, float, float]:  # fmt: skip
+    """Fit the air-gap friction curve (3.9) to constant-velocity points (Step 3c).
+
+    ``|T| = Tv·|ω| + TC + (Ts0 − TC)/(1 + (ω/ωs)²)`` with ``Ts0`` fixed, by scipy
+    ``least_squares`` (unweighted, as the thesis; TC > 0, Tv ≥ 0, ωs > 0).
+
+    Parameters
+    ----------
+    speed, torque : array_like
+        Mean motor speed [rad/s] and friction torque [N·m] of each point, signed (the fit uses
+        magnitudes, so both directions enter).
+    static_friction : float
+        ``Ts0`` [N·m], from the break-away tests without clamping.
+    start : Params, optional
+        Start of the iteration (default Table 3.1).
+
+    Returns
+    -------
+    (TC, Tv, omega_s) : tuple of float
+        [N·m, N·m·s/rad, rad/s].
+    """
+    w = np.abs(as_vector("speed", speed))
+    t = np.abs(as_vector("torque", torque))
+    if w.shape != t.shape or np.unique(w).size < 3:
+        raise InputError(f"inputs `speed` {w.shape} and `torque` {t.shape} are invalid: allowed equal lengths with ≥ 3 distinct speeds")
+    if not (np.all(np.isfinite(w)) and np.all(np.isfinite(t))):
+        raise InputError("inputs `speed` and `torque` hold NaN or inf")
+    _check("static_friction", static_friction, "finite and ≥ 0 [N·m]", lambda v: v >= 0.0)
+    p = start if start is not None else Params.nominal()
+    scale = np.array([p.TC, p.Tv, p.omega_s])
+
+    def residual(x: FloatArray) -> FloatArray:
+        return _friction_curve(w, x[0] * scale[0], float(static_friction), x[1] * scale[1], x[2] * scale[2]) - t
+
+    fit = least_squares(residual, np.ones(3), bounds=([1e-9, 0.0, 1e-6], [np.inf, np.inf, np.inf]),
+                        xtol=1e-14, ftol=1e-14, gtol=1e-14)  # fmt: skip
+    tc, tv, omega_s = (float(v) for v in fit.x * scale)
+    return tc, tv, omega_s
+
+
 def _cruise(truth: Params, nominal: Params, s: ClassicSchedule, speed: float, air_gap: float,
             rng: np.random.Generator, sigma: tuple[float, float, float]) -> tuple[list[tuple[float, ...]], float]:  # fmt: skip
     """Back-and-forth constant-speed runs at ``speed``: per direction (mean speed, friction
@@ -775,7 +821,10 @@ def _cruise(truth: Params, nominal: Params, s: ClassicSchedule, speed: float, ai
     tc, ts0, tv, omega_s = nominal.TC, nominal.Ts0, nominal.Tv, nominal.omega_s
     integrator = {1: 0.0, -1: 0.0}
     needed = round(s.velocity_measure * _SAMPLE_RATE)
-    settle = round(s.velocity_settle * _SAMPLE_RATE)
+    # Settling discarded at the start of each cruise: five loop time constants where the cruise
+    # is long enough (low speeds, slow loop), at least ``velocity_settle``.
+    cruise = (high - low - 2.0 * braking) / speed
+    settle = round(max(s.velocity_settle, min(5.0 / bandwidth, 0.25 * cruise)) * _SAMPLE_RATE)
     # Per direction: [samples, Σ samples·mean speed, Σ samples·friction, Σ samples·J·α, windows]
     totals = {1: [0.0, 0.0, 0.0, 0.0, 0.0], -1: [0.0, 0.0, 0.0, 0.0, 0.0]}
     angles: list[float] = []  # the window's encoder angles, with one sample before it
@@ -868,7 +917,7 @@ def _cruise(truth: Params, nominal: Params, s: ClassicSchedule, speed: float, ai
         advance(command, dt)
         steps += 1
     bench.samples += steps
-    rows = []
+    rows: list[tuple[float, ...]] = []
     for sign in (1, -1):
         count, speed_sum, friction_sum, correction_sum, windows = totals[sign]
         rows.append((float(sign), speed_sum / count, friction_sum / count, correction_sum / count, count, windows))
@@ -890,15 +939,7 @@ def _constant_velocity(truth: Params, nominal: Params, s: ClassicSchedule, ts0: 
         speed_reference=table[:, 0], direction=table[:, 1], speed=table[:, 2], torque=table[:, 3],
         inertia_correction=table[:, 4], samples=table[:, 5], windows=table[:, 6],
     )  # fmt: skip
-    speed_abs = np.abs(data.speed)
-    torque_abs = np.abs(data.torque)
-    start = np.array([nominal.TC, nominal.Tv, nominal.omega_s])
-
-    def residual(x: FloatArray) -> FloatArray:
-        return _friction_curve(speed_abs, x[0] * start[0], ts0, x[1] * start[1], x[2] * start[2]) - torque_abs
-
-    fit = least_squares(residual, np.ones(3), bounds=([1e-6, 0.0, 1e-3], [np.inf, np.inf, np.inf]), xtol=1e-14, ftol=1e-14, gtol=1e-14)
-    tc, tv, omega_s = (float(v) for v in fit.x * start)
+    tc, tv, omega_s = fit_friction_curve(data.speed, data.torque, ts0, start=nominal)
     return data, (tc, tv, omega_s), simulated
 
 
