@@ -132,14 +132,25 @@ def test_same_seed_same_result_different_seed_differs() -> None:
     assert a.durations == b.durations
     assert not np.array_equal(a.estimate, c.estimate)
     assert not np.array_equal(a.breakaway_air_gap.torque, c.breakaway_air_gap.torque)
+    # With noise every clamped trial still starts at rest: its break-away torque is within the
+    # quantisation band, widened by 5σ of the hold-averaged torque noise (0.014/√200 N·m).
+    for r in (a, c):
+        k = r.breakaway_clamped
+        late = (k.torque - TRUTH.N * k.clamp_force) * k.direction - (TRUTH.Ts0 + TRUTH.mu_s * k.clamp_force)
+        band = 5.0 * 0.014 / np.sqrt(s.clamped_hold * 1000.0)
+        assert np.all(late >= -band) and np.all(late <= s.clamped_increment + band), late
 
 
 def test_durations_are_accounted(clean: ClassicResult) -> None:
     s = ClassicSchedule.quick()
     assert [d.test for d in clean.durations] == [t for t, _ in TESTS]
     stiffness = clean.duration("stiffness")
-    # Approach + zero-torque settling (0.05 s) + dwell, all simulated.
-    assert stiffness.simulated == pytest.approx(len(s.stiffness_levels) * (s.stiffness_approach + 0.05 + s.stiffness_dwell))
+    # Approach (+ up to 1 s waiting for the brake to be still) + zero-torque settling (0.05 s) +
+    # dwell, all simulated.
+    per_level = s.stiffness_approach + 0.05 + s.stiffness_dwell
+    assert len(s.stiffness_levels) * per_level <= stiffness.simulated + 1e-9
+    assert stiffness.simulated <= len(s.stiffness_levels) * (per_level + 1.0)
+    assert stiffness.dead_time == 0.0
     air = clean.duration("breakaway_air_gap")
     assert air.dead_time == pytest.approx(s.air_gap_trials * s.air_gap_reset)
     # Each trial: a resting hold, k increments (the last stops at the motion check), settling.

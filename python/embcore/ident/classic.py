@@ -154,6 +154,9 @@ _HOLD_CHUNKS = 4  # integration chunks per stuck hold (see the module docstring)
 _SETTLE = 0.05  # zero-torque settling after an approach or a break-away [s]
 _GAP_MARGIN = 1.0  # kept free at each end of the air gap [rad]
 _DRIFT = 0.15  # re-approach a clamped level when the force drifts this far (relative)
+_STILL = 1e-5  # encoder change that counts as still [rad]
+_APPROACH_WAIT = 1.0  # longest wait for the brake to come to rest after an approach [s]
+_APPROACH_ATTEMPTS = 5
 _VELOCITY_BANDWIDTH = (25.0, 12.5, 150.0)  # speed-loop ω_n = min(max, a + b·v) [rad/s]
 _MIN_WINDOW = 10  # shortest steady window used [samples]
 
@@ -633,13 +636,34 @@ class _Bench:
         """The mean of ``samples`` i.i.d. N(0, σ²) sensor samples, drawn as one value."""
         return sigma * float(self.rng.standard_normal()) / math.sqrt(samples)
 
+    def at_rest(self) -> bool:
+        """Hold zero torque for the settling time: whether the encoder stayed still."""
+        start, _ = self.state()
+        return not self.hold(0.0, _SETTLE, (start, _STILL))[3]
+
     def approach(self, controller: Ntoc, force: float, duration: float) -> None:
-        """Drive to the clamp force ``force`` with the force controller, then release the torque."""
-        controller.reset()
-        for _ in range(max(1, round(duration * _SAMPLE_RATE))):
-            angle, _, measured_force, measured_speed, _ = self.read()
-            self.step(controller.step(measured_force, angle, measured_speed, force))
-        self.hold(0.0, _SETTLE)
+        """Drive to the clamp force ``force`` with the force controller, keep it on until the
+        encoder has been still for 20 ms, then release the torque (the brake self-locks).
+
+        Releasing a brake that still moves backwards would let it unwind: sliding, its friction
+        drops to the Coulomb level and the load torque N·Fcl drives it open. If that happens the
+        approach is repeated.
+        """
+        steps = max(1, round(duration * _SAMPLE_RATE))
+        for _ in range(_APPROACH_ATTEMPTS):
+            controller.reset()
+            still = 0
+            last = float("nan")
+            for k in range(steps + round(_APPROACH_WAIT * _SAMPLE_RATE)):
+                angle, _, measured_force, measured_speed, _ = self.read()
+                still = still + 1 if abs(angle - last) <= _STILL else 0
+                last = angle
+                if k >= steps and still >= 20:
+                    break
+                self.step(controller.step(measured_force, angle, measured_speed, force))
+            if self.at_rest():
+                return
+        raise EmbcoreError(f"the force controller did not bring the brake to rest at {force:.0f} N")
 
 
 # --------------------------------------------------------------------------------------------
@@ -731,8 +755,9 @@ def _clamped(truth: Params, nominal: Params, controller: Ntoc, s: ClassicSchedul
         bench.approach(controller, level, s.stiffness_approach)
         for _ in range(s.clamped_trials):
             for direction in pattern:
+                # At rest near the level? (A release break-away lets the brake unwind.)
                 _, _, reading, _, _ = bench.read()
-                if abs(reading - level) > _DRIFT * level:
+                if abs(reading - level) > _DRIFT * level or not bench.at_rest():
                     bench.approach(controller, level, s.stiffness_approach)
                 _, force = bench.state()
                 torque, _, rest = _breakaway(bench, direction, s.clamped_increment, s.clamped_hold, threshold,
