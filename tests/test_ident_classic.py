@@ -20,12 +20,14 @@ Tolerances (noise off, full-order Karnopp truth = Table 4.3):
 from __future__ import annotations
 
 import dataclasses
+from pathlib import Path
 
 import numpy as np
 import pytest
 
 import embcore
 from embcore.errors import InputError
+from embcore.reproduce import reproduce
 from embcore.ident.classic import (
     TESTS,
     THESIS_DURATIONS,
@@ -113,7 +115,7 @@ def test_constant_velocity_points_and_fit(clean: ClassicResult) -> None:
 
 def test_apply_only_uses_the_data_sheet_gear_ratio() -> None:
     s = dataclasses.replace(ClassicSchedule.quick(), clamped_directions="apply", air_gap_trials=2)
-    r = classic_procedure(TRUTH, schedule=s, **QUIET)  # type: ignore[arg-type]
+    r = classic_procedure(TRUTH, schedule=s, **{**QUIET, "progress": True})  # type: ignore[arg-type]
     assert set(r.breakaway_clamped.direction) == {1.0}
     assert np.isnan(r.checks["gear_ratio"])
     f = r.breakaway_clamped.clamp_force
@@ -230,3 +232,11 @@ def test_friction_fit_bad_inputs() -> None:
         fit_friction_curve([1.0, 2.0], [0.1, 0.1], 0.04)
     with pytest.raises(InputError, match="static_friction"):
         fit_friction_curve([1.0, 2.0, 3.0], [0.1, 0.1, 0.1], -0.04)
+
+
+def test_reproduction_proc3_1(tmp_path: Path) -> None:
+    result = reproduce("proc3.1", tmp_path, quick=True)
+    failed = [i.name for i in result.items if i.passed is False]
+    assert not failed, failed
+    assert sum(1 for i in result.items if i.passed) >= 9
+    assert (tmp_path / "proc3.1" / "proc3.1.png").stat().st_size > 1000

@@ -77,7 +77,7 @@ def _reproduce(args: argparse.Namespace) -> int:
     import json
 
     from embcore.reproduce import REGISTRY, reproduce
-    from embcore.reproduce import ch5, ch5_bandwidth, ch5_time_optimal  # noqa: F401
+    from embcore.reproduce import ch3, ch5, ch5_bandwidth, ch5_time_optimal  # noqa: F401
 
     ids = sorted(REGISTRY) if args.id == "all" else [args.id]
     results = [reproduce(i, args.out, quick=args.quick) for i in ids]

@@ -73,7 +73,7 @@ def register(identifier: str) -> Callable[[Runner], Runner]:
 def reproduce(identifier: str, out: Path, quick: bool = False) -> Reproduction:
     """Run one reproduction and write its PNG and markdown under ``out/identifier``."""
     from embcore.errors import InputError
-    from embcore.reproduce import ch5, ch5_bandwidth, ch5_time_optimal  # noqa: F401  (register the Ch. 5 items)
+    from embcore.reproduce import ch3, ch5, ch5_bandwidth, ch5_time_optimal  # noqa: F401  (register the items)
 
     if identifier not in REGISTRY:
         raise InputError(f"input `ID` = {identifier!r} is unknown; allowed: {', '.join(sorted(REGISTRY))}")
