@@ -5,10 +5,11 @@ Tolerances (noise off, full-order Karnopp truth = Table 4.3):
 
 * k1, k2 to 1e-6: the brake is stuck during each dwell, so every (θ, Fcl) point lies exactly on
   the cubic (3.8) and the linear least-squares fit is exact up to rounding.
-* Ts0 within [0, 2·increment] above the truth: the torque that initiated the motion is quantised
-  by the increment, and a level just above Ts0 only creeps (Ts0 < TC in the air gap), which the
-  encoder may not see within one hold.
-* Each clamped break-away torque within one increment of N·Fcl ± Ts on the late side, and mu_s
+* Ts0 within [−0.1, 2]·increment of the truth: the torque that initiated the motion is quantised
+  by the increment, a level just above Ts0 only creeps (Ts0 < TC in the air gap), which the
+  encoder may not see within one hold, and the current loop overshoots each increment by 10 %
+  for one 200 µs period.
+* Each clamped break-away torque within [−0.1, 1] increment of N·Fcl ± Ts (late side), and mu_s
   within 1.2·max(clamped increment, 2·air-gap increment)·ΣF/ΣF² (≈ 1.2 %): with Ts0 fixed, the
   quantisation offsets move into the slope by at most that (the 1.2 allows for the apply and
   release forces not being exactly equal).
@@ -74,11 +75,11 @@ def test_stiffness_is_exact_without_noise(clean: ClassicResult) -> None:
 def test_air_gap_breakaway_is_quantised_above_ts0(clean: ClassicResult) -> None:
     increment = ClassicSchedule.quick().air_gap_increment
     excess = np.abs(clean.breakaway_air_gap.torque) - TRUTH.Ts0
-    assert np.all(excess >= -0.01 * increment)
+    assert np.all(excess >= -0.1 * increment)
     assert np.all(excess <= 2.0 * increment)
     assert set(clean.breakaway_air_gap.direction) == {1.0, -1.0}
     ts0 = clean.estimate[NAMES.index("Ts0")] - TRUTH.Ts0
-    assert -0.01 * increment <= ts0 <= 2.0 * increment
+    assert -0.1 * increment <= ts0 <= 2.0 * increment
 
 
 def test_clamped_breakaway_matches_load_plus_static_friction(clean: ClassicResult) -> None:
@@ -87,7 +88,7 @@ def test_clamped_breakaway_matches_load_plus_static_friction(clean: ClassicResul
     # Apply: Tm = N·Fcl + Ts; release: Tm = N·Fcl − Ts (< 0: the brake self-locks).
     predicted = TRUTH.N * c.clamp_force + c.direction * (TRUTH.Ts0 + TRUTH.mu_s * c.clamp_force)
     late = (c.torque - predicted) * c.direction
-    assert np.all(late >= -0.01 * s.clamped_increment)
+    assert np.all(late >= -0.1 * s.clamped_increment)
     assert np.all(late <= 1.01 * s.clamped_increment)
     assert np.all(c.torque[c.direction < 0] < 0.0)
     f = c.clamp_force
@@ -140,7 +141,8 @@ def test_same_seed_same_result_different_seed_differs() -> None:
         k = r.breakaway_clamped
         late = (k.torque - TRUTH.N * k.clamp_force) * k.direction - (TRUTH.Ts0 + TRUTH.mu_s * k.clamp_force)
         band = 5.0 * 0.014 / np.sqrt(s.clamped_hold * 1000.0)
-        assert np.all(late >= -band) and np.all(late <= s.clamped_increment + band), late
+        assert np.all(late >= -0.1 * s.clamped_increment - band), late
+        assert np.all(late <= s.clamped_increment + band), late
 
 
 def test_durations_are_accounted(clean: ClassicResult) -> None:
