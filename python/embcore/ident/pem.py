@@ -12,7 +12,8 @@ from __future__ import annotations
 
 import warnings
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -29,7 +30,7 @@ from .oem import estimate_oem
 if TYPE_CHECKING:
     import polars as pl
 
-__all__ = ["PemResult", "estimate_pem"]
+__all__ = ["PemResult", "estimate_pem", "estimate_pem_pooled"]
 
 FloatArray = NDArray[np.float64]
 _X0_BOUNDS = ((-10.0, 60.0), (-500.0, 500.0))
@@ -47,8 +48,8 @@ class PemResult:
         Normalised estimate (relative to ``nominal``), order :data:`IDENTIFIED`.
     standard_error : ndarray (7,)
         Standard errors of p̄ from the observed information at the optimum.
-    x0 : ndarray (2,)
-        Estimated initial state [rad, rad/s].
+    x0 : ndarray (2,) or (records, 2)
+        Estimated (or given) initial state [rad, rad/s]; one row per record when pooled.
     params : Params
         ``nominal`` with the estimate substituted.
     torque_noise_variance : float
@@ -114,6 +115,11 @@ def estimate_pem(
 ) -> PemResult:
     """Estimate the friction and stiffness parameters and the torque noise from one experiment.
 
+    From one 0.3 s record Q is barely identifiable (its Cramér–Rao std in log Q is ≈ 1.3 at
+    20 N / 1 rad/s sensor noise) and the parameters absorb much of the noise-driven drift, so
+    Q̂ often collapses towards 0; estimate Q from repeated experiments with
+    :func:`estimate_pem_pooled` and pass it here with ``estimate_torque_noise=False``.
+
     Parameters
     ----------
     torque : array_like (n,)
@@ -133,11 +139,71 @@ def estimate_pem(
     substeps, eps
         The identification model, as :func:`~embcore.ident.estimate_oem`.
     """
+    return _estimate([(torque, measurements)], nominal, x0, estimate_initial_state, output_noise_std, torque_noise_std,
+                     estimate_torque_noise, bounds, sample_time, substeps, eps, max_iterations)  # fmt: skip
+
+
+def estimate_pem_pooled(
+    records: Sequence[tuple[ArrayLike, ArrayLike]],
+    *,
+    nominal: Params | None = None,
+    x0: ArrayLike = (0.0, 0.0),
+    estimate_initial_state: bool = False,
+    output_noise_std: ArrayLike | None = None,
+    torque_noise_std: float = 0.01,
+    bounds: tuple[float, float] = (0.1, 10.0),
+    sample_time: float = 1e-3,
+    substeps: int = 8,
+    eps: float = 10.0,
+    max_iterations: int = 500,
+) -> PemResult:
+    """PEM over repeated experiments on one unit: shared p̄, Q (and R), the likelihood summed.
+
+    Each record gets its own parameters in :func:`estimate_pem`, and those nuisance parameters
+    absorb part of the torque-noise drift, which biases Q̂ low in every record alike (a
+    Neyman–Scott effect that pooling separate fits does not remove). Sharing p̄ across the
+    records removes it: on 10 full-order records this gives √Q within 1 % of the injected
+    0.014 N·m. ``x0`` (each record's initial state) is known by default, since the experiments
+    start at rest at contact; ``estimate_initial_state=True`` estimates one per record (slower).
+
+    Parameters
+    ----------
+    records : sequence of (torque, measurements)
+        As the two first arguments of :func:`estimate_pem`, one pair per experiment.
+
+    Returns
+    -------
+    PemResult
+        ``x0`` has one row per record.
+    """
+    if len(records) < 1:
+        raise InputError("input `records` is empty; allowed one or more (torque, measurements) pairs")
+    return _estimate(list(records), nominal, x0, estimate_initial_state, output_noise_std, torque_noise_std, True,
+                     bounds, sample_time, substeps, eps, max_iterations)  # fmt: skip
+
+
+def _estimate(
+    records: list[tuple[ArrayLike, ArrayLike]],
+    nominal: Params | None,
+    x0: ArrayLike,
+    estimate_initial_state: bool,
+    output_noise_std: ArrayLike | None,
+    torque_noise_std: float,
+    estimate_torque_noise: bool,
+    bounds: tuple[float, float],
+    sample_time: float,
+    substeps: int,
+    eps: float,
+    max_iterations: int,
+) -> PemResult:
     base = nominal if nominal is not None else Params.nominal()
-    u = as_vector("torque", torque)
-    y = as_float_array("measurements", measurements)
-    if y.shape != (u.size + 1, 2) or not np.all(np.isfinite(y)):
-        raise InputError(f"input `measurements` has shape {y.shape} or non-finite values; allowed ({u.size + 1}, 2) finite [Fcl, ω]")
+    data = []
+    for j, (torque, measurements) in enumerate(records):
+        u = as_vector("torque", torque)
+        y = as_float_array("measurements", measurements)
+        if y.shape != (u.size + 1, 2) or not np.all(np.isfinite(y)):
+            raise InputError(f"input `measurements` (record {j}) has shape {y.shape} or non-finite values; allowed ({u.size + 1}, 2) finite [Fcl, ω]")
+        data.append((u, y))
     if not (np.isfinite(torque_noise_std) and torque_noise_std > 0):
         raise InputError(f"input `torque_noise_std` = {torque_noise_std}; allowed finite and > 0 [N·m]")
     lo, hi = bounds
@@ -146,20 +212,38 @@ def estimate_pem(
     known_r = None if output_noise_std is None else as_vector("output_noise_std", output_noise_std) ** 2
     if known_r is not None and (known_r.shape != (2,) or np.any(known_r <= 0)):
         raise InputError("input `output_noise_std` must be two positive values [N, rad/s]")
+    m = len(data)
 
     with warnings.catch_warnings():
         warnings.simplefilter("ignore", RuntimeWarning)
-        start = estimate_oem(u, y, nominal=base, x0=x0, estimate_initial_state=estimate_initial_state, bounds=bounds,
-                             sample_time=sample_time, substeps=substeps, eps=eps)  # fmt: skip
+        start = estimate_oem(data[0][0], data[0][1], nominal=base, x0=x0, estimate_initial_state=estimate_initial_state,
+                             bounds=bounds, sample_time=sample_time, substeps=substeps, eps=eps)  # fmt: skip
     r0 = known_r if known_r is not None else np.diag(start.residual_covariance)
-    # θ = [p̄ (7), x0 (2), log Q, log r1, log r2]; `free` picks the estimated entries.
-    theta0 = np.concatenate([np.clip(start.p_bar, lo * 1.0001, hi * 0.9999), start.x0, [np.log(torque_noise_std**2)], np.log(r0)])
-    estimated = np.array([True] * 7 + [estimate_initial_state] * 2 + [estimate_torque_noise] + [known_r is None] * 2)
-    all_scale = np.concatenate([np.maximum(start.standard_error, 1e-4), [1e-3, 0.1], [1.0, 1.0, 1.0]])
-    all_lower = np.concatenate([np.full(7, lo), [b[0] for b in _X0_BOUNDS], theta0[9:] - _LOG_VARIANCE_RANGE])
-    all_upper = np.concatenate([np.full(7, hi), [b[1] for b in _X0_BOUNDS], theta0[9:] + _LOG_VARIANCE_RANGE])
+    # θ = [p̄ (7), log Q, log r1, log r2, x0 of each record (2m)]; `estimated` picks the free ones.
+    x0_start = np.tile(start.x0 if estimate_initial_state else as_vector("x0", x0), m)
+    theta0 = np.concatenate([np.clip(start.p_bar, lo * 1.0001, hi * 0.9999), [np.log(torque_noise_std**2)], np.log(r0), x0_start])
+    estimated = np.array([True] * 7 + [estimate_torque_noise] + [known_r is None] * 2 + [estimate_initial_state] * (2 * m))
+    all_scale = np.concatenate([np.maximum(start.standard_error, 1e-4), [1.0, 1.0, 1.0], np.tile([1e-3, 0.1], m)])
+    x0_lower = np.tile([b[0] for b in _X0_BOUNDS], m)
+    x0_upper = np.tile([b[1] for b in _X0_BOUNDS], m)
+    all_lower = np.concatenate([np.full(7, lo), theta0[7:10] - _LOG_VARIANCE_RANGE, x0_lower])
+    all_upper = np.concatenate([np.full(7, hi), theta0[7:10] + _LOG_VARIANCE_RANGE, x0_upper])
 
-    def solve(theta_start: FloatArray, free: NDArray[np.bool_]) -> tuple[FloatArray, object]:
+    def cost_and_gradient(theta: FloatArray) -> tuple[float, FloatArray]:
+        total, gradient = 0.0, np.zeros(theta.size)
+        for j, (u, y) in enumerate(data):
+            run = run_ekf(base, u, y, p_bar=theta[:7], nominal=base, x0=theta[10 + 2 * j : 12 + 2 * j],
+                          torque_noise_variance=float(np.exp(theta[7])), output_noise_variance=np.exp(theta[8:10]),
+                          sample_time=sample_time, substeps=substeps, eps=eps)  # fmt: skip
+            assert run.gradient is not None
+            g = np.asarray(run.gradient)  # order: p̄, x0, log Q, log r1, log r2
+            total += float(run.cost)
+            gradient[:7] += g[:7]
+            gradient[7:10] += g[9:12]
+            gradient[10 + 2 * j : 12 + 2 * j] = g[7:9]
+        return total, gradient
+
+    def solve(theta_start: FloatArray, free: NDArray[np.bool_]) -> tuple[FloatArray, Any]:
         scale, origin = all_scale[free], theta_start[free]
 
         def full(z: FloatArray) -> FloatArray:
@@ -168,14 +252,11 @@ def estimate_pem(
             return theta
 
         def evaluate(z: FloatArray) -> tuple[float, FloatArray]:
-            theta = full(z)
             try:
-                run = run_ekf(base, u, y, p_bar=theta[:7], nominal=base, x0=theta[7:9], torque_noise_variance=float(np.exp(theta[9])),
-                              output_noise_variance=np.exp(theta[10:12]), sample_time=sample_time, substeps=substeps, eps=eps)  # fmt: skip
+                value, gradient = cost_and_gradient(full(z))
             except (InputError, ArithmeticError, ValueError):
                 return 1e300, np.zeros(z.size)
-            assert run.gradient is not None
-            return float(run.cost), np.asarray(run.gradient)[free] * scale
+            return value, gradient[free] * scale
 
         fit = minimize(evaluate, np.zeros(origin.size), jac=True, method="L-BFGS-B",
                        bounds=list(zip((all_lower[free] - origin) / scale, (all_upper[free] - origin) / scale)),
@@ -183,14 +264,8 @@ def estimate_pem(
         fit.evaluate = evaluate
         return full(fit.x), fit
 
-    # Stage 1 holds Q at its guess: from the OEM point V falls as Q → 0 (the parameters have
-    # absorbed the torque noise of this record), a local minimum on the bound; with Q held, the
-    # parameters first move to where the filter explains that noise. Stage 2 frees everything.
-    held = estimated.copy()
-    held[9] = False
-    theta, _ = solve(theta0, held)
-    theta, fit = solve(theta, estimated)
-    free, scale = estimated, all_scale[estimated]
+    theta, fit = solve(theta0, estimated)
+    scale = all_scale[estimated]
     information = _observed_information(lambda z: fit.evaluate(z)[1], fit.x)
     notes: list[str] = []
     eig = np.linalg.eigvalsh(information)
@@ -202,19 +277,21 @@ def estimate_pem(
     at_bound = [n for n, v in zip(IDENTIFIED, theta[:7]) if v <= lo * 1.001 or v >= hi * 0.999]
     if at_bound:
         notes.append("estimate at a bound: " + ", ".join(at_bound))
+    if estimate_torque_noise and theta[7] <= all_lower[7] + 1e-6:
+        notes.append("torque-noise variance Q at its lower bound: not identifiable from these data")
     if not fit.success:
         notes.append(f"L-BFGS-B stopped: {fit.message}")
     for note in notes:
-        warnings.warn(note, RuntimeWarning, stacklevel=2)
+        warnings.warn(note, RuntimeWarning, stacklevel=3)
     values = {n: float(theta[i] * getattr(base, n)) for i, n in enumerate(IDENTIFIED)}
     try:
         params = base.replace(**values)
     except ValueError as error:
         notes.append(f"estimated parameters are not a valid parameter set: {error}")
         params = base
-    r = np.exp(theta[10:12])
-    return PemResult(theta[:7].copy(), standard_error, theta[7:9].copy(), params, float(np.exp(theta[9])), r, float(fit.fun),
-                     at_bound, condition, int(fit.nit), notes)  # fmt: skip
+    initial = theta[10:].reshape(m, 2)
+    return PemResult(theta[:7].copy(), standard_error, initial[0].copy() if m == 1 else initial.copy(), params,
+                     float(np.exp(theta[7])), np.exp(theta[8:10]), float(fit.fun), at_bound, condition, int(fit.nit), notes)  # fmt: skip
 
 
 def _observed_information(gradient: object, z: FloatArray, step: float = 1e-3) -> FloatArray:
