@@ -99,7 +99,7 @@ def _identify(args: argparse.Namespace) -> int:
     import polars as pl
 
     from embcore.errors import InputError
-    from embcore.ident import IDENTIFIED, estimators
+    from embcore.ident import IDENTIFIED, estimate_pem_pooled, estimators
     from embcore.ident.experiment import experiment_from_log, simulate_experiment_logs
     from embcore.ident.study import WEAK_RELATIVE_BOUND, run_study
 
@@ -109,8 +109,15 @@ def _identify(args: argparse.Namespace) -> int:
     if not paths:
         raise InputError("give one or more experiment logs, or --simulate N")
     experiments = [experiment_from_log(p, torque_noise_std=args.torque_noise) for p in paths]
-    estimator = estimators()[args.method]
     notes: list[str] = []
+    pooled_noise = None
+    if args.method == "pem" and len(experiments) > 1:
+        # The torque noise is a property of the rig: estimate it from all records at once.
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always", RuntimeWarning)
+            pooled_noise = estimate_pem_pooled([(e.torque, e.measurements) for e in experiments]).torque_noise_std
+        notes.extend(f"pooled PEM: {w.message}" for w in caught)
+    estimator = estimators(pooled_noise)[args.method]
 
     def fit(experiment):  # type: ignore[no-untyped-def]
         with warnings.catch_warnings(record=True) as caught:
@@ -131,7 +138,7 @@ def _identify(args: argparse.Namespace) -> int:
             {"log": str(p), "p_bar": dict(zip(IDENTIFIED, e.tolist())), "standard_error": dict(zip(IDENTIFIED, se.tolist())), "at_bound": b}
             for p, e, se, b in zip(paths, study.estimates, study.standard_errors, study.at_bound)
         ]  # fmt: skip
-        payload = {"method": args.method, "estimates": estimates, "weak": weak, "notes": notes}
+        payload = {"method": args.method, "estimates": estimates, "weak": weak, "notes": notes, "torque_noise_std": pooled_noise}
         if summary is not None:
             payload["summary"] = summary.to_dicts()
         print(json.dumps(payload))
@@ -143,6 +150,8 @@ def _identify(args: argparse.Namespace) -> int:
             print(f"Over the {len(paths)} experiments:")
             print(summary)
     print("weakly identifiable (standard error > 15 % of the value): " + (", ".join(weak) or "none"))
+    if pooled_noise is not None:
+        print(f"torque-noise std from all {len(paths)} records (pooled PEM): {pooled_noise:.4g} N·m")
     for note in notes:
         print("note:", note)
     return 0

@@ -1,41 +1,63 @@
 """Rapid parameter identification (Ch. 4): the identification model with its sensitivities and
 the Fisher information, D/A-optimal experiment design (Problem 4.1), experiments on the
-full-order simulator, the output-error method (Procedure 4.1), repetition studies."""
+full-order simulator, the output-error (Procedure 4.1) and prediction-error (Procedure 4.2)
+methods, repetition studies, and the incumbent steady-state Procedure 3.1 for comparison."""
 
 from __future__ import annotations
 
 from collections.abc import Callable
 
+from .classic import ClassicResult, ClassicSchedule, ExperimentTime, classic_procedure, fit_friction_curve
 from .design import DesignStudy, ExperimentDesign, design_experiment, design_study
 from .experiment import Experiment, SensorNoise, experiment_from_log, model_experiment, run_experiment
 from .model import IDENTIFIED, IdentificationRun, fisher_information, simulate_identification_model
+from .ekf import EkfRun, ekf_cost, run_ekf
 from .oem import OemResult, estimate_oem
+from .pem import PemResult, estimate_pem, estimate_pem_pooled
 from .study import Identifiability, Study, identifiability, run_study
 
 __all__ = [
+    "ClassicResult",
+    "ClassicSchedule",
     "DesignStudy",
+    "EkfRun",
     "Experiment",
     "ExperimentDesign",
+    "ExperimentTime",
     "IDENTIFIED",
     "Identifiability",
     "IdentificationRun",
     "OemResult",
+    "PemResult",
     "SensorNoise",
     "Study",
+    "classic_procedure",
     "design_experiment",
     "design_study",
+    "ekf_cost",
     "estimate_oem",
+    "estimate_pem",
+    "estimate_pem_pooled",
     "estimators",
     "experiment_from_log",
     "fisher_information",
+    "fit_friction_curve",
     "identifiability",
     "model_experiment",
+    "run_ekf",
     "run_experiment",
     "run_study",
     "simulate_identification_model",
 ]
 
 
-def estimators() -> dict[str, Callable[[Experiment], OemResult]]:
-    """The estimators by name, each taking an :class:`Experiment` with default settings."""
-    return {"oem": lambda e: estimate_oem(e.torque, e.measurements)}
+def estimators(torque_noise_std: float | None = None) -> dict[str, Callable[[Experiment], OemResult | PemResult]]:
+    """The estimators by name, each taking an :class:`Experiment`: OEM, and PEM with Q estimated
+    or, given ``torque_noise_std`` (e.g. from :func:`estimate_pem_pooled`), held at it."""
+
+    def pem(e: Experiment) -> PemResult:
+        if torque_noise_std is None:
+            return estimate_pem(e.torque, e.measurements)
+        return estimate_pem(e.torque, e.measurements, torque_noise_std=torque_noise_std, estimate_torque_noise=False)
+
+    return {"oem": lambda e: estimate_oem(e.torque, e.measurements), "pem": pem}

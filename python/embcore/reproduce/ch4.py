@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from embcore.ident import IDENTIFIED, estimate_oem, simulate_identification_model
+from embcore.ident import IDENTIFIED, PemResult, estimate_oem, estimate_pem, estimate_pem_pooled, simulate_identification_model
 from embcore.ident.design import DesignStudy, ExperimentDesign, design_experiment, design_study
 from embcore.ident.experiment import Experiment, SensorNoise, designed_force, run_experiment, step_force
 from embcore.ident.study import Identifiability, Study, identifiability, normalised, run_study
@@ -29,6 +29,8 @@ THESIS_STEP_OEM = [0.8147, 0.8912, 1.6093, 0.9251, 1.6597, 0.9616, 0.3837]
 #: Tolerances on mean/truth − 1 by identifiability (issue 5, SPEC §6); Ts0 is reported only.
 TIERS = {"k1": 0.03, "k2": 0.03, "TC": 0.05, "Tv": 0.05, "mu_s": 0.10, "omega_s": 0.15}
 STEP_LEVEL = 10e3
+OUTPUT_NOISE = (20.0, 1.0)  # N, rad/s: SensorNoise's defaults
+INJECTED_TORQUE_NOISE = 0.014  # N·m
 VALIDATION_STEP = 12e3
 
 
@@ -39,6 +41,8 @@ class Campaign:
     design: ExperimentDesign
     optimal: Study
     step: Study
+    pem: Study
+    torque_noise_std: float
     analysis: Identifiability
     runs: int
 
@@ -58,14 +62,27 @@ def _design(quick: bool) -> ExperimentDesign:
 def _campaign(quick: bool) -> Campaign:
     design = _design(quick)
     runs = 6 if quick else 20
+    reference = designed_force(design, NOMINAL)
     # Cramér–Rao bounds of the experiment as run: the torque the controller applied (noise-free).
-    clean = run_experiment(TRUTH, designed_force(design, NOMINAL), noise=SensorNoise(0.0, 0.0, 0.0))
+    clean = run_experiment(TRUTH, reference, noise=SensorNoise(0.0, 0.0, 0.0))
     analysis = identifiability(TRUTH, clean.true_torque)
-    studies = []
-    for name, reference in (("optimal", designed_force(design, NOMINAL)), ("10 kN step", step_force(STEP_LEVEL, 0.3))):
-        experiments = (run_experiment(TRUTH, reference, seed=s, name=name) for s in range(runs))
-        studies.append(run_study(experiments, _oem, name=f"OEM, {name}", truth=P_TRUE, weak=analysis.weak))  # type: ignore[arg-type]
-    return Campaign(design, studies[0], studies[1], analysis, runs)
+    optimal = [run_experiment(TRUTH, reference, seed=s, name="optimal") for s in range(runs)]
+    step = [run_experiment(TRUTH, step_force(STEP_LEVEL, 0.3), seed=s, name="step") for s in range(runs)]
+    oem = run_study(optimal, _oem, name="OEM, optimal", truth=P_TRUE, weak=analysis.weak)  # type: ignore[arg-type]
+    oem_step = run_study(step, _oem, name="OEM, 10 kN step", truth=P_TRUE, weak=analysis.weak)  # type: ignore[arg-type]
+    # The torque noise is the rig's: estimated once from all records (shared parameters), then
+    # held in each record's PEM fit (a per-record Q̂ collapses towards 0, see estimate_pem).
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        q = estimate_pem_pooled([(e.torque, e.measurements) for e in optimal], output_noise_std=OUTPUT_NOISE).torque_noise_std
+
+    def pem(e: Experiment) -> PemResult:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore", RuntimeWarning)
+            return estimate_pem(e.torque, e.measurements, output_noise_std=OUTPUT_NOISE, torque_noise_std=q, estimate_torque_noise=False)
+
+    pem_study = run_study(optimal, pem, name="PEM, optimal", truth=P_TRUE, weak=analysis.weak)
+    return Campaign(design, oem, oem_step, pem_study, q, analysis, runs)
 
 
 @lru_cache(maxsize=2)
@@ -142,13 +159,20 @@ def fig4_2(folder: Path, quick: bool) -> Reproduction:
 @register("table4.1")
 def table4_1(folder: Path, quick: bool) -> Reproduction:
     c = _campaign(quick)
-    rep = Reproduction("table4.1", f"OEM on {c.runs} experiments of the optimal design, full-order truth")
+    rep = Reproduction("table4.1", f"OEM and PEM on {c.runs} experiments of the optimal design, full-order truth")
     _tiers(rep, c.optimal, "OEM")
+    _tiers(rep, c.pem, "PEM")
+    ratio = c.torque_noise_std / INJECTED_TORQUE_NOISE
+    rep.add("PEM torque-noise std √Q [N·m] (pooled over the runs)", 0.0142, c.torque_noise_std, "within 1.5× of the injected 0.014", 1 / 1.5 < ratio < 1.5)
     rep.add("Ts0 flagged weak (Cramér–Rao std / value) [%]", None, 100 * c.analysis.relative_bound[3], "> 15 %", "Ts0" in c.analysis.weak)
     rep.add("weakest direction of M led by", "Ts0/mu_s", ", ".join(c.analysis.dominant(2)), "Ts0 first", c.analysis.dominant(1) == ["Ts0"])
-    rep.notes += _table(c.optimal, THESIS_OEM)
+    rep.add("OEM / PEM seconds per fit", None, f"{c.optimal.seconds / c.runs:.2f} / {c.pem.seconds / c.runs:.2f}", "reported (thesis: PEM ≈ 10× OEM)", None)
+    rep.notes += ["## OEM", "", *_table(c.optimal, THESIS_OEM), "", "## PEM", "", *_table(c.pem, THESIS_PEM)]
     rep.notes.append("\nThe thesis' means are its hardware's; ours are judged against the simulated truth (Table 4.3).")
-    (folder / "estimates.csv").write_text(c.optimal.to_polars().write_csv())
+    import polars as pl
+
+    tables = [s.to_polars().with_columns(method=pl.lit(m)) for s, m in ((c.optimal, "OEM"), (c.pem, "PEM"))]
+    (folder / "estimates.csv").write_text(pl.concat(tables).write_csv())
     rep.files.append("estimates.csv")
     return rep
 
@@ -175,11 +199,14 @@ def _validation_runs() -> dict[str, Experiment]:
     return {k: run_experiment(TRUTH, v, seed=1000 + i, name=k) for i, (k, v) in enumerate(references.items())}
 
 
+def _mean_params(study: Study) -> Params:
+    return NOMINAL.replace(**{n: float(study.mean[i] * getattr(NOMINAL, n)) for i, n in enumerate(IDENTIFIED)})
+
+
 def _validate(rep: Reproduction, folder: Path, quick: bool, which: str) -> dict[str, float]:
     c = _campaign(quick)
     experiment = _validation_runs()[which]
-    estimated = NOMINAL.replace(**{n: float(c.optimal.mean[i] * getattr(NOMINAL, n)) for i, n in enumerate(IDENTIFIED)})
-    sets = {"Table 3.1": NOMINAL, "estimated (OEM mean)": estimated, "Table 4.3 (truth)": TRUTH}
+    sets = {"Table 3.1": NOMINAL, "estimated (OEM mean)": _mean_params(c.optimal), "estimated (PEM mean)": _mean_params(c.pem), "Table 4.3 (truth)": TRUTH}
     x0 = (float(TRUTH.motor_angle(max(experiment.measurements[0, 0], 0.0))), float(experiment.measurements[0, 1]))
     rmse: dict[str, float] = {}
     with _figure(folder, f"{rep.id}.png", rep) as fig:
@@ -197,8 +224,9 @@ def _validate(rep: Reproduction, folder: Path, quick: bool, which: str) -> dict[
         axes[0].legend(fontsize=8)
     for name, value in rmse.items():
         rep.add(f"clamp-force RMSE, {name} [N]", None, value, "reported", None)
-    ratio = rmse["estimated (OEM mean)"] / rmse["Table 3.1"]
-    rep.add("RMSE ratio estimated / Table 3.1", None, ratio, "< 1", ratio < 1)
+    for method in ("OEM", "PEM"):
+        ratio = rmse[f"estimated ({method} mean)"] / rmse["Table 3.1"]
+        rep.add(f"RMSE ratio estimated ({method}) / Table 3.1", None, ratio, "< 1", ratio < 1)
     rep.notes.append("Each model is driven open loop by the measured torque from the measured initial state, as in the thesis.")
     return rmse
 
@@ -220,12 +248,12 @@ def fig4_7(folder: Path, quick: bool) -> Reproduction:
 @register("table4.3")
 def table4_3(folder: Path, quick: bool) -> Reproduction:
     c = _campaign(quick)
-    rep = Reproduction("table4.3", "The optimised parameter set: estimated (OEM mean × Table 3.1) against Table 4.3")
+    rep = Reproduction("table4.3", "The optimised parameter set: estimated (PEM mean × Table 3.1, as the thesis) against Table 4.3")
     for i, name in enumerate(IDENTIFIED):
-        value = c.optimal.mean[i] * getattr(NOMINAL, name)
+        value = c.pem.mean[i] * getattr(NOMINAL, name)
         rep.add(f"{name}", float(getattr(TRUTH, name)), float(value), "reported", None)
     rmse = _validate(rep, folder, quick, "sine")
-    rep.notes.append(f"Validation on the sinusoidal run: clamp-force RMSE {rmse['estimated (OEM mean)']:.0f} N (estimated) vs {rmse['Table 3.1']:.0f} N (Table 3.1).")
+    rep.notes.append(f"Validation on the sinusoidal run: clamp-force RMSE {rmse['estimated (PEM mean)']:.0f} N (PEM estimate) vs {rmse['Table 3.1']:.0f} N (Table 3.1).")
     return rep
 
 
