@@ -253,8 +253,24 @@ def table4_3(folder: Path, quick: bool) -> Reproduction:
         value = c.pem.mean[i] * getattr(NOMINAL, name)
         rep.add(f"{name}", float(getattr(TRUTH, name)), float(value), "reported", None)
     rmse = _validate(rep, folder, quick, "sine")
+    _against_classic(rep, c, quick)
     rep.notes.append(f"Validation on the sinusoidal run: clamp-force RMSE {rmse['estimated (PEM mean)']:.0f} N (PEM estimate) vs {rmse['Table 3.1']:.0f} N (Table 3.1).")
     return rep
+
+
+def _against_classic(rep: Reproduction, c: Campaign, quick: bool) -> None:
+    """Nine hours of steady-state tests (Procedure 3.1) against the rapid transient experiment."""
+    from embcore.ident.classic import classic_procedure
+
+    classic = classic_procedure(TRUTH, quick=quick, seed=0, progress=False)
+    rep.add("Procedure 3.1 experiment time [h]" + (" (quick schedule)" if quick else ""), 9.0, classic.total_duration / 3600, "reported", None)
+    rep.add("rapid experiment time, one record [s]", 60.0, 0.3, "reported (the thesis quotes one minute of data)", None)
+    single = np.sqrt(np.mean((c.pem.estimates / P_TRUE - 1) ** 2, axis=0))  # RMS error of one rapid fit
+    for i, name in enumerate(IDENTIFIED):
+        rep.add(f"{name}: |error| of Procedure 3.1 / RMS error of one rapid PEM fit [%]", None,
+                f"{100 * abs(classic.relative_error[i]):.2f} / {100 * single[i]:.2f}", "reported", None)  # fmt: skip
+    rep.notes.append("Procedure 3.1 on this simulator meets its own model structure exactly, so it is near-exact here; "
+                     "on hardware (temperature, hysteresis, cogging) it was not (Table 3.1 vs 4.3).")  # fmt: skip
 
 
 @register("fig4.9")
