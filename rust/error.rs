@@ -26,6 +26,16 @@ pub enum EmbError {
     /// A log file could not be written or read.
     #[error("log file `{path}`: {reason}")]
     Log { path: String, reason: String },
+    /// An explicit-MPC table file is missing, foreign, truncated, corrupt or of an unknown format
+    /// version (`mpc::table`).
+    #[error("table file `{path}`: {reason}")]
+    TableFile { path: String, reason: String },
+    /// A table file was built for other parameters than the caller expects (`mpc::table`).
+    #[error(
+        "table file `{path}`: mismatched parameters: the table was built for parameter hash \
+         {found:#018x} but {expected:#018x} was expected (rebuild the table for these parameters)"
+    )]
+    TableMismatch { path: String, expected: u64, found: u64 },
     /// The integrator could not advance (Newton failure at the smallest step, event storm).
     #[error("integration failed at t = {time} s: {reason}")]
     Integration { time: f64, reason: String },

@@ -13,6 +13,8 @@ __all__ = [
     "OutOfRangeError",
     "IntegrationError",
     "LogError",
+    "TableFileError",
+    "TableMismatchError",
 ]
 
 
@@ -38,3 +40,12 @@ class IntegrationError(EmbcoreError, RuntimeError):
 
 class LogError(EmbcoreError, ValueError):
     """A log file is not an embcore MCAP log, is corrupt, or cannot be written."""
+
+
+class TableFileError(EmbcoreError, ValueError):
+    """An explicit-MPC table file is missing, not a table file, truncated, corrupt (checksum
+    mismatch) or of an unknown format version."""
+
+
+class TableMismatchError(TableFileError):
+    """A table file was built for other parameters (its parameter hash differs from the expected one)."""

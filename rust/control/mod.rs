@@ -1,4 +1,5 @@
-//! Clamp-force controllers (Ch. 5) behind one trait, and what they share: the measurement
+//! Clamp-force controllers (Ch. 5) behind one trait (the explicit MPC's lookup controller lives in
+//! `crate::mpc::lookup`), and what they share: the measurement
 //! and reference they see, and the force→angle conversion through the inverse stiffness.
 //!
 //! **Air gap.** Below contact (θ < 0) the clamp force is zero and force feedback sees nothing.
@@ -166,6 +167,8 @@ pub enum Controller {
     Pi(pi::CascadedPi),
     TimeOptimal(toc::TimeOptimalFeedback),
     Ntoc(ntoc::Ntoc),
+    /// The explicit MPC (5.43): a table lookup (`mpc::lookup`).
+    ExplicitMpc(crate::mpc::lookup::LookupController),
 }
 
 impl ClampForceController for Controller {
@@ -174,6 +177,7 @@ impl ClampForceController for Controller {
             Controller::Pi(c) => c.step(measurement, reference),
             Controller::TimeOptimal(c) => c.step(measurement, reference),
             Controller::Ntoc(c) => c.step(measurement, reference),
+            Controller::ExplicitMpc(c) => c.step(measurement, reference),
         }
     }
 
@@ -182,6 +186,7 @@ impl ClampForceController for Controller {
             Controller::Pi(c) => c.reset(),
             Controller::TimeOptimal(c) => c.reset(),
             Controller::Ntoc(c) => c.reset(),
+            Controller::ExplicitMpc(c) => c.reset(),
         }
     }
 }

@@ -13,6 +13,8 @@ pyo3::import_exception!(embcore.errors, InputError);
 pyo3::import_exception!(embcore.errors, OutOfRangeError);
 pyo3::import_exception!(embcore.errors, IntegrationError);
 pyo3::import_exception!(embcore.errors, LogError);
+pyo3::import_exception!(embcore.errors, TableFileError);
+pyo3::import_exception!(embcore.errors, TableMismatchError);
 
 pub fn to_py(error: EmbError) -> PyErr {
     let message = error.to_string();
@@ -22,6 +24,8 @@ pub fn to_py(error: EmbError) -> PyErr {
         EmbError::OutOfRange { .. } => OutOfRangeError::new_err(message),
         EmbError::Integration { .. } => IntegrationError::new_err(message),
         EmbError::Log { .. } => LogError::new_err(message),
+        EmbError::TableFile { .. } => TableFileError::new_err(message),
+        EmbError::TableMismatch { .. } => TableMismatchError::new_err(message),
     }
 }
 
