@@ -209,7 +209,7 @@ double {name}_step({name}_state *state, double reference_force, double clamp_for
 /* Cell i (knots[i] <= x <= knots[i+1]) and fraction *t of x clamped to the axis; NaN -> lower edge. */
 static size_t {name}_locate(const double *knots, size_t n, double x, double *t)
 {{
-    size_t lo = 0, hi = n - 1, mid;
+    size_t lo = 0, len = n - 1, half;
     if (!(x > knots[0])) {{
         *t = 0.0;
         return 0;
@@ -218,13 +218,11 @@ static size_t {name}_locate(const double *knots, size_t n, double x, double *t)
         *t = 1.0;
         return n - 2;
     }}
-    while (hi - lo > 1) {{
-        mid = lo + (hi - lo) / 2;
-        if (knots[mid] <= x) {{
-            lo = mid;
-        }} else {{
-            hi = mid;
-        }}
+    /* Bisection with a fixed step count (knots[lo] <= x; the cell lies in lo .. lo + len - 1). */
+    while (len > 1) {{
+        half = len / 2;
+        lo = knots[lo + half] <= x ? lo + half : lo;
+        len -= half;
     }}
     *t = (x - knots[lo]) / (knots[lo + 1] - knots[lo]);
     return lo;

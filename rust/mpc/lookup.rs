@@ -1,6 +1,6 @@
 //! Lookup in the explicit-MPC table (5.43) and the controller that runs it.
 //!
-//! Each axis is searched by bisection (axes may be non-uniform), the query is clamped to the
+//! Each axis is searched by (branch-free) bisection (axes may be non-uniform), the query is clamped to the
 //! grid's edges, and the value is either the 4-D multilinear interpolation of the 16 corners of
 //! its cell or the value at the nearest knot on every axis. Allocation-free; the C export
 //! (`export_c`) performs the same operations in the same order, so both agree to rounding.
@@ -49,14 +49,14 @@ pub fn locate(knots: &[f64], x: f64) -> (usize, f64) {
     if x >= knots[n - 1] {
         return (n - 2, 1.0);
     }
-    let (mut lo, mut hi) = (0usize, n - 1); // knots[lo] ≤ x < knots[hi]
-    while hi - lo > 1 {
-        let mid = lo + (hi - lo) / 2;
-        if knots[mid] <= x {
-            lo = mid;
-        } else {
-            hi = mid;
-        }
+    // Branch-free bisection: the loop count depends on n only and the step is a conditional
+    // move, so random queries cost no branch mispredictions. Invariant: knots[lo] ≤ x and the
+    // answer (the last knot ≤ x, at most n − 2) lies in lo .. lo + len.
+    let (mut lo, mut len) = (0usize, n - 1);
+    while len > 1 {
+        let half = len / 2;
+        lo = if knots[lo + half] <= x { lo + half } else { lo };
+        len -= half;
     }
     (lo, (x - knots[lo]) / (knots[lo + 1] - knots[lo]))
 }
@@ -148,9 +148,9 @@ fn at_coordinates<T: Stored>(table: &Table, values: &[T], scale: f64, c: [f64; I
     }
 }
 
-fn evaluate_batch<T: Stored>(table: &Table, values: &[T], scale: f64, inputs: &[[f64; INPUTS]], out: &mut [f64], mode: Interpolation) {
-    for (q, o) in inputs.iter().zip(out.iter_mut()) {
-        *o = evaluate(table, values, scale, *q, mode);
+fn evaluate_rows<T: Stored>(table: &Table, values: &[T], scale: f64, rows: &[f64], out: &mut [f64], mode: Interpolation) {
+    for (q, o) in rows.chunks_exact(INPUTS).zip(out.iter_mut()) {
+        *o = evaluate(table, values, scale, [q[0], q[1], q[2], q[3]], mode);
     }
 }
 
@@ -178,16 +178,21 @@ impl Table {
 
     /// [`Self::lookup`] for many queries (`out.len() == inputs.len()`).
     pub fn lookup_batch(&self, inputs: &[[f64; INPUTS]], out: &mut [f64], mode: Interpolation) -> Result<()> {
-        if inputs.len() != out.len() {
+        self.lookup_rows(inputs.as_flattened(), out, mode)
+    }
+
+    /// [`Self::lookup`] for queries stored row-major, 4 numbers each (`rows.len() == 4·out.len()`).
+    pub fn lookup_rows(&self, rows: &[f64], out: &mut [f64], mode: Interpolation) -> Result<()> {
+        if rows.len() != INPUTS * out.len() {
             return Err(EmbError::InvalidInput {
                 name: "out",
-                reason: format!("{} outputs for {} queries", out.len(), inputs.len()),
+                reason: format!("{} outputs for {} numbers (4 per query)", out.len(), rows.len()),
             });
         }
         match self.values() {
-            Values::F64(v) => evaluate_batch(self, v, 1.0, inputs, out, mode),
-            Values::F32(v) => evaluate_batch(self, v, 1.0, inputs, out, mode),
-            Values::I16 { data, scale } => evaluate_batch(self, data, *scale, inputs, out, mode),
+            Values::F64(v) => evaluate_rows(self, v, 1.0, rows, out, mode),
+            Values::F32(v) => evaluate_rows(self, v, 1.0, rows, out, mode),
+            Values::I16 { data, scale } => evaluate_rows(self, data, *scale, rows, out, mode),
         }
         Ok(())
     }

@@ -4,8 +4,9 @@
 //! [`table`] (axes, layout, storage, parallel build from any batched law, the versioned file
 //! format), [`lookup`] (binary search + 4-D multilinear or nearest-point lookup, and the
 //! [`lookup::LookupController`] the simulator runs) and [`export_c`] (the same table and lookup
-//! as self-contained C99 for an ECU).
+//! as self-contained C99 for an ECU); [`analytic`] holds a simple law for tests and benchmarks.
 
+pub mod analytic;
 pub mod export_c;
 pub mod lookup;
 pub mod table;

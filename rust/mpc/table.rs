@@ -130,7 +130,8 @@ impl Axis {
         let k_pos = intervals - k_neg;
         let negative = side_knots(neg, k_neg, spacing_at_zero)?;
         let positive = side_knots(pos, k_pos, spacing_at_zero)?;
-        let mut knots: Vec<f64> = negative.iter().rev().map(|x| -x).collect();
+        let mut knots: Vec<f64> = negative[1..].iter().rev().map(|x| -x).collect();
+        knots.push(0.0); // +0, not the −0 the mirror would give
         knots.extend_from_slice(&positive[1..]);
         Self::new(knots)
     }
@@ -957,6 +958,7 @@ mod tests {
         let k = a.knots();
         assert_eq!(k.len(), 29);
         assert_eq!((k[0], k[14], k[28]), (-30e3, 0.0, 30e3));
+        assert!(k[14].is_sign_positive());
         assert!((k[15] - 100.0).abs() < 1e-6 && (k[13] + 100.0).abs() < 1e-6, "{:?}", &k[12..17]);
         for j in 0..28 {
             assert_eq!(k[j], -k[28 - j], "symmetric");

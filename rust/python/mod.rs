@@ -4,6 +4,7 @@ mod control;
 mod errors;
 mod ident;
 mod model;
+mod mpc_table;
 mod params;
 mod run;
 mod simulate;
@@ -37,5 +38,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ident::ident_ekf_cost, m)?)?;
     m.add_function(wrap_pyfunction!(control::time_controller_steps, m)?)?;
     m.add_function(wrap_pyfunction!(time_optimal::time_optimal_arc, m)?)?;
+    m.add_class::<mpc_table::PyTableAxis>()?;
+    m.add_class::<mpc_table::PyTableLayout>()?;
+    m.add_class::<mpc_table::PyMpcTable>()?;
+    m.add_function(wrap_pyfunction!(mpc_table::explicit_mpc_controller, m)?)?;
     Ok(())
 }

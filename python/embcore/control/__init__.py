@@ -1,4 +1,7 @@
-"""Clamp-force control (Ch. 5): controllers, closed-loop simulation, tuning, switching curves."""
+"""Clamp-force control (Ch. 5): controllers, closed-loop simulation, tuning, switching curves.
+
+The explicit-MPC table (axes, layouts, files, C export) is in :mod:`embcore.control.explicit_mpc`.
+"""
 
 from __future__ import annotations
 
@@ -13,6 +16,7 @@ from .controllers import (
     TimeOptimalFeedback,
     friction_eps_for,
 )
+from .explicit_mpc import ExplicitMpc, build_table, error_layout, thesis_layout
 from .references import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
 from .time_optimal import AngleRamp, PontryaginCheck, TimeOptimalResult, time_optimal
 from .switching import SwitchingCurveFit, exact_switching_curve, fit_switching_curve
@@ -23,6 +27,7 @@ __all__ = [
     "CascadedPi",
     "ClampForceController",
     "ClosedLoopResult",
+    "ExplicitMpc",
     "Ntoc",
     "NtocGains",
     "PiGains",
@@ -39,6 +44,9 @@ __all__ = [
     "TimeOptimalFeedback",
     "TimeOptimalResult",
     "Triangle",
+    "build_table",
+    "error_layout",
+    "error_layout",
     "exact_switching_curve",
     "fit_switching_curve",
     "friction_eps_for",
@@ -46,6 +54,8 @@ __all__ = [
     "ntoc_gains_from_lqr",
     "simulate_closed_loop",
     "start_run",
+    "thesis_layout",
+    "thesis_layout",
     "time_optimal",
     "tune_baseline_pi",
 ]
