@@ -4,7 +4,7 @@
 //! storage (`double`, `float`, or `int16_t` with a `double` scale: fixed point), written so they
 //! parse back to the stored bits (shortest round-trip decimal). The lookup is the Rust one,
 //! operation for operation: bisection on each axis with the query clamped to the edges, then
-//! (1 − t)·a + t·b along the last axis first (multilinear) or the nearest knot (ties up). Built
+//! (1 − t)·a + t·b along the last axis first (multilinear) or the nearest knot (ties down). Built
 //! without floating-point contraction (`-ffp-contract=off`; Clang also gets `#pragma STDC FP_CONTRACT OFF`),
 //! the results equal the Rust lookup bit for bit; no allocation, no libm, no globals written
 //! except the caller's state. The controller step (5.43) and its torque clamp are included.
@@ -128,7 +128,7 @@ typedef struct {{
 
 /* dTm [N*m] at Fcl_r [N], Fcl [N], omega [rad/s], Tm(k-1) [N*m]: multilinear (16 corners). */
 double {name}_lookup(double reference_force, double clamp_force, double motor_speed, double previous_torque);
-/* The same at the nearest knot on every axis (ties to the upper knot). */
+/* The same at the nearest knot on every axis (ties to the lower knot). */
 double {name}_lookup_nearest(double reference_force, double clamp_force, double motor_speed, double previous_torque);
 /* count queries, 4 doubles each (row-major, order as above) -> out[count]. */
 void {name}_lookup_batch(const double *queries, double *out, size_t count, int nearest);
@@ -246,7 +246,7 @@ static double {name}_evaluate(double reference_force, double clamp_force, double
     if (nearest) {{
         at = 0;
         for (c = 0; c < 4; ++c) {{
-            at += (cell[c] + (t[c] >= 0.5 ? 1u : 0u)) * stride[c];
+            at += (cell[c] + (t[c] > 0.5 ? 1u : 0u)) * stride[c];
         }}
         return {name}_value(at);
     }}

@@ -17,7 +17,7 @@ use crate::reference::ForceReference;
 pub enum Interpolation {
     /// 4-D multilinear interpolation over the query's cell (16 corners).
     Multilinear,
-    /// The value at the nearest knot on each axis (ties go to the upper knot).
+    /// The value at the nearest knot on each axis (ties go to the lower knot, as in scipy).
     Nearest,
 }
 
@@ -68,11 +68,11 @@ impl Axis {
         locate(self.knots(), x)
     }
 
-    /// Index of the knot nearest to `x` (clamped; ties to the upper knot).
+    /// Index of the knot nearest to `x` (clamped; ties to the lower knot).
     #[inline]
     pub fn nearest(&self, x: f64) -> usize {
         let (i, t) = self.locate(x);
-        i + (t >= 0.5) as usize
+        i + (t > 0.5) as usize
     }
 }
 
@@ -127,7 +127,7 @@ fn multilinear<T: Stored>(values: &[T], scale: f64, strides: [usize; INPUTS], ce
 fn nearest<T: Stored>(values: &[T], scale: f64, strides: [usize; INPUTS], cells: [(usize, f64); INPUTS]) -> f64 {
     let mut at = 0;
     for i in 0..INPUTS {
-        at += (cells[i].0 + (cells[i].1 >= 0.5) as usize) * strides[i];
+        at += (cells[i].0 + (cells[i].1 > 0.5) as usize) * strides[i];
     }
     values[at].value(scale)
 }
@@ -450,7 +450,7 @@ mod tests {
                 let x = c[i].clamp(knots[0], knots[knots.len() - 1]);
                 let (k, _) = knots.iter().enumerate().fold((0, f64::INFINITY), |(bk, bd), (k, v)| {
                     let d = (v - x).abs();
-                    if d <= bd { (k, d) } else { (bk, bd) } // ties: upper knot
+                    if d < bd { (k, d) } else { (bk, bd) } // ties: lower knot
                 });
                 index += k * layout.strides()[i];
             }

@@ -29,9 +29,11 @@ Deployment
 
 from __future__ import annotations
 
+import collections
 import concurrent.futures
 import datetime as _dt
 import hashlib
+import itertools
 import json
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
@@ -599,23 +601,20 @@ def build_table(
                 bar.update(count)
         else:
             pool = concurrent.futures.ThreadPoolExecutor(max_workers=workers, thread_name_prefix="embcore-table")
-            pending: list[concurrent.futures.Future[tuple[int, FloatArray]]] = []
+            pending: collections.deque[concurrent.futures.Future[tuple[int, FloatArray]]] = collections.deque()
             try:
                 jobs = _chunks(total, chunk)
-                for start, count in jobs:  # keep 2 chunks per worker in flight
+                # Keep 2 chunks per worker in flight; collect in grid order, so the first error
+                # reported is the first bad chunk's and the bar advances monotonically.
+                for start, count in itertools.islice(jobs, 2 * workers):
                     pending.append(pool.submit(evaluate, start, count))
-                    if len(pending) >= 2 * workers:
-                        break
                 while pending:
-                    done, _ = concurrent.futures.wait(pending, return_when=concurrent.futures.FIRST_COMPLETED)
-                    for future in done:
-                        pending.remove(future)
-                        start, out = future.result()
-                        values[start : start + out.size] = out
-                        bar.update(out.size)
-                        nxt = next(jobs, None)
-                        if nxt is not None:
-                            pending.append(pool.submit(evaluate, *nxt))
+                    start, out = pending.popleft().result()
+                    values[start : start + out.size] = out
+                    bar.update(out.size)
+                    nxt = next(jobs, None)
+                    if nxt is not None:
+                        pending.append(pool.submit(evaluate, *nxt))
             except BaseException:
                 for future in pending:
                     future.cancel()
