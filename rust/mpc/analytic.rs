@@ -1,7 +1,9 @@
 //! A simple analytic ΔTm law, for tests and benchmarks of the table machinery before (and
 //! beside) the NMPC: a rate-limited PD torque law with load feed-forward,
 //!
-//!     Tm* = clip(kF·(Fcl_r − Fcl) + kL·Fcl − kω·ω, ±Tm_max),   ΔTm = clip(Tm* − Tm(k−1), ±ΔTm_max).
+//! ```text
+//! Tm* = clip(kF·(Fcl_r − Fcl) + kL·Fcl − kω·ω, ±Tm_max),   ΔTm = clip(Tm* − Tm(k−1), ±ΔTm_max).
+//! ```
 //!
 //! Not a thesis controller; any batched law `Fn(&[[f64; 4]], &mut [f64])` builds a table.
 

@@ -49,15 +49,10 @@ pub fn locate(knots: &[f64], x: f64) -> (usize, f64) {
     if x >= knots[n - 1] {
         return (n - 2, 1.0);
     }
-    // Branch-free bisection: the loop count depends on n only and the step is a conditional
-    // move, so random queries cost no branch mispredictions. Invariant: knots[lo] ≤ x and the
-    // answer (the last knot ≤ x, at most n − 2) lies in lo .. lo + len.
-    let (mut lo, mut len) = (0usize, n - 1);
-    while len > 1 {
-        let half = len / 2;
-        lo = if knots[lo + half] <= x { lo + half } else { lo };
-        len -= half;
-    }
+    // Bisection: std's partition_point runs a fixed number of halvings with a conditional move
+    // (no branch to mispredict on random queries; a hand-written `if` compiled to a jump and
+    // cost 3–8× more). It counts the knots ≤ x, here 1 ..= n − 1.
+    let lo = knots.partition_point(|k| *k <= x) - 1;
     (lo, (x - knots[lo]) / (knots[lo + 1] - knots[lo]))
 }
 
@@ -455,6 +450,48 @@ mod tests {
                 index += k * layout.strides()[i];
             }
             prop_assert_eq!(table.lookup(q, Interpolation::Nearest), table.values().get(index));
+        }
+    }
+}
+
+#[cfg(test)]
+mod timing {
+    use super::*;
+    use crate::mpc::table::{TableInfo, TableLayout};
+    use rand::{Rng, SeedableRng};
+
+    /// `cargo test --release -- --ignored --nocapture lookup_cost`: ns per query, random queries.
+    #[test]
+    #[ignore]
+    fn lookup_cost() {
+        let layout = TableLayout::thesis();
+        let table = Table::build(layout, TableInfo::default(), |q: &[[f64; 4]], out: &mut [f64]| {
+            for (x, o) in q.iter().zip(out.iter_mut()) {
+                *o = 1e-4 * (x[0] - x[1]) - x[3];
+            }
+        }, 4096, |_, _| ()).unwrap();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(1);
+        let queries: Vec<[f64; 4]> = (0..200_000)
+            .map(|_| [rng.random_range(0.0..30e3), rng.random_range(0.0..33e3), rng.random_range(-330.0..330.0), rng.random_range(-3.0..3.0)])
+            .collect();
+        let knots = table.layout().axes()[1].knots().to_vec();
+        for _ in 0..3 {
+            let t = std::time::Instant::now();
+            let mut s = 0usize;
+            for q in &queries {
+                s += locate(&knots, std::hint::black_box(q[1])).0;
+            }
+            std::hint::black_box(s);
+            let locate_ns = t.elapsed().as_secs_f64() * 1e9 / queries.len() as f64;
+            let mut out = vec![0.0; queries.len()];
+            let mut times = [0.0; 2];
+            for (i, mode) in [Interpolation::Multilinear, Interpolation::Nearest].into_iter().enumerate() {
+                let t = std::time::Instant::now();
+                table.lookup_batch(&queries, &mut out, mode).unwrap();
+                std::hint::black_box(&out);
+                times[i] = t.elapsed().as_secs_f64() * 1e9 / queries.len() as f64;
+            }
+            println!("locate {locate_ns:.1} ns, multilinear {:.1} ns, nearest {:.1} ns", times[0], times[1]);
         }
     }
 }
