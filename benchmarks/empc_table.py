@@ -10,8 +10,9 @@ What it measures
 * **Controller step** [ns]: ``ExplicitMpc`` through ``_core.time_controller_steps`` (the same
   sweep as benchmarks/control.py).
 * **Build throughput** [points/s] over the full thesis grid (630,292 points) for an analytic
-  law (the rate-limited PD law of ``rust/mpc/analytic.rs``): in Rust on 1 and all cores, and the
-  same law in numpy through ``build_table`` (Python chunks, 1 and all workers).
+  law (``ProportionalLaw``, the rate-limited PD law of ``rust/mpc/analytic.rs``): in Rust on 1
+  and all cores (``build_table`` with a ``RustLaw``), and the same law in numpy through
+  ``build_table`` (Python chunks of 4096, 1 and all worker threads).
 * **Memory** [bytes] of the values (+ knots) per storage option, thesis grid and the default
   error-axis grid (``error_layout()``).
 * **C export**: the exported lookup compiled with ``cc -O2`` and called in a batch via ctypes.
@@ -44,22 +45,15 @@ from scipy.interpolate import RegularGridInterpolator
 import embcore
 from embcore import _core
 from embcore.control import ExplicitMpc, Step, simulate_closed_loop
-from embcore.control.explicit_mpc import Table, TableLayout, build_table, error_layout, thesis_layout
+from embcore.control.explicit_mpc import ProportionalLaw, Table, TableLayout, build_table, error_layout, thesis_layout
 
 P = embcore.Params.optimised()
-GAINS = dict(force_gain=5e-4, load_gain=P.N, speed_gain=0.015, max_step=3.0, torque_limit=3.0)
+LAW = ProportionalLaw(load_gain=P.N)
 
 
-def numpy_law(q: np.ndarray) -> np.ndarray:
-    """The analytic law of rust/mpc/analytic.rs in numpy."""
-    g = GAINS
-    target = np.clip(g["force_gain"] * (q[:, 0] - q[:, 1]) + g["load_gain"] * q[:, 1] - g["speed_gain"] * q[:, 2], -3.0, 3.0)
-    return np.clip(target - q[:, 3], -g["max_step"], g["max_step"])
-
-
-def rust_build(layout: TableLayout, threads: int) -> tuple[Table, float]:
+def timed_build(layout: TableLayout, law: object, workers: int) -> tuple[Table, float]:
     start = time.perf_counter()
-    table = Table(_core.MpcTable.build_proportional(layout._rust, *GAINS.values(), chunk=4096, threads=threads))
+    table = build_table(layout, law, workers=workers, progress=False)  # type: ignore[arg-type]
     return table, time.perf_counter() - start
 
 
@@ -132,14 +126,10 @@ def main() -> None:
     # ---- build ----
     thesis = thesis_layout()
     print(f"build: full thesis grid, {thesis.points:,} points, analytic law")
-    table, t1 = rust_build(thesis, 1)
-    _, tn = rust_build(thesis, cores)
-    start = time.perf_counter()
-    python_1 = build_table(thesis, numpy_law, workers=1, progress=False)
-    tp1 = time.perf_counter() - start
-    start = time.perf_counter()
-    build_table(thesis, numpy_law, workers=cores, progress=False)
-    tpn = time.perf_counter() - start
+    table, t1 = timed_build(thesis, LAW, 1)  # a RustLaw: the build runs in Rust
+    _, tn = timed_build(thesis, LAW, cores)
+    python_1, tp1 = timed_build(thesis, lambda q: LAW(q), 1)  # the same law in numpy, chunk by chunk
+    _, tpn = timed_build(thesis, lambda q: LAW(q), cores)
     assert np.allclose(python_1.values, table.values, atol=1e-12)
     for label, seconds in (("Rust, 1 thread", t1), (f"Rust, {cores} threads", tn), ("numpy via build_table, 1 worker", tp1), (f"numpy via build_table, {cores} workers", tpn)):
         print(f"  {label:38s} {seconds * 1e3:8.1f} ms  {thesis.points / seconds / 1e6:7.2f} M points/s")
@@ -147,7 +137,7 @@ def main() -> None:
     result["build_points_per_s_rust_all_cores"] = thesis.points / tn
 
     # ---- memory ----
-    small = Table(_core.MpcTable.build_proportional(error_layout()._rust, *GAINS.values()))
+    small = build_table(error_layout(), LAW, progress=False)
     print("\nmemory (values + knots)")
     memory: dict[str, int] = {}
     for name, t in (("thesis", table), ("error_layout", small)):

@@ -18,8 +18,10 @@ from scipy.interpolate import RegularGridInterpolator
 
 import embcore
 from embcore.control import ExplicitMpc, Step, simulate_closed_loop
+from embcore import _core
 from embcore.control.explicit_mpc import (
     Axis,
+    ProportionalLaw,
     Table,
     TableLayout,
     build_table,
@@ -162,9 +164,25 @@ def test_build_is_deterministic_over_workers_and_chunks() -> None:
 
 def test_rust_parallel_build_agrees_with_the_python_law() -> None:
     layout = small_layout("force_error")
-    rust = Table(embcore._core.MpcTable.build_proportional(layout._rust, 5e-4, P.N, 0.015, 3.0, 3.0, chunk=50, threads=2))
-    python = build_table(layout, proportional_law(), progress=False)  # type: ignore[arg-type]
+    law = ProportionalLaw(load_gain=P.N)
+    seen: list[tuple[int, int]] = []
+    rust = Table(_core.MpcTable.build_proportional(
+        layout._rust, law.force_gain, law.load_gain, law.speed_gain, law.max_step, law.torque_limit,
+        chunk=50, threads=2, settings={"kind": "pd"}, progress=lambda d, t: seen.append((d, t)),
+    ))
+    assert seen[-1] == (layout.points, layout.points) and rust.settings == {"kind": "pd"}
+    via_build_table = build_table(layout, law, storage="f32", workers=2, progress=True)
+    python = build_table(layout, lambda q: law(q), progress=False)
     np.testing.assert_allclose(rust.values, python.values, rtol=0, atol=1e-12)
+    np.testing.assert_array_equal(via_build_table.values, rust.with_storage("f32").values)
+
+
+def test_ctrl_c_stops_a_rust_build() -> None:
+    def progress(done: int, total: int) -> None:
+        signal.raise_signal(signal.SIGINT)
+
+    with pytest.raises(KeyboardInterrupt):
+        _core.MpcTable.build_proportional(thesis_layout()._rust, 5e-4, P.N, 0.015, 3.0, 3.0, chunk=64, progress=progress)
 
 
 def test_build_rejects_bad_laws() -> None:

@@ -1,5 +1,6 @@
 """Type stubs for the Rust extension ``embcore._core`` (hand-written; checked by stubtest)."""
 
+from collections.abc import Callable
 from typing import Any, final
 
 import numpy as np
@@ -267,6 +268,8 @@ class MpcTable:
         chunk: int = 4096,
         threads: int = 0,
         parameter_hash: int = 0,
+        settings: dict[str, float | str] | None = None,
+        progress: Callable[[int, int], object] | None = None,
     ) -> MpcTable: ...
     @staticmethod
     def load(path: str, expected_hash: int | None = None) -> MpcTable: ...

@@ -43,8 +43,9 @@
 //! corruption.
 
 use std::collections::BTreeMap;
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex};
+use std::time::Duration;
 
 use crate::error::{EmbError, Result};
 
@@ -560,72 +561,114 @@ impl Table {
     ///
     /// `law(inputs, out)` receives the physical inputs (Fcl_r, Fcl, ω, Tm(k−1)) of up to `chunk`
     /// points and writes ΔTm [N·m] for each; it must be deterministic (the result does not depend
-    /// on the thread count or order). `progress(done, total)` is called after every chunk from
-    /// the worker threads. The values are stored as f64 (convert with [`Self::with_storage`]).
+    /// on the thread count or order). `progress(done, total)` is called on the calling thread
+    /// while the workers run (at least every 50 ms and at the end). The values are stored as f64
+    /// (convert with [`Self::with_storage`]).
     pub fn build<L, P>(layout: TableLayout, info: TableInfo, law: L, chunk: usize, progress: P) -> Result<Self>
     where
         L: Fn(&[[f64; INPUTS]], &mut [f64]) + Sync,
-        P: Fn(usize, usize) + Sync,
+        P: FnMut(usize, usize),
     {
         let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
         Self::build_with_threads(layout, info, law, chunk, progress, threads)
     }
 
-    /// [`Self::build`] on `threads` worker threads (1: on the calling thread).
+    /// [`Self::build`] on `threads` worker threads.
     pub fn build_with_threads<L, P>(
         layout: TableLayout,
         info: TableInfo,
         law: L,
         chunk: usize,
-        progress: P,
+        mut progress: P,
         threads: usize,
     ) -> Result<Self>
     where
         L: Fn(&[[f64; INPUTS]], &mut [f64]) + Sync,
-        P: Fn(usize, usize) + Sync,
+        P: FnMut(usize, usize),
+    {
+        let monitor = |done, total| {
+            progress(done, total);
+            true
+        };
+        Self::build_monitored(layout, info, law, chunk, threads, monitor)?
+            .ok_or_else(|| invalid("build", "cancelled"))
+    }
+
+    /// [`Self::build`] that can be cancelled: `monitor(done, total)` runs on the calling thread
+    /// while `threads` workers evaluate chunks (at least every 50 ms and once at the end);
+    /// returning `false` stops the workers after their current chunk and gives `Ok(None)`.
+    /// (The Python binding checks for Ctrl-C here.)
+    pub fn build_monitored<L, M>(
+        layout: TableLayout,
+        info: TableInfo,
+        law: L,
+        chunk: usize,
+        threads: usize,
+        mut monitor: M,
+    ) -> Result<Option<Self>>
+    where
+        L: Fn(&[[f64; INPUTS]], &mut [f64]) + Sync,
+        M: FnMut(usize, usize) -> bool,
     {
         if chunk == 0 {
             return Err(invalid("chunk", "must be ≥ 1 point"));
         }
         let total = layout.points();
+        let threads = threads.clamp(1, total.div_ceil(chunk));
         let mut values = vec![f64::NAN; total];
         let done = AtomicUsize::new(0);
-        let work = |(index, out): (usize, &mut [f64]), inputs: &mut Vec<[f64; INPUTS]>| {
-            let start = index * chunk;
-            inputs.clear();
-            inputs.extend((start..start + out.len()).map(|i| layout.grid_point(i)));
-            law(inputs, out);
-            let now = done.fetch_add(out.len(), Ordering::Relaxed) + out.len();
-            progress(now, total);
-        };
-        let threads = threads.clamp(1, total.div_ceil(chunk));
-        if threads == 1 {
-            let mut inputs = Vec::with_capacity(chunk);
-            for item in values.chunks_mut(chunk).enumerate() {
-                work(item, &mut inputs);
-            }
-        } else {
-            let queue = Mutex::new(values.chunks_mut(chunk).enumerate());
-            std::thread::scope(|scope| {
-                for _ in 0..threads {
-                    scope.spawn(|| {
-                        let mut inputs = Vec::with_capacity(chunk);
-                        loop {
-                            // A poisoned queue means another worker's law panicked; stop too.
-                            let next = match queue.lock() {
-                                Ok(mut q) => q.next(),
-                                Err(_) => None,
-                            };
-                            match next {
-                                Some(item) => work(item, &mut inputs),
-                                None => break,
-                            }
-                        }
-                    });
+        let cancelled = AtomicBool::new(false);
+        let running = Mutex::new(threads);
+        let wake = Condvar::new();
+        /// Counts a worker out, also when its law panics, so the monitor loop ends.
+        struct Leaving<'a>(&'a Mutex<usize>, &'a Condvar);
+        impl Drop for Leaving<'_> {
+            fn drop(&mut self) {
+                if let Ok(mut n) = self.0.lock() {
+                    *n -= 1;
                 }
-            });
+                self.1.notify_all();
+            }
         }
-        Self::from_values(layout, &values, Storage::F64, info)
+        let queue = Mutex::new(values.chunks_mut(chunk).enumerate());
+        std::thread::scope(|scope| {
+            for _ in 0..threads {
+                scope.spawn(|| {
+                    let _leaving = Leaving(&running, &wake);
+                    let mut inputs = Vec::with_capacity(chunk);
+                    while !cancelled.load(Ordering::Relaxed) {
+                        // A poisoned queue means another worker's law panicked: stop too.
+                        let next = match queue.lock() {
+                            Ok(mut q) => q.next(),
+                            Err(_) => None,
+                        };
+                        let Some((index, out)) = next else { break };
+                        let start = index * chunk;
+                        inputs.clear();
+                        inputs.extend((start..start + out.len()).map(|i| layout.grid_point(i)));
+                        law(&inputs, out);
+                        done.fetch_add(out.len(), Ordering::Relaxed);
+                        wake.notify_all();
+                    }
+                });
+            }
+            let mut guard = running.lock().unwrap_or_else(|e| e.into_inner());
+            while *guard > 0 {
+                guard = wake.wait_timeout(guard, Duration::from_millis(50)).map(|r| r.0).unwrap_or_else(|e| e.into_inner().0);
+                if *guard == 0 {
+                    break;
+                }
+                drop(guard);
+                if !cancelled.load(Ordering::Relaxed) && !monitor(done.load(Ordering::Relaxed), total) {
+                    cancelled.store(true, Ordering::Relaxed);
+                }
+                guard = running.lock().unwrap_or_else(|e| e.into_inner());
+            }
+        });
+        if cancelled.load(Ordering::Relaxed) || !monitor(done.load(Ordering::Relaxed), total) {
+            return Ok(None);
+        }
+        Self::from_values(layout, &values, Storage::F64, info).map(Some)
     }
 
     /// The same table with its values stored as `storage` (f64 → f32 → i16 loses precision).
@@ -990,15 +1033,12 @@ mod tests {
     #[test]
     fn build_is_deterministic_over_thread_counts_and_chunks() {
         let layout = small_layout(LayoutKind::Thesis);
-        let calls = AtomicUsize::new(0);
         let one = Table::build_with_threads(layout.clone(), info(), law, 7, |_, _| (), 1).unwrap();
-        let many = Table::build_with_threads(layout.clone(), info(), law, 5, |done, total| {
-            calls.fetch_add(1, Ordering::Relaxed);
-            assert!(done <= total);
-        }, 4)
-        .unwrap();
+        let mut seen = Vec::new();
+        let many = Table::build_with_threads(layout.clone(), info(), law, 5, |done, total| seen.push((done, total)), 4).unwrap();
         assert_eq!(one, many);
-        assert_eq!(calls.load(Ordering::Relaxed), layout.points().div_ceil(5));
+        assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "progress is monotone");
+        assert_eq!(seen.last(), Some(&(layout.points(), layout.points())));
         for i in 0..layout.points() {
             let mut v = [0.0];
             law(&[layout.grid_point(i)], &mut v);
@@ -1006,6 +1046,25 @@ mod tests {
         }
         let bad = Table::build(layout, info(), |_: &[[f64; 4]], out: &mut [f64]| out.fill(f64::NAN), 64, |_, _| ());
         assert!(bad.unwrap_err().to_string().contains("must be finite"));
+    }
+
+    #[test]
+    fn a_monitored_build_can_be_cancelled() {
+        let layout = TableLayout::thesis();
+        let evaluated = AtomicUsize::new(0);
+        let slow = |q: &[[f64; 4]], out: &mut [f64]| {
+            evaluated.fetch_add(q.len(), Ordering::Relaxed);
+            std::thread::sleep(Duration::from_millis(5));
+            law(q, out);
+        };
+        let mut calls = 0;
+        let result = Table::build_monitored(layout.clone(), info(), slow, 1000, 2, |_, _| {
+            calls += 1;
+            calls < 3
+        })
+        .unwrap();
+        assert!(result.is_none());
+        assert!(evaluated.load(Ordering::Relaxed) < layout.points() / 2, "stopped early");
     }
 
     #[test]

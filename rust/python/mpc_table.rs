@@ -172,6 +172,49 @@ fn settings_from(settings: Option<&Bound<'_, PyDict>>) -> PyResult<BTreeMap<Stri
     Ok(out)
 }
 
+/// Build a table from a Rust law on `threads` cores (0: all) with the GIL released; the calling
+/// thread calls `progress(done, total)` as chunks complete and checks for Ctrl-C, which stops
+/// the workers after their current chunk and raises KeyboardInterrupt. For any batched Rust law
+/// (the NMPC's binding can build its tables through this).
+pub(super) fn build_rust_law<L>(
+    py: Python<'_>,
+    layout: TableLayout,
+    info: TableInfo,
+    law: L,
+    chunk: usize,
+    threads: usize,
+    progress: Option<Py<PyAny>>,
+) -> PyResult<Table>
+where
+    L: Fn(&[[f64; INPUTS]], &mut [f64]) + Sync + Send,
+{
+    let threads = if threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { threads };
+    let mut failure: Option<PyErr> = None;
+    let built = py.detach(|| {
+        guarded(|| {
+            Table::build_monitored(layout, info, law, chunk, threads, |done, total| {
+                Python::attach(|py| {
+                    let result = py.check_signals().and_then(|()| match &progress {
+                        Some(callback) => callback.call1(py, (done, total)).map(|_| ()),
+                        None => Ok(()),
+                    });
+                    match result {
+                        Ok(()) => true,
+                        Err(e) => {
+                            failure = Some(e);
+                            false
+                        }
+                    }
+                })
+            })
+        })
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    built?.ok_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("table build cancelled"))
+}
+
 /// An explicit-MPC table (values ΔTm [N·m] over a layout, with metadata).
 #[pyclass(module = "embcore._core", name = "MpcTable", frozen)]
 pub struct PyMpcTable {
@@ -204,9 +247,10 @@ impl PyMpcTable {
     }
 
     /// Build from the analytic rate-limited PD law (`mpc::analytic`) in Rust, on `threads`
-    /// threads (0: all cores): for tests and build-throughput benchmarks.
+    /// threads (0: all cores), calling `progress(done, total)` as chunks complete (Ctrl-C
+    /// stops the build with KeyboardInterrupt): for tests and build-throughput benchmarks.
     #[staticmethod]
-    #[pyo3(signature = (layout, force_gain, load_gain, speed_gain, max_step, torque_limit, chunk=4096, threads=0, parameter_hash=0))]
+    #[pyo3(signature = (layout, force_gain, load_gain, speed_gain, max_step, torque_limit, chunk=4096, threads=0, parameter_hash=0, settings=None, progress=None))]
     #[allow(clippy::too_many_arguments)]
     fn build_proportional(
         py: Python<'_>,
@@ -219,16 +263,12 @@ impl PyMpcTable {
         chunk: usize,
         threads: usize,
         parameter_hash: u64,
+        settings: Option<&Bound<'_, PyDict>>,
+        progress: Option<Py<PyAny>>,
     ) -> PyResult<Self> {
         let law = guarded(|| ProportionalLaw::new(force_gain, load_gain, speed_gain, max_step, torque_limit))?;
-        let layout = layout.inner.clone();
-        let info = TableInfo::now(parameter_hash, BTreeMap::new());
-        let table = py.detach(|| {
-            guarded(|| {
-                let threads = if threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { threads };
-                Table::build_with_threads(layout, info, |q, out| law.evaluate(q, out), chunk, |_, _| (), threads)
-            })
-        })?;
+        let info = TableInfo::now(parameter_hash, settings_from(settings)?);
+        let table = build_rust_law(py, layout.inner.clone(), info, |q, out| law.evaluate(q, out), chunk, threads, progress)?;
         Ok(Self { inner: Arc::new(table) })
     }
 

@@ -38,7 +38,8 @@ import json
 import os
 from collections.abc import Callable, Iterator, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Literal, Protocol, runtime_checkable
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -56,6 +57,8 @@ __all__ = [
     "Axis",
     "ExplicitMpc",
     "Law",
+    "ProportionalLaw",
+    "RustLaw",
     "Table",
     "TableLayout",
     "build_table",
@@ -283,7 +286,7 @@ class Table:
     def build(
         cls,
         layout: TableLayout,
-        law: Law,
+        law: Law | RustLaw,
         *,
         storage: Storage = "f64",
         parameter_hash: int = 0,
@@ -525,9 +528,84 @@ def _chunks(total: int, chunk: int) -> Iterator[tuple[int, int]]:
         yield start, min(chunk, total - start)
 
 
+@runtime_checkable
+class RustLaw(Protocol):
+    """A law evaluated in Rust: :func:`build_table` hands it the whole build (parallel, GIL
+    released, Ctrl-C checked) instead of calling it chunk by chunk from Python.
+
+    ``build_rust`` must build the table on ``threads`` cores (0: all) and call
+    ``progress(done, total)`` as it goes (the Rust side: ``rust/python/mpc_table.rs``,
+    ``build_rust_law``). :class:`ProportionalLaw` is one; the NMPC's batched solver is another.
+    """
+
+    def build_rust(
+        self,
+        layout: _core.TableLayout,
+        *,
+        chunk: int,
+        threads: int,
+        parameter_hash: int,
+        settings: dict[str, float | str],
+        progress: Callable[[int, int], object] | None,
+    ) -> _core.MpcTable: ...
+
+
+@dataclass(frozen=True)
+class ProportionalLaw:
+    """A simple analytic ΔTm law for tests and benchmarks (not a thesis controller): a
+    rate-limited PD torque law with load feed-forward,
+    Tm* = clip(kF·(Fcl_r − Fcl) + kL·Fcl − kω·ω, ±Tm_max), ΔTm = clip(Tm* − Tm(k−1), ±ΔTm_max).
+
+    Callable on (m, 4) arrays (numpy) and a :class:`RustLaw` (``build_table`` evaluates it in
+    Rust, ``rust/mpc/analytic.rs``).
+
+    Attributes
+    ----------
+    force_gain : float
+        kF [N·m/N].
+    load_gain : float
+        kL [N·m/N] (the gear ratio N gives the load torque N·Fcl).
+    speed_gain : float
+        kω [N·m·s/rad].
+    max_step : float
+        ΔTm_max [N·m].
+    torque_limit : float
+        Tm_max [N·m].
+    """
+
+    force_gain: float = 5e-4
+    load_gain: float = 2.63e-5
+    speed_gain: float = 0.015
+    max_step: float = 3.0
+    torque_limit: float = 3.0
+
+    def __call__(self, inputs: FloatArray) -> FloatArray:
+        q = np.asarray(inputs, dtype=np.float64)
+        target = np.clip(
+            self.force_gain * (q[:, 0] - q[:, 1]) + self.load_gain * q[:, 1] - self.speed_gain * q[:, 2],
+            -self.torque_limit, self.torque_limit,
+        )
+        return np.asarray(np.clip(target - q[:, 3], -self.max_step, self.max_step), dtype=np.float64)
+
+    def build_rust(
+        self,
+        layout: _core.TableLayout,
+        *,
+        chunk: int,
+        threads: int,
+        parameter_hash: int,
+        settings: dict[str, float | str],
+        progress: Callable[[int, int], object] | None,
+    ) -> _core.MpcTable:
+        return _core.MpcTable.build_proportional(
+            layout, self.force_gain, self.load_gain, self.speed_gain, self.max_step, self.torque_limit,
+            chunk=chunk, threads=threads, parameter_hash=parameter_hash, settings=settings, progress=progress,
+        )
+
+
 def build_table(
     layout: TableLayout,
-    law: Law,
+    law: Law | RustLaw,
     *,
     storage: Storage = "f64",
     parameter_hash: int = 0,
@@ -542,11 +620,12 @@ def build_table(
     Parameters
     ----------
     layout : TableLayout
-    law : callable
+    law : callable or RustLaw
         ``law(inputs) -> dTm``: ``inputs`` (m, 4) float64 rows (Fcl_r [N], Fcl [N], ω [rad/s],
         Tm(k−1) [N·m]), the result (m,) ΔTm [N·m], finite. It must be a pure function of its
-        input (it may be called from several threads at once); a law that releases the GIL (a
-        Rust solver, most numpy) runs on ``workers`` cores in parallel.
+        input (it may be called from several threads at once); a law that releases the GIL
+        while it works runs on ``workers`` cores in parallel (small numpy laws hold it too often
+        to gain). A :class:`RustLaw` builds the whole table in Rust on ``workers`` cores.
     storage : {"f64", "f32", "i16"}
     parameter_hash : int
         Stored in the header; :meth:`Table.load` checks it against ``expected_hash``.
@@ -581,11 +660,25 @@ def build_table(
     if workers < 1:
         raise InputError(f"input `workers` = {workers} is invalid: must be ≥ 1")
     total = layout.points
+    bar_options = dict(desc=description, unit="pt", unit_scale=True, disable=None if progress is None else not progress, leave=False)
+    if isinstance(law, RustLaw):
+        with tqdm(total=total, **bar_options) as bar:
+
+            def advance(done: int, _total: int) -> None:
+                bar.update(done - bar.n)
+
+            rust = law.build_rust(
+                layout._rust, chunk=chunk, threads=workers, parameter_hash=_hash(parameter_hash),
+                settings=dict(settings or {}), progress=advance,
+            )
+        table = Table(rust)
+        return table if storage == "f64" else table.with_storage(storage)
+    python_law: Law = law
     values = np.empty(total, dtype=np.float64)
 
     def evaluate(start: int, count: int) -> tuple[int, FloatArray]:
         inputs = layout.grid_points(start, count)
-        out = np.asarray(law(inputs), dtype=np.float64)
+        out = np.asarray(python_law(inputs), dtype=np.float64)
         if out.shape != (count,):
             raise InputError(f"the law returned shape {out.shape} for {count} points; expected ({count},)")
         bad = np.flatnonzero(~np.isfinite(out))
@@ -593,7 +686,7 @@ def build_table(
             raise InputError(f"the law returned {out[bad[0]]} at grid point {start + int(bad[0])} (inputs {inputs[bad[0]].tolist()}); values must be finite")
         return start, out
 
-    with tqdm(total=total, desc=description, unit="pt", unit_scale=True, disable=None if progress is None else not progress, leave=False) as bar:
+    with tqdm(total=total, **bar_options) as bar:
         if workers == 1:
             for start, count in _chunks(total, chunk):
                 _, out = evaluate(start, count)
