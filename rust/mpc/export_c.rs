@@ -85,6 +85,9 @@ pub fn export_c(table: &Table, name: &str, torque_limit: f64, default_mode: Inte
     };
     let error_layout = matches!(layout.kind(), LayoutKind::ForceError);
     let mut settings = String::new();
+    if info.settings.is_empty() {
+        settings.push_str(" (none)");
+    }
     for (k, v) in &info.settings {
         let value = match v {
             super::table::Setting::Number(x) => double_literal(*x),

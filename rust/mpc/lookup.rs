@@ -41,6 +41,7 @@ impl Interpolation {
 /// Cell `i` (knots[i] ≤ x ≤ knots[i + 1], i ≤ n − 2) and fraction t ∈ [0, 1] of `x` clamped to
 /// the axis (a NaN goes to the lower edge). A query on an interior knot gives t = 0 exactly.
 #[inline]
+#[allow(clippy::neg_cmp_op_on_partial_ord)] // `!(x > k0)` is meant: NaN goes to the lower edge
 pub fn locate(knots: &[f64], x: f64) -> (usize, f64) {
     let n = knots.len();
     if !(x > knots[0]) {
@@ -440,9 +441,9 @@ mod tests {
             let layout = table.layout();
             let c = layout.coordinates(q);
             let mut index = 0;
-            for i in 0..4 {
+            for (i, ci) in c.iter().enumerate() {
                 let knots = layout.axes()[i].knots();
-                let x = c[i].clamp(knots[0], knots[knots.len() - 1]);
+                let x = ci.clamp(knots[0], knots[knots.len() - 1]);
                 let (k, _) = knots.iter().enumerate().fold((0, f64::INFINITY), |(bk, bd), (k, v)| {
                     let d = (v - x).abs();
                     if d < bd { (k, d) } else { (bk, bd) } // ties: lower knot

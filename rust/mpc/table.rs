@@ -346,13 +346,12 @@ impl TableLayout {
     /// is evaluated there as given.
     #[inline]
     pub fn grid_point(&self, index: usize) -> [f64; INPUTS] {
-        let mut c = [0.0; INPUTS];
         let mut rest = index;
-        for i in 0..INPUTS {
+        let c = std::array::from_fn(|i| {
             let k = rest / self.strides[i];
             rest %= self.strides[i];
-            c[i] = self.axes[i].knots[k];
-        }
+            self.axes[i].knots[k]
+        });
         self.inputs(c)
     }
 
