@@ -145,6 +145,16 @@ def test_nearest_lookup_matches_scipy(table: Table, queries: list[tuple[float, f
     np.testing.assert_array_equal(table.lookup(q, "nearest"), grid_reference(table, q, "nearest"))
 
 
+def test_lookup_rejects_malformed_queries(table: Table) -> None:
+    with pytest.raises(InputError, match="NaN"):
+        table.lookup(np.array([[1.0, np.nan, 0.0, 0.0]]))
+    with pytest.raises(InputError, match=r"\(m, 4\)"):
+        table.lookup(np.zeros((3, 5)))
+    with pytest.raises(InputError, match="mode"):
+        table.lookup(np.zeros((1, 4)), "cubic")  # type: ignore[arg-type]
+    assert table.lookup(np.zeros(4)).shape == (1,)
+
+
 def test_lookup_is_exact_at_every_knot(table: Table) -> None:
     layout = table.layout
     grids = np.meshgrid(*[a.knots for a in layout.axes], indexing="ij")
