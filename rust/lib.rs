@@ -2,6 +2,7 @@
 //! after C. F. Lee (2013). The pure core in this crate knows nothing of Python; the bindings
 //! live in `python/` behind the `python` feature.
 
+pub mod btv;
 pub mod control;
 pub mod disc;
 pub mod error;
