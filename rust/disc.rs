@@ -425,9 +425,9 @@ mod tests {
         let p = EmbParams::optimised();
         let mut s = ScaleState::new(&p, BtvScaling::Stiffness { reference_force: 732.28 }).unwrap();
         assert!((s.factor(&p, 732.28) - 1.0).abs() < 1e-9);
-        // ≈ √F for the quadratic calliper: 4× the force, ≈ 2× the stiffness.
+        // ≈ √F for the quadratic calliper (the cubic term lowers it): 4× the force, 1.89× the stiffness.
         let f4 = s.factor(&p, 4.0 * 732.28);
-        assert!((f4 - 2.0).abs() < 0.1, "{f4}");
+        assert!((f4 - 1.894).abs() < 0.01, "{f4}");
         assert_eq!(s.factor(&p, 0.0), 0.0);
         let mut q = ScaleState::new(&p, BtvScaling::Proportional { reference_force: 500.0 }).unwrap();
         assert!((q.factor(&p, 1000.0) - 2.0).abs() < 1e-12);

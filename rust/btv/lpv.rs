@@ -268,7 +268,7 @@ pub struct DenseMatrix {
 }
 
 impl DenseMatrix {
-    fn of<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Self {
+    pub fn of<const R: usize, const C: usize>(m: &SMatrix<f64, R, C>) -> Self {
         let mut values = Vec::with_capacity(R * C);
         for i in 0..R {
             for j in 0..C {

@@ -3,6 +3,7 @@
 mod control;
 mod errors;
 mod ident;
+mod judder;
 mod model;
 mod params;
 mod run;
@@ -37,5 +38,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(ident::ident_ekf_cost, m)?)?;
     m.add_function(wrap_pyfunction!(control::time_controller_steps, m)?)?;
     m.add_function(wrap_pyfunction!(time_optimal::time_optimal_arc, m)?)?;
+    m.add_class::<judder::PyDynamometer>()?;
+    m.add_class::<judder::PyBrakeCorner>()?;
+    m.add_class::<judder::PyLpvCompensator>()?;
+    m.add_class::<judder::PyJudderRun>()?;
+    m.add_function(wrap_pyfunction!(judder::closed_loop_gains, m)?)?;
     Ok(())
 }
