@@ -8,13 +8,18 @@ from numpy.typing import NDArray
 _F64 = NDArray[np.float64]
 
 __all__ = [
+    "BrakeCorner",
     "ClosedLoopRun",
     "Controller",
+    "Dynamometer",
+    "JudderRun",
+    "LpvCompensator",
     "Plant",
     "__version__",
     "brake_torque",
     "check_params",
     "clamp_force",
+    "closed_loop_gains",
     "clamp_force_slope",
     "fit_switching_polynomial",
     "ident_ekf",
@@ -210,3 +215,115 @@ def ident_ekf_cost(
     sample_time: float = 1e-3,
     substeps: int = 4,
 ) -> float: ...
+
+@final
+class Dynamometer:
+    def __new__(
+        cls,
+        params: Any,
+        offset: float,
+        amplitudes: list[float],
+        phases: list[float],
+        scaling: str,
+        reference_force: float,
+        mu: float,
+        disc_radius: float,
+        initial_angle: float,
+        wheel: str,
+        wheel_speed: float,
+        wheel_acceleration: float,
+        wheel_dt: float,
+        wheel_speeds: list[float],
+        torque_noise_std: float,
+        wheel_speed_noise_std: float,
+        seed: int,
+    ) -> Dynamometer: ...
+    def disc_state(self, time: _F64) -> tuple[_F64, _F64, _F64]: ...
+    def torque_variation(self, disc_angle: _F64, clamp_force: _F64) -> _F64: ...
+
+def closed_loop_gains(params: Any, ks: float, s_sat: float, omega_sat: float, xi0: float) -> tuple[float, float]: ...
+@final
+class BrakeCorner:
+    def __new__(
+        cls, params: Any, torque_reference: float, mu_hat: float, disc_radius: float, kp: float, kd: float
+    ) -> BrakeCorner: ...
+    @property
+    def kp(self) -> float: ...
+    @property
+    def kd(self) -> float: ...
+    @property
+    def k_bar(self) -> float: ...
+    @property
+    def operating_angle(self) -> float: ...
+    @property
+    def torque_reference(self) -> float: ...
+    @property
+    def mu_hat(self) -> float: ...
+    @property
+    def disc_radius(self) -> float: ...
+    def feed_forward(self, torque_reference: float) -> float: ...
+    def pi(self, order: int, wheel_speed: float) -> _F64: ...
+    def gamma(self, order: int, wheel_speed: float, wheel_acceleration: float) -> _F64: ...
+
+@final
+class LpvCompensator:
+    def __new__(
+        cls,
+        corner: BrakeCorner,
+        order: int,
+        kx: list[float],
+        observer_gain: list[float],
+        method: str,
+        sample_time: float,
+        acceleration_bandwidth: float,
+        fcl_max: float,
+    ) -> LpvCompensator: ...
+    def step(self, measured_brake_torque: float, torque_reference: float, wheel_speed: float) -> float: ...
+    def step_scheduled(self, brake_torque_error: float, wheel_speed: float, wheel_acceleration: float) -> float: ...
+    def reset(self) -> None: ...
+    def estimate(self) -> _F64: ...
+    @property
+    def acceleration_estimate(self) -> float: ...
+    @property
+    def saturated_steps(self) -> int: ...
+    @property
+    def order(self) -> int: ...
+    @property
+    def sample_time(self) -> float: ...
+    @property
+    def method(self) -> str: ...
+    def continuous_matrices(self, wheel_speed: float, wheel_acceleration: float) -> tuple[_F64, _F64, _F64]: ...
+    def discrete_matrices(self, wheel_speed: float, wheel_acceleration: float) -> tuple[_F64, _F64, _F64, float]: ...
+    def time_steps(self, steps: int) -> float: ...
+
+@final
+class JudderRun:
+    def __new__(
+        cls,
+        params: Any,
+        dynamometer: Dynamometer,
+        torque_reference: float,
+        mu_hat: float,
+        compensator: LpvCompensator | None = None,
+        compensating: bool = True,
+        model: str = "linear",
+        kp: float = 0.0,
+        kd: float = 0.0,
+        k_bar: float = 0.0,
+        controller: Controller | None = None,
+        friction: str = "karnopp",
+        substeps: int = 1,
+        control_period: float = 1e-3,
+        compensator_period: float = 1e-3,
+        record_period: float = 1e-3,
+        force_noise_std: float = 0.0,
+        force_quantum: float = 0.0,
+        counts_per_revolution: float | None = None,
+        speed_noise_std: float = 0.0,
+        seed: int = 0,
+    ) -> JudderRun: ...
+    def advance(self, duration: float, final_row: bool = False) -> dict[str, _F64]: ...
+    def set_torque_reference(self, torque_reference: float) -> None: ...
+    def set_compensating(self, on: bool) -> None: ...
+    @property
+    def time(self) -> float: ...

@@ -35,10 +35,11 @@ tuning trends of Figs. 6.5–6.6: σ falls as Dw grows and rises with ν.
 
 from __future__ import annotations
 
+import importlib
 import math
 import time as _time
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 import scipy.linalg  # type: ignore[import-untyped]
@@ -171,7 +172,7 @@ def observer_gain_lmi(
     EmbcoreError
         If the solver reports the LMI infeasible or fails.
     """
-    import cvxpy as cp  # type: ignore[import-untyped]
+    cp: Any = importlib.import_module("cvxpy")  # partially typed: used untyped
 
     n = check_order(order)
     lo, hi = _speed_range(wheel_speed_range)

@@ -50,7 +50,7 @@ def harmonic_amplitudes(disc_angle: ArrayLike, signal: ArrayLike, orders: int = 
     for k in range(1, orders + 1):
         columns += [np.cos(k * theta), np.sin(k * theta)]
     coef, *_ = np.linalg.lstsq(np.column_stack(columns), y, rcond=None)
-    return np.hypot(coef[1::2], coef[2::2])
+    return np.asarray(np.hypot(coef[1::2], coef[2::2]), dtype=np.float64)
 
 
 @dataclass(frozen=True)
