@@ -6,7 +6,7 @@ of an automotive electromechanical brake* (PhD thesis, University of Melbourne, 
 
 from __future__ import annotations
 
-from embcore import _core, control
+from embcore import _core, control, judder
 from embcore.errors import (
     EmbcoreError,
     InputError,
@@ -44,6 +44,7 @@ __all__ = [
     "clamp_force",
     "clamp_force_slope",
     "control",
+    "judder",
     "karnopp_friction",
     "motor_angle",
     "read_log",

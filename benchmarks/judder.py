@@ -1,0 +1,115 @@
+"""Judder benchmark (issue 7): per-step cost of the LPV compensator, LMI solve times, rig speed.
+
+What it measures
+----------------
+* **LPV per-step cost** [ns] for orders 1–3 and forward Euler (6.40), Tustin (6.41) and prewarped
+  Tustin: ``LpvCompensator.time_steps`` runs ``--steps`` calls of the full run-time step in Rust
+  (acceleration estimator, Ac/Cc rebuilt from (ω_d, α̂_d), discretisation, output limits) on a
+  decelerating 5 Hz wheel and divides the elapsed time by the count. Baseline in the same run: the
+  Tustin step written in numpy (Ac, Cc from :meth:`LpvDesign.compensator_matrices`, then
+  ``numpy.linalg.solve``), timed per call.
+* **LMI solve time** of the observer design (6.38) per order with Clarabel and SCS (cvxpy's
+  ``solve`` wall time, problem construction excluded), best of ``--repeats``.
+* **Rig real-time factor**: 20 s of the 5 Hz acceptance scenario with the order-2 Tustin
+  compensator on the linear model (1 kHz) and on the full-order plant under NTOC (5 kHz current
+  loop, 1 kHz NTOC and compensator).
+
+Goal of the issue: LPV-Tustin 2nd order ≤ 2 µs/step (printed as pass/fail, nothing asserted).
+The AFC figures (Ch. 7) are not here yet.
+
+Usage: ``python benchmarks/judder.py [--quick]``; the last line is one JSON object.
+"""
+
+from __future__ import annotations
+
+import os
+
+os.environ["OPENBLAS_NUM_THREADS"] = "1"
+
+import argparse
+import json
+import math
+import time
+
+import numpy as np
+
+import embcore
+from embcore import judder
+
+P = embcore.Params.optimised()
+
+
+def numpy_tustin_steps(design: judder.LpvDesign, steps: int) -> float:
+    """The Tustin step (6.41) in numpy, per call [ns] (the baseline)."""
+    ts = 1e-3
+    h = 0.5 * ts
+    d = 2 * design.order + 3
+    x = np.zeros(d)
+    eye = np.eye(d)
+    start = time.perf_counter()
+    for k in range(steps):
+        phase = (k % 1000) * 1e-3
+        w = 31.4 - 2.0 * phase
+        e = 15.0 * math.cos(2 * math.pi * 5 * phase)
+        ac, bc, cc = design.compensator_matrices(w, -2.0)
+        sol = np.linalg.solve(eye - h * ac, np.column_stack([x, bc[:, 0]]))
+        v, b = sol[:, 0], sol[:, 1]
+        _ = float(cc[0] @ (math.sqrt(ts) * v + h * e * b))
+        x = 2 * v - x + math.sqrt(ts) * e * b
+    return (time.perf_counter() - start) * 1e9 / steps
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--quick", action="store_true")
+    parser.add_argument("--steps", type=int, default=1_000_000)
+    parser.add_argument("--repeats", type=int, default=3)
+    args = parser.parse_args()
+    steps = 100_000 if args.quick else args.steps
+    repeats = 1 if args.quick else args.repeats
+
+    corner = judder.BrakeCorner.from_ntoc(P, 100.0)
+    designs = {n: judder.design_lpv(corner, n) for n in (1, 2, 3)}
+    out: dict[str, object] = {"benchmark": "judder"}
+
+    print("LPV per-step cost [ns] (Rust, whole run-time step)")
+    print(f"{'order':>5} {'euler':>8} {'tustin':>8} {'prewarped':>10} {'numpy tustin':>13} {'ratio':>7}")
+    per_step: dict[str, float] = {}
+    for n, d in designs.items():
+        costs = {m: min(d.compensator(m, 1e-3).time_steps(steps) for _ in range(repeats)) for m in ("euler", "tustin", "tustin-prewarped")}  # type: ignore[arg-type]
+        base = numpy_tustin_steps(d, max(2000, steps // 200))
+        for m, c in costs.items():
+            per_step[f"lpv_{m}_order{n}_ns"] = c
+        per_step[f"numpy_tustin_order{n}_ns"] = base
+        print(f"{n:5d} {costs['euler']:8.1f} {costs['tustin']:8.1f} {costs['tustin-prewarped']:10.1f} {base:13.0f} {base / costs['tustin']:7.0f}")
+    out.update(per_step)
+    goal = per_step["lpv_tustin_order2_ns"] <= 2000.0
+    print(f"goal LPV-Tustin order 2 ≤ 2 µs/step: {'pass' if goal else 'FAIL'} ({per_step['lpv_tustin_order2_ns']:.0f} ns)")
+    out["goal_lpv_tustin_order2"] = goal
+
+    import cvxpy as cp  # type: ignore[import-untyped]
+
+    print("\nobserver LMI (6.38) solve time [ms] (cvxpy solve wall time, best of repeats)")
+    solvers = [s for s in ("CLARABEL", "SCS") if s in cp.installed_solvers()]
+    for n in (1, 2, 3):
+        line = [f"order {n}:"]
+        for s in solvers:
+            best = min(judder.observer_gain_lmi(corner, n, solver=s).solve_time for _ in range(repeats))
+            out[f"lmi_{s.lower()}_order{n}_ms"] = best * 1e3
+            line.append(f"{s} {best * 1e3:7.1f}")
+        print("  " + "  ".join(line))
+
+    print("\nrig: 20 s at 5 Hz, order 2 Tustin")
+    dyno = judder.Dynamometer()
+    lpv = designs[2].compensator("tustin", 1e-3)
+    for model in ("linear", "full"):
+        start = time.perf_counter()
+        judder.simulate_judder(P, dyno, lpv, 20.0, model=model)  # type: ignore[arg-type]
+        elapsed = time.perf_counter() - start
+        out[f"rig_{model}_realtime_factor"] = 20.0 / elapsed
+        print(f"  {model:6}: {elapsed * 1e3:7.1f} ms, {20.0 / elapsed:9.0f}× real time")
+    print(json.dumps(out))
+
+
+if __name__ == "__main__":
+    main()
