@@ -3,6 +3,7 @@
 mod control;
 mod errors;
 mod ident;
+mod judder;
 mod model;
 mod mpc_table;
 mod params;
@@ -42,5 +43,10 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<mpc_table::PyTableLayout>()?;
     m.add_class::<mpc_table::PyMpcTable>()?;
     m.add_function(wrap_pyfunction!(mpc_table::explicit_mpc_controller, m)?)?;
+    m.add_class::<judder::PyDynamometer>()?;
+    m.add_class::<judder::PyBrakeCorner>()?;
+    m.add_class::<judder::PyLpvCompensator>()?;
+    m.add_class::<judder::PyJudderRun>()?;
+    m.add_function(wrap_pyfunction!(judder::closed_loop_gains, m)?)?;
     Ok(())
 }
