@@ -7,6 +7,7 @@ pub mod disc;
 pub mod error;
 pub mod ident;
 pub mod log;
+pub mod mpc;
 pub mod params;
 pub mod plant;
 pub mod reference;

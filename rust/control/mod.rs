@@ -166,6 +166,8 @@ pub enum Controller {
     Pi(pi::CascadedPi),
     TimeOptimal(toc::TimeOptimalFeedback),
     Ntoc(ntoc::Ntoc),
+    /// Online NMPC (Sec. 5.3), solving Problem 5.3 at every sample.
+    Nmpc(crate::mpc::nmpc::NmpcController),
 }
 
 impl ClampForceController for Controller {
@@ -174,6 +176,7 @@ impl ClampForceController for Controller {
             Controller::Pi(c) => c.step(measurement, reference),
             Controller::TimeOptimal(c) => c.step(measurement, reference),
             Controller::Ntoc(c) => c.step(measurement, reference),
+            Controller::Nmpc(c) => c.step(measurement, reference),
         }
     }
 
@@ -182,6 +185,7 @@ impl ClampForceController for Controller {
             Controller::Pi(c) => c.reset(),
             Controller::TimeOptimal(c) => c.reset(),
             Controller::Ntoc(c) => c.reset(),
+            Controller::Nmpc(c) => c.reset(),
         }
     }
 }
