@@ -38,7 +38,7 @@ impl Real for f64 {
     }
     #[inline]
     fn tanh(self) -> Self {
-        f64::tanh(self)
+        super::prediction::tanh(self)
     }
     #[inline]
     fn recip(self) -> Self {
@@ -184,7 +184,7 @@ impl<const N: usize> Real for Hyper<N> {
     }
     #[inline]
     fn tanh(self) -> Self {
-        let t = self.v.tanh();
+        let t = super::prediction::tanh(self.v);
         let d1 = 1.0 - t * t;
         self.chain(t, d1, -2.0 * t * d1)
     }

@@ -16,7 +16,7 @@
 //!    Newton step on the free variables uses a Cholesky factor of the Hessian shifted until
 //!    positive definite (a descent direction where the cost is not convex), and a projected
 //!    Armijo backtracking line search keeps every iterate in the box. Each start stops when its
-//!    step falls below 1e-11 N·m, at the KKT point of the box, or after `max_iterations`.
+//!    step falls below 1e-9 N·m, at the KKT point of the box, or after `max_iterations`.
 //! 3. The lowest cost wins; its first move ΔTm(k+1) is applied.
 
 use std::time::Instant;
@@ -30,8 +30,9 @@ use crate::params::EmbParams;
 use crate::reference::ForceReference;
 
 const MAX_STARTS: usize = 8;
-/// A local start stops when its Newton step is this small [N·m].
-const STEP_TOLERANCE: f64 = 1e-11;
+/// A local start stops when its Newton step is this small [N·m] (the step after it, with
+/// Newton's quadratic convergence, would be far below round-off of the levels).
+const STEP_TOLERANCE: f64 = 1e-9;
 
 /// How the best local solve ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -367,9 +368,10 @@ impl Nmpc {
             if size <= STEP_TOLERANCE {
                 return Local { point: u, cost: f, iterations: iteration, status: SolveStatus::Converged };
             }
+            // Projected Armijo backtracking by halving.
             let mut alpha = 1.0;
             let mut accepted = None;
-            for _ in 0..50 {
+            for _ in 0..40 {
                 let trial: [f64; N] = std::array::from_fn(|i| (u[i] + alpha * step[i]).clamp(-tm, tm));
                 let ft = self.model.cost(state, &trial).0;
                 *evaluations += 1;

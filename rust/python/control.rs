@@ -55,6 +55,14 @@ impl PyController {
             _ => None,
         }
     }
+
+    /// The NMPC's last solution as `nmpc_solve`'s tuple; None for other laws or before a step.
+    fn last_solution(&self) -> Option<super::mpc::SolutionTuple> {
+        match &self.inner {
+            Controller::Nmpc(c) => c.last_solution().map(super::mpc::solution_tuple),
+            _ => None,
+        }
+    }
 }
 
 fn control_model(params: &Bound<'_, PyAny>, friction_eps: f64, contact_force: f64, clearance: f64) -> PyResult<ControlModel> {

@@ -13,6 +13,7 @@ from .controllers import (
     TimeOptimalFeedback,
     friction_eps_for,
 )
+from .mpc import MpcSettings, Nmpc, NmpcBatchSolution, NmpcSolution, nmpc_cost, nmpc_solve, nmpc_solve_batch
 from .references import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
 from .time_optimal import AngleRamp, PontryaginCheck, TimeOptimalResult, time_optimal
 from .switching import SwitchingCurveFit, exact_switching_curve, fit_switching_curve
@@ -23,6 +24,10 @@ __all__ = [
     "CascadedPi",
     "ClampForceController",
     "ClosedLoopResult",
+    "MpcSettings",
+    "Nmpc",
+    "NmpcBatchSolution",
+    "NmpcSolution",
     "Ntoc",
     "NtocGains",
     "PiGains",
@@ -43,6 +48,9 @@ __all__ = [
     "fit_switching_curve",
     "friction_eps_for",
     "lqr_gains",
+    "nmpc_cost",
+    "nmpc_solve",
+    "nmpc_solve_batch",
     "ntoc_gains_from_lqr",
     "simulate_closed_loop",
     "start_run",
