@@ -6,6 +6,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 _F64 = NDArray[np.float64]
+#: (first_move, levels, cost, iterations, evaluations, status, force_excess, speed_excess)
+_NmpcTuple = tuple[float, list[float], float, int, int, str, float, float]
 
 __all__ = [
     "ClosedLoopRun",
@@ -13,6 +15,7 @@ __all__ = [
     "Plant",
     "__version__",
     "brake_torque",
+    "check_mpc_settings",
     "check_params",
     "clamp_force",
     "clamp_force_slope",
@@ -22,6 +25,10 @@ __all__ = [
     "ident_sensitivities",
     "karnopp_friction",
     "motor_angle",
+    "nmpc_controller",
+    "nmpc_cost",
+    "nmpc_solve",
+    "nmpc_solve_batch",
     "ntoc_controller",
     "pi_controller",
     "read_log",
@@ -114,6 +121,7 @@ class Controller:
     ) -> float: ...
     def reset(self) -> None: ...
     def active_layer(self) -> tuple[float, float] | None: ...
+    def last_solution(self) -> _NmpcTuple | None: ...
 
 def ntoc_controller(
     params: Any,
@@ -135,6 +143,40 @@ def pi_controller(
 def toc_controller(params: Any, friction_eps: float, contact_force: float, clearance: float) -> Controller: ...
 def switching_curve(params: Any, eps: float, final_angle: float, speed_extent: float) -> tuple[_F64, _F64]: ...
 def fit_switching_polynomial(params: Any, eps: float, speed_extent: float) -> list[float]: ...
+def check_mpc_settings(settings: Any) -> None: ...
+def nmpc_controller(params: Any, settings: Any, contact_force: float) -> Controller: ...
+def nmpc_solve(
+    params: Any,
+    settings: Any,
+    reference: float,
+    motor_speed: float,
+    previous_torque: float,
+    *,
+    clamp_force: float | None = None,
+    motor_angle: float | None = None,
+    warm_start: list[float] | None = None,
+) -> _NmpcTuple: ...
+def nmpc_cost(
+    params: Any,
+    settings: Any,
+    reference: float,
+    motor_angle: float,
+    motor_speed: float,
+    previous_torque: float,
+    levels: list[float],
+) -> float: ...
+def nmpc_solve_batch(
+    params: Any,
+    settings: Any,
+    reference: _F64,
+    motor_speed: _F64,
+    previous_torque: _F64,
+    *,
+    clamp_force: _F64 | None = None,
+    motor_angle: _F64 | None = None,
+    warm_start: _F64 | None = None,
+    threads: int | None = None,
+) -> dict[str, Any]: ...
 @final
 class ClosedLoopRun:
     def __new__(

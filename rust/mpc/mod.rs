@@ -57,7 +57,8 @@ pub struct MpcSettings {
     pub constraint_weight: f64,
     /// Levels per torque dimension of the seed grid over the box (2..=9).
     pub seed_levels: usize,
-    /// How many of the best seeds are polished by the local solver (1..=8).
+    /// How many of the grid's best points, and separately of its best discrete local minima,
+    /// are polished by the local solver besides the warm start and the hold point (1..=3).
     pub local_starts: usize,
     /// Newton iterations per local start (1..=500): the deterministic cap.
     pub max_iterations: usize,
@@ -124,7 +125,7 @@ impl MpcSettings {
         real("settings.friction_eps", self.friction_eps, false, "s/rad")?;
         real("settings.constraint_weight", self.constraint_weight, false, "-")?;
         count("settings.seed_levels", self.seed_levels, 2, 9)?;
-        count("settings.local_starts", self.local_starts, 1, 8)?;
+        count("settings.local_starts", self.local_starts, 1, 3)?;
         count("settings.max_iterations", self.max_iterations, 1, 500)
     }
 }

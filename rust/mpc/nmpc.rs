@@ -6,11 +6,14 @@
 //!
 //! **Solver** (allocation-free, deterministic):
 //! 1. Seeds: the warm start (the previous solution shifted by one sample, when given), the hold
-//!    u_i = Tm(k−1), and a grid of `seed_levels` evenly spaced levels per dimension over the box
-//!    (`seed_levels`^Hu points; 25 for Hu = 2). The grid finds the right basin where the cost
-//!    is not convex: the flat start of Fcl ∝ θ² near contact and the stiction threshold of the
-//!    friction, where "do not move" and "break away" are separate local minima.
-//! 2. The `local_starts` best distinct seeds are polished by projected Newton: exact gradient
+//!    u_i = Tm(k−1), and from a grid of `seed_levels` evenly spaced levels per dimension over the
+//!    box (`seed_levels`^Hu points; 25 for Hu = 2) its `local_starts` best points and its
+//!    `local_starts` best discrete local minima (no lower neighbour along any axis). The grid
+//!    finds the right basin where the cost is not convex: the flat start of Fcl ∝ θ² near
+//!    contact, the friction near rest ("do not move" and "break away" are separate minima, and
+//!    so are reversals that cross ω = 0 in different samples), optima on the bounds. The best
+//!    points tend to crowd into one basin; the discrete minima each stand for one.
+//! 2. Every distinct seed (2 + 2·`local_starts` at most) is polished by projected Newton: exact gradient
 //!    and Hessian of the Euler model (forward-mode second-order sensitivities,
 //!    [`super::dual::Hyper`]); bounds whose gradient points outward are fixed (active set), the
 //!    Newton step on the free variables uses a Cholesky factor of the Hessian shifted until
@@ -32,6 +35,8 @@ use crate::params::EmbParams;
 use crate::reference::ForceReference;
 
 const MAX_STARTS: usize = 8;
+/// seed_levels^Hu ≤ 9³.
+const MAX_GRID: usize = 729;
 /// A local start stops when its Newton step is this small [N·m] (the step after it, with
 /// Newton's quadratic convergence, would be far below round-off of the levels).
 const STEP_TOLERANCE: f64 = 1e-9;
@@ -302,7 +307,11 @@ impl Nmpc {
             evaluations += 1;
             self.model.cost(state, u).0
         };
-        let mut seeds = Seeds::<N>::new(s.local_starts);
+        // Seeds: the warm start and the hold point, the `local_starts` best points of the grid
+        // and its `local_starts` best discrete local minima (no lower neighbour along any
+        // axis; each stands for a basin, where the best points tend to crowd into one). Grid
+        // in odometer order, index = Σ d_i·m^i.
+        let mut seeds = Seeds::<N>::new(MAX_STARTS);
         if let Some(w) = warm_start {
             let u: [f64; N] = std::array::from_fn(|i| w[i].clamp(-tm, tm));
             seeds.offer(u, cost(&u));
@@ -311,22 +320,30 @@ impl Nmpc {
         seeds.offer(hold, cost(&hold));
         let m = s.seed_levels;
         let spacing = 2.0 * tm / (m - 1) as f64;
-        let mut index = [0usize; N];
-        loop {
-            let u: [f64; N] = std::array::from_fn(|i| if index[i] + 1 == m { tm } else { -tm + spacing * index[i] as f64 });
-            seeds.offer(u, cost(&u));
-            // Next grid point (odometer order).
-            let mut d = 0;
-            while d < N {
-                index[d] += 1;
-                if index[d] < m {
-                    break;
-                }
-                index[d] = 0;
-                d += 1;
+        let level = |d: usize| if d + 1 == m { tm } else { -tm + spacing * d as f64 };
+        let point = |k: usize| -> [f64; N] { std::array::from_fn(|i| level(k / m.pow(i as u32) % m)) };
+        let points = m.pow(N as u32);
+        let mut grid = [0.0_f64; MAX_GRID];
+        let mut best_points = Seeds::<N>::new(s.local_starts);
+        for (k, slot) in grid.iter_mut().enumerate().take(points) {
+            let u = point(k);
+            *slot = cost(&u);
+            best_points.offer(u, *slot);
+        }
+        let mut best_minima = Seeds::<N>::new(s.local_starts);
+        for k in 0..points {
+            let minimum = (0..N).all(|i| {
+                let stride = m.pow(i as u32);
+                let d = k / stride % m;
+                (d == 0 || grid[k - stride] >= grid[k]) && (d + 1 == m || grid[k + stride] >= grid[k])
+            });
+            if minimum {
+                best_minima.offer(point(k), grid[k]);
             }
-            if d == N {
-                break;
+        }
+        for group in [&best_points, &best_minima] {
+            for j in 0..group.len {
+                seeds.offer(group.points[j], group.costs[j]);
             }
         }
         let mut best = Local { point: seeds.points[0], cost: seeds.costs[0], iterations: 0, status: SolveStatus::Converged };

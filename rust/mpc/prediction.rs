@@ -102,7 +102,7 @@ pub fn tanh(x: f64) -> f64 {
 /// (tanh x ≤ x) and w = |c| − a (tanh ≤ 1) lie left of the root and w = |c| right of it, so
 /// the root is bracketed from the start; Halley steps (cubic convergence; 2–4 iterations,
 /// against Newton's 6–8 at the breakaway transition |c| ≈ a) fall back to Newton and then to
-/// bisection when they leave the bracket. Stops at the noise level of the residual.
+/// bisection when they leave the bracket.
 #[inline]
 pub fn implicit_speed(a: f64, c: f64, eps: f64) -> f64 {
     let s = c.abs();
@@ -127,7 +127,10 @@ pub fn implicit_speed(a: f64, c: f64, eps: f64) -> f64 {
         let d1 = 1.0 + ae * sech2;
         let d2 = -2.0 * ae * eps * t * sech2;
         let step = 2.0 * residual * d1 / (2.0 * d1 * d1 - residual * d2);
-        if step.abs() <= 8.0 * f64::EPSILON * (w + s / d1) {
+        // Halley's error after this step is ≲ eps²·|step|³ (the left side's derivatives scale
+        // with eps), so once eps·|step| ≤ 1e-5 the updated root is exact to ≈ 1e-10·|step|;
+        // the second test stops at the noise level of the residual.
+        if eps * step.abs() <= 1e-5 || step.abs() <= 8.0 * f64::EPSILON * (w + s / d1) {
             w -= step;
             break;
         }

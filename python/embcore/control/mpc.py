@@ -147,7 +147,7 @@ def _solution(t: tuple[float, list[float], float, int, int, str, float, float]) 
     assert status in STATUS_NAMES
     return NmpcSolution(
         first_move=t[0], torque=np.asarray(t[1], dtype=np.float64), cost=t[2], iterations=t[3],
-        evaluations=t[4], status=status,  # type: ignore[arg-type]
+        evaluations=t[4], status=status,
         force_excess=t[6], speed_excess=t[7],
     )
 
@@ -272,7 +272,7 @@ def nmpc_solve_batch(
         warm_start=warm,
         threads=threads,
     )
-    return NmpcBatchSolution(**out)  # type: ignore[arg-type]
+    return NmpcBatchSolution(**out)
 
 
 class Nmpc(ClampForceController):
