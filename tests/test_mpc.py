@@ -180,3 +180,10 @@ def test_control_horizon_one_slows_as_the_prediction_horizon_grows() -> None:
 
     assert rise(10, 1) > 1.2 * rise(10, 2)
     assert rise(20, 1) > 1.5 * rise(10, 1)
+
+
+def test_the_loop_rate_must_match_the_prediction_model() -> None:
+    with pytest.raises(InputError, match="control_rate"):
+        simulate_closed_loop(P, Nmpc(P), Step(2e3), 0.01)  # default 1 kHz against ts = 4 ms
+    r = simulate_closed_loop(P, Nmpc(P, MpcSettings(ts=1e-3, hp=40)), Step(2e3), 0.01, control_rate=1000.0)
+    assert r.time.size == 11

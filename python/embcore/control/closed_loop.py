@@ -118,6 +118,12 @@ def start_run(
     by default). Call ``run.finish()`` at the end.
     """
     control_period = _period("control_rate", control_rate, 1e-3)
+    designed = getattr(controller, "control_rate", None)
+    if designed is not None and abs(control_period * float(designed) - 1.0) > 1e-9:
+        raise InputError(
+            f"input `control_rate` = {control_rate} Hz is invalid: this controller's model is "
+            f"discretised for {float(designed):g} Hz (pass control_rate={float(designed):g})"
+        )
     s = sensors if sensors is not None else Sensors()
     return _core.ClosedLoopRun(
         params,
