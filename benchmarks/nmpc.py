@@ -21,6 +21,7 @@ import argparse
 import json
 import os
 import time
+from typing import Any
 
 os.environ["OPENBLAS_NUM_THREADS"] = "1"  # scipy on tiny problems: see mpc_reference
 os.environ["OMP_NUM_THREADS"] = "1"
@@ -40,7 +41,7 @@ def stats(x: np.ndarray) -> dict[str, float]:
     return {"median": float(np.median(x)), "p99": float(np.percentile(x, 99)), "max": float(np.max(x))}
 
 
-def agreement(n: int, seed: int) -> dict[str, object]:
+def agreement(n: int, seed: int) -> dict[str, Any]:
     rng = np.random.default_rng(seed)
     reference = rng.uniform(0.0, 30e3, n)
     force = rng.uniform(0.0, 30e3, n)
@@ -63,14 +64,20 @@ def agreement(n: int, seed: int) -> dict[str, object]:
         unique.append(ref.unique)
         ref_time.append(ref.solve_time)
     rel_a, move_a, unique_a, ref_t = np.array(rel), np.array(move), np.array(unique), np.array(ref_time)
+    # First moves are compared where the reference's optimum is unique and is the optimum Rust
+    # found (where Rust found a lower cost the reference missed the global optimum).
+    same = unique_a & (np.abs(rel_a) <= 1e-6)
     return {
         "states": n,
         "unique": int(unique_a.sum()),
+        "unique_same_optimum": int(same.sum()),
+        "first_move_diff_where_rust_better": move_a[rel_a < -1e-6].tolist(),
+        "cost_rel_error_where_rust_better": rel_a[rel_a < -1e-6].tolist(),
         "rust_worse_than_1e-6": int(np.sum(rel_a > 1e-6)),
         "rust_better_than_1e-6": int(np.sum(rel_a < -1e-6)),
         "cost_rel_error": {**stats(rel_a), "min": float(rel_a.min())},
         "cost_abs_rel_error": stats(np.abs(rel_a)),
-        "first_move_diff_unique": stats(move_a[unique_a]),
+        "first_move_diff_unique": stats(move_a[same]),
         "first_move_diff_all_max": float(move_a.max()),
         "rust_status_counts": np.bincount(rust.status, minlength=3).tolist(),
         "rust_us": stats(rust_time * 1e6),
@@ -86,13 +93,16 @@ def throughput(n: int) -> dict[str, float]:
     args = (rng.uniform(0, 30e3, n), rng.uniform(0, 30e3, n), rng.uniform(-300, 300, n), rng.uniform(-3, 3, n))
     out = {}
     for threads in (1, 2):
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.process_time()
         nmpc_solve_batch(P, S, args[0], clamp_force=args[1], motor_speed=args[2], previous_torque=args[3], threads=threads)
-        out[f"threads_{threads}_states_per_s"] = n / (time.perf_counter() - start)
+        wall = time.perf_counter() - start
+        out[f"threads_{threads}_states_per_s"] = n / wall
+        # CPU seconds per wall second: ≈ threads when the threads really run side by side.
+        out[f"threads_{threads}_cpu_per_wall"] = (time.process_time() - cpu) / wall
     return out
 
 
-def closed_loop() -> dict[str, object]:
+def closed_loop() -> dict[str, Any]:
     duration, target = 0.2, 13e3
     wall = []
     for _ in range(5):
@@ -107,14 +117,14 @@ def closed_loop() -> dict[str, object]:
         idle.append(time.perf_counter() - start)
 
     # Per-step solve times, warm-started, in a Python loop over the same plant.
-    def standalone(controller: object) -> tuple[np.ndarray, float]:
+    def standalone(controller: Any) -> tuple[np.ndarray, float]:
         plant = _core.Plant(P, "full")
         u, times = 0.0, []
         start = time.perf_counter()
         for _ in range(int(round(duration / 4e-3))):
             s = plant.sample(u)
             t0 = time.perf_counter_ns()
-            u = controller(s)  # type: ignore[operator]
+            u = controller(s)
             times.append((time.perf_counter_ns() - t0) / 1e3)
             plant.advance(u, 4e-3)
         return np.array(times), time.perf_counter() - start
@@ -167,34 +177,42 @@ def main() -> None:
     print(f"load average {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores (timings are wall clock)")
 
     a = agreement(args.states, args.seed)
-    print(f"\nAgreement, Hp = {S.hp}, Hu = {S.hu}, {a['states']} random states (seed {args.seed}), {a['unique']} unique")
+    print(
+        f"\nAgreement, Hp = {S.hp}, Hu = {S.hu}, {a['states']} random states (seed {args.seed}), {a['unique']} unique "
+        f"({a['unique_same_optimum']} unique with the same optimum)"
+    )
     c = a["cost_rel_error"]
-    print(f"  cost (Rust − ref)/ref        median {c['median']:+.2e}  p99 {c['p99']:+.2e}  max {c['max']:+.2e}  min {c['min']:+.2e}")  # type: ignore[index]
+    print(f"  cost (Rust − ref)/ref        median {c['median']:+.2e}  p99 {c['p99']:+.2e}  max {c['max']:+.2e}  min {c['min']:+.2e}")
     c = a["cost_abs_rel_error"]
-    print(f"  |cost rel error|             median {c['median']:.2e}  p99 {c['p99']:.2e}  max {c['max']:.2e}")  # type: ignore[index]
+    print(f"  |cost rel error|             median {c['median']:.2e}  p99 {c['p99']:.2e}  max {c['max']:.2e}")
     m = a["first_move_diff_unique"]
-    print(f"  |ΔTm Rust − ref| (unique)    median {m['median']:.2e}  p99 {m['p99']:.2e}  max {m['max']:.2e} N·m")  # type: ignore[index]
+    print(f"  |ΔTm Rust − ref| (same opt.) median {m['median']:.2e}  p99 {m['p99']:.2e}  max {m['max']:.2e} N·m")
     print(f"  Rust worse by > 1e-6: {a['rust_worse_than_1e-6']}; better by > 1e-6: {a['rust_better_than_1e-6']}; status counts {a['rust_status_counts']}")
+    for r_, m_ in zip(a["cost_rel_error_where_rust_better"], a["first_move_diff_where_rust_better"], strict=True):
+        print(f"    Rust better: cost {r_:+.2e} relative, first moves {m_:.3f} N·m apart (the reference missed the optimum)")
     r, p = a["rust_us"], a["reference_ms"]
-    print(f"  Rust solve   median {r['median']:7.1f} µs  p99 {r['p99']:7.1f}  max {r['max']:7.1f}  (min of 3 runs per state)")  # type: ignore[index]
+    print(f"  Rust solve   median {r['median']:7.1f} µs  p99 {r['p99']:7.1f}  max {r['max']:7.1f}  (min of 3 runs per state)")
     r1 = a["rust_us_single_run"]
-    print(f"  Rust single run median {r1['median']:7.1f} µs  max {r1['max']:7.1f}")  # type: ignore[index]
-    print(f"  scipy ref    median {p['median']:7.1f} ms  p99 {p['p99']:7.1f}  max {p['max']:7.1f}")  # type: ignore[index]
-    ratio = p["median"] * 1e3 / r["median"]  # type: ignore[index]
-    print(f"  ratio (median) {ratio:.0f}x; goal median ≤ 50 µs: {'pass' if r['median'] <= 50 else 'FAIL'}")  # type: ignore[index]
+    print(f"  Rust single run median {r1['median']:7.1f} µs  max {r1['max']:7.1f}")
+    print(f"  scipy ref    median {p['median']:7.1f} ms  p99 {p['p99']:7.1f}  max {p['max']:7.1f}")
+    ratio = p["median"] * 1e3 / r["median"]
+    print(f"  ratio (median) {ratio:.0f}x; goal median ≤ 50 µs: {'pass' if r['median'] <= 50 else 'FAIL'}")
 
     t = throughput(20000)
-    print(f"\nBatched, 20000 states: {t['threads_1_states_per_s']:.0f} states/s on 1 thread, {t['threads_2_states_per_s']:.0f} on 2")
+    print(
+        f"\nBatched, 20000 states: {t['threads_1_states_per_s']:.0f} states/s on 1 thread, {t['threads_2_states_per_s']:.0f} on 2 "
+        f"(CPU/wall {t['threads_1_cpu_per_wall']:.2f} and {t['threads_2_cpu_per_wall']:.2f}: below 2 means the threads shared a core)"
+    )
     print(f"  thesis grid (630,292 points) at that rate: {630292 / t['threads_2_states_per_s']:.0f} s")
 
     cl = closed_loop()
     print(f"\nClosed loop, {cl['sim_time_s']} s of a 13 kN step, NMPC at 250 Hz, full-order plant")
     print(f"  online NMPC (Rust)     {cl['nmpc_wall_s'] * 1e3:8.1f} ms  real time {cl['nmpc_realtime_factor']:7.1f}x")
-    print(f"  no controller          {cl['no_controller_wall_s'] * 1e3:8.1f} ms  (NMPC/no controller {cl['nmpc_vs_no_controller']:.1f}x)")
+    print(f"  zero torque, open loop {cl['no_controller_wall_s'] * 1e3:8.1f} ms  (NMPC/no controller {cl['nmpc_vs_no_controller']:.1f}x)")
     print(f"  Python reference loop  {cl['python_reference_wall_s'] * 1e3:8.1f} ms  real time {cl['python_reference_realtime_factor']:7.2f}x")
     s = cl["step_solve_us"]
-    print(f"  per-step solve (warm)  median {s['median']:.1f} µs  max {s['max']:.1f} µs")  # type: ignore[index]
-    for name, f in cl["steps"].items():  # type: ignore[attr-defined]
+    print(f"  per-step solve (warm)  median {s['median']:.1f} µs  max {s['max']:.1f} µs")
+    for name, f in cl["steps"].items():
         print(
             f"  {name:16s} rise 0–95 % {f['rise_0_95_s'] * 1e3:5.1f} ms, 10–90 % {f['rise_10_90_s'] * 1e3:5.1f} ms, "
             f"overshoot {f['overshoot_pct']:5.2f} %, final error {f['final_error_pct_at_0.25s']:+.3f} %, "

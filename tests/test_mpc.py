@@ -111,8 +111,9 @@ def test_rust_nmpc_agrees_with_the_scipy_reference_on_random_states() -> None:
     a = _agreement(*random_states(300, seed=6))
     assert a["model"].max() < 1e-10  # the same problem, to round-off
     assert a["rel"].max() <= 1e-6  # Rust never worse than the reference's best
-    assert a["unique"].sum() >= 250
-    assert a["move"][a["unique"]].max() <= 1e-3
+    same = a["unique"] & (np.abs(a["rel"]) <= 1e-6)  # where Rust is better, the reference missed
+    assert same.sum() >= 250
+    assert a["move"][same].max() <= 1e-3
 
 
 def test_rust_nmpc_agrees_on_closed_loop_states() -> None:
@@ -126,7 +127,8 @@ def test_rust_nmpc_agrees_on_closed_loop_states() -> None:
     reference, force, speed, previous = (np.concatenate(column) for column in zip(*states, strict=True))
     a = _agreement(reference, force, speed, previous)
     assert a["rel"].max() <= 1e-6
-    assert a["move"][a["unique"]].max() <= 1e-3
+    same = a["unique"] & (np.abs(a["rel"]) <= 1e-6)
+    assert a["move"][same].max() <= 1e-3
 
 
 def test_batch_is_deterministic_and_matches_single_solves() -> None:
