@@ -131,6 +131,23 @@ def test_rust_nmpc_agrees_on_closed_loop_states() -> None:
     assert a["move"][same].max() <= 1e-3
 
 
+def test_rust_nmpc_agrees_near_rest() -> None:
+    # At rest the stick band |Tm − N·Fcl| < Ts makes "do not move" a local minimum; the
+    # correction's basin starts just past the band edge.
+    rng = np.random.default_rng(11)
+    n = 150
+    reference = rng.uniform(500.0, 30e3, n)
+    force = np.clip(reference + rng.uniform(-200.0, 200.0, n), 0.0, 30e3)
+    speed = rng.uniform(-5.0, 5.0, n)
+    static = P.Ts0 + P.mu_s * force
+    previous = P.N * force + rng.uniform(-1.0, 1.0, n) * static
+    a = _agreement(reference, force, speed, previous)
+    assert a["rel"].max() <= 1e-6
+    same = a["unique"] & (np.abs(a["rel"]) <= 1e-6)
+    assert same.sum() >= 100
+    assert a["move"][same].max() <= 1e-3
+
+
 def test_batch_is_deterministic_and_matches_single_solves() -> None:
     reference, force, speed, previous = random_states(1500, seed=3)
     one = nmpc_solve_batch(P, S, reference, clamp_force=force, motor_speed=speed, previous_torque=previous, threads=1)

@@ -58,7 +58,8 @@ pub struct MpcSettings {
     /// Levels per torque dimension of the seed grid over the box (2..=9).
     pub seed_levels: usize,
     /// How many of the grid's best points, and separately of its best discrete local minima,
-    /// are polished by the local solver besides the warm start and the hold point (1..=3).
+    /// are polished by the local solver besides the warm start, the hold point and the
+    /// break-away seed (1..=3).
     pub local_starts: usize,
     /// Newton iterations per local start (1..=500): the deterministic cap.
     pub max_iterations: usize,

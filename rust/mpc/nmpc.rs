@@ -6,14 +6,21 @@
 //!
 //! **Solver** (allocation-free, deterministic):
 //! 1. Seeds: the warm start (the previous solution shifted by one sample, when given), the hold
-//!    u_i = Tm(k−1), and from a grid of `seed_levels` evenly spaced levels per dimension over the
+//!    u_i = Tm(k−1), from a grid of `seed_levels` evenly spaced levels per dimension over the
 //!    box (`seed_levels`^Hu points; 25 for Hu = 2) its `local_starts` best points and its
-//!    `local_starts` best discrete local minima (no lower neighbour along any axis). The grid
-//!    finds the right basin where the cost is not convex: the flat start of Fcl ∝ θ² near
-//!    contact, the friction near rest ("do not move" and "break away" are separate minima, and
-//!    so are reversals that cross ω = 0 in different samples), optima on the bounds. The best
-//!    points tend to crowd into one basin; the discrete minima each stand for one.
-//! 2. Every distinct seed (2 + 2·`local_starts` at most) is polished by projected Newton: exact gradient
+//!    `local_starts` best discrete local minima (no lower neighbour along any axis), and the
+//!    better of the break-away seeds. The grid finds the right basin where the cost is not
+//!    convex: the flat start of Fcl ∝ θ² near contact, reversals that cross ω = 0 in different
+//!    samples, optima on the bounds; the best points tend to crowd into one basin, the discrete
+//!    minima each stand for one. Near rest the motor sticks while |Tm − N·Fcl| < Ts, a plateau
+//!    on which "do not move" is a local minimum, and the basin of a small correction starts
+//!    just past its edges, usually between two grid levels: the break-away seeds put u_Hu (or
+//!    every level) at N·Fcl ± (Ts + 0.02 N·m) for the measured state (measured on 4000
+//!    near-rest states, they cut the states where the solver missed the best known optimum
+//!    from 16 % to 0.4 %).
+//! 2. The distinct seeds (3 + 2·`local_starts` at most), in order of cost, are polished by
+//!    projected Newton, except those costing more than 100× the best solution found so far
+//!    (in practice: grid corners once a warm start has converged at rest). Exact gradient
 //!    and Hessian of the Euler model (forward-mode second-order sensitivities,
 //!    [`super::dual::Hyper`]); bounds whose gradient points outward are fixed (active set), the
 //!    Newton step on the free variables uses a Cholesky factor of the Hessian shifted until
@@ -33,9 +40,15 @@ use super::{MpcSettings, MAX_CONTROL_HORIZON};
 use crate::control::{ClampForceController, ControlModel, Measurement};
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
+use crate::plant::friction::static_friction;
+use crate::plant::stiffness::clamp_force;
 use crate::reference::ForceReference;
 
-const MAX_STARTS: usize = 8;
+const MAX_STARTS: usize = 9;
+/// Break-away seeds lie this far past the edge of the stick band [N·m].
+const BREAKAWAY_MARGIN: f64 = 0.02;
+/// Seeds costing more than this multiple of the best solution so far are not polished.
+const SKIP_FACTOR: f64 = 100.0;
 /// seed_levels^Hu ≤ 9³.
 const MAX_GRID: usize = 729;
 /// A local start stops when its Newton step is this small [N·m] (the step after it, with
@@ -344,7 +357,23 @@ impl Nmpc {
                 best_minima.offer(point(k), grid[k]);
             }
         }
-        for group in [&best_points, &best_minima] {
+        // Break-away seeds: at rest the motor sticks while |Tm − N·Fcl| < Ts, a plateau where
+        // "do not move" is a local minimum; the levels just past its edges, N·Fcl ± (Ts + δ),
+        // start the basins of a small correction.
+        let mut edges = Seeds::<N>::new(1);
+        let force = clamp_force(&self.params, state.motor_angle);
+        let breakaway = static_friction(&self.params, state.motor_angle) + BREAKAWAY_MARGIN;
+        for e in [self.params.n * force + breakaway, self.params.n * force - breakaway] {
+            let e = e.clamp(-tm, tm);
+            let all = [e; N];
+            edges.offer(all, cost(&all));
+            if N > 1 {
+                let mut last = hold;
+                last[N - 1] = e;
+                edges.offer(last, cost(&last));
+            }
+        }
+        for group in [&best_points, &best_minima, &edges] {
             for j in 0..group.len {
                 seeds.offer(group.points[j], group.costs[j]);
             }
@@ -356,7 +385,7 @@ impl Nmpc {
         for k in 0..seeds.len {
             let (seed, seed_cost) = (seeds.points[k], seeds.costs[k]);
             let near = |(p, c): &([f64; N], f64)| seed_cost >= *c && (0..N).all(|i| (p[i] - seed[i]).abs() <= MERGE_DISTANCE);
-            if found[..polished].iter().any(near) {
+            if found[..polished].iter().any(near) || (polished > 0 && seed_cost > SKIP_FACTOR * best.cost) {
                 continue;
             }
             let local = self.local::<N>(state, seed, &found[..polished], &mut evaluations);

@@ -14,8 +14,10 @@ state constraints Fcl ≤ force_limit and |ω| ≤ speed_limit enter as the quad
 ρ·Σ_i [(max(0, Fcl − F_lim)/force_scale)² + (max(0, |ω| − ω_lim)/(1 rad/s))²], ρ =
 ``constraint_weight``; the solution reports the largest predicted violations.
 
-Solver: a seed grid over the torque box plus the hold and warm-start points, then projected
-Newton with exact second-order sensitivities from the best seeds (see ``rust/mpc/nmpc.rs``).
+Solver: seeds from a grid over the torque box (its best points and its discrete local minima),
+the hold and warm-start points and a break-away seed just past the stick band
+|Tm − N·Fcl| < Ts, then projected Newton with exact second-order sensitivities from each
+(see ``rust/mpc/nmpc.rs``).
 
 Force scaling: the thesis gives no unit for the force error; with e in units of 100 N the
 thesis' weights reproduce the trends of Fig. 5.25–5.26 (SPEC §6), so ``force_scale = 100``.
@@ -81,7 +83,9 @@ class MpcSettings:
     seed_levels : int
         Levels per torque dimension of the seed grid (2–9).
     local_starts : int
-        Best seeds polished by projected Newton (1–8).
+        How many of the seed grid's best points, and of its best discrete local minima, are
+        polished by projected Newton besides the warm start, the hold point and the break-away
+        seed (1–3).
     max_iterations : int
         Newton iterations per local start (1–500).
     """

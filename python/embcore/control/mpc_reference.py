@@ -207,10 +207,11 @@ def reference_solve(
 
     A grid of ``grid_levels`` levels per dimension (default 7 for Hu ≤ 2, 5 for Hu = 3) over
     the torque box is evaluated; ``method`` (analytic gradient, bounds, tight tolerances) runs
-    from the ``starts`` best grid points and from the hold point u_i = Tm(k−1).
+    from the ``starts`` best grid points, from the hold point u_i = Tm(k−1) and from the
+    break-away points (u_Hu, or every level, at N·F ± (Ts + 0.02 N·m)).
     """
     start_time = time.perf_counter()
-    S = settings
+    P, S = params, settings
     hu = S.hu
     tm = params.Tm_max
     levels = grid_levels if grid_levels is not None else (7 if hu <= 2 else 5)
@@ -224,7 +225,17 @@ def reference_solve(
     seed_costs = [fun(x)[0] for x in seeds]
     order = np.argsort(seed_costs, kind="stable")
     hold = np.full(hu, min(max(previous_torque, -tm), tm))
-    chosen = [hold] + [seeds[i] for i in order[:starts]]
+    # Near rest the motor sticks while |u − N·F| < Ts; a small correction's basin starts just
+    # past that band, often between grid levels: start there too (last level, or all levels).
+    F = P.k1 * motor_angle**3 + P.k2 * motor_angle**2 if motor_angle > 0.0 else 0.0
+    band = P.Ts0 + P.mu_s * F + 0.02
+    breakaway = []
+    for edge in (P.N * F + band, P.N * F - band):
+        edge = min(max(edge, -tm), tm)
+        breakaway.append(np.full(hu, edge))
+        if hu > 1:
+            breakaway.append(np.concatenate([hold[:-1], [edge]]))
+    chosen = [hold] + [seeds[i] for i in order[:starts]] + breakaway
     # SLSQP's tolerances are absolute: solve for the cost in units of the best seed's (costs
     # here span 1e-3..1e9), which also keeps it from stopping at a start on the bounds.
     unit = max(float(seed_costs[order[0]]), 1e-6)
