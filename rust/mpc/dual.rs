@@ -134,6 +134,7 @@ impl<const N: usize> Mul for Hyper<N> {
 impl<const N: usize> Div for Hyper<N> {
     type Output = Self;
     #[inline]
+    #[allow(clippy::suspicious_arithmetic_impl)] // a/b = a·(1/b), with 1/b's own derivatives
     fn div(self, b: Self) -> Self {
         self * b.recip()
     }

@@ -190,20 +190,15 @@ fn newton_direction<const N: usize>(h: &[[f64; N]; N], g: &[f64; N], free: &[boo
 fn cholesky<const N: usize>(m: &[[f64; N]; N], min_pivot: f64) -> Option<[[f64; N]; N]> {
     let mut l = [[0.0; N]; N];
     for j in 0..N {
-        let mut d = m[j][j];
-        for k in 0..j {
-            d -= l[j][k] * l[j][k];
-        }
-        if !(d > min_pivot) {
+        let d = m[j][j] - l[j][..j].iter().map(|x| x * x).sum::<f64>();
+        // Also rejects NaN pivots.
+        if d.is_nan() || d <= min_pivot {
             return None;
         }
         let d = d.sqrt();
         l[j][j] = d;
         for i in j + 1..N {
-            let mut s = m[i][j];
-            for k in 0..j {
-                s -= l[i][k] * l[j][k];
-            }
+            let s = m[i][j] - (0..j).map(|k| l[i][k] * l[j][k]).sum::<f64>();
             l[i][j] = s / d;
         }
     }
