@@ -46,7 +46,8 @@ impl Real for f64 {
     }
 }
 
-/// v + gᵀδ + ½ δᵀHδ: value, gradient and (symmetric) Hessian in N variables.
+/// v + gᵀδ + ½ δᵀHδ: value, gradient and Hessian in N variables. Only the upper triangle
+/// `h[i][j]`, i ≤ j, is carried (the Hessian is symmetric); read it with [`Hyper::hessian`].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Hyper<const N: usize> {
     pub v: f64,
@@ -63,13 +64,19 @@ impl<const N: usize> Hyper<N> {
         Self { v: value, g, h: [[0.0; N]; N] }
     }
 
+    /// H_ij of the symmetric Hessian from the stored upper triangle.
+    #[inline]
+    pub fn hessian(&self, i: usize, j: usize) -> f64 {
+        self.h[i.min(j)][i.max(j)]
+    }
+
     /// φ(self) from φ, φ', φ'' at the value.
     #[inline]
     fn chain(self, f: f64, d1: f64, d2: f64) -> Self {
         let mut out = Self { v: f, g: [0.0; N], h: [[0.0; N]; N] };
         for i in 0..N {
             out.g[i] = d1 * self.g[i];
-            for j in 0..N {
+            for j in i..N {
                 out.h[i][j] = d1 * self.h[i][j] + d2 * self.g[i] * self.g[j];
             }
         }
@@ -84,7 +91,7 @@ impl<const N: usize> Add for Hyper<N> {
         self.v += b.v;
         for i in 0..N {
             self.g[i] += b.g[i];
-            for j in 0..N {
+            for j in i..N {
                 self.h[i][j] += b.h[i][j];
             }
         }
@@ -99,7 +106,7 @@ impl<const N: usize> Sub for Hyper<N> {
         self.v -= b.v;
         for i in 0..N {
             self.g[i] -= b.g[i];
-            for j in 0..N {
+            for j in i..N {
                 self.h[i][j] -= b.h[i][j];
             }
         }
@@ -122,7 +129,7 @@ impl<const N: usize> Mul for Hyper<N> {
         let mut out = Self { v: self.v * b.v, g: [0.0; N], h: [[0.0; N]; N] };
         for i in 0..N {
             out.g[i] = self.g[i] * b.v + b.g[i] * self.v;
-            for j in 0..N {
+            for j in i..N {
                 out.h[i][j] =
                     self.h[i][j] * b.v + b.h[i][j] * self.v + self.g[i] * b.g[j] + self.g[j] * b.g[i];
             }
@@ -165,7 +172,7 @@ impl<const N: usize> Mul<f64> for Hyper<N> {
         self.v *= b;
         for i in 0..N {
             self.g[i] *= b;
-            for j in 0..N {
+            for j in i..N {
                 self.h[i][j] *= b;
             }
         }
@@ -214,7 +221,7 @@ mod tests {
         assert!((d.g[0] - gx).abs() < 1e-7 && (d.g[1] - gy).abs() < 1e-7);
         let hxx = (f(x0 + h, y0) - 2.0 * f(x0, y0) + f(x0 - h, y0)) / (h * h);
         let hxy = (f(x0 + h, y0 + h) - f(x0 + h, y0 - h) - f(x0 - h, y0 + h) + f(x0 - h, y0 - h)) / (4.0 * h * h);
-        assert!((d.h[0][0] - hxx).abs() < 1e-5, "{} vs {hxx}", d.h[0][0]);
-        assert!((d.h[0][1] - hxy).abs() < 1e-5 && (d.h[1][0] - hxy).abs() < 1e-5);
+        assert!((d.hessian(0, 0) - hxx).abs() < 1e-5, "{} vs {hxx}", d.h[0][0]);
+        assert!((d.hessian(0, 1) - hxy).abs() < 1e-5 && (d.hessian(1, 0) - hxy).abs() < 1e-5);
     }
 }

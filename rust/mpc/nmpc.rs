@@ -165,7 +165,9 @@ impl<const N: usize> Seeds<N> {
 
 /// Newton direction on the free variables: solve (H_FF + τI)·d = −g_F with the smallest τ ≥ 0
 /// (0, then 1e-10·scale·4^j) for which the Cholesky factor exists; d = 0 on fixed variables.
-fn newton_direction<const N: usize>(h: &[[f64; N]; N], g: &[f64; N], free: &[bool; N]) -> [f64; N] {
+fn newton_direction<const N: usize>(d: &Hyper<N>, free: &[bool; N]) -> [f64; N] {
+    let h: [[f64; N]; N] = std::array::from_fn(|i| std::array::from_fn(|j| d.hessian(i, j)));
+    let g = &d.g;
     let scale = (0..N).filter(|&i| free[i]).map(|i| h[i][i].abs()).fold(0.0, f64::max).max(1e-300);
     let mut tau = 0.0;
     for _ in 0..80 {
@@ -422,7 +424,7 @@ impl Nmpc {
             if !free.iter().any(|&x| x) {
                 return Local { point: u, cost: f, iterations: iteration, status: SolveStatus::Converged };
             }
-            let step = newton_direction(&d.h, &d.g, &free);
+            let step = newton_direction(&d, &free);
             let size = step.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
             if size <= STEP_TOLERANCE {
                 return Local { point: u, cost: f, iterations: iteration, status: SolveStatus::Converged };

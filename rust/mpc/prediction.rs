@@ -291,7 +291,7 @@ mod tests {
         let h = 1e-4;
         let h01 = (at(u[0] + h, u[1] + h) - at(u[0] + h, u[1] - h) - at(u[0] - h, u[1] + h) + at(u[0] - h, u[1] - h)) / (4.0 * h * h);
         let h00 = (at(u[0] + h, u[1]) - 2.0 * f + at(u[0] - h, u[1])) / (h * h);
-        assert!((d.h[0][1] - h01).abs() <= 1e-4 * h01.abs().max(1.0), "{} vs {h01}", d.h[0][1]);
-        assert!((d.h[0][0] - h00).abs() <= 1e-4 * h00.abs().max(1.0), "{} vs {h00}", d.h[0][0]);
+        assert!((d.hessian(0, 1) - h01).abs() <= 1e-4 * h01.abs().max(1.0), "{} vs {h01}", d.h[0][1]);
+        assert!((d.hessian(0, 0) - h00).abs() <= 1e-4 * h00.abs().max(1.0), "{} vs {h00}", d.h[0][0]);
     }
 }
