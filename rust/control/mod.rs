@@ -169,6 +169,8 @@ pub enum Controller {
     Ntoc(ntoc::Ntoc),
     /// The explicit MPC (5.43): a table lookup (`mpc::lookup`).
     ExplicitMpc(crate::mpc::lookup::LookupController),
+    /// Online NMPC (Sec. 5.3), solving Problem 5.3 at every sample.
+    Nmpc(crate::mpc::nmpc::NmpcController),
 }
 
 impl ClampForceController for Controller {
@@ -178,6 +180,7 @@ impl ClampForceController for Controller {
             Controller::TimeOptimal(c) => c.step(measurement, reference),
             Controller::Ntoc(c) => c.step(measurement, reference),
             Controller::ExplicitMpc(c) => c.step(measurement, reference),
+            Controller::Nmpc(c) => c.step(measurement, reference),
         }
     }
 
@@ -187,6 +190,7 @@ impl ClampForceController for Controller {
             Controller::TimeOptimal(c) => c.reset(),
             Controller::Ntoc(c) => c.reset(),
             Controller::ExplicitMpc(c) => c.reset(),
+            Controller::Nmpc(c) => c.reset(),
         }
     }
 }
