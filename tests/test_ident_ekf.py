@@ -116,8 +116,14 @@ def test_gradient_matches_central_differences(log_q: float, log_r: tuple[float, 
             t[i] += s * step
             return cost(t)
 
-        fd = (8 * (at(1) - at(-1)) - (at(2) - at(-2))) / (12 * step)
-        assert abs(fd - run.gradient[i]) <= 1e-6 * abs(run.gradient[i]) + 1e-9 * largest, (GRADIENT_ORDER[i], fd, run.gradient[i])
+        def central(h: float) -> float:
+            return (8 * (at(h) - at(-h)) - (at(2 * h) - at(-2 * h))) / (12 * h * step)
+
+        fd, fd_half = central(1.0), central(0.5)
+        # The differences' own error estimate (step vs half step) joins the gate: the model is only
+        # C¹ at contact (θ = 0), where a stencil that straddles it loses the fourth order.
+        gate = 1e-6 * abs(run.gradient[i]) + 1e-9 * largest + 2 * abs(fd - fd_half)
+        assert abs(fd - run.gradient[i]) <= gate, (GRADIENT_ORDER[i], fd, run.gradient[i])
 
 
 @pytest.mark.parametrize(
