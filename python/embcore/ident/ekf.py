@@ -29,7 +29,7 @@ from embcore._arrays import as_float_array, as_vector
 from embcore.errors import InputError
 from embcore.params import Params
 
-from .model import IDENTIFIED
+from .model import IDENTIFIED, model_inputs
 
 __all__ = ["GRADIENT_ORDER", "EkfRun", "ekf_cost", "run_ekf"]
 
@@ -90,10 +90,6 @@ class EkfRun:
         return np.asarray(self.predictions / _SCALE, dtype=np.float64)
 
 
-def _nominal_vector(p: Params) -> list[float]:
-    return [float(getattr(p, name)) for name in IDENTIFIED]
-
-
 @dataclass(frozen=True)
 class _CoreArguments:
     params: Params
@@ -128,14 +124,7 @@ def _arguments(
     eps: float,
 ) -> _CoreArguments:
     """Validate the inputs (errors name the argument) and turn them into the core's arguments."""
-    base = params.replace(eps=eps)
-    p_nom = _nominal_vector(nominal if nominal is not None else Params.nominal())
-    bar = np.asarray(_nominal_vector(params)) / np.asarray(p_nom) if p_bar is None else as_vector("p_bar", p_bar)
-    if bar.shape != (7,):
-        raise InputError(f"input `p_bar` has shape {bar.shape}; allowed (7,) in the order {IDENTIFIED}")
-    start = as_vector("x0", x0)
-    if start.shape != (2,):
-        raise InputError(f"input `x0` has shape {start.shape}; allowed (2,): [θ rad, ω rad/s]")
+    base, bar, p_nom, start = model_inputs(params, p_bar, nominal, x0, eps)
     p0 = as_float_array("initial_covariance", initial_covariance)
     if p0.shape != (2, 2):
         raise InputError(f"input `initial_covariance` has shape {p0.shape}; allowed (2, 2)")

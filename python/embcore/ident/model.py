@@ -7,6 +7,7 @@ initial state, from the Rust kernel. p_nom is Table 3.1 unless given.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -15,6 +16,9 @@ from embcore import _core
 from embcore._arrays import as_vector
 from embcore.errors import InputError
 from embcore.params import Params
+
+if TYPE_CHECKING:
+    import polars as pl
 
 __all__ = ["IDENTIFIED", "IdentificationRun", "fisher_information", "simulate_identification_model"]
 
@@ -47,6 +51,36 @@ def _nominal_vector(p: Params) -> list[float]:
     return [float(getattr(p, name)) for name in IDENTIFIED]
 
 
+def model_inputs(
+    params: Params, p_bar: ArrayLike | None, nominal: Params | None, x0: ArrayLike, eps: float
+) -> tuple[Params, FloatArray, list[float], FloatArray]:
+    """Validate the common inputs of the identification kernels (errors name the argument):
+    the model ``params`` at ``eps``, p̄ (default: ``params`` relative to ``nominal``), p_nom, x0."""
+    base = params.replace(eps=eps)
+    p_nom = _nominal_vector(nominal if nominal is not None else Params.nominal())
+    bar = np.asarray(_nominal_vector(params)) / np.asarray(p_nom) if p_bar is None else as_vector("p_bar", p_bar)
+    if bar.shape != (7,):
+        raise InputError(f"input `p_bar` has shape {bar.shape}; allowed (7,) in the order {IDENTIFIED}")
+    start = as_vector("x0", x0)
+    if start.shape != (2,):
+        raise InputError(f"input `x0` has shape {start.shape}; allowed (2,): [θ rad, ω rad/s]")
+    return base, bar, p_nom, start
+
+
+def parameter_table(p_bar: FloatArray, standard_error: FloatArray, params: Params, at_bound: list[str]) -> pl.DataFrame:
+    """An estimate as a polars DataFrame: one row per parameter with its normalised value, its
+    standard error, the physical value and whether it ended on a bound."""
+    import polars as pl
+
+    return pl.DataFrame({
+        "parameter": list(IDENTIFIED),
+        "p_bar": p_bar,
+        "standard_error": standard_error,
+        "value": [getattr(params, n) for n in IDENTIFIED],
+        "at_bound": [n in at_bound for n in IDENTIFIED],
+    })  # fmt: skip
+
+
 def simulate_identification_model(
     params: Params,
     torque: ArrayLike,
@@ -73,14 +107,7 @@ def simulate_identification_model(
     eps : float
         tanh slope of the identification model's friction [s/rad] (SPEC §6 uses 10).
     """
-    base = params.replace(eps=eps)
-    p_nom = _nominal_vector(nominal if nominal is not None else Params.nominal())
-    bar = np.asarray(_nominal_vector(params)) / np.asarray(p_nom) if p_bar is None else as_vector("p_bar", p_bar)
-    if bar.shape != (7,):
-        raise InputError(f"input `p_bar` has shape {bar.shape}; allowed (7,) in the order {IDENTIFIED}")
-    start = as_vector("x0", x0)
-    if start.shape != (2,):
-        raise InputError(f"input `x0` has shape {start.shape}; allowed (2,): [θ, ω]")
+    base, bar, p_nom, start = model_inputs(params, p_bar, nominal, x0, eps)
     u = as_vector("torque", torque)
     outputs, d_params, d_initial = _core.ident_sensitivities(
         base, bar.tolist(), p_nom, start.tolist(), u, sample_time, substeps

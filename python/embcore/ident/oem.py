@@ -22,7 +22,7 @@ from embcore._arrays import as_float_array, as_vector
 from embcore.errors import InputError
 from embcore.params import Params
 
-from .model import IDENTIFIED, simulate_identification_model
+from .model import IDENTIFIED, parameter_table, simulate_identification_model
 
 if TYPE_CHECKING:
     import polars as pl
@@ -70,15 +70,7 @@ class OemResult:
 
     def to_polars(self) -> pl.DataFrame:
         """One row per parameter: normalised estimate, its standard error, the physical value."""
-        import polars as pl
-
-        return pl.DataFrame({
-            "parameter": list(IDENTIFIED),
-            "p_bar": self.p_bar,
-            "standard_error": self.standard_error,
-            "value": [getattr(self.params, n) for n in IDENTIFIED],
-            "at_bound": [n in self.at_bound for n in IDENTIFIED],
-        })  # fmt: skip
+        return parameter_table(self.p_bar, self.standard_error, self.params, self.at_bound)
 
 
 def estimate_oem(

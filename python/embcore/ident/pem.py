@@ -24,7 +24,7 @@ from embcore.errors import InputError
 from embcore.params import Params
 
 from .ekf import run_ekf
-from .model import IDENTIFIED
+from .model import IDENTIFIED, parameter_table
 from .oem import estimate_oem
 
 if TYPE_CHECKING:
@@ -86,15 +86,7 @@ class PemResult:
 
     def to_polars(self) -> pl.DataFrame:
         """One row per parameter: normalised estimate, its standard error, the physical value."""
-        import polars as pl
-
-        return pl.DataFrame({
-            "parameter": list(IDENTIFIED),
-            "p_bar": self.p_bar,
-            "standard_error": self.standard_error,
-            "value": [getattr(self.params, n) for n in IDENTIFIED],
-            "at_bound": [n in self.at_bound for n in IDENTIFIED],
-        })  # fmt: skip
+        return parameter_table(self.p_bar, self.standard_error, self.params, self.at_bound)
 
 
 def estimate_pem(
