@@ -76,10 +76,9 @@ def _analyze(args: argparse.Namespace) -> int:
 def _reproduce(args: argparse.Namespace) -> int:
     import json
 
-    from embcore.reproduce import REGISTRY, reproduce
-    from embcore.reproduce import ch3, ch4, ch5, ch5_bandwidth, ch5_time_optimal  # noqa: F401
+    from embcore.reproduce import load_all, reproduce
 
-    ids = sorted(REGISTRY) if args.id == "all" else [args.id]
+    ids = sorted(load_all()) if args.id == "all" else [args.id]
     results = [reproduce(i, args.out, quick=args.quick) for i in ids]
     if args.json:
         payload = results[0].to_dict() if len(results) == 1 else {"id": "all", "reproductions": [r.to_dict() for r in results]}

@@ -11,7 +11,10 @@ from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-__all__ = ["Item", "Reproduction", "REGISTRY", "reproduce"]
+__all__ = ["Item", "Reproduction", "REGISTRY", "MODULES", "load_all", "reproduce"]
+
+#: The modules that register reproductions, imported by :func:`load_all`.
+MODULES = ("ch3", "ch4", "ch5", "ch5_bandwidth", "ch5_time_optimal")
 
 
 @dataclass(frozen=True)
@@ -70,10 +73,20 @@ def register(identifier: str) -> Callable[[Runner], Runner]:
     return wrap
 
 
+def load_all() -> dict[str, Runner]:
+    """Import every module in :data:`MODULES` (registering its items) and return the registry."""
+    from importlib import import_module
+
+    for name in MODULES:
+        import_module(f"embcore.reproduce.{name}")
+    return REGISTRY
+
+
 def reproduce(identifier: str, out: Path, quick: bool = False) -> Reproduction:
     """Run one reproduction and write its PNG and markdown under ``out/identifier``."""
     from embcore.errors import InputError
-    from embcore.reproduce import ch3, ch4, ch5, ch5_bandwidth, ch5_time_optimal  # noqa: F401  (register the items)
+
+    load_all()
 
     if identifier not in REGISTRY:
         raise InputError(f"input `ID` = {identifier!r} is unknown; allowed: {', '.join(sorted(REGISTRY))}")
