@@ -97,14 +97,26 @@ def test_dense_near_zero_axes_include_zero_with_fine_spacing() -> None:
         Axis([1.0])
 
 
-def test_error_layout_maps_queries_to_the_force_error() -> None:
-    layout = error_layout()
+def test_error_layouts_map_queries_to_the_force_error() -> None:
     q = np.array([[12e3, 12.5e3, 3.0, -1.0]])
-    assert layout.coordinates(q).tolist() == [[12e3, 500.0, 3.0, -1.0]]
-    points = layout.grid_points(0, 5)
-    assert points.shape == (5, 4)
-    # the first grid point: Fcl_r = 0, e = −30 kN → Fcl = −30 kN (outside the physics; the law sees it)
-    assert points[0].tolist() == [0.0, -30e3, -330.0, -3.0]
+    compact = error_layout()
+    assert compact.kind == "error_at_force"
+    assert compact.coordinates(q).tolist() == [[12.5e3, 500.0, 3.0, -1.0]]
+    # the first grid point: Fcl = 0, e = −30 kN → Fcl_r = 30 kN (a physical state)
+    assert compact.grid_points(0, 1)[0].tolist() == [30e3, 0.0, -330.0, -3.0]
+    assert np.all(compact.grid_points(0, compact.points)[:, 1] >= 0.0)
+    by_reference = TableLayout("force_error", compact.axes)
+    assert by_reference.coordinates(q).tolist() == [[12e3, 500.0, 3.0, -1.0]]
+    # Fcl_r = 0, e = −30 kN → Fcl = −30 kN (outside the physics; the law sees it)
+    assert by_reference.grid_points(0, 1)[0].tolist() == [0.0, -30e3, -330.0, -3.0]
+
+
+def test_graded_axes() -> None:
+    a = Axis.graded(0.0, 33e3, 14, 500.0)
+    assert a.knots[0] == 0.0 and a.knots[-1] == 33e3 and abs(a.knots[1] - 500.0) < 1e-6
+    assert np.all(np.diff(a.knots, 2) > 0)
+    with pytest.raises(InputError, match="spacing_at_lo"):
+        Axis.graded(0.0, 1.0, 5, float("nan"))
 
 
 # ---- build and lookup ----
@@ -228,10 +240,10 @@ def test_storage_options_and_memory() -> None:
     assert {s: thesis.with_storage(s).nbytes for s in ("f64", "f32", "i16")} == {
         "f64": 8 * 630_292, "f32": 4 * 630_292, "i16": 2 * 630_292,
     }
-    small = build_table(error_layout(), proportional_law(), storage="f32", progress=False)  # type: ignore[arg-type]
-    assert small.nbytes + small.axes_nbytes < 256 * 1024
-    assert small.layout.axes[1].spacing_range()[0] <= 100.0 and 0.0 in small.layout.axes[1].knots
+    small = build_table(error_layout(), proportional_law(), progress=False)  # type: ignore[arg-type]
     q = small.with_storage("i16")
+    assert q.nbytes + q.axes_nbytes < 256 * 1024
+    assert small.layout.axes[1].spacing_range()[0] <= 100.0 and 0.0 in small.layout.axes[1].knots
     assert np.max(np.abs(q.values - small.values)) <= 0.5 * q.value_scale * (1 + 1e-9)
 
 

@@ -270,6 +270,8 @@ class TableAxis:
     def uniform(lo: float, hi: float, points: int) -> TableAxis: ...
     @staticmethod
     def dense_near_zero(lo: float, hi: float, points: int, spacing_at_zero: float) -> TableAxis: ...
+    @staticmethod
+    def graded(lo: float, hi: float, points: int, spacing_at_lo: float) -> TableAxis: ...
     @property
     def knots(self) -> _F64: ...
     def spacing_range(self) -> tuple[float, float]: ...
@@ -313,6 +315,17 @@ class MpcTable:
         max_step: float,
         torque_limit: float,
         chunk: int = 4096,
+        threads: int = 0,
+        parameter_hash: int = 0,
+        settings: dict[str, float | str] | None = None,
+        progress: Callable[[int, int], object] | None = None,
+    ) -> MpcTable: ...
+    @staticmethod
+    def build_nmpc(
+        layout: TableLayout,
+        params: Any,
+        mpc_settings: Any,
+        chunk: int = 256,
         threads: int = 0,
         parameter_hash: int = 0,
         settings: dict[str, float | str] | None = None,

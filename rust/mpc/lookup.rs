@@ -330,7 +330,7 @@ mod tests {
 
     #[test]
     fn exact_at_every_knot_in_both_modes_and_all_storages() {
-        for kind in [LayoutKind::Thesis, LayoutKind::ForceError] {
+        for kind in [LayoutKind::Thesis, LayoutKind::ForceError, LayoutKind::ErrorAtForce] {
             for storage in [Storage::F64, Storage::F32, Storage::I16] {
                 let table = table_of(kind, storage);
                 let layout = table.layout();

@@ -20,13 +20,15 @@
 //! [`table`] (axes, layout, storage, parallel build from any batched law, the versioned file
 //! format), [`lookup`] (binary search + 4-D multilinear or nearest-point lookup, and the
 //! [`lookup::LookupController`] the simulator runs) and [`export_c`] (the same table and lookup
-//! as self-contained C99 for an ECU); [`analytic`] holds a simple law for tests and benchmarks.
+//! as self-contained C99 for an ECU); [`nmpc_law`] evaluates the NMPC at table points; [`analytic`] holds a simple law for tests
+//! and benchmarks.
 
 pub mod analytic;
 pub mod dual;
 pub mod export_c;
 pub mod lookup;
 pub mod nmpc;
+pub mod nmpc_law;
 pub mod prediction;
 pub mod table;
 

@@ -137,6 +137,26 @@ impl Axis {
         Self::new(knots)
     }
 
+    /// An axis over [lo, hi] with spacing `spacing_at_lo` at `lo` growing smoothly towards `hi`
+    /// (one side of [`Self::dense_near_zero`]), e.g. a clamp-force axis dense at small forces.
+    pub fn graded(lo: f64, hi: f64, points: usize, spacing_at_lo: f64) -> Result<Self> {
+        if !(lo.is_finite() && hi.is_finite() && lo < hi) {
+            return Err(invalid("axis", format!("a graded axis needs finite lo < hi, got [{lo}, {hi}]")));
+        }
+        if !(spacing_at_lo.is_finite() && spacing_at_lo > 0.0) {
+            return Err(invalid("axis", format!("spacing_at_lo = {spacing_at_lo} must be finite and > 0")));
+        }
+        if points < 2 {
+            return Err(invalid("axis", format!("needs at least 2 knots, got {points}")));
+        }
+        let mut knots = side_knots(hi - lo, points - 1, spacing_at_lo)?;
+        for x in &mut knots[..points - 1] {
+            *x += lo;
+        }
+        knots[points - 1] = hi;
+        Self::new(knots)
+    }
+
     #[inline]
     pub fn knots(&self) -> &[f64] {
         &self.knots
@@ -228,6 +248,9 @@ pub enum LayoutKind {
     Thesis,
     /// (Fcl_r, Fcl − Fcl_r, ω, Tm(k−1)): the force error on the second axis.
     ForceError,
+    /// (Fcl, Fcl − Fcl_r, ω, Tm(k−1)): the force error beside the measured force, so every
+    /// grid point is a physical state (Fcl ≥ 0) however small the reference.
+    ErrorAtForce,
 }
 
 impl LayoutKind {
@@ -235,6 +258,7 @@ impl LayoutKind {
         match self {
             LayoutKind::Thesis => 0,
             LayoutKind::ForceError => 1,
+            LayoutKind::ErrorAtForce => 2,
         }
     }
 
@@ -242,6 +266,7 @@ impl LayoutKind {
         match code {
             0 => Some(LayoutKind::Thesis),
             1 => Some(LayoutKind::ForceError),
+            2 => Some(LayoutKind::ErrorAtForce),
             _ => None,
         }
     }
@@ -250,6 +275,7 @@ impl LayoutKind {
         match self {
             LayoutKind::Thesis => "thesis",
             LayoutKind::ForceError => "force_error",
+            LayoutKind::ErrorAtForce => "error_at_force",
         }
     }
 
@@ -258,6 +284,7 @@ impl LayoutKind {
         match self {
             LayoutKind::Thesis => ["reference_force", "clamp_force", "motor_speed", "previous_torque"],
             LayoutKind::ForceError => ["reference_force", "force_error", "motor_speed", "previous_torque"],
+            LayoutKind::ErrorAtForce => ["clamp_force", "force_error", "motor_speed", "previous_torque"],
         }
     }
 }
@@ -329,6 +356,7 @@ impl TableLayout {
         match self.kind {
             LayoutKind::Thesis => inputs,
             LayoutKind::ForceError => [inputs[0], inputs[1] - inputs[0], inputs[2], inputs[3]],
+            LayoutKind::ErrorAtForce => [inputs[1], inputs[1] - inputs[0], inputs[2], inputs[3]],
         }
     }
 
@@ -338,6 +366,7 @@ impl TableLayout {
         match self.kind {
             LayoutKind::Thesis => coordinates,
             LayoutKind::ForceError => [coordinates[0], coordinates[1] + coordinates[0], coordinates[2], coordinates[3]],
+            LayoutKind::ErrorAtForce => [coordinates[0] - coordinates[1], coordinates[0], coordinates[2], coordinates[3]],
         }
     }
 
@@ -1015,6 +1044,36 @@ mod tests {
         assert!(c.is_uniform());
         assert!(Axis::dense_near_zero(-1e3, 1e3, 3, 10.0).is_err(), "one interval per side cannot be dense");
         assert!(Axis::dense_near_zero(0.0, 1e3, 10, 10.0).is_err());
+    }
+
+    #[test]
+    fn graded_axes_start_with_the_asked_spacing_and_grow() {
+        let a = Axis::graded(0.0, 33e3, 14, 250.0).unwrap();
+        let k = a.knots();
+        assert_eq!((k[0], k[13]), (0.0, 33e3));
+        assert!((k[1] - 250.0).abs() < 1e-6, "{k:?}");
+        assert!(k.windows(3).all(|w| w[2] - w[1] > w[1] - w[0]), "spacing grows: {k:?}");
+        let b = Axis::graded(-3.0, 3.0, 13, 0.5).unwrap();
+        assert!(b.is_uniform(), "uniform spacing is already fine enough");
+        assert!(Axis::graded(1.0, 1.0, 5, 0.1).is_err());
+        assert!(Axis::graded(0.0, 1.0, 5, -0.1).is_err());
+        assert!(Axis::graded(0.0, 1e3, 2, 10.0).is_err(), "one interval cannot have a finer spacing");
+    }
+
+    #[test]
+    fn error_at_force_layouts_keep_every_point_physical() {
+        let axes = [Axis::graded(0.0, 33e3, 6, 500.0).unwrap(), Axis::dense_near_zero(-30e3, 30e3, 7, 20.0).unwrap(),
+            Axis::uniform(-330.0, 330.0, 3).unwrap(), Axis::uniform(-3.0, 3.0, 3).unwrap()];
+        let layout = TableLayout::new(LayoutKind::ErrorAtForce, axes).unwrap();
+        for i in 0..layout.points() {
+            let q = layout.grid_point(i);
+            assert!(q[1] >= 0.0, "Fcl = {} at point {i}", q[1]);
+            let c = layout.coordinates(q);
+            let knot = layout.axes()[1].knots()[(i / layout.strides()[1]) % 7];
+            assert!((c[1] - knot).abs() <= 1e-9 * knot.abs().max(1.0));
+        }
+        assert_eq!(layout.coordinates([2e3, 2.05e3, 1.0, 0.5]), [2.05e3, 50.0, 1.0, 0.5]);
+        assert_eq!(LayoutKind::from_code(LayoutKind::ErrorAtForce.code()), Some(LayoutKind::ErrorAtForce));
     }
 
     #[test]

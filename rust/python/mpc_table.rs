@@ -12,7 +12,10 @@ use super::control::PyController;
 use super::errors::{guarded, InputError};
 use crate::control::Controller;
 use crate::error::check_finite;
+use super::mpc::settings_from as mpc_settings_from;
+use super::params::params_from;
 use crate::mpc::analytic::ProportionalLaw;
+use crate::mpc::nmpc_law::NmpcLaw;
 use crate::mpc::export_c::write_c;
 use crate::mpc::lookup::{Interpolation, LookupController};
 use crate::mpc::table::{Axis, LayoutKind, Setting, Storage, Table, TableInfo, TableLayout, INPUTS};
@@ -40,6 +43,11 @@ impl PyTableAxis {
         Ok(Self { inner: guarded(|| Axis::dense_near_zero(lo, hi, points, spacing_at_zero))? })
     }
 
+    #[staticmethod]
+    fn graded(lo: f64, hi: f64, points: usize, spacing_at_lo: f64) -> PyResult<Self> {
+        Ok(Self { inner: guarded(|| Axis::graded(lo, hi, points, spacing_at_lo))? })
+    }
+
     #[getter]
     fn knots<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
         PyArray1::from_slice(py, self.inner.knots())
@@ -59,7 +67,8 @@ fn layout_kind(kind: &str) -> PyResult<LayoutKind> {
     match kind {
         "thesis" => Ok(LayoutKind::Thesis),
         "force_error" => Ok(LayoutKind::ForceError),
-        other => Err(InputError::new_err(format!("layout kind = {other:?}; allowed \"thesis\" or \"force_error\""))),
+        "error_at_force" => Ok(LayoutKind::ErrorAtForce),
+        other => Err(InputError::new_err(format!("layout kind = {other:?}; allowed \"thesis\", \"force_error\" or \"error_at_force\""))),
     }
 }
 
@@ -267,6 +276,29 @@ impl PyMpcTable {
         progress: Option<Py<PyAny>>,
     ) -> PyResult<Self> {
         let law = guarded(|| ProportionalLaw::new(force_gain, load_gain, speed_gain, max_step, torque_limit))?;
+        let info = TableInfo::now(parameter_hash, settings_from(settings)?);
+        let table = build_rust_law(py, layout.inner.clone(), info, |q, out| law.evaluate(q, out), chunk, threads, progress)?;
+        Ok(Self { inner: Arc::new(table) })
+    }
+
+    /// Build from the NMPC (`mpc::nmpc_law`): Problem 5.3 solved from cold at every grid point,
+    /// on `threads` threads (0: all cores), with progress and Ctrl-C as `build_proportional`.
+    #[staticmethod]
+    #[pyo3(signature = (layout, params, mpc_settings, chunk=256, threads=0, parameter_hash=0, settings=None, progress=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn build_nmpc(
+        py: Python<'_>,
+        layout: &PyTableLayout,
+        params: &Bound<'_, PyAny>,
+        mpc_settings: &Bound<'_, PyAny>,
+        chunk: usize,
+        threads: usize,
+        parameter_hash: u64,
+        settings: Option<&Bound<'_, PyDict>>,
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<Self> {
+        let (params, mpc_settings) = (params_from(params)?, mpc_settings_from(mpc_settings)?);
+        let law = guarded(|| NmpcLaw::new(params, mpc_settings))?;
         let info = TableInfo::now(parameter_hash, settings_from(settings)?);
         let table = build_rust_law(py, layout.inner.clone(), info, |q, out| law.evaluate(q, out), chunk, threads, progress)?;
         Ok(Self { inner: Arc::new(table) })

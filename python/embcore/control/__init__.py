@@ -17,6 +17,7 @@ from .controllers import (
     friction_eps_for,
 )
 from .explicit_mpc import ExplicitMpc, build_table, error_layout, thesis_layout
+from .mpc_table import NmpcLaw, build_nmpc_table, nmpc_table_hash
 from .mpc import MpcSettings, Nmpc, NmpcBatchSolution, NmpcSolution, nmpc_cost, nmpc_solve, nmpc_solve_batch
 from .references import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
 from .time_optimal import AngleRamp, PontryaginCheck, TimeOptimalResult, time_optimal
@@ -32,6 +33,7 @@ __all__ = [
     "MpcSettings",
     "Nmpc",
     "NmpcBatchSolution",
+    "NmpcLaw",
     "NmpcSolution",
     "Ntoc",
     "NtocGains",
@@ -49,20 +51,20 @@ __all__ = [
     "TimeOptimalFeedback",
     "TimeOptimalResult",
     "Triangle",
+    "build_nmpc_table",
     "build_table",
-    "error_layout",
     "error_layout",
     "exact_switching_curve",
     "fit_switching_curve",
     "friction_eps_for",
     "lqr_gains",
     "nmpc_cost",
+    "nmpc_table_hash",
     "nmpc_solve",
     "nmpc_solve_batch",
     "ntoc_gains_from_lqr",
     "simulate_closed_loop",
     "start_run",
-    "thesis_layout",
     "thesis_layout",
     "time_optimal",
     "tune_baseline_pi",

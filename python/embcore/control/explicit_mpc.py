@@ -9,7 +9,9 @@ Layouts
     :func:`thesis_layout` is the thesis grid (31 × 34 × 23 × 26 = 630,292 points, uniform).
     Its 1 kN force axis cannot resolve small steps (SPEC §6), so :func:`error_layout`
     tabulates over the force error ``Fcl − Fcl_r`` instead, on an axis dense near 0
-    (:meth:`Axis.dense_near_zero`). The law and the lookup always take the physical inputs.
+    (:meth:`Axis.dense_near_zero`), beside the measured force (``"error_at_force"``; a
+    ``"force_error"`` layout pairs it with the reference). The law and the lookup always take
+    the physical inputs.
 
 Storage
     ``"f64"``, ``"f32"`` or ``"i16"`` (fixed point: value = q·scale, scale = max|ΔTm|/32767,
@@ -56,6 +58,7 @@ if TYPE_CHECKING:
 __all__ = [
     "Axis",
     "ExplicitMpc",
+    "HOLD_TORQUE_KNOTS",
     "Law",
     "ProportionalLaw",
     "RustLaw",
@@ -68,7 +71,8 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-LayoutKind = Literal["thesis", "force_error"]
+LayoutKind = Literal["thesis", "force_error", "error_at_force"]
+_LAYOUT_KINDS: dict[str, LayoutKind] = {"thesis": "thesis", "force_error": "force_error", "error_at_force": "error_at_force"}
 Storage = Literal["f64", "f32", "i16"]
 Mode = Literal["linear", "nearest"]
 #: A batched law: physical inputs (m, 4) = (Fcl_r [N], Fcl [N], ω [rad/s], Tm(k−1) [N·m]) → ΔTm (m,) [N·m].
@@ -112,6 +116,12 @@ class Axis:
         """
         return cls._wrap(_core.TableAxis.dense_near_zero(lo, hi, points, spacing_at_zero))
 
+    @classmethod
+    def graded(cls, lo: float, hi: float, points: int, spacing_at_lo: float) -> Axis:
+        """Knots over [lo, hi] spaced ``spacing_at_lo`` at ``lo``, growing smoothly (sinh) towards
+        ``hi``: one side of :meth:`dense_near_zero`, e.g. a clamp-force axis dense at small forces."""
+        return cls._wrap(_core.TableAxis.graded(lo, hi, points, spacing_at_lo))
+
     @property
     def knots(self) -> FloatArray:
         """The knots (a copy)."""
@@ -137,12 +147,14 @@ class Axis:
 
 
 class TableLayout:
-    """Four axes and what the second one tabulates.
+    """Four axes and what the first two tabulate.
 
     Parameters
     ----------
-    kind : {"thesis", "force_error"}
-        ``"thesis"``: (Fcl_r, Fcl, ω, Tm(k−1)); ``"force_error"``: (Fcl_r, Fcl − Fcl_r, ω, Tm(k−1)).
+    kind : {"thesis", "force_error", "error_at_force"}
+        ``"thesis"``: (Fcl_r, Fcl, ω, Tm(k−1)); ``"force_error"``: (Fcl_r, Fcl − Fcl_r, ω, Tm(k−1));
+        ``"error_at_force"``: (Fcl, Fcl − Fcl_r, ω, Tm(k−1)), where every grid point is a
+        physical state (Fcl ≥ 0) however small the reference.
     axes : sequence of 4 Axis
         In that order; forces [N], speed [rad/s], torque [N·m].
     """
@@ -160,9 +172,7 @@ class TableLayout:
 
     @property
     def kind(self) -> LayoutKind:
-        kind = self._rust.kind
-        assert kind in ("thesis", "force_error")
-        return "thesis" if kind == "thesis" else "force_error"
+        return _LAYOUT_KINDS[self._rust.kind]
 
     @property
     def axes(self) -> tuple[Axis, Axis, Axis, Axis]:
@@ -215,28 +225,41 @@ def thesis_layout() -> TableLayout:
     return TableLayout._wrap(_core.TableLayout.thesis())
 
 
+#: Tm(k−1) knots of :func:`error_layout` [N·m]: dense over the band of torques that hold a force
+#: (N·Fcl ± Ts: about −0.1 … 0.9 N·m for 0–30 kN), where the law bends.
+HOLD_TORQUE_KNOTS = (-3.0, -2.0, -1.0, -0.5, -0.25, 0.0, 0.1, 0.2, 0.35, 0.5, 0.75, 1.0, 2.0, 3.0)
+
+
 def error_layout(
-    reference_force: Axis | None = None,
+    clamp_force: Axis | None = None,
     force_error: Axis | None = None,
     motor_speed: Axis | None = None,
     previous_torque: Axis | None = None,
 ) -> TableLayout:
-    """A force-error layout (Fcl_r, Fcl − Fcl_r, ω, Tm(k−1)); any axis may be given.
+    """The compact force-error layout ``"error_at_force"``: (Fcl, Fcl − Fcl_r, ω, Tm(k−1)).
 
-    Defaults (57,629 points: 225 KiB as f32, 113 KiB as i16):
+    Against the thesis grid it resolves what the closed loop needs (SPEC §6): the force error
+    near 0, where interpolation error becomes a steady offset (the brake self-locks), small
+    forces, where the stiffness changes fastest, low speeds and the holding torques. Tabulating
+    beside the measured force rather than the reference keeps every grid point a physical state
+    (a ``"force_error"`` layout's corners Fcl_r + e < 0 at small references are not).
 
-    - ``reference_force``: 0–30 kN uniform, 11 knots (3 kN);
-    - ``force_error``: ±30 kN, 31 knots, 50 N next to 0 (:meth:`Axis.dense_near_zero`);
-    - ``motor_speed``: ±330 rad/s, 13 knots, 10 rad/s next to 0;
-    - ``previous_torque``: ±3 N·m uniform, 13 knots (0.5 N·m).
+    Defaults (122,500 points: 239 KiB as i16, 479 KiB as f32):
+
+    - ``clamp_force``: 0–33 kN, 14 knots, 500 N at 0 (:meth:`Axis.graded`);
+    - ``force_error``: ±30 kN, 25 knots, 10 N next to 0 (:meth:`Axis.dense_near_zero`);
+    - ``motor_speed``: ±330 rad/s, 25 knots, 10 rad/s next to 0;
+    - ``previous_torque``: :data:`HOLD_TORQUE_KNOTS` (14, 0.1 N·m apart near 0).
+
+    Any axis may be given instead.
     """
     return TableLayout(
-        "force_error",
+        "error_at_force",
         [
-            reference_force if reference_force is not None else Axis.uniform(0.0, 30e3, 11),
-            force_error if force_error is not None else Axis.dense_near_zero(-30e3, 30e3, 31, 50.0),
-            motor_speed if motor_speed is not None else Axis.dense_near_zero(-330.0, 330.0, 13, 10.0),
-            previous_torque if previous_torque is not None else Axis.uniform(-3.0, 3.0, 13),
+            clamp_force if clamp_force is not None else Axis.graded(0.0, 33e3, 14, 500.0),
+            force_error if force_error is not None else Axis.dense_near_zero(-30e3, 30e3, 25, 10.0),
+            motor_speed if motor_speed is not None else Axis.dense_near_zero(-330.0, 330.0, 25, 10.0),
+            previous_torque if previous_torque is not None else Axis(HOLD_TORQUE_KNOTS),
         ],
     )
 
