@@ -10,8 +10,9 @@ Definitions used throughout embcore:
 - **steady-state error**: mean response over the last ``window`` seconds minus the target,
   as a fraction of the step (default) or of the target (``relative_to="target"``, the usual
   "percent of set-point");
-- **energy**: ∫ max(vq·iq, 0) dt, the positive electrical energy drawn by the motor [J]
-  (regenerated energy is not credited, as a brake amplifier without storage would);
+- **electrical power**: P = max(vq·iq, 0), the electrical input power drawn by the motor [W]
+  (regenerated power is not credited, as a brake amplifier without storage would);
+- **energy**: ∫ P dt with P the electrical power above [J];
 - **%nIAE** (5.40): 100/(T·mean(F_r))·∫|F − F_r| dt;
 - **chatter**: sign changes per second of the torque-command increments larger than
   ``tolerance`` (0 for a smooth hold, about the loop rate for bang–bang chatter), and the
@@ -32,6 +33,7 @@ from embcore.errors import InputError
 __all__ = [
     "StepMetrics",
     "chatter_rate",
+    "electrical_power",
     "energy",
     "niae",
     "overshoot",
@@ -105,12 +107,20 @@ def ripple(time: ArrayLike, response: ArrayLike, *, window: float = 0.05) -> flo
     return float((np.max(tail) - np.min(tail)) / max(abs(float(np.mean(tail))), 1e-12))
 
 
+def electrical_power(voltage: ArrayLike, current: ArrayLike) -> np.ndarray:
+    """Electrical input power P = max(vq·iq, 0) [W], elementwise (NaN stays NaN)."""
+    v = as_float_array("voltage", voltage)
+    i = as_float_array("current", current)
+    if v.shape != i.shape:
+        raise InputError(f"input `current` is invalid: shape {i.shape} differs from `voltage` {v.shape}")
+    return np.asarray(np.maximum(v * i, 0.0))
+
+
 def energy(time: ArrayLike, voltage: ArrayLike, current: ArrayLike) -> float:
-    """∫ max(vq·iq, 0) dt [J] (trapezoid)."""
+    """∫ P dt [J] (trapezoid), P = :func:`electrical_power`."""
     t, v = _pair(time, voltage, "voltage")
     _, i = _pair(time, current, "current")
-    power = np.maximum(v * i, 0.0)
-    return float(np.trapezoid(power, t))
+    return float(np.trapezoid(electrical_power(v, i), t))
 
 
 def niae(time: ArrayLike, reference: ArrayLike, response: ArrayLike) -> float:

@@ -55,7 +55,7 @@ impl LinearEmb {
     }
 
     #[inline]
-    fn clamp_force(&self) -> f64 {
+    pub(crate) fn clamp_force(&self) -> f64 {
         self.k_bar * self.state[0] // (6.2)
     }
 
@@ -69,7 +69,7 @@ impl LinearEmb {
     }
 
     #[inline]
-    fn advance(&mut self, force_reference: f64) {
+    pub(crate) fn advance(&mut self, force_reference: f64) {
         self.state = self.phi * self.state + self.gamma * force_reference;
     }
 }

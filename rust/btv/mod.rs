@@ -5,6 +5,7 @@
 pub mod corner;
 pub mod harness;
 pub mod lpv;
+pub mod vehicle;
 
 /// What a compensator may measure of the disc at a sample instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]

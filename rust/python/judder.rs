@@ -242,7 +242,7 @@ fn method_from(method: &str) -> PyResult<Discretisation> {
 #[pyclass(module = "embcore._core", name = "LpvCompensator")]
 #[derive(Clone)]
 pub struct PyLpvCompensator {
-    inner: LpvCompensator,
+    pub(super) inner: LpvCompensator,
 }
 
 #[pymethods]

@@ -11,6 +11,7 @@ mod params;
 mod run;
 mod simulate;
 mod time_optimal;
+mod vehicle;
 
 use pyo3::prelude::*;
 
@@ -54,5 +55,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<judder::PyLpvCompensator>()?;
     m.add_class::<judder::PyJudderRun>()?;
     m.add_function(wrap_pyfunction!(judder::closed_loop_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(vehicle::simulate_vehicle_judder, m)?)?;
     Ok(())
 }

@@ -2,8 +2,9 @@
 
 - **RMSE w/o DC**: RMS of e_b = Tb − Tb_r with its mean removed, over a steady-state window;
 - **normalised RMSE**: compensated RMSE w/o DC / uncompensated RMSE w/o DC (Table 6.1);
-- **power**: mean and peak of |Tm·ω| (mechanical) and of vq·iq (electrical, full model) over
-  the window (the thesis does not define its power; we report both);
+- **power**: mean and peak over the window of the electrical input power P = max(vq·iq, 0)
+  (:func:`embcore.metrics.electrical_power`, full model only; the thesis does not define its power)
+  and, beside it, of the mechanical |Tm·ω|;
 - **harmonic amplitudes**: least-squares fit of a_0 + Σ_k (c_k·cos kθd + s_k·sin kθd) to a signal
   over the window, amplitude √(c_k² + s_k²): exact for whole or partial revolutions and varying speed.
 """
@@ -68,7 +69,7 @@ class JudderMetrics:
     mean_mechanical_power, peak_mechanical_power : float
         Of |Tm·ω| [W].
     mean_electrical_power, peak_electrical_power : float
-        Of vq·iq [W] (NaN for the linear model).
+        Of P = max(vq·iq, 0) [W] (NaN for the linear model).
     window : (float, float)
         [s].
     """
@@ -107,7 +108,7 @@ def judder_metrics(result: JudderResult, baseline: JudderResult | None = None, *
             raise InputError(f"input `baseline` is invalid: holds fewer than 2 rows in ({start}, {end})")
         ratio = normalised_rmse(e, base.brake_torque_error)
     mech = np.abs(part.mechanical_power)
-    elec = part.electrical_power
+    elec = np.maximum(part.electrical_power, 0.0)  # the column is vq·iq; P as metrics.electrical_power
     has_elec = bool(np.all(np.isfinite(elec)))
     return JudderMetrics(
         normalised_rmse=ratio,
@@ -116,7 +117,7 @@ def judder_metrics(result: JudderResult, baseline: JudderResult | None = None, *
         mean_error=float(np.mean(e)),
         mean_mechanical_power=float(np.mean(mech)),
         peak_mechanical_power=float(np.max(mech)),
-        mean_electrical_power=float(np.mean(np.abs(elec))) if has_elec else float("nan"),
-        peak_electrical_power=float(np.max(np.abs(elec))) if has_elec else float("nan"),
+        mean_electrical_power=float(np.mean(elec)) if has_elec else float("nan"),
+        peak_electrical_power=float(np.max(elec)) if has_elec else float("nan"),
         window=(start, end),
     )

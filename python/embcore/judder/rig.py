@@ -15,8 +15,8 @@ sensor ω_d with its noise; the compensator returns Fcl_r, or with compensation 
 Fcl_r = Fcl_ff = Tb_r/(2·μ̂·rd) (6.17).
 
 **Power.** ``mechanical_power`` = Tm·ω (motor shaft), ``electrical_power`` = vq·iq (full model
-only); :func:`~embcore.judder.metrics.judder_metrics` reports their mean of |·| and peak over a
-window.
+only, signed); :func:`~embcore.judder.metrics.judder_metrics` reports the mean and peak of the
+electrical input power max(vq·iq, 0) and of |Tm·ω| over a window.
 """
 
 from __future__ import annotations

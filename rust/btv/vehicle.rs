@@ -1,0 +1,453 @@
+//! A braked quarter vehicle on a downhill grade with production-car sensing (beyond the thesis:
+//! the further work of Sec. 8.2 — no torque sensor, no disc encoder).
+//!
+//! Vehicle: one corner of mass `m` rolling without slip on a wheel of radius `r` and inertia `J_w`,
+//! on a grade whose downhill force balances `grade_torque` at the wheel:
+//!
+//!     (J_w + m·r²)·ω̇_d = T_g − Tb,    Tb = 2·μ·rd·Fcl + Tbtv(θd)   (3.27)
+//!
+//! so the wheel speed follows the brake torque (the dynamometer of Ch. 6 imposes it instead). The
+//! EMB is the closed-loop model (6.1)–(6.3) ([`LinearEmb`]), the compensator the LPV of Ch. 6.
+//!
+//! Sensing:
+//! - [`TorqueSensing::Sensor`]: the rig's torque sensor, Tb plus Gaussian noise;
+//! - [`TorqueSensing::Deceleration`]: a body accelerometer reads the specific force
+//!   f = v̇ − g·sin β = −F_b/m (F_b the road's braking force on the tyre), plus bias and noise,
+//!   through a first-order low-pass; the estimate is T̂b = −m·r·f̃. It neglects the wheel's own
+//!   inertia: r·F_b = Tb + J_w·ω̇_d, a gain error of J_w/(J_w + m·r²) on the torque variation;
+//! - [`SpeedSensing::Ideal`]: ω_d plus Gaussian noise;
+//! - [`SpeedSensing::ToneWheel`]: an ABS tone wheel with `teeth` teeth whose edges sit at
+//!   (2π/teeth)·(j + ε_j), ε_j a fixed per-tooth pitch error (Gaussian, seeded); the speed is
+//!   the nominal pitch over the time between the last two edges, held between edges (edge times
+//!   interpolated within a sample). The integral of this speed is the encoder-less disc angle.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use rand_distr::{Distribution, StandardNormal};
+
+use super::harness::LinearEmb;
+use super::{BtvCompensator, Compensator, DiscMeasurement};
+use crate::disc::FourierBtv;
+use crate::error::{EmbError, Result};
+
+/// Quarter-vehicle data (SI units).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct QuarterVehicle {
+    /// Corner mass m [kg].
+    pub mass: f64,
+    /// Rolling radius r [m].
+    pub wheel_radius: f64,
+    /// Wheel, hub and disc inertia J_w [kg·m²].
+    pub wheel_inertia: f64,
+    /// Downhill torque of the grade at the wheel T_g = m·g·sin β·r [N·m].
+    pub grade_torque: f64,
+}
+
+impl QuarterVehicle {
+    fn validate(&self) -> Result<()> {
+        for (name, v, unit) in [("vehicle.mass", self.mass, "kg"), ("vehicle.wheel_radius", self.wheel_radius, "m"), ("vehicle.wheel_inertia", self.wheel_inertia, "kg·m²")] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(EmbError::InvalidParameter { name, value: v, allowed: format!("finite and > 0 [{unit}]") });
+            }
+        }
+        if !self.grade_torque.is_finite() {
+            return Err(EmbError::InvalidParameter { name: "vehicle.grade_torque", value: self.grade_torque, allowed: "finite [N·m]".into() });
+        }
+        Ok(())
+    }
+
+    /// J_w + m·r² [kg·m²].
+    #[inline]
+    pub fn equivalent_inertia(&self) -> f64 {
+        self.wheel_inertia + self.mass * self.wheel_radius * self.wheel_radius
+    }
+}
+
+/// Where the compensator's brake torque comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum TorqueSensing {
+    /// Torque sensor with Gaussian noise std [N·m].
+    Sensor { noise_std: f64 },
+    /// From the body accelerometer: noise std [m/s²] per sample, bias [m/s²], low-pass bandwidth [Hz].
+    Deceleration { noise_std: f64, bias: f64, bandwidth: f64 },
+}
+
+/// Where the compensator's wheel speed comes from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum SpeedSensing {
+    /// True speed plus Gaussian noise std [rad/s].
+    Ideal { noise_std: f64 },
+    /// Tone wheel with `teeth` teeth and per-tooth pitch error std `pitch_error` [fraction of a pitch].
+    ToneWheel { teeth: usize, pitch_error: f64 },
+}
+
+fn non_negative(name: &'static str, v: f64, unit: &str) -> Result<()> {
+    if v.is_finite() && v >= 0.0 {
+        Ok(())
+    } else {
+        Err(EmbError::InvalidParameter { name, value: v, allowed: format!("finite and ≥ 0 [{unit}]") })
+    }
+}
+
+/// The tone wheel's edge timing.
+#[derive(Debug, Clone)]
+struct ToneWheel {
+    pitch: f64,
+    /// Per-tooth edge offsets ε_j [fraction of a pitch].
+    offsets: Vec<f64>,
+    next_edge: i64,
+    last_edge_time: f64,
+    speed: f64,
+}
+
+impl ToneWheel {
+    fn new(teeth: usize, pitch_error: f64, rng: &mut ChaCha8Rng, angle: f64, speed: f64) -> Self {
+        let offsets = (0..teeth)
+            .map(|_| {
+                let z: f64 = StandardNormal.sample(rng);
+                (pitch_error * z).clamp(-0.45, 0.45)
+            })
+            .collect();
+        let pitch = std::f64::consts::TAU / teeth as f64;
+        let mut wheel = Self { pitch, offsets, next_edge: (angle / pitch).floor() as i64, last_edge_time: f64::NAN, speed };
+        while wheel.edge(wheel.next_edge) <= angle {
+            wheel.next_edge += 1;
+        }
+        wheel
+    }
+
+    #[inline]
+    fn edge(&self, j: i64) -> f64 {
+        let n = self.offsets.len() as i64;
+        self.pitch * (j as f64 + self.offsets[j.rem_euclid(n) as usize])
+    }
+
+    /// Register the edges passed while the angle went from `from` to `to` over [t, t + dt].
+    fn advance(&mut self, t: f64, dt: f64, from: f64, to: f64) {
+        while to > from && self.edge(self.next_edge) <= to {
+            let time = t + dt * (self.edge(self.next_edge) - from) / (to - from);
+            if self.last_edge_time.is_finite() {
+                self.speed = self.pitch / (time - self.last_edge_time);
+            }
+            self.last_edge_time = time;
+            self.next_edge += 1;
+        }
+    }
+}
+
+/// Recorded columns, one row per sample (SI units).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct VehicleColumns {
+    pub time: Vec<f64>,
+    pub disc_angle: Vec<f64>,
+    /// ∫ measured wheel speed dt from the true initial angle [rad].
+    pub integrated_disc_angle: Vec<f64>,
+    pub wheel_speed: Vec<f64>,
+    pub measured_wheel_speed: Vec<f64>,
+    pub brake_torque: Vec<f64>,
+    /// The torque the compensator saw (sensor or estimate) [N·m].
+    pub measured_brake_torque: Vec<f64>,
+    /// e_b = Tb − Tb_r, true torque (6.12).
+    pub brake_torque_error: Vec<f64>,
+    pub clamp_force: Vec<f64>,
+    pub clamp_force_reference: Vec<f64>,
+    pub compensating: Vec<f64>,
+}
+
+impl VehicleColumns {
+    pub const NAMES: [&'static str; 11] = [
+        "time",
+        "disc_angle",
+        "integrated_disc_angle",
+        "wheel_speed",
+        "measured_wheel_speed",
+        "brake_torque",
+        "measured_brake_torque",
+        "brake_torque_error",
+        "clamp_force",
+        "clamp_force_reference",
+        "compensating",
+    ];
+
+    /// The columns by name, in the order of [`Self::NAMES`].
+    pub fn into_named(self) -> [(&'static str, Vec<f64>); 11] {
+        let n = Self::NAMES;
+        [
+            (n[0], self.time),
+            (n[1], self.disc_angle),
+            (n[2], self.integrated_disc_angle),
+            (n[3], self.wheel_speed),
+            (n[4], self.measured_wheel_speed),
+            (n[5], self.brake_torque),
+            (n[6], self.measured_brake_torque),
+            (n[7], self.brake_torque_error),
+            (n[8], self.clamp_force),
+            (n[9], self.clamp_force_reference),
+            (n[10], self.compensating),
+        ]
+    }
+}
+
+/// Pad and disc: the BTV, true μ, rd [m].
+#[derive(Debug, Clone, PartialEq)]
+pub struct Brake {
+    pub btv: FourierBtv,
+    pub mu: f64,
+    pub disc_radius: f64,
+}
+
+/// The braked quarter vehicle with its EMB, compensator and sensors.
+#[derive(Debug, Clone)]
+pub struct VehicleJudder {
+    vehicle: QuarterVehicle,
+    brake: Brake,
+    emb: LinearEmb,
+    compensator: Option<Compensator>,
+    torque: TorqueSensing,
+    /// Ideal-sensor speed noise std [rad/s] (unused with a tone wheel).
+    speed_noise_std: f64,
+    tone_wheel: Option<ToneWheel>,
+    rng: ChaCha8Rng,
+    ts: f64,
+    torque_reference: f64,
+    feed_forward_gain: f64,
+    fcl_max: f64,
+    time: f64,
+    angle: f64,
+    wheel_speed: f64,
+    integrated_angle: f64,
+    filtered_force: f64,
+}
+
+impl VehicleJudder {
+    /// At `initial_speed` [rad/s], disc angle 0, the EMB at rest at Fcl_ff = Tb_r/(2·μ̂·rd) (6.17).
+    #[allow(clippy::too_many_arguments)]
+    pub fn new(
+        vehicle: QuarterVehicle,
+        brake: Brake,
+        emb: LinearEmb,
+        compensator: Option<Compensator>,
+        torque: TorqueSensing,
+        speed: SpeedSensing,
+        torque_reference: f64,
+        mu_hat: f64,
+        fcl_max: f64,
+        sample_time: f64,
+        initial_speed: f64,
+        seed: u64,
+    ) -> Result<Self> {
+        vehicle.validate()?;
+        for (name, v, unit) in [("mu", brake.mu, "-"), ("disc_radius", brake.disc_radius, "m"), ("sample_time", sample_time, "s")] {
+            if !(v.is_finite() && v > 0.0) {
+                return Err(EmbError::InvalidParameter { name, value: v, allowed: format!("finite and > 0 [{unit}]") });
+            }
+        }
+        match torque {
+            TorqueSensing::Sensor { noise_std } => non_negative("sensing.torque_noise_std", noise_std, "N·m")?,
+            TorqueSensing::Deceleration { noise_std, bias, bandwidth } => {
+                non_negative("sensing.accelerometer_noise_std", noise_std, "m/s²")?;
+                if !bias.is_finite() {
+                    return Err(EmbError::InvalidParameter { name: "sensing.accelerometer_bias", value: bias, allowed: "finite [m/s²]".into() });
+                }
+                if !(bandwidth.is_finite() && bandwidth > 0.0) {
+                    return Err(EmbError::InvalidParameter { name: "sensing.accelerometer_bandwidth", value: bandwidth, allowed: "finite and > 0 [Hz]".into() });
+                }
+            }
+        }
+        match speed {
+            SpeedSensing::Ideal { noise_std } => non_negative("sensing.speed_noise_std", noise_std, "rad/s")?,
+            SpeedSensing::ToneWheel { teeth, pitch_error } => {
+                if !(4..=1000).contains(&teeth) {
+                    return Err(EmbError::InvalidParameter { name: "sensing.teeth", value: teeth as f64, allowed: "an integer in 4..=1000".into() });
+                }
+                if !(pitch_error.is_finite() && (0.0..=0.1).contains(&pitch_error)) {
+                    return Err(EmbError::InvalidParameter { name: "sensing.pitch_error", value: pitch_error, allowed: "in [0, 0.1] [fraction of a pitch]".into() });
+                }
+            }
+        }
+        if !(initial_speed.is_finite() && initial_speed > 0.0) {
+            return Err(EmbError::InvalidParameter { name: "initial_speed", value: initial_speed, allowed: "finite and > 0 [rad/s]".into() });
+        }
+        if !(mu_hat.is_finite() && mu_hat > 0.0) {
+            return Err(EmbError::InvalidParameter { name: "mu_hat", value: mu_hat, allowed: "finite and > 0 [-]".into() });
+        }
+        let feed_forward_gain = 2.0 * mu_hat * brake.disc_radius;
+        if !(torque_reference.is_finite() && torque_reference > 0.0 && torque_reference <= feed_forward_gain * fcl_max) {
+            return Err(EmbError::InvalidParameter {
+                name: "torque_reference",
+                value: torque_reference,
+                allowed: format!("finite, > 0 and ≤ 2·mu_hat·rd·Fcl_max = {:.1} [N·m]", feed_forward_gain * fcl_max),
+            });
+        }
+        if let Some(c) = &compensator {
+            if (c.sample_time() - sample_time).abs() > 1e-9 * sample_time {
+                return Err(EmbError::InvalidInput {
+                    name: "compensator",
+                    reason: format!("its sample time {} s differs from the vehicle's {sample_time} s", c.sample_time()),
+                });
+            }
+        }
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let (tone_wheel, speed_noise_std) = match speed {
+            SpeedSensing::ToneWheel { teeth, pitch_error } => (Some(ToneWheel::new(teeth, pitch_error, &mut rng, 0.0, initial_speed)), 0.0),
+            SpeedSensing::Ideal { noise_std } => (None, noise_std),
+        };
+        let force = emb.clamp_force();
+        let tb = 2.0 * brake.mu * brake.disc_radius * force + brake.btv.torque_variation(0.0);
+        let mut sim = Self {
+            vehicle,
+            brake,
+            emb,
+            compensator,
+            torque,
+            speed_noise_std,
+            tone_wheel,
+            rng,
+            ts: sample_time,
+            torque_reference,
+            feed_forward_gain,
+            fcl_max,
+            time: 0.0,
+            angle: 0.0,
+            wheel_speed: initial_speed,
+            integrated_angle: 0.0,
+            filtered_force: 0.0,
+        };
+        sim.filtered_force = sim.specific_force(tb) + match torque {
+            TorqueSensing::Deceleration { bias, .. } => bias,
+            TorqueSensing::Sensor { .. } => 0.0,
+        };
+        Ok(sim)
+    }
+
+    /// f = −F_b/m with r·F_b = Tb + J_w·ω̇_d [m/s²].
+    #[inline]
+    fn specific_force(&self, brake_torque: f64) -> f64 {
+        let v = &self.vehicle;
+        let acceleration = (v.grade_torque - brake_torque) / v.equivalent_inertia();
+        -(brake_torque + v.wheel_inertia * acceleration) / (v.mass * v.wheel_radius)
+    }
+
+    fn normal(&mut self, std: f64) -> f64 {
+        if std > 0.0 {
+            let z: f64 = StandardNormal.sample(&mut self.rng);
+            std * z
+        } else {
+            0.0
+        }
+    }
+
+    /// Simulate `steps` samples, compensating from sample `compensate_from` on (reset state).
+    pub fn run(&mut self, steps: usize, compensate_from: usize) -> VehicleColumns {
+        let mut out = VehicleColumns::default();
+        for k in 0..steps {
+            let force = self.emb.clamp_force();
+            let tb = 2.0 * self.brake.mu * self.brake.disc_radius * force + self.brake.btv.torque_variation(self.angle); // (3.27)
+            let measured_torque = match self.torque {
+                TorqueSensing::Sensor { noise_std } => tb + self.normal(noise_std),
+                TorqueSensing::Deceleration { noise_std, bias, bandwidth } => {
+                    let f = self.specific_force(tb) + bias + self.normal(noise_std);
+                    let a = 1.0 - (-std::f64::consts::TAU * bandwidth * self.ts).exp();
+                    self.filtered_force += a * (f - self.filtered_force);
+                    -self.vehicle.mass * self.vehicle.wheel_radius * self.filtered_force
+                }
+            };
+            let noise = if self.tone_wheel.is_none() { self.normal(self.speed_noise_std) } else { 0.0 };
+            let measured_speed = self.tone_wheel.as_ref().map_or(self.wheel_speed + noise, |w| w.speed);
+            let on = k >= compensate_from && self.compensator.is_some();
+            if k == compensate_from {
+                if let Some(c) = self.compensator.as_mut() {
+                    c.reset();
+                }
+            }
+            let reference = match (&mut self.compensator, on) {
+                (Some(c), true) => {
+                    let disc = DiscMeasurement { angle: self.integrated_angle, speed: measured_speed };
+                    c.step(measured_torque, self.torque_reference, &disc)
+                }
+                _ => (self.torque_reference / self.feed_forward_gain).clamp(0.0, self.fcl_max), // (6.17)
+            };
+            out.time.push(self.time);
+            out.disc_angle.push(self.angle);
+            out.integrated_disc_angle.push(self.integrated_angle);
+            out.wheel_speed.push(self.wheel_speed);
+            out.measured_wheel_speed.push(measured_speed);
+            out.brake_torque.push(tb);
+            out.measured_brake_torque.push(measured_torque);
+            out.brake_torque_error.push(tb - self.torque_reference);
+            out.clamp_force.push(force);
+            out.clamp_force_reference.push(reference);
+            out.compensating.push(if on { 1.0 } else { 0.0 });
+            // Tb held over the sample; rolling without slip, stopping at ω_d = 0.
+            let acceleration = (self.vehicle.grade_torque - tb) / self.vehicle.equivalent_inertia();
+            let speed = (self.wheel_speed + self.ts * acceleration).max(0.0);
+            let from = self.angle;
+            self.angle += 0.5 * self.ts * (self.wheel_speed + speed);
+            if let Some(w) = self.tone_wheel.as_mut() {
+                w.advance(self.time, self.ts, from, self.angle);
+            }
+            self.integrated_angle += self.ts * measured_speed;
+            self.wheel_speed = speed;
+            self.emb.advance(reference);
+            self.time += self.ts;
+        }
+        out
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::params::EmbParams;
+
+    fn vehicle(torque: TorqueSensing, speed: SpeedSensing, grade_torque: f64) -> VehicleJudder {
+        let p = EmbParams::optimised();
+        let btv = FourierBtv::new(&[15.0], &[0.4]).unwrap();
+        let brake = Brake { btv, mu: 0.607, disc_radius: 0.127 };
+        let force = 100.0 / (2.0 * 0.607 * 0.127);
+        let emb = LinearEmb::new(p, 5155.0, 241.6, 400.0, 1e-3, force).unwrap();
+        let v = QuarterVehicle { mass: 400.0, wheel_radius: 0.3, wheel_inertia: 1.0, grade_torque };
+        VehicleJudder::new(v, brake, emb, None, torque, speed, 100.0, 0.607, p.fcl_max, 1e-3, 31.4, 1).unwrap()
+    }
+
+    #[test]
+    fn balanced_grade_holds_the_mean_speed_and_the_estimate_has_the_inertia_gain_error() {
+        let mut sim = vehicle(TorqueSensing::Deceleration { noise_std: 0.0, bias: 0.0, bandwidth: 1e6 }, SpeedSensing::Ideal { noise_std: 0.0 }, 100.0);
+        let out = sim.run(10_000, usize::MAX);
+        let last = *out.wheel_speed.last().unwrap();
+        assert!((last - 31.4).abs() < 0.01, "{last}");
+        // T̂b − T_g = (1 − J_w/J_eq)·(Tb − T_g): the BTV seen scaled by 36/37.
+        let gain = 1.0 - 1.0 / 37.0;
+        for k in (1000..10_000).step_by(997) {
+            let expected = 100.0 + gain * (out.brake_torque[k] - 100.0);
+            assert!((out.measured_brake_torque[k] - expected).abs() < 1e-9, "{k}");
+        }
+    }
+
+    #[test]
+    fn tone_wheel_speed_is_exact_without_pitch_error_and_lags_half_a_pitch() {
+        let mut sim = vehicle(TorqueSensing::Sensor { noise_std: 0.0 }, SpeedSensing::ToneWheel { teeth: 48, pitch_error: 0.0 }, 0.0);
+        let out = sim.run(3000, usize::MAX);
+        // Decelerating at 100/37 rad/s²: the mean speed over the last pitch, which ended 0–1 pitch
+        // (plus ≤ 1 sample) ago, exceeds the present speed by 0.5–1.5 pitch times of deceleration.
+        let k = 2500;
+        let pitch_time = (std::f64::consts::TAU / 48.0) / out.wheel_speed[k];
+        let excess = (out.measured_wheel_speed[k] - out.wheel_speed[k]) / (pitch_time * 100.0 / 37.0);
+        assert!((0.45..1.8).contains(&excess), "{excess}");
+        // The integrated angle drifts by less than a pitch.
+        let drift = (out.integrated_disc_angle[k] - out.disc_angle[k]).abs();
+        assert!(drift < std::f64::consts::TAU / 48.0, "{drift}");
+    }
+
+    #[test]
+    fn rejects_bad_sensing() {
+        let p = EmbParams::optimised();
+        let brake = Brake { btv: FourierBtv::new(&[15.0], &[0.4]).unwrap(), mu: 0.607, disc_radius: 0.127 };
+        let emb = LinearEmb::new(p, 5155.0, 241.6, 400.0, 1e-3, 700.0).unwrap();
+        let v = QuarterVehicle { mass: 400.0, wheel_radius: 0.3, wheel_inertia: 1.0, grade_torque: 100.0 };
+        let err = VehicleJudder::new(v, brake, emb, None, TorqueSensing::Sensor { noise_std: 0.0 }, SpeedSensing::ToneWheel { teeth: 2, pitch_error: 0.0 }, 100.0, 0.5, p.fcl_max, 1e-3, 31.4, 0)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("teeth"), "{err}");
+    }
+}
