@@ -16,6 +16,8 @@ CHECKED = [
     "fig5.17",
     "gains", "fig5.1", "fig5.2", "fig5.5", "fig5.10", "fig5.13", "fig5.14", "fig5.15", "fig5.16", "fig5.20", "table5.2",
     "fig4.1", "fig4.2", "table4.1", "table4.2", "table4.3", "fig4.6", "fig4.7", "fig4.9",
+    "fig6.3", "table6.1", "fig6.4", "fig6.5", "fig6.6", "fig6.7", "fig6.8", "table6.2", "fig6.10", "fig6.11", "fig6.12",
+    "lpv.online", "lpv.switching", "lpv.sensing",
 ]
 
 

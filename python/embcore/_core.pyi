@@ -376,6 +376,37 @@ class Dynamometer:
     def torque_variation(self, disc_angle: _F64, clamp_force: _F64) -> _F64: ...
 
 def closed_loop_gains(params: Any, ks: float, s_sat: float, omega_sat: float, xi0: float) -> tuple[float, float]: ...
+def simulate_vehicle_judder(
+    params: Any,
+    amplitudes: list[float],
+    phases: list[float],
+    mu: float,
+    disc_radius: float,
+    mass: float,
+    wheel_radius: float,
+    wheel_inertia: float,
+    grade_torque: float,
+    kp: float,
+    kd: float,
+    k_bar: float,
+    torque_reference: float,
+    mu_hat: float,
+    sample_time: float,
+    duration: float,
+    initial_speed: float,
+    compensator: LpvCompensator | None = None,
+    compensate_from: float = 0.0,
+    torque_sensing: str = "sensor",
+    torque_noise_std: float = 0.0,
+    accelerometer_noise_std: float = 0.0,
+    accelerometer_bias: float = 0.0,
+    accelerometer_bandwidth: float = 50.0,
+    speed_sensing: str = "ideal",
+    speed_noise_std: float = 0.0,
+    teeth: int = 48,
+    pitch_error: float = 0.0,
+    seed: int = 0,
+) -> dict[str, _F64]: ...
 @final
 class BrakeCorner:
     def __new__(

@@ -33,6 +33,7 @@ from .lpv import (
 )
 from .metrics import JudderMetrics, harmonic_amplitudes, judder_metrics, normalised_rmse, rmse_without_mean
 from .rig import JudderResult, JudderRun, simulate_judder, start_judder
+from .vehicle import ProductionSensing, QuarterVehicle, VehicleResult, simulate_vehicle_judder
 
 __all__ = [
     "DEFAULT_MU_HAT",
@@ -52,6 +53,9 @@ __all__ = [
     "LpvDesign",
     "ObserverDecay",
     "ObserverNoise",
+    "ProductionSensing",
+    "QuarterVehicle",
+    "VehicleResult",
     "WheelSpeed",
     "check_order",
     "closed_loop_gains",
@@ -63,5 +67,6 @@ __all__ = [
     "observer_gain_lmi",
     "rmse_without_mean",
     "simulate_judder",
+    "simulate_vehicle_judder",
     "start_judder",
 ]
