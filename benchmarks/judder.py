@@ -72,8 +72,8 @@ def main() -> None:
     designs = {n: judder.design_lpv(corner, n) for n in (1, 2, 3)}
     out: dict[str, object] = {"benchmark": "judder"}
 
-    print("LPV per-step cost [ns] (Rust, whole run-time step)")
-    print(f"{'order':>5} {'euler':>8} {'tustin':>8} {'prewarped':>10} {'numpy tustin':>13} {'ratio':>7}")
+    print("LPV per-step cost [ns] (Rust, whole run-time step); baseline: the numpy Tustin step, same run")
+    print(f"{'order':>5} {'euler':>8} {'tustin':>8} {'prewarped':>10} {'numpy tustin':>13} {'numpy/tustin':>13}")
     per_step: dict[str, float] = {}
     for n, d in designs.items():
         costs = {m: min(d.compensator(m, 1e-3).time_steps(steps) for _ in range(repeats)) for m in ("euler", "tustin", "tustin-prewarped")}  # type: ignore[arg-type]
@@ -81,7 +81,8 @@ def main() -> None:
         for m, c in costs.items():
             per_step[f"lpv_{m}_order{n}_ns"] = c
         per_step[f"numpy_tustin_order{n}_ns"] = base
-        print(f"{n:5d} {costs['euler']:8.1f} {costs['tustin']:8.1f} {costs['tustin-prewarped']:10.1f} {base:13.0f} {base / costs['tustin']:7.0f}")
+        per_step[f"ratio_vs_numpy_tustin_order{n}"] = base / costs["tustin"]
+        print(f"{n:5d} {costs['euler']:8.1f} {costs['tustin']:8.1f} {costs['tustin-prewarped']:10.1f} {base:13.0f} {base / costs['tustin']:12.0f}×")
     out.update(per_step)
     goal = per_step["lpv_tustin_order2_ns"] <= 2000.0
     print(f"goal LPV-Tustin order 2 ≤ 2 µs/step: {'pass' if goal else 'FAIL'} ({per_step['lpv_tustin_order2_ns']:.0f} ns)")

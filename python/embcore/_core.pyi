@@ -43,6 +43,7 @@ __all__ = [
     "pi_controller",
     "read_log",
     "simulate_open_loop",
+    "simulate_vehicle_judder",
     "smooth_friction",
     "static_friction",
     "switching_curve",

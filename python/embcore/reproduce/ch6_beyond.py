@@ -33,7 +33,7 @@ def lpv_online(folder: Path, quick: bool) -> Reproduction:
     for n, d in ds.items():
         floor = PROFILE.unmodelled_share(n)
         for method in ("tustin", "tustin-prewarped", "euler"):
-            cost = min(d.compensator(method, 1e-3).time_steps(steps) for _ in range(3))  # type: ignore[arg-type]
+            cost = min(d.compensator(method, 1e-3).time_steps(steps) for _ in range(3))
             costs.setdefault(method, []).append(cost)
             if method == "tustin" and n == 2:
                 rep.add("order 2 Tustin: cost per step [ns]", None, cost, f"≤ {GOAL_NS:.0f} (issue goal)", cost <= GOAL_NS)

@@ -143,10 +143,11 @@ def _chunked(
 
 
 def _varying(folder: Path, quick: bool, identifier: str) -> Reproduction:
+    reference: tuple[tuple[float, float], ...] = ()
     if identifier == "fig6.11":
         rep = Reproduction("fig6.11", "Decelerating wheel: 6 Hz at −2 rad/s², Tb_r = 100 N·m, compensated from 2 s")
         wheel = judder.WheelSpeed.ramp(initial_hz=6.0, acceleration=-2.0)
-        duration, window, thesis, reference = 11.6, (7.6, 11.6), 0.572, ()
+        duration, window, thesis = 11.6, (7.6, 11.6), 0.572
     else:
         rep = Reproduction("fig6.12", "Varying speed and reference: 3 → 5 Hz from 9.5 s, Tb_r 100 → 20 N·m at 9.5 s, back from 12.5 s")
         t = np.arange(0.0, 22.01, 0.01)
