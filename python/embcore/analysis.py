@@ -104,9 +104,9 @@ def peak_at_order(frequency: ArrayLike, amplitude: ArrayLike, wheel_speed: float
 
 
 def electrical_power(voltage: ArrayLike, current: ArrayLike) -> tuple[float, float]:
-    """(mean, peak) of the positive electrical power max(vq·iq, 0) [W]."""
+    """(mean, peak) of the electrical input power max(vq·iq, 0) [W] (:func:`embcore.metrics.electrical_power`)."""
     v, i = _same(voltage, current)
-    p = np.maximum(v * i, 0.0)
+    p = metrics.electrical_power(v, i)
     return float(p.mean()), float(p.max())
 
 

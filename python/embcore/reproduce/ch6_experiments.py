@@ -17,7 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
-from embcore import judder
+from embcore import analysis, judder
 from embcore.judder import JudderResult
 
 from . import Reproduction, register
@@ -30,11 +30,9 @@ WINDOW = (16.0, 20.0)
 
 
 def _spectrum(r: JudderResult) -> tuple[np.ndarray, np.ndarray]:
-    """One-sided amplitude spectrum of Tb over the window (mean removed) [Hz], [N·m]."""
+    """Amplitude spectrum of Tb over the window [Hz], [N·m] (Hann, mean removed)."""
     tail = r.window(*WINDOW)
-    y = tail.brake_torque - np.mean(tail.brake_torque)
-    amplitude = 2.0 * np.abs(np.fft.rfft(y)) / y.size
-    return np.fft.rfftfreq(y.size, float(tail.time[1] - tail.time[0])), amplitude
+    return analysis.amplitude_spectrum(tail.time, tail.brake_torque)
 
 
 def _fixed_speeds(folder: Path, quick: bool, identifier: str) -> Reproduction:
@@ -106,7 +104,7 @@ def _fixed_speeds(folder: Path, quick: bool, identifier: str) -> Reproduction:
             ax.set_ylabel(f"{hz:g} Hz [N·m]", fontsize=8)
         axes[0].legend(fontsize=7)
         axes[-1].set_xlabel("frequency [Hz]")
-    rep.notes.append("FFT of Tb over 16–20 s (whole revolutions); harmonic amplitudes by least squares in disc angle.")
+    rep.notes.append("Spectra: embcore.analysis.amplitude_spectrum of Tb over 16–20 s (Hann); harmonic amplitudes by least squares in disc angle.")
     return rep
 
 
