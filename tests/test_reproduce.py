@@ -18,6 +18,7 @@ CHECKED = [
     "fig4.1", "fig4.2", "table4.1", "table4.2", "table4.3", "fig4.6", "fig4.7", "fig4.9",
     "fig6.3", "table6.1", "fig6.4", "fig6.5", "fig6.6", "fig6.7", "fig6.8", "table6.2", "fig6.10", "fig6.11", "fig6.12",
     "lpv.online", "lpv.switching", "lpv.sensing",
+    "fig5.24", "fig5.25", "fig5.26", "fig5.27", "fig5.28", "table5.3", "empc.tables", "empc.memory",
 ]
 
 
