@@ -74,11 +74,11 @@ def fig5_24(folder: Path, quick: bool) -> Reproduction:
         for ax, tm in zip(axes.ravel(), torques):
             im = ax.pcolormesh(force / 1e3, speed, maps[tm].T, shading="nearest", cmap="RdBu_r", vmin=-6, vmax=6)
             ax.set_title(f"Tm(k−1) = {tm:.2f} N·m")
+            fig.colorbar(im, ax=ax, label="ΔTm [N·m]", use_gridspec=True)
         for ax in axes[1]:
             ax.set_xlabel("Fcl [kN]")
         for ax in axes[:, 0]:
             ax.set_ylabel("ω [rad/s]")
-        fig.colorbar(im, ax=axes, label="ΔTm [N·m]")
     return rep
 
 
