@@ -390,6 +390,11 @@ impl JudderRig {
         self.compensator.as_ref()
     }
 
+    /// The compensator, to retune it between chunks (e.g. the AFC's active order).
+    pub fn compensator_mut(&mut self) -> Option<&mut Compensator> {
+        self.compensator.as_mut()
+    }
+
     #[inline]
     fn clamp_force(&self) -> f64 {
         match &self.emb {

@@ -1,7 +1,8 @@
 //! Brake-torque-variation compensation (Ch. 6–7): the brake-corner model with its regulator
-//! solution, the LPV compensator, and a judder rig that runs a compensator against the
-//! disc/dynamometer on a model of the EMB.
+//! solution, the LPV compensator (Ch. 6), the adaptive feed-forward compensator (Ch. 7) and a
+//! judder rig that runs a compensator against the disc/dynamometer on a model of the EMB.
 
+pub mod afc;
 pub mod corner;
 pub mod harness;
 pub mod lpv;
@@ -32,6 +33,7 @@ pub trait BtvCompensator {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Compensator {
     Lpv(lpv::LpvCompensator),
+    Afc(afc::AfcCompensator),
 }
 
 impl BtvCompensator for Compensator {
@@ -39,24 +41,28 @@ impl BtvCompensator for Compensator {
     fn step(&mut self, measured_brake_torque: f64, torque_reference: f64, disc: &DiscMeasurement) -> f64 {
         match self {
             Compensator::Lpv(c) => c.step(measured_brake_torque, torque_reference, disc),
+            Compensator::Afc(c) => c.step(measured_brake_torque, torque_reference, disc),
         }
     }
 
     fn reset(&mut self) {
         match self {
             Compensator::Lpv(c) => BtvCompensator::reset(c),
+            Compensator::Afc(c) => BtvCompensator::reset(c),
         }
     }
 
     fn feed_forward(&self, torque_reference: f64) -> f64 {
         match self {
             Compensator::Lpv(c) => BtvCompensator::feed_forward(c, torque_reference),
+            Compensator::Afc(c) => BtvCompensator::feed_forward(c, torque_reference),
         }
     }
 
     fn wheel_acceleration(&self) -> f64 {
         match self {
             Compensator::Lpv(c) => BtvCompensator::wheel_acceleration(c),
+            Compensator::Afc(c) => BtvCompensator::wheel_acceleration(c),
         }
     }
 }
@@ -66,6 +72,7 @@ impl Compensator {
     pub fn sample_time(&self) -> f64 {
         match self {
             Compensator::Lpv(c) => c.sample_time(),
+            Compensator::Afc(c) => c.sample_time(),
         }
     }
 }

@@ -1,5 +1,5 @@
-//! Brake judder (Ch. 6): the dynamometer, the brake-corner model, the LPV compensator and the
-//! judder rig, as thin wrappers over `crate::disc` and `crate::btv`.
+//! Brake judder (Ch. 6–7): the dynamometer, the brake-corner model, the LPV and adaptive
+//! feed-forward compensators and the judder rig, as thin wrappers over `crate::disc` and `crate::btv`.
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -9,6 +9,7 @@ use super::control::PyController;
 use super::errors::{guarded, InputError};
 use super::params::params_from;
 use super::simulate::model_kind;
+use crate::btv::afc::AfcCompensator;
 use crate::btv::corner::{check_order, closed_loop_gains as core_gains, BrakeCorner};
 use crate::btv::harness::{ClosedLoopEmb, EmbModel, JudderColumns, JudderRig, LinearEmb, RigTiming};
 use crate::btv::lpv::{DenseMatrix, Discretisation, LpvCompensator, LpvGains};
@@ -354,6 +355,96 @@ impl PyLpvCompensator {
     }
 }
 
+/// The adaptive feed-forward compensator (7.2), forward Euler; usable standalone.
+#[pyclass(module = "embcore._core", name = "AfcCompensator")]
+#[derive(Clone)]
+pub struct PyAfcCompensator {
+    inner: AfcCompensator,
+}
+
+#[pymethods]
+impl PyAfcCompensator {
+    #[new]
+    fn new(corner: &PyBrakeCorner, order: usize, gain: Vec<f64>, sample_time: f64, acceleration_bandwidth: f64, fcl_max: f64) -> PyResult<Self> {
+        let inner = guarded(|| AfcCompensator::new(corner.inner, order, &gain, sample_time, acceleration_bandwidth, fcl_max))?;
+        Ok(Self { inner })
+    }
+
+    /// Fcl_r [N] from the measured brake torque [N·m], Tb_r [N·m], disc angle [rad] and wheel speed [rad/s].
+    fn step(&mut self, measured_brake_torque: f64, torque_reference: f64, disc_angle: f64, wheel_speed: f64) -> PyResult<f64> {
+        guarded(|| check_finite("step inputs", &[measured_brake_torque, torque_reference, disc_angle, wheel_speed]))?;
+        Ok(self.inner.step_measured(measured_brake_torque, torque_reference, disc_angle, wheel_speed))
+    }
+
+    /// ū [N] from e_b [N·m] for a known (θd [rad], ω_d [rad/s], α_d [rad/s²]) (no estimator, no limits).
+    fn step_scheduled(&mut self, brake_torque_error: f64, disc_angle: f64, wheel_speed: f64, wheel_acceleration: f64) -> PyResult<f64> {
+        guarded(|| check_finite("step inputs", &[brake_torque_error, disc_angle, wheel_speed, wheel_acceleration]))?;
+        Ok(self.inner.step_scheduled(brake_torque_error, disc_angle, wheel_speed, wheel_acceleration))
+    }
+
+    fn reset(&mut self) {
+        self.inner.reset();
+    }
+
+    fn set_active_order(&mut self, active_order: usize) -> PyResult<()> {
+        guarded(|| self.inner.set_active_order(active_order))
+    }
+
+    /// γ̂ (2n + 1).
+    fn parameters<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.inner.parameters().to_vec())
+    }
+
+    /// ŵ = Φ(θd)·γ̂ at `disc_angle` [rad].
+    fn estimate<'py>(&self, py: Python<'py>, disc_angle: f64) -> PyResult<Bound<'py, PyArray1<f64>>> {
+        guarded(|| check_finite("disc_angle", &[disc_angle]))?;
+        Ok(PyArray1::from_vec(py, self.inner.estimate(disc_angle)))
+    }
+
+    #[getter]
+    fn gain(&self) -> Vec<f64> {
+        self.inner.gains().to_vec()
+    }
+    #[getter]
+    fn order(&self) -> usize {
+        self.inner.order()
+    }
+    #[getter]
+    fn active_order(&self) -> usize {
+        self.inner.active_order()
+    }
+    #[getter]
+    fn sample_time(&self) -> f64 {
+        self.inner.sample_time()
+    }
+    #[getter]
+    fn acceleration_estimate(&self) -> f64 {
+        self.inner.acceleration_estimate()
+    }
+    #[getter]
+    fn saturated_steps(&self) -> u64 {
+        self.inner.saturated_steps()
+    }
+
+    /// Mean cost of one `step` [ns] over `steps` calls (a copy; this compensator is untouched).
+    fn time_steps(&self, py: Python<'_>, steps: usize) -> f64 {
+        let mut c = self.inner.clone();
+        py.detach(|| {
+            let start = std::time::Instant::now();
+            let mut sink = 0.0;
+            for k in 0..steps {
+                let t = (k % 1000) as f64 * 4e-3;
+                let speed = 31.4 - 2.0 * t;
+                let angle = 31.4 * t - t * t;
+                let torque = 150.0 + 15.0 * angle.cos();
+                sink += c.step_measured(std::hint::black_box(torque), 150.0, std::hint::black_box(angle), std::hint::black_box(speed));
+            }
+            std::hint::black_box(sink);
+            start.elapsed().as_secs_f64() * 1e9 / steps.max(1) as f64
+        })
+    }
+}
+
 /// The judder rig advanced chunk by chunk.
 #[pyclass(module = "embcore._core", name = "JudderRun", unsendable)]
 pub struct PyJudderRun {
@@ -373,7 +464,7 @@ impl PyJudderRun {
         dynamometer: &PyDynamometer,
         torque_reference: f64,
         mu_hat: f64,
-        compensator: Option<&PyLpvCompensator>,
+        compensator: Option<&Bound<'_, PyAny>>,
         compensating: bool,
         model: &str,
         kp: f64,
@@ -392,7 +483,16 @@ impl PyJudderRun {
         seed: u64,
     ) -> PyResult<Self> {
         let p = params_from(params)?;
-        let compensator = compensator.map(|c| Compensator::Lpv(c.inner.clone()));
+        let compensator = match compensator {
+            None => None,
+            Some(c) => Some(if let Ok(lpv) = c.cast::<PyLpvCompensator>() {
+                Compensator::Lpv(lpv.borrow().inner.clone())
+            } else if let Ok(afc) = c.cast::<PyAfcCompensator>() {
+                Compensator::Afc(afc.borrow().inner.clone())
+            } else {
+                return Err(InputError::new_err("compensator must be an LpvCompensator, an AfcCompensator or None"));
+            }),
+        };
         let emb = match model {
             "linear" => {
                 let force = torque_reference / (2.0 * mu_hat * dynamometer.inner.disc_radius);
@@ -472,6 +572,14 @@ impl PyJudderRun {
     /// Switch the compensator on (from a reset state) or off.
     fn set_compensating(&mut self, on: bool) -> PyResult<()> {
         guarded(|| self.rig.set_compensating(on))
+    }
+
+    /// Run the first `active_order` harmonics of the rig's AFC (harmonics switched on start from zero).
+    fn set_compensator_order(&mut self, active_order: usize) -> PyResult<()> {
+        match self.rig.compensator_mut() {
+            Some(Compensator::Afc(c)) => guarded(|| c.set_active_order(active_order)),
+            _ => Err(InputError::new_err("set_compensator_order needs a rig with an AfcCompensator")),
+        }
     }
 
     #[getter]

@@ -52,6 +52,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<judder::PyDynamometer>()?;
     m.add_class::<judder::PyBrakeCorner>()?;
     m.add_class::<judder::PyLpvCompensator>()?;
+    m.add_class::<judder::PyAfcCompensator>()?;
     m.add_class::<judder::PyJudderRun>()?;
     m.add_function(wrap_pyfunction!(judder::closed_loop_gains, m)?)?;
     Ok(())

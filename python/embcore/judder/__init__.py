@@ -1,5 +1,6 @@
-"""Brake judder (Ch. 6): the disc on its dynamometer, the brake-corner model with its regulator
-solution, the LPV compensator (design in Python, run-time in Rust) and the judder rig.
+"""Brake judder (Ch. 6–7): the disc on its dynamometer, the brake-corner model with its regulator
+solution, the LPV compensator and the adaptive feed-forward compensator (AFC) (design in Python,
+run-time in Rust) and the judder rig.
 
 Typical use::
 
@@ -18,6 +19,16 @@ Typical use::
 
 from __future__ import annotations
 
+from .afc import (
+    DEFAULT_WHEEL_ACCELERATION_RANGE,
+    AfcCompensator,
+    AfcDesign,
+    DecayBound,
+    DecayRateLmi,
+    error_system_matrix,
+    frozen_decay_rate,
+    tune_gain,
+)
 from .corner import DEFAULT_MU_HAT, BrakeCorner, check_order, closed_loop_gains
 from .disc import DISC_RADIUS, MEASURED_FORCE, MU, BtvProfile, DiscState, Dynamometer, WheelSpeed
 from .lpv import (
@@ -36,12 +47,17 @@ from .rig import JudderResult, JudderRun, simulate_judder, start_judder
 
 __all__ = [
     "DEFAULT_MU_HAT",
+    "DEFAULT_WHEEL_ACCELERATION_RANGE",
     "DEFAULT_WHEEL_SPEED_RANGE",
     "DISC_RADIUS",
     "MEASURED_FORCE",
     "MU",
+    "AfcCompensator",
+    "AfcDesign",
     "BrakeCorner",
     "BtvProfile",
+    "DecayBound",
+    "DecayRateLmi",
     "DiscState",
     "Dynamometer",
     "JudderMetrics",
@@ -56,6 +72,8 @@ __all__ = [
     "check_order",
     "closed_loop_gains",
     "design_lpv",
+    "error_system_matrix",
+    "frozen_decay_rate",
     "harmonic_amplitudes",
     "judder_metrics",
     "lqr_gain",
@@ -64,4 +82,5 @@ __all__ = [
     "rmse_without_mean",
     "simulate_judder",
     "start_judder",
+    "tune_gain",
 ]

@@ -1,4 +1,5 @@
-"""The judder rig (Fig. 6.1): an EMB model, the disc on its dynamometer and a BTV compensator.
+"""The judder rig (Figs. 6.1, 7.1): an EMB model, the disc on its dynamometer and a BTV compensator
+(LPV, Ch. 6, or AFC, Ch. 7).
 
 EMB models (``model``):
 
@@ -34,6 +35,7 @@ from embcore.errors import InputError
 from embcore.params import Params
 
 from .corner import DEFAULT_MU_HAT, BrakeCorner
+from .afc import AfcCompensator
 from .disc import Dynamometer
 from .lpv import LpvCompensator
 
@@ -44,6 +46,7 @@ __all__ = ["JudderResult", "simulate_judder", "start_judder"]
 
 FloatArray = NDArray[np.float64]
 Model = Literal["linear", "full", "reduced"]
+Compensator = LpvCompensator | AfcCompensator
 
 
 @dataclass(frozen=True)
@@ -126,6 +129,10 @@ class JudderRun:
         """Switch the compensator on (from a reset state) or off (Fcl_r = Fcl_ff)."""
         self._rust.set_compensating(bool(on))
 
+    def set_compensator_order(self, active_order: int) -> None:
+        """Run the first ``active_order`` harmonics of the rig's AFC (those switched on start from zero)."""
+        self._rust.set_compensator_order(int(active_order))
+
     @property
     def time(self) -> float:
         """Simulated time so far [s]."""
@@ -135,7 +142,7 @@ class JudderRun:
 def start_judder(
     params: Params,
     dynamometer: Dynamometer,
-    compensator: LpvCompensator | None = None,
+    compensator: Compensator | None = None,
     *,
     torque_reference: float = 100.0,
     mu_hat: float | None = None,
@@ -182,7 +189,7 @@ def start_judder(
 def simulate_judder(
     params: Params,
     dynamometer: Dynamometer,
-    compensator: LpvCompensator | None,
+    compensator: Compensator | None,
     duration: float,
     *,
     torque_reference: float = 100.0,
@@ -206,7 +213,7 @@ def simulate_judder(
         The EMB (Table 4.3 as the truth in Ch. 6).
     dynamometer : Dynamometer
         Disc, BTV profile and scaling, true μ, wheel-speed profile, sensor noise.
-    compensator : LpvCompensator or None
+    compensator : LpvCompensator, AfcCompensator or None
         None: uncompensated (Fcl_r = Fcl_ff). Copied: the caller's state is untouched.
     duration : float
         Simulated time [s] (a whole number of base periods).
