@@ -30,7 +30,15 @@ from .afc import (
     tune_gain,
 )
 from .corner import DEFAULT_MU_HAT, BrakeCorner, check_order, closed_loop_gains
-from .disc import DISC_RADIUS, MEASURED_FORCE, MU, BtvProfile, DiscState, Dynamometer, WheelSpeed
+from .disc import (
+    DISC_RADIUS,
+    MEASURED_FORCE,
+    MU,
+    BtvProfile,
+    DiscState,
+    Dynamometer,
+    WheelSpeed,
+)
 from .lpv import (
     DEFAULT_WHEEL_SPEED_RANGE,
     LmiSolution,
@@ -42,7 +50,13 @@ from .lpv import (
     lqr_gain,
     observer_gain_lmi,
 )
-from .metrics import JudderMetrics, harmonic_amplitudes, judder_metrics, normalised_rmse, rmse_without_mean
+from .metrics import (
+    JudderMetrics,
+    harmonic_amplitudes,
+    judder_metrics,
+    normalised_rmse,
+    rmse_without_mean,
+)
 from .rig import JudderResult, JudderRun, simulate_judder, start_judder
 
 __all__ = [

@@ -39,10 +39,13 @@ steady normalised RMSE (:meth:`AfcDesign.predicted_normalised_rmse`).
 
 from __future__ import annotations
 
+import importlib
 import math
 import time as _time
 import warnings
 from dataclasses import dataclass
+from typing import Any
+
 import numpy as np
 import scipy.linalg  # type: ignore[import-untyped]
 from numpy.typing import ArrayLike, NDArray
@@ -69,6 +72,8 @@ FloatArray = NDArray[np.float64]
 
 #: Acceleration range of Fig. 7.2: [−5, 0] rad/s².
 DEFAULT_WHEEL_ACCELERATION_RANGE = (-5.0, 0.0)
+#: The gain grid of Fig. 7.2 (0.25 … 10 in steps of 0.25).
+GAIN_CANDIDATES: tuple[float, ...] = tuple(0.25 * k for k in range(1, 41))
 #: Relative residual up to which a solver's P is accepted as satisfying (7.14b).
 LMI_RESIDUAL = 1e-7
 
@@ -192,7 +197,7 @@ class DecayRateLmi:
         speed_points: int = 2,
         solver: str | None = None,
     ) -> None:
-        import cvxpy as cp  # type: ignore[import-untyped]
+        cp: Any = importlib.import_module("cvxpy")  # partially typed: used untyped
 
         self.corner = corner
         self.order = check_order(order)
@@ -245,7 +250,7 @@ class DecayRateLmi:
 
     def _feasible(self, g: FloatArray, alpha: float) -> tuple[FloatArray | None, float]:
         """P' (scaled) if (7.14b) holds at α, and the solve time."""
-        import cvxpy as cp
+        cp: Any = importlib.import_module("cvxpy")
 
         self._gain.value = g
         self._alpha.value = alpha
@@ -304,7 +309,7 @@ class DecayRateLmi:
 
 def tune_gain(
     lmi: DecayRateLmi,
-    candidates: ArrayLike = np.arange(0.25, 10.01, 0.25),
+    candidates: ArrayLike = GAIN_CANDIDATES,
     *,
     diagonal: bool = False,
     tolerance: float = 1e-4,

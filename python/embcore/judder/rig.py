@@ -34,8 +34,8 @@ from embcore.control.controllers import ClampForceController, Ntoc
 from embcore.errors import InputError
 from embcore.params import Params
 
-from .corner import DEFAULT_MU_HAT, BrakeCorner
 from .afc import AfcCompensator
+from .corner import DEFAULT_MU_HAT, BrakeCorner
 from .disc import Dynamometer
 from .lpv import LpvCompensator
 
