@@ -331,6 +331,32 @@ mod tests {
     }
 
     #[test]
+    fn cancels_the_compensated_harmonics_on_the_linear_rig() {
+        // 7 Hz, order 2 at 250 Hz on the design model with μ̂ = 0.9·μ: harmonics 1–2 and the offset
+        // vanish at the samples, harmonic 3 passes (|S(3ω)| ≈ 1).
+        use super::super::harness::{simulate_rig, EmbModel, JudderRig, LinearEmb, RigTiming};
+        use super::super::Compensator;
+        use crate::disc::{BtvScaling, Dynamometer, FourierBtv, WheelSpeedProfile};
+        let p = EmbParams::optimised();
+        let c = corner();
+        let ts = 4e-3;
+        let btv = FourierBtv::new(&[15.0, 5.0, 2.0], &[0.4, -1.1, 2.0]).unwrap();
+        let wheel = WheelSpeedProfile::Constant { speed: std::f64::consts::TAU * 7.0 };
+        let dyno = Dynamometer::new(p, btv, BtvScaling::Fixed, 0.607, 0.127, 0.0, wheel, 0.0, 0.0, 0).unwrap();
+        let emb = EmbModel::Linear(LinearEmb::new(p, c.kp, c.kd, c.k_bar, ts, c.feed_forward(150.0)).unwrap());
+        let afc = Compensator::Afc(AfcCompensator::new(c, 2, &[3.0], ts, 10.0, p.fcl_max).unwrap());
+        let timing = RigTiming { compensator_period: ts, record_period: ts };
+        let mut rig = JudderRig::new(emb, dyno, Some(afc), 150.0, 0.9 * 0.607, timing, true).unwrap();
+        let out = simulate_rig(&mut rig, 12.0).unwrap();
+        let (tail, angle) = (&out.brake_torque_error[2000..3000], &out.disc_angle[2000..3000]);
+        let fit = |k: f64, f: fn(f64) -> f64| 2.0 * tail.iter().zip(angle).map(|(e, a)| e * f(k * a)).sum::<f64>() / tail.len() as f64;
+        let amplitude = |k: f64| fit(k, f64::cos).hypot(fit(k, f64::sin));
+        let mean = tail.iter().sum::<f64>() / tail.len() as f64;
+        assert!(mean.abs() < 0.01 && amplitude(1.0) < 0.01 && amplitude(2.0) < 0.01, "{mean} {} {}", amplitude(1.0), amplitude(2.0));
+        assert!((amplitude(3.0) - 2.0).abs() < 0.1, "{}", amplitude(3.0));
+    }
+
+    #[test]
     fn bad_inputs_are_named() {
         let c = corner();
         let err = AfcCompensator::new(c, 2, &[1.0, 2.0], 4e-3, 10.0, 30e3).unwrap_err().to_string();
