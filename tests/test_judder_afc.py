@@ -10,15 +10,14 @@ from __future__ import annotations
 
 import math
 
+import embcore
 import numpy as np
 import pytest
 import scipy.linalg  # type: ignore[import-untyped]
-from hypothesis import given, settings
-from hypothesis import strategies as st
-
-import embcore
 from embcore import judder
 from embcore.errors import EmbcoreError, InputError, ParameterError
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 PARAMS = embcore.Params.optimised()
 TWO_PI = 2.0 * math.pi

@@ -16,6 +16,7 @@ CHECKED = [
     "fig5.17",
     "gains", "fig5.1", "fig5.2", "fig5.5", "fig5.10", "fig5.13", "fig5.14", "fig5.15", "fig5.16", "fig5.20", "table5.2",
     "fig4.1", "fig4.2", "table4.1", "table4.2", "table4.3", "fig4.6", "fig4.7", "fig4.9",
+    "fig7.2", "fig7.3", "fig7.4", "fig7.5", "fig7.7", "table7.1", "fig7.8",
 ]
 
 
