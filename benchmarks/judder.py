@@ -1,4 +1,4 @@
-"""Judder benchmark (issue 7): per-step cost of the LPV compensator, LMI solve times, rig speed.
+"""Judder benchmark (issue 7): per-step cost of the LPV and AFC compensators, LMI solve times, rig speed.
 
 What it measures
 ----------------
@@ -14,8 +14,18 @@ What it measures
   compensator on the linear model (1 kHz) and on the full-order plant under NTOC (5 kHz current
   loop, 1 kHz NTOC and compensator).
 
-Goal of the issue: LPV-Tustin 2nd order ≤ 2 µs/step (printed as pass/fail, nothing asserted).
-The AFC figures (Ch. 7) are not here yet.
+* **AFC per-step cost** [ns] for orders 1–3 (Ch. 7): ``AfcCompensator.time_steps`` runs the whole
+  run-time step in Rust (acceleration estimator, regressor ϖ(θd) from one ``sin_cos``, Γ·Φ·γ̂,
+  the Euler update of (7.2), output limits) on a decelerating 5 Hz wheel at 250 Hz. Baseline in the
+  same run: the same step in plain Python/numpy, per call.
+* **Decay-rate LMI (7.14)**: set-up plus the first SDP (where cvxpy compiles the parametrised
+  problem, once per region and order), one SDP solve (Clarabel, mean over the bisection) and one
+  whole bisection wall time (Procedure 7.1, tolerance 1e-4, best of ``--repeats``)
+  per order, at g = 3 over 1–7 Hz (orders 2–3 are infeasible over 0.5–10 Hz) and for order 1 also
+  over the thesis' 0.5–10 Hz at g = 5.
+
+Goals of the issue: LPV-Tustin 2nd order ≤ 2 µs/step; AFC ≤ 200 ns/step (printed as pass/fail,
+nothing asserted).
 
 Usage: ``python benchmarks/judder.py [--quick]``; the last line is one JSON object.
 """
@@ -59,6 +69,66 @@ def numpy_tustin_steps(design: judder.LpvDesign, steps: int) -> float:
     return (time.perf_counter() - start) * 1e9 / steps
 
 
+def python_afc_steps(afc: judder.AfcCompensator, steps: int) -> float:
+    """The AFC step (7.2) in Python/numpy, per call [ns] (the baseline; no estimator)."""
+    corner, n, ts = afc.corner, afc.order, afc.sample_time
+    gains = np.concatenate([[afc.gain[0]], np.repeat(afc.gain[1:], 2)])
+    gamma = np.zeros(2 * n + 1)
+    k = np.arange(1, n + 1)
+    start = time.perf_counter()
+    for i in range(steps):
+        t = (i % 1000) * ts
+        w, theta = 31.4 - 2.0 * t, 31.4 * t - t * t
+        e = 15.0 * math.cos(theta)
+        c, s = np.cos(k * theta), np.sin(k * theta)
+        varpi = np.concatenate([[1.0], np.column_stack([c, s]).ravel()])
+        what = np.concatenate([[gamma[0]], np.column_stack([c * gamma[1::2] + s * gamma[2::2], c * gamma[2::2] - s * gamma[1::2]]).ravel()])
+        _ = float(corner.gamma(n, w, -2.0)[0] @ what)
+        gamma += ts * gains * varpi * e
+    return (time.perf_counter() - start) * 1e9 / steps
+
+
+def afc_figures(corner: judder.BrakeCorner, steps: int, repeats: int, out: dict[str, object]) -> None:
+    """AFC per-step cost and decay-rate LMI times (module docs)."""
+    print("\nAFC per-step cost [ns] (Rust, whole run-time step at 250 Hz)")
+    print(f"{'order':>5} {'rust':>8} {'python':>10} {'ratio':>7}")
+    costs = []
+    for n in (1, 2, 3):
+        afc = judder.AfcDesign.with_gain(corner, n, 3.0).compensator(4e-3)
+        cost = min(afc.time_steps(steps) for _ in range(repeats))
+        base = python_afc_steps(afc, max(2000, steps // 200))
+        costs.append(cost)
+        out[f"afc_order{n}_ns"] = cost
+        out[f"python_afc_order{n}_ns"] = base
+        print(f"{n:5d} {cost:8.1f} {base:10.0f} {base / cost:7.0f}")
+    worst = max(costs)
+    out["goal_afc_200ns"] = worst <= 200.0
+    print(f"goal AFC ≤ 200 ns/step (all orders): {'pass' if worst <= 200.0 else 'FAIL'} ({worst:.0f} ns)")
+
+    print("\ndecay-rate LMI (7.14), Clarabel: set-up + compile, one SDP, one bisection (tolerance 1e-4)")
+    two_pi = 2.0 * math.pi
+    cases = [(1, (two_pi * 0.5, two_pi * 10.0), 5.0), (1, (two_pi, two_pi * 7.0), 3.0), (2, (two_pi, two_pi * 7.0), 3.0), (3, (two_pi, two_pi * 7.0), 3.0)]
+    for n, speeds, g in cases:
+        start = time.perf_counter()
+        lmi = judder.DecayRateLmi(corner, n, speeds)
+        lmi.bound(g, tolerance=1e3)  # one SDP: cvxpy compiles the parametrised problem here
+        compile_s = time.perf_counter() - start
+        runs, walls = [], []
+        for _ in range(repeats):
+            start = time.perf_counter()
+            runs.append(lmi.bound(g, tolerance=1e-4))
+            walls.append(time.perf_counter() - start)
+        bisection = min(walls)
+        b = runs[0]
+        key = f"lmi_order{n}_{speeds[0] / two_pi:g}_{speeds[1] / two_pi:g}hz"
+        out[f"{key}_compile_ms"] = compile_s * 1e3
+        out[f"{key}_sdp_ms"] = b.solve_time / b.solves * 1e3
+        out[f"{key}_bisection_ms"] = bisection * 1e3
+        out[f"{key}_alpha"] = b.alpha
+        print(f"  order {n}, {speeds[0] / two_pi:g}–{speeds[1] / two_pi:g} Hz, g = {g:g}: compile {compile_s * 1e3:6.0f} ms, "
+              f"SDP {b.solve_time / b.solves * 1e3:5.1f} ms × {b.solves}, bisection {bisection * 1e3:6.0f} ms, α = {b.alpha:.4f} 1/s")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser()
     parser.add_argument("--quick", action="store_true")
@@ -86,6 +156,8 @@ def main() -> None:
     goal = per_step["lpv_tustin_order2_ns"] <= 2000.0
     print(f"goal LPV-Tustin order 2 ≤ 2 µs/step: {'pass' if goal else 'FAIL'} ({per_step['lpv_tustin_order2_ns']:.0f} ns)")
     out["goal_lpv_tustin_order2"] = goal
+
+    afc_figures(corner, steps, repeats, out)
 
     import cvxpy as cp  # type: ignore[import-untyped]
 

@@ -133,7 +133,7 @@ def _fig7_2_extras(rep: Reproduction, corner: BrakeCorner, best: float) -> None:
 def _settling(run: JudderResult, revolution: float, initial: float) -> tuple[float, float]:
     """(settling time [s], overshoot [fraction]) of the one-revolution moving mean of e_b against
     the initial offset ``initial``: last exit from ±5 % of it, and its largest opposite excursion."""
-    n = max(1, int(round(revolution / (run.time[1] - run.time[0]))))
+    n = max(1, round(revolution / float(run.time[1] - run.time[0])))
     mean = np.convolve(run.brake_torque_error, np.ones(n) / n, mode="valid")
     t = run.time[n - 1 :]
     outside = np.flatnonzero(np.abs(mean) > 0.05 * abs(initial))

@@ -13,6 +13,7 @@ the last 2 s of its 4 s segment, from the 250 Hz samples (the torque sensor's ra
 
 from __future__ import annotations
 
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -102,7 +103,7 @@ def table7_1(folder: Path, quick: bool) -> Reproduction:
             mean, peak = input_power(run.window(seg.time[0], seg.time[-1]))
             rep.add(f"{label}: input power mean / peak [W]", None, f"{mean:.2f} / {peak:.2f}", "reported", None)
         rep.add(f"{hz:g} Hz: normalised RMSE falls with each order", "yes", str([round(r, 4) for r in ratios]), "decreasing",
-                all(a > b for a, b in zip(ratios, ratios[1:])))
+                all(a > b for a, b in pairwise(ratios)))
         for order, switch in enumerate(SWITCHES, start=1):
             jump, typical, after_tm, before_tm = _switch_figures(run, switch)
             rep.add(f"{hz:g} Hz, order {order} on at {switch:g} s: |ΔFcl_r| [N]", None, jump,
