@@ -41,9 +41,8 @@ import json
 import math
 import time
 
-import numpy as np
-
 import embcore
+import numpy as np
 from embcore import judder
 
 P = embcore.Params.optimised()
