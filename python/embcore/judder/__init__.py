@@ -15,6 +15,9 @@ Typical use::
     run = judder.simulate_judder(params, dyno, lpv, 20.0)
     base = judder.simulate_judder(params, dyno, None, 20.0)
     judder.judder_metrics(run, base, window=(16, 20)).normalised_rmse     # ≈ 0.127
+
+    afc = judder.AfcDesign.with_gain(corner, 2, 3.0).compensator(4e-3)     # AFC (7.2), Euler at 250 Hz
+    judder.DecayRateLmi(corner, 1).bound(4.75).alpha                        # ≈ 0.090 1/s (Fig. 7.2)
 """
 
 from __future__ import annotations

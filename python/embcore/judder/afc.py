@@ -98,7 +98,7 @@ def gain_vector(order: int, gain: float | ArrayLike) -> FloatArray:
     return g
 
 
-def _state_gains(order: int, gain: FloatArray) -> FloatArray:
+def _state_gains(gain: FloatArray) -> FloatArray:
     """The diagonal of G over the 2n + 1 entries of w̃."""
     return np.concatenate([[gain[0]], np.repeat(gain[1:], 2)])
 
@@ -119,7 +119,7 @@ def error_system_matrix(
 ) -> FloatArray:
     """A_e(ω_d, α_d) of (7.12) on [e_b, ė_b, w̃], shape (2n + 3, 2n + 3)."""
     n = check_order(order)
-    g = _state_gains(n, gain_vector(n, gain))
+    g = _state_gains(gain_vector(n, gain))
     w = 2 * n + 1
     bu_bar = np.array([[0.0], [corner.torque_gain * corner.kp]])  # (7.5)
     a = np.zeros((w + 2, w + 2))
@@ -185,6 +185,11 @@ class DecayRateLmi:
         vertices) or more (evenly spaced; A_e contains ω_d², so this is the safer reading).
     solver : str, optional
         cvxpy solver (default CLARABEL, else SCS).
+
+    Attributes
+    ----------
+    points : list of (float, float)
+        The (ω_d, α_d) at which A_e enters (7.14b).
     """
 
     def __init__(
@@ -386,7 +391,7 @@ class AfcDesign:
         c, n = self.corner, self.order
         m = scipy.linalg.expm(np.block([[c.a, c.bu], [np.zeros((1, 3))]]) * ts)
         rotation = scipy.linalg.expm(c.exosystem(n, wheel_speed) * ts)
-        adapt = ts * (_state_gains(n, self.gain) * c.dew(n)[0]).reshape(-1, 1)
+        adapt = ts * (_state_gains(self.gain) * c.dew(n)[0]).reshape(-1, 1)
         return m[:2, :2], m[:2, 2:], rotation, adapt, c.gamma(n, wheel_speed, 0.0)
 
     def sampled_loop_matrix(self, wheel_speed: float, sample_time: float = 4e-3, *, plant_gain: float = 1.0) -> FloatArray:
