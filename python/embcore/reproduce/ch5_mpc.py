@@ -203,6 +203,15 @@ def fig5_27(folder: Path, quick: bool) -> Reproduction:
         inside = [e for name, (t, en) in fronts.items() if name.startswith(family) for e in en[np.abs(t - target_rise) <= half_width]]
         rep.add(f"{family}: energy at rise 0.07 s (interpolated, best curve) [J]", None, best[family], "reported", None)
         rep.add(f"{family}: points with rise 0.07 ± 0.005 s", None, f"{len(inside)} (min {min(inside):.2f} J)" if inside else "0", "≥ 1", bool(inside))
+    lowest = min(float(np.min(e[np.isfinite(t)])) for t, e in fronts.values())
+    rep.add(
+        "time-optimal feedback uses the least energy", "yes", f"no: {toc_point[1]:.2f} J vs {lowest:.2f} J", "reported", None,
+    )
+    rep.notes.append(
+        "Sampled at 1 kHz the time-optimal feedback overshoots and chatters between ±Tm_max at the set-point "
+        "(fig5.5), which costs energy inside the 0.15 s window; the thesis' 'least energy' is that of the "
+        "continuous-time trajectory."
+    )
     cheaper = bool(best["MPC"] <= best["NTOC"])
     rep.add("MPC energy ≤ NTOC energy at rise 0.07 s", "yes", f"{best['MPC']:.2f} vs {best['NTOC']:.2f} J", "≤", cheaper)
     for name, (t, e) in fronts.items():
