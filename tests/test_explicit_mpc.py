@@ -7,6 +7,7 @@ import shutil
 import signal
 import subprocess
 import threading
+import time
 from pathlib import Path
 
 import numpy as np
@@ -232,6 +233,12 @@ def test_ctrl_c_stops_the_build_cleanly(workers: int) -> None:
     with pytest.raises(KeyboardInterrupt):
         build_table(layout, law, workers=workers, chunk=16, progress=True)
     assert calls < layout.points // 16, "the build stopped early"
+    # A Ctrl-C that lands inside ThreadPoolExecutor.submit, between starting a worker and
+    # registering it, leaves that (idle) worker out of shutdown's join; it exits on the
+    # shutdown sentinel right after. So wait briefly rather than only look once.
+    deadline = time.monotonic() + 2.0
+    while any(t.name.startswith("embcore-table") for t in threading.enumerate()) and time.monotonic() < deadline:
+        time.sleep(0.01)
     assert not [t for t in threading.enumerate() if t.name.startswith("embcore-table")], "no worker threads left"
 
 
