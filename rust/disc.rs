@@ -360,7 +360,13 @@ impl Dynamometer {
     /// The true brake torque and the sensor readings at time `t` for this clamp force.
     #[inline]
     pub fn sample(&mut self, t: f64, clamp_force: f64) -> DynamometerSample {
-        let disc = self.disc(t);
+        self.sample_disc(self.disc(t), clamp_force)
+    }
+
+    /// As [`Self::sample`] for a disc state given by the caller (a vehicle wheel instead of the
+    /// dynamometer's profile).
+    #[inline]
+    pub fn sample_disc(&mut self, disc: DiscState, clamp_force: f64) -> DynamometerSample {
         let variation = self.torque_variation(disc.angle, clamp_force);
         let torque = 2.0 * self.mu * self.disc_radius * clamp_force + variation; // (3.27)
         let noise_t = self.normal(self.torque_noise_std);

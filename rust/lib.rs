@@ -5,6 +5,8 @@
 pub mod btv;
 pub mod control;
 pub mod disc;
+pub mod drive;
+pub mod driver;
 pub mod error;
 pub mod ident;
 pub mod log;
@@ -14,6 +16,7 @@ pub mod plant;
 pub mod reference;
 pub mod sensors;
 pub mod sim;
+pub mod vehicle;
 
 #[cfg(feature = "python")]
 mod python;

@@ -17,7 +17,7 @@ use mcap::records::{MessageHeader, Metadata, Record};
 use mcap::{Attachment, WriteOptions, Writer};
 use prost::Message;
 
-use super::schema::{descriptor_set, Column, ColumnBlock, Sample, CHANNELS};
+use super::schema::{descriptor_set, encode_sample, Column, ColumnBlock, LogLayout, CLOSED_LOOP, LAYOUTS};
 use crate::error::{EmbError, Result};
 use crate::sim::ClosedLoopColumns;
 
@@ -26,7 +26,7 @@ pub const PREVIEW_TOPIC: &str = "/embcore/preview";
 const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 /// How a log is laid out.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct LogOptions {
     /// Rows per block message.
     pub rows_per_block: usize,
@@ -34,29 +34,44 @@ pub struct LogOptions {
     pub preview_every: usize,
     /// Simulated time between forced chunk ends and file flushes [s].
     pub flush_period: f64,
-    /// Which of [`CHANNELS`] the blocks carry (`time` always).
-    pub channels: [bool; 11],
+    /// Which of the layout's channels the blocks carry (`time` always); all when `None`.
+    pub channels: Option<Vec<String>>,
 }
 
 impl Default for LogOptions {
     fn default() -> Self {
-        Self { rows_per_block: 500, preview_every: 10, flush_period: 1.0, channels: [true; 11] }
+        Self { rows_per_block: 500, preview_every: 10, flush_period: 1.0, channels: None }
     }
 }
 
 impl LogOptions {
-    /// Select channels by name; unknown names are an error naming the allowed ones.
+    /// Select channels by name: a name no layout has is an error now, one the log's layout lacks
+    /// when the log is created.
     pub fn with_channels(mut self, names: &[String]) -> Result<Self> {
-        self.channels = [false; 11];
-        self.channels[0] = true;
-        for name in names {
-            let k = CHANNELS.iter().position(|c| *c == name.as_str()).ok_or_else(|| EmbError::InvalidInput {
-                name: "log.channels",
-                reason: format!("unknown channel {name:?}; allowed: {}", CHANNELS.join(", ")),
-            })?;
-            self.channels[k] = true;
+        for layout in LAYOUTS {
+            self.channels = Some(names.to_vec());
+            if self.mask(&layout).is_ok() {
+                return Ok(self);
+            }
         }
-        Ok(self)
+        self.mask(&CLOSED_LOOP).map(|_| self)
+    }
+
+    /// The block mask over `layout`'s channels; unknown names are an error naming the allowed ones.
+    fn mask(&self, layout: &LogLayout) -> Result<Vec<bool>> {
+        let Some(names) = &self.channels else {
+            return Ok(vec![true; layout.channels.len()]);
+        };
+        let mut mask = vec![false; layout.channels.len()];
+        mask[0] = true;
+        for name in names {
+            let k = layout.channels.iter().position(|c| *c == name.as_str()).ok_or_else(|| EmbError::InvalidInput {
+                name: "log.channels",
+                reason: format!("unknown channel {name:?}; allowed: {}", layout.channels.join(", ")),
+            })?;
+            mask[k] = true;
+        }
+        Ok(mask)
     }
 }
 
@@ -64,14 +79,17 @@ fn log_error(path: &str, reason: impl std::fmt::Display) -> EmbError {
     EmbError::Log { path: path.into(), reason: reason.to_string() }
 }
 
-/// Streams closed-loop columns into an MCAP file.
+/// Streams named columns (closed-loop runs, drive cycles: a [`LogLayout`]) into an MCAP file.
 pub struct LogWriter {
     path: String,
     writer: Writer<BufWriter<File>>,
     block_channel: u16,
     preview_channel: u16,
     options: LogOptions,
-    pending: ClosedLoopColumns,
+    layout: LogLayout,
+    mask: Vec<bool>,
+    pending: Vec<Vec<f64>>,
+    sample: Vec<u8>,
     rows: u64,
     sequence: u32,
     last_flush: f64,
@@ -79,9 +97,21 @@ pub struct LogWriter {
 }
 
 impl LogWriter {
-    /// Create `path`, with the scenario text as an attachment and `metadata` as the `embcore`
-    /// metadata record.
+    /// Create a closed-loop log at `path`, with the scenario text as an attachment and `metadata`
+    /// as the `embcore` metadata record.
     pub fn create(path: &str, scenario: &str, metadata: &BTreeMap<String, String>, options: LogOptions) -> Result<Self> {
+        Self::create_with_layout(path, scenario, metadata, options, CLOSED_LOOP)
+    }
+
+    /// As [`Self::create`] for any layout.
+    pub fn create_with_layout(
+        path: &str,
+        scenario: &str,
+        metadata: &BTreeMap<String, String>,
+        options: LogOptions,
+        layout: LogLayout,
+    ) -> Result<Self> {
+        let mask = options.mask(&layout)?;
         if options.rows_per_block == 0 || options.preview_every == 0 || !(options.flush_period > 0.0) {
             return Err(EmbError::InvalidInput {
                 name: "log_options",
@@ -97,10 +127,11 @@ impl LogWriter {
             .library(concat!("embcore ", env!("CARGO_PKG_VERSION")))
             .create(BufWriter::new(file))
             .map_err(|e| log_error(path, e))?;
-        let descriptors = descriptor_set();
+        let descriptors = descriptor_set(&layout);
         let err = |e: mcap::McapError| log_error(path, e);
         let block_schema = writer.add_schema("embcore.ColumnBlock", "protobuf", &descriptors).map_err(err)?;
-        let sample_schema = writer.add_schema("embcore.Sample", "protobuf", &descriptors).map_err(err)?;
+        let sample_name = format!("embcore.{}", layout.sample_message);
+        let sample_schema = writer.add_schema(&sample_name, "protobuf", &descriptors).map_err(err)?;
         let no_metadata = BTreeMap::new();
         let block_channel = writer.add_channel(block_schema, BLOCK_TOPIC, "protobuf", &no_metadata).map_err(err)?;
         let preview_channel = writer.add_channel(sample_schema, PREVIEW_TOPIC, "protobuf", &no_metadata).map_err(err)?;
@@ -121,7 +152,10 @@ impl LogWriter {
             block_channel,
             preview_channel,
             options,
-            pending: ClosedLoopColumns::default(),
+            layout,
+            mask,
+            pending: vec![Vec::new(); layout.channels.len()],
+            sample: Vec::new(),
             rows: 0,
             sequence: 0,
             last_flush: 0.0,
@@ -138,18 +172,29 @@ impl LogWriter {
         self.sequence
     }
 
-    /// Append rows; writes full blocks and preview samples, and flushes once per flush period.
+    /// Append closed-loop rows (a log created by [`Self::create`]).
     pub fn append(&mut self, rows: &ClosedLoopColumns) -> Result<()> {
+        let columns = rows.channels().map(|(_, c)| c.as_slice());
+        self.append_columns(&columns)
+    }
+
+    /// Append rows given as one slice per layout channel, in layout order (all of equal length);
+    /// writes full blocks and preview samples, and flushes once per flush period.
+    pub fn append_columns(&mut self, columns: &[&[f64]]) -> Result<()> {
         if self.finished {
             return Err(log_error(&self.path, "append after finish"));
         }
-        for (target, source) in self.pending.channels_mut().into_iter().zip(rows.channels()) {
-            target.1.extend_from_slice(source.1);
+        let rows = columns.first().map_or(0, |c| c.len());
+        if columns.len() != self.layout.channels.len() || columns.iter().any(|c| c.len() != rows) {
+            return Err(log_error(&self.path, format!("append needs {} columns of equal length", self.layout.channels.len())));
         }
-        while self.pending.len() >= self.options.rows_per_block {
+        for (target, source) in self.pending.iter_mut().zip(columns) {
+            target.extend_from_slice(source);
+        }
+        while self.pending_rows() >= self.options.rows_per_block {
             self.write_block(self.options.rows_per_block)?;
         }
-        if let Some(&t) = rows.time.last() {
+        if let Some(&t) = columns[0].last() {
             if t - self.last_flush >= self.options.flush_period {
                 self.last_flush = t;
                 self.writer.flush().map_err(|e| self.err(e))?;
@@ -158,19 +203,22 @@ impl LogWriter {
         Ok(())
     }
 
+    fn pending_rows(&self) -> usize {
+        self.pending[0].len()
+    }
+
     fn write_block(&mut self, count: usize) -> Result<()> {
         let first_row = self.rows;
         let columns: Vec<Column> = self
             .pending
-            .channels_mut()
-            .into_iter()
-            .map(|(name, values)| Column { name: name.into(), values: values.drain(..count).collect() })
+            .iter_mut()
+            .zip(self.layout.channels)
+            .map(|(values, name)| Column { name: (*name).into(), values: values.drain(..count).collect() })
             .collect();
         let times = &columns[0].values;
         let log_time = (times[0].max(0.0) * 1e9) as u64;
         self.write_previews(first_row, &columns)?;
-        let mask = self.options.channels;
-        let columns = columns.into_iter().zip(mask).filter(|(_, keep)| *keep).map(|(c, _)| c).collect();
+        let columns = columns.into_iter().zip(&self.mask).filter(|(_, keep)| **keep).map(|(c, _)| c).collect();
         let block = ColumnBlock { first_row, columns };
         let header = MessageHeader {
             channel_id: self.block_channel,
@@ -189,20 +237,7 @@ impl LogWriter {
         for (k, &t) in times.iter().enumerate() {
             let row = first_row + k as u64;
             if row % every == 0 {
-                let v = |c: usize| columns[c].values[k];
-                let sample = Sample {
-                    time: t,
-                    clamp_force_reference: v(1),
-                    clamp_force: v(2),
-                    measured_clamp_force: v(3),
-                    motor_angle: v(4),
-                    motor_speed: v(5),
-                    measured_motor_speed: v(6),
-                    torque_reference: v(7),
-                    motor_torque: v(8),
-                    current: v(9),
-                    voltage: v(10),
-                };
+                encode_sample(columns.iter().map(|c| c.values[k]), &mut self.sample);
                 let time_ns = (t.max(0.0) * 1e9) as u64;
                 let header = MessageHeader {
                     channel_id: self.preview_channel,
@@ -210,7 +245,7 @@ impl LogWriter {
                     log_time: time_ns,
                     publish_time: time_ns,
                 };
-                self.writer.write_to_known_channel(&header, &sample.encode_to_vec()).map_err(|e| self.err(e))?;
+                self.writer.write_to_known_channel(&header, &self.sample).map_err(|e| log_error(&self.path, e))?;
             }
         }
         Ok(())
@@ -221,7 +256,7 @@ impl LogWriter {
         if self.finished {
             return Ok(());
         }
-        let remaining = self.pending.len();
+        let remaining = self.pending_rows();
         if remaining > 0 {
             self.write_block(remaining)?;
         }
@@ -231,7 +266,7 @@ impl LogWriter {
     }
 
     pub fn rows(&self) -> u64 {
-        self.rows + self.pending.len() as u64
+        self.rows + self.pending_rows() as u64
     }
 }
 
@@ -255,15 +290,17 @@ pub fn read_log(path: &str, channels: Option<&[String]>, start: Option<f64>, end
     if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
         return Err(log_error(path, "not an MCAP file (bad magic bytes)"));
     }
+    let logged = logged_channels(&bytes);
     let selected: Vec<&str> = match channels {
-        None => logged_channels(&bytes).unwrap_or_else(|| CHANNELS.to_vec()),
+        None => logged.clone().unwrap_or_else(|| CLOSED_LOOP.channels.to_vec()),
         Some(names) => {
+            let allowed = logged.clone().unwrap_or_else(|| LAYOUTS.iter().flat_map(|l| l.channels.iter().copied()).collect());
+            let known_anywhere = |name: &str| LAYOUTS.iter().flat_map(|l| l.channels.iter()).find(|c| **c == name).copied();
             let mut out = vec!["time"];
             for name in names {
-                let known = CHANNELS.iter().find(|c| **c == name.as_str()).ok_or_else(|| {
-                    log_error(path, format!("unknown channel {name:?}; allowed: {}", CHANNELS.join(", ")))
-                })?;
-                if !out.contains(known) {
+                let known = known_anywhere(name.as_str())
+                    .ok_or_else(|| log_error(path, format!("unknown channel {name:?}; allowed: {}", allowed.join(", "))))?;
+                if !out.contains(&known) {
                     out.push(known);
                 }
             }
@@ -325,14 +362,16 @@ pub fn read_log(path: &str, channels: Option<&[String]>, start: Option<f64>, end
     Ok(contents)
 }
 
-/// The channels of the first block (a log may carry a subset), in [`CHANNELS`] order.
+/// The channels of the first block (a log may carry a subset), in its layout's order.
 fn logged_channels(bytes: &[u8]) -> Option<Vec<&'static str>> {
     let stream = MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into()).ok()?;
     for message in stream {
         let message = message.ok()?;
         if message.channel.topic == BLOCK_TOPIC {
             let block = ColumnBlock::decode(message.data.as_ref()).ok()?;
-            return Some(CHANNELS.iter().copied().filter(|c| block.columns.iter().any(|col| col.name == *c)).collect());
+            let has = |c: &&str| block.columns.iter().any(|col| col.name == *c);
+            let layout = LAYOUTS.iter().find(|l| block.columns.iter().all(|col| l.channels.contains(&col.name.as_str())))?;
+            return Some(layout.channels.iter().copied().filter(has).collect());
         }
     }
     None

@@ -2,7 +2,8 @@
 //!
 //! Two topics: `/embcore/blocks` carries [`ColumnBlock`]s — full-rate columns, a few hundred
 //! rows per message, for fast analysis — and `/embcore/preview` carries one decimated
-//! [`Sample`] per message, which Foxglove and rerun plot directly. Schemas are
+//! preview row per message (`embcore.Sample` for closed-loop runs, `embcore.DriveSample` for
+//! drive cycles, see [`LogLayout`]), which Foxglove and rerun plot directly. Schemas are
 //! `FileDescriptorSet`s built here (no protoc needed), so any protobuf-aware MCAP reader can
 //! decode the messages.
 
@@ -44,31 +45,55 @@ pub const CHANNELS: [&str; 11] = [
     "voltage",
 ];
 
-/// One decimated row: field k + 1 is `CHANNELS[k]`.
-#[derive(Clone, PartialEq, prost::Message)]
-pub struct Sample {
-    #[prost(double, tag = "1")]
-    pub time: f64,
-    #[prost(double, tag = "2")]
-    pub clamp_force_reference: f64,
-    #[prost(double, tag = "3")]
-    pub clamp_force: f64,
-    #[prost(double, tag = "4")]
-    pub measured_clamp_force: f64,
-    #[prost(double, tag = "5")]
-    pub motor_angle: f64,
-    #[prost(double, tag = "6")]
-    pub motor_speed: f64,
-    #[prost(double, tag = "7")]
-    pub measured_motor_speed: f64,
-    #[prost(double, tag = "8")]
-    pub torque_reference: f64,
-    #[prost(double, tag = "9")]
-    pub motor_torque: f64,
-    #[prost(double, tag = "10")]
-    pub current: f64,
-    #[prost(double, tag = "11")]
-    pub voltage: f64,
+/// The channels of a drive-cycle log (`crate::drive::DriveColumns`), in column order (SI units).
+pub const DRIVE_CHANNELS: [&str; 22] = [
+    "time",
+    "cycle_speed",
+    "vehicle_speed",
+    "wheel_speed",
+    "wheel_slip",
+    "disc_angle",
+    "tyre_force",
+    "drive_torque",
+    "brake_torque_reference",
+    "brake_torque",
+    "measured_brake_torque",
+    "torque_variation",
+    "clamp_force_reference",
+    "clamp_force",
+    "motor_angle",
+    "motor_speed",
+    "torque_reference",
+    "motor_torque",
+    "current",
+    "voltage",
+    "compensating",
+    "braking",
+];
+
+/// Which channels a log holds and the name of its decimated preview message.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct LogLayout {
+    /// Protobuf message of one preview row (package `embcore`); field k + 1 is `channels[k]`.
+    pub sample_message: &'static str,
+    /// Column names, `time` first.
+    pub channels: &'static [&'static str],
+}
+
+/// Closed-loop runs (`crate::sim`).
+pub const CLOSED_LOOP: LogLayout = LogLayout { sample_message: "Sample", channels: &CHANNELS };
+/// Drive-cycle runs (`crate::drive`).
+pub const DRIVE: LogLayout = LogLayout { sample_message: "DriveSample", channels: &DRIVE_CHANNELS };
+/// Every layout the reader knows.
+pub const LAYOUTS: [LogLayout; 2] = [CLOSED_LOOP, DRIVE];
+
+/// One preview row as a protobuf message of `layout.sample_message`: field k + 1 = `values[k]`
+/// (double). Zeros are written too (valid proto3; readers decode them as the default).
+pub fn encode_sample(values: impl Iterator<Item = f64>, out: &mut Vec<u8>) {
+    out.clear();
+    for (k, v) in values.enumerate() {
+        prost::encoding::double::encode(k as u32 + 1, &v, out);
+    }
 }
 
 fn field(name: &str, number: i32, kind: Type, label: Label, type_name: Option<&str>) -> FieldDescriptorProto {
@@ -83,8 +108,9 @@ fn field(name: &str, number: i32, kind: Type, label: Label, type_name: Option<&s
     }
 }
 
-/// The FileDescriptorSet of `embcore/log.proto` (package `embcore`), encoded.
-pub fn descriptor_set() -> Vec<u8> {
+/// The FileDescriptorSet of `embcore/log.proto` (package `embcore`) with `layout`'s preview
+/// message, encoded.
+pub fn descriptor_set(layout: &LogLayout) -> Vec<u8> {
     let column = DescriptorProto {
         name: Some("Column".into()),
         field: vec![
@@ -102,8 +128,9 @@ pub fn descriptor_set() -> Vec<u8> {
         ..Default::default()
     };
     let sample = DescriptorProto {
-        name: Some("Sample".into()),
-        field: CHANNELS
+        name: Some(layout.sample_message.into()),
+        field: layout
+            .channels
             .iter()
             .enumerate()
             .map(|(k, name)| field(name, k as i32 + 1, Type::Double, Label::Optional, None))
