@@ -222,6 +222,53 @@ class ClosedLoopRun:
     @property
     def logged_rows(self) -> int: ...
 
+class DriveRun:
+    def __new__(
+        cls,
+        params: Any,
+        controller: Controller,
+        disc: Dynamometer,
+        cycle_dt: float,
+        cycle_speeds: list[float],
+        vehicle: dict[str, float],
+        driver: dict[str, float],
+        *,
+        compensator: LpvCompensator | None = None,
+        initial_speed: float = 0.0,
+        mu_hat: float = 0.607,
+        gate_min_torque: float = 10.0,
+        gate_min_wheel_speed: float = ...,
+        model: str = "full",
+        friction: str = "karnopp",
+        substeps: int = 1,
+        control_period: float = 1e-3,
+        compensator_period: float = 1e-3,
+        vehicle_period: float = 1e-3,
+        driver_period: float = 1e-2,
+        record_period: float = 2e-3,
+        force_noise_std: float = 0.0,
+        force_quantum: float = 0.0,
+        counts_per_revolution: float | None = None,
+        speed_noise_std: float = 0.0,
+        seed: int = 0,
+        log_path: str | None = None,
+        scenario: str = "",
+        metadata: dict[str, str] | None = None,
+        rows_per_block: int = 500,
+        preview_every: int = 25,
+        flush_period: float = 1.0,
+        channels: list[str] | None = None,
+    ) -> DriveRun: ...
+    def advance(self, duration: float, final_row: bool = False) -> dict[str, _F64]: ...
+    def finish(self) -> None: ...
+    def energy(self) -> dict[str, float]: ...
+    @property
+    def time(self) -> float: ...
+    @property
+    def cycle_duration(self) -> float: ...
+    @property
+    def logged_rows(self) -> int: ...
+
 def read_log(
     path: str, channels: list[str] | None = None, start: float | None = None, end: float | None = None
 ) -> tuple[dict[str, _F64], str | None, dict[str, str], str | None]: ...

@@ -32,7 +32,7 @@ fn array_slice<'a>(name: &'static str, a: &'a PyReadonlyArray1<'_, f64>) -> Resu
 #[pyclass(module = "embcore._core", name = "Dynamometer")]
 #[derive(Clone)]
 pub struct PyDynamometer {
-    inner: Dynamometer,
+    pub(super) inner: Dynamometer,
 }
 
 #[pymethods]
@@ -242,7 +242,7 @@ fn method_from(method: &str) -> PyResult<Discretisation> {
 #[pyclass(module = "embcore._core", name = "LpvCompensator")]
 #[derive(Clone)]
 pub struct PyLpvCompensator {
-    inner: LpvCompensator,
+    pub(super) inner: LpvCompensator,
 }
 
 #[pymethods]

@@ -1,6 +1,7 @@
 //! Python bindings: every #[pyclass]/#[pyfunction] lives here; nothing else imports pyo3.
 
 mod control;
+mod drive;
 mod errors;
 mod ident;
 mod judder;
@@ -54,5 +55,6 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<judder::PyLpvCompensator>()?;
     m.add_class::<judder::PyJudderRun>()?;
     m.add_function(wrap_pyfunction!(judder::closed_loop_gains, m)?)?;
+    m.add_class::<drive::PyDriveRun>()?;
     Ok(())
 }

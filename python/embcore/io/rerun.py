@@ -56,14 +56,32 @@ class RerunSink:
     mode : {"spawn", "save", "connect"}
         Spawn a viewer, save an ``.rrd`` file (``target`` = path) or connect to a running
         viewer (``target`` = gRPC URL, e.g. ``rerun+http://127.0.0.1:9876/proxy``).
+    entities : dict, optional
+        Entity path → column name (default: the closed-loop channels).
+    blueprint : rerun.blueprint.Blueprint, optional
+        Default layout (default :func:`default_blueprint`).
+    every : int
+        Send every ``every``-th row of the run (decimation for the viewer).
     """
 
-    def __init__(self, mode: Literal["spawn", "save", "connect"], target: str | None = None, *, name: str = "embcore") -> None:
+    def __init__(
+        self,
+        mode: Literal["spawn", "save", "connect"],
+        target: str | None = None,
+        *,
+        name: str = "embcore",
+        entities: dict[str, str] | None = None,
+        blueprint: object | None = None,
+        every: int = 1,
+    ) -> None:
         import rerun as rr
 
         application = "embcore_" + "".join(ch if ch.isalnum() else "_" for ch in name)
         self._rec: rr.RecordingStream = rr.RecordingStream(application)
-        blueprint = default_blueprint()
+        self._entities = entities if entities is not None else _ENTITIES
+        self._every = max(1, int(every))
+        self._row = 0
+        blueprint = blueprint if blueprint is not None else default_blueprint()
         if mode == "save":
             if not target:
                 raise InputError("input `--rerun save` needs a path")
@@ -76,15 +94,17 @@ class RerunSink:
             raise InputError(f"input `--rerun` = {mode!r}; allowed none, spawn, save PATH, connect URL")
 
     def send(self, columns: dict[str, NDArray[np.float64]]) -> None:
-        """One chunk of rows (one ``send_columns`` call per entity)."""
+        """One chunk of rows, every ``every``-th row of the run (one ``send_columns`` call per entity)."""
         import rerun as rr
 
-        time = columns["time"]
+        keep = slice((-self._row) % self._every, None, self._every)
+        self._row += columns["time"].size
+        time = columns["time"][keep]
         if time.size == 0:
             return
         index = [rr.TimeColumn("sim_time", duration=time)]
-        for entity, channel in _ENTITIES.items():
-            self._rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=columns[channel]))
+        for entity, channel in self._entities.items():
+            self._rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=columns[channel][keep]))
 
     def close(self) -> None:
         self._rec.flush()

@@ -1,0 +1,263 @@
+"""Drive-cycle scenarios: a standard cycle driven by a vehicle corner with the EMB on its wheel.
+
+A drive scenario is a TOML file with a ``[cycle]`` table (that is how ``embcore run`` tells it
+from a closed-loop scenario). The EMB sections ``[plant]``, ``[controller]`` and ``[sensors]``
+are those of :mod:`embcore.scenario`; errors name the key path and the allowed range. Example
+(``scenarios/wltc.toml``)::
+
+    name = "wltc"
+
+    [cycle]
+    name = "wltc3b"
+
+    [compensator]
+    kind = "lpv"
+    order = 2
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal
+
+from embcore.judder.corner import DEFAULT_MU_HAT, DISC_RADIUS, MU
+from embcore.scenario import (
+    ControllerSpec,
+    PlantSpec,
+    ScenarioError,
+    SensorSpec,
+    _build,
+    _check_dataclass,
+    _multiple,
+    _range,
+    _to_toml,
+)
+
+from .cycle import DriveCycle, load_cycle
+
+__all__ = [
+    "CompensatorSpec",
+    "CycleSpec",
+    "DriveDiscSpec",
+    "DriveLogSpec",
+    "DriveRatesSpec",
+    "DriveScenario",
+    "DriverGains",
+    "EventRules",
+    "VehicleParams",
+    "is_drive_scenario",
+    "load_drive_scenario",
+]
+
+DRIVE_CHANNELS = (
+    "cycle_speed", "vehicle_speed", "wheel_speed", "wheel_slip", "disc_angle", "tyre_force", "drive_torque",
+    "brake_torque_reference", "brake_torque", "measured_brake_torque", "torque_variation", "clamp_force_reference",
+    "clamp_force", "motor_angle", "motor_speed", "torque_reference", "motor_torque", "current", "voltage",
+    "compensating", "braking",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class CycleSpec:
+    """``[cycle]``: which standard cycle (:data:`embcore.drive.CYCLES`) and how often in a row."""
+
+    name: Literal["wltc3b", "udds", "hwfet", "us06"] = "wltc3b"
+    repeat: int = field(default=1, metadata=_range(1, 1000, ""))
+
+    def cycle(self) -> DriveCycle:
+        return load_cycle(self.name).repeat(self.repeat)
+
+
+@dataclass(frozen=True)
+class VehicleParams:
+    """``[vehicle]``: the corner (``rust/vehicle.rs``): its share of the vehicle mass, wheel, its
+    share of the drag area, rolling resistance, magic-formula tyre Fz·D·sin(C·atan(B·s)), and the
+    speed at the start. Defaults: a quarter of a 1600 kg car on a dry road."""
+
+    mass: float = field(default=400.0, metadata=_range(0.0, 1e4, "kg", open_lo=True))
+    wheel_radius: float = field(default=0.31, metadata=_range(0.0, 2.0, "m", open_lo=True))
+    wheel_inertia: float = field(default=1.2, metadata=_range(0.0, 100.0, "kg·m²", open_lo=True))
+    drag_area: float = field(default=0.165, metadata=_range(0.0, 10.0, "m²"))
+    air_density: float = field(default=1.2, metadata=_range(0.0, 2.0, "kg/m³"))
+    rolling_resistance: float = field(default=0.01, metadata=_range(0.0, 0.2, "-"))
+    peak_friction: float = field(default=1.0, metadata=_range(0.0, 2.0, "-", open_lo=True))
+    stiffness_factor: float = field(default=10.0, metadata=_range(0.0, 100.0, "-", open_lo=True))
+    shape_factor: float = field(default=1.9, metadata=_range(0.0, 1.99, "-", open_lo=True))
+    initial_speed: float = field(default=0.0, metadata=_range(0.0, 100.0, "m/s"))
+
+    def to_rust(self) -> dict[str, float]:
+        return {k: v for k, v in self.__dict__.items() if k != "initial_speed"}
+
+
+@dataclass(frozen=True)
+class DriverGains:
+    """``[driver]``: F = m_eff·(a_cycle(t + preview) + kp·e + ki·∫e) + Fres(v) (``rust/driver.rs``)."""
+
+    speed_gain: float = field(default=2.0, metadata=_range(0.0, 100.0, "1/s"))
+    integral_gain: float = field(default=0.5, metadata=_range(0.0, 100.0, "1/s²"))
+    preview: float = field(default=0.1, metadata=_range(0.0, 5.0, "s"))
+    max_drive_torque: float = field(default=1200.0, metadata=_range(0.0, 1e4, "N·m"))
+    max_brake_torque: float = field(default=2000.0, metadata=_range(0.0, 4000.0, "N·m"))
+    hold_torque: float = field(default=100.0, metadata=_range(0.0, 4000.0, "N·m"))
+    standstill_speed: float = field(default=0.1, metadata=_range(0.0, 5.0, "m/s"))
+
+    def to_rust(self) -> dict[str, float]:
+        return dict(self.__dict__)
+
+
+@dataclass(frozen=True)
+class DriveDiscSpec:
+    """``[disc]``: BTV profile (``reference``, ``fig6.2`` or ``custom`` amplitudes/phases), its
+    scaling with clamp force (default ``stiffness``: DTV through the calliper, zero without
+    contact), μ, rd, θd(0), torque- and wheel-speed-sensor noise."""
+
+    profile: Literal["reference", "fig6.2", "custom"] = "reference"
+    amplitudes: list[float] = field(default_factory=list)
+    phases: list[float] = field(default_factory=list)
+    scaling: Literal["stiffness", "proportional", "fixed"] = "stiffness"
+    mu: float = field(default=MU, metadata=_range(0.0, 2.0, "-", open_lo=True))
+    radius: float = field(default=DISC_RADIUS, metadata=_range(0.0, 1.0, "m", open_lo=True))
+    initial_angle: float = 0.0
+    torque_noise_std: float = field(default=0.0, metadata=_range(0.0, 100.0, "N·m"))
+    wheel_speed_noise_std: float = field(default=0.0, metadata=_range(0.0, 10.0, "rad/s"))
+
+
+@dataclass(frozen=True)
+class CompensatorSpec:
+    """``[compensator]``: ``none`` or the LPV compensator of Ch. 6 (``embcore.judder``), designed
+    at the brake torque ``design_torque`` over wheel speeds ``wheel_speed_range`` [Hz]; it runs
+    while the request is ≥ ``min_torque`` and the wheel turns at ≥ ``min_wheel_speed``. ``mu_hat``
+    is the friction estimate of the force feed-forward, with or without compensation."""
+
+    kind: Literal["none", "lpv"] = "none"
+    order: int = field(default=2, metadata=_range(1, 3, ""))
+    method: Literal["tustin-prewarped", "tustin", "euler"] = "tustin-prewarped"
+    design_torque: float = field(default=150.0, metadata=_range(0.0, 4000.0, "N·m", open_lo=True))
+    wheel_speed_range: list[float] = field(default_factory=lambda: [0.5, 20.0])
+    acceleration_bandwidth: float = field(default=10.0, metadata=_range(0.0, None, "rad/s", open_lo=True))
+    mu_hat: float = field(default=DEFAULT_MU_HAT, metadata=_range(0.0, 2.0, "-", open_lo=True))
+    min_torque: float = field(default=10.0, metadata=_range(0.0, 4000.0, "N·m"))
+    min_wheel_speed: float = field(default=math.pi, metadata=_range(0.0, 1000.0, "rad/s"))
+
+
+@dataclass(frozen=True)
+class DriveRatesSpec:
+    """``[rates]``: clamp-force controller, compensator (and torque sensor), vehicle and driver [Hz]."""
+
+    control: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
+    compensator: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
+    vehicle: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
+    driver: float = field(default=100.0, metadata=_range(1.0, 5000.0, "Hz"))
+
+
+@dataclass(frozen=True)
+class DriveLogSpec:
+    """``[log]``: logged rate [Hz], the rate of the decimated preview (MCAP preview topic and the
+    rerun viewer), and the channels of the full-rate blocks (all by default)."""
+
+    rate: float = field(default=500.0, metadata=_range(1.0, 5000.0, "Hz"))
+    preview_rate: float = field(default=20.0, metadata=_range(0.1, 5000.0, "Hz"))
+    channels: list[str] = field(default_factory=lambda: list(DRIVE_CHANNELS))
+
+
+@dataclass(frozen=True)
+class EventRules:
+    """``[events]``: a braking event is where the brake is asked for and the body moves faster
+    than ``min_speed``; gaps shorter than ``merge_gap`` join events; shorter events are dropped."""
+
+    min_speed: float = field(default=0.5, metadata=_range(0.0, 100.0, "m/s"))
+    merge_gap: float = field(default=0.5, metadata=_range(0.0, 60.0, "s"))
+    min_duration: float = field(default=0.5, metadata=_range(0.0, 600.0, "s"))
+
+
+@dataclass(frozen=True)
+class DriveScenario:
+    """A whole drive-cycle run; ``duration`` defaults to the cycle's length."""
+
+    name: str = "drive"
+    duration: float | None = field(default=None, metadata=_range(0.0, 1e6, "s", open_lo=True))
+    seed: int = field(default=0, metadata=_range(0, 2**63 - 1, ""))
+    cycle: CycleSpec = field(default_factory=CycleSpec)
+    vehicle: VehicleParams = field(default_factory=VehicleParams)
+    driver: DriverGains = field(default_factory=DriverGains)
+    plant: PlantSpec = field(default_factory=PlantSpec)
+    controller: ControllerSpec = field(default_factory=ControllerSpec)
+    rates: DriveRatesSpec = field(default_factory=DriveRatesSpec)
+    sensors: SensorSpec = field(default_factory=SensorSpec)
+    disc: DriveDiscSpec = field(default_factory=DriveDiscSpec)
+    compensator: CompensatorSpec = field(default_factory=CompensatorSpec)
+    log: DriveLogSpec = field(default_factory=DriveLogSpec)
+    events: EventRules = field(default_factory=EventRules)
+    source: str = field(default="", repr=False, compare=False, metadata={"internal": True})
+
+    def __post_init__(self) -> None:
+        _check_dataclass(self, "")
+        _check_cross(self)
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "") -> DriveScenario:
+        """Build and validate from a parsed TOML table (errors name the key path)."""
+        built = _build(cls, data, "")
+        if source:
+            object.__setattr__(built, "source", source)
+        return built
+
+    @classmethod
+    def from_toml(cls, text: str) -> DriveScenario:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as error:
+            raise ScenarioError(f"scenario is not valid TOML: {error}") from None
+        return cls.from_dict(data, source=text)
+
+    def to_toml(self) -> str:
+        return self.source or _to_toml(self)
+
+    @property
+    def total_duration(self) -> float:
+        """Simulated time [s]: ``duration``, else the cycle's length."""
+        return self.duration if self.duration is not None else self.cycle.cycle().duration
+
+
+def _check_cross(s: DriveScenario) -> None:
+    for key, rate in (("rates.control", s.rates.control), ("rates.compensator", s.rates.compensator),
+                      ("rates.vehicle", s.rates.vehicle), ("rates.driver", s.rates.driver), ("log.rate", s.log.rate)):
+        _multiple(key, rate)  # fmt: skip
+    if s.plant.initial_force != 0.0:
+        raise ScenarioError("scenario key `plant.initial_force`: a drive cycle starts with the brake open; allowed 0 N")
+    unknown = [c for c in s.log.channels if c not in DRIVE_CHANNELS and c != "time"]
+    if unknown:
+        raise ScenarioError(f"scenario key `log.channels` holds {unknown[0]!r}; allowed: {', '.join(DRIVE_CHANNELS)}")
+    if s.log.preview_rate > s.log.rate:
+        raise ScenarioError(f"scenario key `log.preview_rate` = {s.log.preview_rate:g}; allowed ≤ log.rate = {s.log.rate:g} Hz")
+    d = s.disc
+    if d.profile == "custom" and (not d.amplitudes or len(d.amplitudes) != len(d.phases)):
+        raise ScenarioError("scenario key `disc.phases`: a custom profile needs one phase per amplitude (≥ 1 harmonic)")
+    lo_hi = s.compensator.wheel_speed_range
+    if len(lo_hi) != 2 or not 0 < lo_hi[0] < lo_hi[1]:
+        raise ScenarioError(f"scenario key `compensator.wheel_speed_range` = {lo_hi}; allowed [low, high] with 0 < low < high [Hz]")
+    if s.compensator.kind != "none" and s.compensator.acceleration_bandwidth >= s.rates.compensator:
+        raise ScenarioError("scenario key `compensator.acceleration_bandwidth`: allowed < rates.compensator [rad/s]")
+    if s.driver.hold_torque > s.driver.max_brake_torque:
+        raise ScenarioError(f"scenario key `driver.hold_torque` = {s.driver.hold_torque:g}; allowed ≤ driver.max_brake_torque")
+
+
+def is_drive_scenario(path: str | Path) -> bool:
+    """Whether a TOML file describes a drive cycle (it has a ``[cycle]`` table)."""
+    try:
+        return "cycle" in tomllib.loads(Path(path).read_text())
+    except (OSError, tomllib.TOMLDecodeError):
+        return False
+
+
+def load_drive_scenario(path: str | Path) -> DriveScenario:
+    """Read and validate a drive-scenario TOML file."""
+    p = Path(path)
+    try:
+        text = p.read_text()
+    except OSError as error:
+        raise ScenarioError(f"scenario file `{p}` cannot be read: {error.strerror}") from None
+    return DriveScenario.from_toml(text)
