@@ -36,9 +36,33 @@ def _rerun_sink(spec: list[str] | None, name: str) -> object | None:
     return RerunSink(mode, target, name=name)  # type: ignore[arg-type]
 
 
+def _run_drive(args: argparse.Namespace) -> int:
+    from embcore.drive import DRIVE_ENTITIES, drive_blueprint, load_drive_scenario, run_drive
+    from embcore.io.rerun import RerunSink
+
+    scenario = load_drive_scenario(args.scenario)
+    rerun = None
+    if args.rerun and args.rerun[0] != "none":
+        every = max(1, round(scenario.log.rate / scenario.log.preview_rate))
+        target = args.rerun[1] if len(args.rerun) > 1 else None
+        rerun = RerunSink(args.rerun[0], target, name=scenario.name, entities=DRIVE_ENTITIES, blueprint=drive_blueprint(), every=every)
+    result = run_drive(scenario, log_path=args.mcap, log=not args.no_log, rerun=rerun, duration=args.duration)
+    for line in result.lines():
+        print("  " + line)
+    if args.events is not None:
+        args.events.parent.mkdir(parents=True, exist_ok=True)
+        result.events.write_parquet(args.events)
+        print(f"  braking events written to {args.events}")
+    return 130 if result.interrupted else 0
+
+
 def _run(args: argparse.Namespace) -> int:
+    from embcore.drive import is_drive_scenario
     from embcore.run import demo_scenarios, run_scenario
     from embcore.scenario import load_scenario
+
+    if args.scenario is not None and is_drive_scenario(args.scenario):
+        return _run_drive(args)
 
     scenarios = demo_scenarios() if args.scenario is None else [load_scenario(args.scenario)]
     if args.scenario is None:
@@ -156,6 +180,45 @@ def _identify(args: argparse.Namespace) -> int:
     return 0
 
 
+def _batch(args: argparse.Namespace) -> int:
+    import polars as pl
+
+    from embcore.batch import EndOfLineStudy, ScenarioStudy, StepStudy, SweepStudy, run_batch
+    from embcore.batch.studies import ManufacturingSpread
+    from embcore.errors import InputError
+    from embcore.ident.experiment import step_force
+
+    spread = ManufacturingSpread(args.stiffness_spread, args.friction_spread, args.motor_spread)
+    study: StepStudy | SweepStudy | EndOfLineStudy | ScenarioStudy
+    if args.kind == "monte-carlo":
+        study = StepStudy(units=args.units, seed=args.seed, spread=spread, target=args.target)
+    elif args.kind == "sweep":
+        study = SweepStudy(args.parameter, tuple(args.scales), seed=args.seed, target=args.target)
+    elif args.kind == "eol":
+        kwargs = {"units": args.units, "seed": args.seed, "method": args.method, "spread": spread}
+        study = (EndOfLineStudy(tuple(step_force(15e3, 0.3)), **kwargs) if args.step_experiment  # type: ignore[arg-type]
+                 else EndOfLineStudy.designed(0.3, **kwargs))  # fmt: skip
+    else:
+        if not args.scenarios:
+            raise InputError("embcore batch scenarios needs one or more scenario files")
+        study = ScenarioStudy(tuple(str(p) for p in args.scenarios), seed=args.seed)
+    result = run_batch(study, workers=args.workers, scheduler=args.scheduler, progress=True)
+    table = result.table
+    if args.out is not None:
+        args.out.parent.mkdir(parents=True, exist_ok=True)
+        table.write_parquet(args.out)
+    failed = result.failures.height
+    print(f"embcore batch {args.kind}: {table.height} items in {result.wall_time:.2f} s "
+          f"({result.throughput:.1f} items/s, workers: {result.workers}), {failed} failed")  # fmt: skip
+    with pl.Config(tbl_rows=12, tbl_cols=10):
+        print(table.drop("seconds").describe() if table.height > 1 else table)
+    for row in result.failures.head(5).iter_rows(named=True):
+        print(f"  item {row['index']}: {row['error']}")
+    if args.out is not None:
+        print(f"results: {args.out}")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``embcore`` command."""
     parser = argparse.ArgumentParser(prog="embcore", description=__doc__)
@@ -171,7 +234,27 @@ def main(argv: Sequence[str] | None = None) -> int:
     run.add_argument("--rerun", nargs="+", metavar=("MODE", "TARGET"), default=None,
                      help="none | spawn | save PATH.rrd | connect URL")
     run.add_argument("--duration", type=float, default=None, help="override the scenario's duration [s]")
+    run.add_argument("--events", type=Path, default=None, help="drive cycles: write the braking-event table to this parquet file")
     run.set_defaults(handler=_run)
+    batch = commands.add_parser("batch", help="fleets and sweeps: many units or scenarios on a process pool or a Dask cluster")
+    batch.add_argument("kind", choices=["monte-carlo", "sweep", "eol", "scenarios"],
+                       help="monte-carlo: step responses over manufacturing spread; sweep: one parameter scaled; "
+                            "eol: end-of-line identification of N units; scenarios: the given scenario files")
+    batch.add_argument("scenarios", nargs="*", type=Path, help="scenario files (kind scenarios)")
+    batch.add_argument("--units", type=int, default=200, help="units (monte-carlo, eol; default 200)")
+    batch.add_argument("--seed", type=int, default=0, help="study seed; item i uses SeedSequence(seed, spawn_key=(i,))")
+    batch.add_argument("--workers", type=int, default=None, help="local processes (default: CPU count; 1: in this process)")
+    batch.add_argument("--scheduler", default=None, metavar="tcp://HOST:PORT", help="run on this Dask scheduler instead")
+    batch.add_argument("--out", type=Path, default=None, help="write the result table to this parquet file")
+    batch.add_argument("--target", type=float, default=20e3, help="step target [N] (monte-carlo, sweep)")
+    batch.add_argument("--parameter", default="k2", help="Params field to scale (sweep)")
+    batch.add_argument("--scales", type=float, nargs="+", default=[0.5, 0.75, 1.0, 1.25, 1.5], help="scale factors (sweep)")
+    batch.add_argument("--method", choices=["oem", "pem"], default="oem", help="estimator (eol)")
+    batch.add_argument("--step-experiment", action="store_true", help="eol: a 15 kN step instead of the D-optimal design")
+    batch.add_argument("--stiffness-spread", type=float, default=0.05, help="relative std of the stiffness (k1, k2)")
+    batch.add_argument("--friction-spread", type=float, default=0.10, help="relative std of TC, Ts0, Tv, mu_s")
+    batch.add_argument("--motor-spread", type=float, default=0.02, help="relative std of Kt, Rm")
+    batch.set_defaults(handler=_batch)
     rep = commands.add_parser("reproduce", help="regenerate a thesis figure or table (e.g. fig5.10, table5.2, all)")
     rep.add_argument("id", help="reproduction id, or 'all'")
     rep.add_argument("--json", action="store_true", help="print the numbers as one JSON object")
