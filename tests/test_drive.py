@@ -67,12 +67,12 @@ def test_unknown_cycles_and_bad_scenarios_are_named() -> None:
 
 
 def test_scenario_files_load(tmp_path: Path) -> None:
-    root = Path(__file__).parent.parent / "scenarios"
+    root = Path(__file__).parent.parent / "scenarios" / "drive"
     for name in ("wltc.toml", "wltc-lpv.toml", "drive-1h.toml"):
         s = embcore.drive.load_drive_scenario(root / name)
         assert embcore.drive.is_drive_scenario(root / name)
         assert s.total_duration in (1800.0, 3600.0)
-    assert not embcore.drive.is_drive_scenario(root / "ntoc-step.toml")
+    assert not embcore.drive.is_drive_scenario(root.parent / "ntoc-step.toml")
     text = DriveScenario.from_dict(SHORT).to_toml()
     assert DriveScenario.from_toml(text) == DriveScenario.from_dict(SHORT)
 

@@ -14,6 +14,7 @@ __all__ = [
     "BrakeCorner",
     "ClosedLoopRun",
     "Controller",
+    "DriveRun",
     "MpcTable",
     "TableAxis",
     "TableLayout",
@@ -222,6 +223,7 @@ class ClosedLoopRun:
     @property
     def logged_rows(self) -> int: ...
 
+@final
 class DriveRun:
     def __new__(
         cls,

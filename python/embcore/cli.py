@@ -195,9 +195,8 @@ def _batch(args: argparse.Namespace) -> int:
     elif args.kind == "sweep":
         study = SweepStudy(args.parameter, tuple(args.scales), seed=args.seed, target=args.target)
     elif args.kind == "eol":
-        kwargs = {"units": args.units, "seed": args.seed, "method": args.method, "spread": spread}
-        study = (EndOfLineStudy(tuple(step_force(15e3, 0.3)), **kwargs) if args.step_experiment  # type: ignore[arg-type]
-                 else EndOfLineStudy.designed(0.3, **kwargs))  # fmt: skip
+        reference = tuple(float(v) for v in step_force(15e3, 0.3)) if args.step_experiment else EndOfLineStudy.designed_reference(0.3)
+        study = EndOfLineStudy(reference, units=args.units, seed=args.seed, method=args.method, spread=spread)
     else:
         if not args.scenarios:
             raise InputError("embcore batch scenarios needs one or more scenario files")

@@ -39,9 +39,10 @@ class Study(Protocol):
     A study must be picklable (a frozen dataclass of plain values) to travel to workers.
     """
 
-    name: str
-    seed: int
-
+    @property
+    def name(self) -> str: ...
+    @property
+    def seed(self) -> int: ...
     @property
     def size(self) -> int: ...
 
@@ -87,15 +88,15 @@ def _dask(study: Study, scheduler: str | Any, progress: Callable[[int], None]) -
         from distributed import Client, as_completed
     except ImportError:
         raise InputError("input `scheduler`: Dask is not installed; pip install 'embcore[dask]'") from None
-    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)
+    client = scheduler if isinstance(scheduler, Client) else Client(scheduler)  # type: ignore[no-untyped-call]
     try:
         futures = client.map(run_item, [study] * study.size, range(study.size), pure=False)
-        for future in as_completed(futures):
+        for future in as_completed(futures):  # type: ignore[no-untyped-call]
             yield future.result()
             progress(1)
     finally:
         if client is not scheduler:
-            client.close()
+            client.close()  # type: ignore[no-untyped-call]
 
 
 @dataclass(frozen=True)

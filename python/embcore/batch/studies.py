@@ -148,7 +148,7 @@ class EndOfLineStudy:
     seeded sensor noise, then OEM or PEM from Table 3.1. Row: for each identified parameter the
     unit's true p̄, the estimate and its relative error (``true_<p>``, ``p_bar_<p>``, ``error_<p>``),
     and the parameters that ended on a bound. Build the D-optimal reference with
-    :meth:`designed`."""
+    :meth:`designed_reference`."""
 
     reference: tuple[float, ...]
     units: int = 200
@@ -157,15 +157,15 @@ class EndOfLineStudy:
     spread: ManufacturingSpread = field(default_factory=ManufacturingSpread)
     name: str = "end-of-line"
 
-    @classmethod
-    def designed(cls, duration: float = 0.3, **kwargs: object) -> EndOfLineStudy:
-        """With the D-optimal experiment of ``duration`` [s] designed on Table 3.1 (Problem 4.1;
-        takes a few seconds)."""
+    @staticmethod
+    def designed_reference(duration: float = 0.3) -> tuple[float, ...]:
+        """The D-optimal experiment of ``duration`` [s] designed on Table 3.1 (Problem 4.1), as a
+        force reference (takes a few seconds)."""
         from embcore.ident.design import design_experiment
         from embcore.ident.experiment import designed_force
 
         design = design_experiment(Params.nominal(), duration, starts=2, seed=0)
-        return cls(tuple(float(v) for v in designed_force(design, Params.nominal())), **kwargs)  # type: ignore[arg-type]
+        return tuple(float(v) for v in designed_force(design, Params.nominal()))
 
     @property
     def size(self) -> int:
@@ -219,7 +219,8 @@ class ScenarioStudy:
             ev = drive.events
             row.update({"max_speed_error": drive.max_speed_error, "braking_events": ev.height})
             for name in ("torque_rmse", "judder_order1", "brake_energy"):
-                row[f"mean_{name}"] = float(ev[name].drop_nans().mean() or float("nan")) if ev.height else float("nan")
+                values = ev[name].drop_nans().to_numpy()
+                row[f"mean_{name}"] = float(np.mean(values)) if values.size else float("nan")
             return row
         result = run_scenario(replace(load_scenario(path), seed=seed), log=False, progress=False)
         row.update(result.figures)

@@ -66,7 +66,7 @@ class DriveCycle:
     @property
     def time(self) -> FloatArray:
         """Sample instants [s]."""
-        return np.arange(self.speeds.size) * self.dt
+        return np.arange(self.speeds.size, dtype=np.float64) * self.dt
 
     def repeat(self, times: int) -> DriveCycle:
         """The cycle driven ``times`` times back to back (it starts and ends at rest)."""
@@ -79,7 +79,7 @@ class DriveCycle:
 
     def speed_at(self, time: FloatArray) -> FloatArray:
         """Interpolated speed at ``time`` [s] (the last speed after the end)."""
-        return np.interp(np.asarray(time, dtype=np.float64), self.time, self.speeds)
+        return np.asarray(np.interp(np.asarray(time, dtype=np.float64), self.time, self.speeds), dtype=np.float64)
 
 
 def load_cycle(name: str) -> DriveCycle:

@@ -58,7 +58,7 @@ def order_amplitudes(time: FloatArray, disc_angle: FloatArray, signal: FloatArra
         columns += [np.cos(k * disc_angle), np.sin(k * disc_angle)]
     coefficients, *_ = np.linalg.lstsq(np.column_stack(columns), signal, rcond=None)
     harmonics = coefficients[3:].reshape(orders, 2)
-    return np.hypot(harmonics[:, 0], harmonics[:, 1])
+    return np.asarray(np.hypot(harmonics[:, 0], harmonics[:, 1]), dtype=np.float64)
 
 
 def order_spectrum(disc_angle: FloatArray, signal: FloatArray, *, samples_per_revolution: int = 64) -> tuple[FloatArray, FloatArray]:
@@ -148,7 +148,8 @@ class BrakingEvents:
                 self._open.append({k: v[: active[first - 1] + 1] for k, v in c.items()})
                 self._last_active = float(times[first - 1])
             self._finish()
-        for m, first in enumerate(starts):
+        for m, start in enumerate(starts):
+            first = int(start)
             last = int(starts[m + 1]) - 1 if m + 1 < starts.size else active.size - 1
             stop = active[last] + 1 if m + 1 < starts.size else t.size
             self._open.append({k: v[active[first] : stop] for k, v in c.items()})

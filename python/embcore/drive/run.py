@@ -153,9 +153,9 @@ class DriveResult:
         out.append(f"  braking events: {ev.height}")
         if ev.height:
             for name in ("torque_rmse", "judder_order1", "brake_energy", "emb_energy"):
-                column = ev[name].drop_nans()
-                if column.len():
-                    out.append(f"    {name}: mean {column.mean():.4g}, max {column.max():.4g}")
+                column = ev[name].drop_nans().to_numpy()
+                if column.size:
+                    out.append(f"    {name}: mean {float(np.mean(column)):.4g}, max {float(np.max(column)):.4g}")
         return out
 
 

@@ -3,7 +3,7 @@
 A drive scenario is a TOML file with a ``[cycle]`` table (that is how ``embcore run`` tells it
 from a closed-loop scenario). The EMB sections ``[plant]``, ``[controller]`` and ``[sensors]``
 are those of :mod:`embcore.scenario`; errors name the key path and the allowed range. Example
-(``scenarios/wltc.toml``)::
+(``scenarios/drive/wltc.toml``)::
 
     name = "wltc"
 
@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal
 
-from embcore.judder.corner import DEFAULT_MU_HAT, DISC_RADIUS, MU
+from embcore.judder import DEFAULT_MU_HAT, DISC_RADIUS, MU
 from embcore.scenario import (
     ControllerSpec,
     PlantSpec,
