@@ -216,3 +216,25 @@ def test_events_do_not_depend_on_how_the_run_is_chunked(cuts: list[int]) -> None
     assert table["judder_order1"].to_list() == pytest.approx([5.0, 5.0], abs=1e-6)
     assert chunked.table().equals(table)
     assert math.isclose(table["duration"][0], 6.98)
+
+
+def test_cli_runs_a_drive_scenario_with_rerun_and_events(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import os
+    import shutil
+    import subprocess
+
+    import polars as pl
+
+    from embcore.cli import main
+
+    scenario = Path(__file__).parent.parent / "scenarios" / "drive" / "wltc.toml"
+    log, rrd, events = tmp_path / "w.mcap", tmp_path / "w.rrd", tmp_path / "ev.parquet"
+    args = ["run", str(scenario), "--duration", "60", "--mcap", str(log), "--rerun", "save", str(rrd), "--events", str(events)]
+    assert main(args) == 0
+    assert "braking events" in capsys.readouterr().out
+    assert pl.read_parquet(events).height >= 1
+    if shutil.which("rerun"):
+        env = {**os.environ, "RERUN_ANALYTICS": "0"}
+        for command in (["rerun", "rrd", "verify", str(rrd)], ["rerun", "mcap", "check", str(log)]):
+            done = subprocess.run(command, capture_output=True, text=True, timeout=120, env=env)
+            assert done.returncode == 0, done.stderr
