@@ -79,14 +79,6 @@ impl DriveColumns {
         Self { columns: std::array::from_fn(|_| Vec::with_capacity(rows)) }
     }
 
-    pub fn len(&self) -> usize {
-        self.columns[0].len()
-    }
-
-    pub fn is_empty(&self) -> bool {
-        self.columns[0].is_empty()
-    }
-
     /// One column by name.
     pub fn column(&self, name: &str) -> Option<&[f64]> {
         DRIVE_CHANNELS.iter().position(|c| *c == name).map(|k| self.columns[k].as_slice())
@@ -213,10 +205,6 @@ impl DriveRun {
 
     pub fn time(&self) -> f64 {
         self.step as f64 * self.base
-    }
-
-    pub fn base_period(&self) -> f64 {
-        self.base
     }
 
     pub fn record_every(&self) -> u64 {

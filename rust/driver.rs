@@ -160,10 +160,6 @@ impl Driver {
             DriverCommand { drive_torque: 0.0, brake_torque: (-torque).min(g.max_brake_torque) }
         }
     }
-
-    pub fn reset(&mut self) {
-        self.integral = 0.0;
-    }
 }
 
 #[cfg(test)]

@@ -192,10 +192,6 @@ impl VehicleCorner {
         Ok(Self { params, speed, wheel_speed, wheel_angle: 0.0, wheel_acceleration: 0.0, tyre_force: 0.0, energy: EnergyLedger::default() })
     }
 
-    pub fn params(&self) -> &VehicleParams {
-        &self.params
-    }
-
     /// Kinetic energy ½·m·v² + ½·Jw·ω² [J].
     pub fn kinetic_energy(&self) -> f64 {
         0.5 * self.params.mass * self.speed * self.speed + 0.5 * self.params.wheel_inertia * self.wheel_speed * self.wheel_speed
