@@ -33,7 +33,7 @@ fn array_slice<'a>(name: &'static str, a: &'a PyReadonlyArray1<'_, f64>) -> Resu
 #[pyclass(module = "embcore._core", name = "Dynamometer")]
 #[derive(Clone)]
 pub struct PyDynamometer {
-    inner: Dynamometer,
+    pub(super) inner: Dynamometer,
 }
 
 #[pymethods]
