@@ -102,8 +102,9 @@ def _reproduce(args: argparse.Namespace) -> int:
 
     from embcore.reproduce import load_all, reproduce
 
-    ids = sorted(load_all()) if args.id == "all" else [args.id]
-    results = [reproduce(i, args.out, quick=args.quick) for i in ids]
+    if args.id == "all":
+        return _reproduce_all(args)
+    results = [reproduce(args.id, args.out, quick=args.quick)]
     if args.json:
         payload = results[0].to_dict() if len(results) == 1 else {"id": "all", "reproductions": [r.to_dict() for r in results]}
         print(json.dumps(payload, default=float))
@@ -111,6 +112,35 @@ def _reproduce(args: argparse.Namespace) -> int:
         for r in results:
             print(r.markdown())
     return 0
+
+
+def _reproduce_all(args: argparse.Namespace) -> int:
+    """Every reproduction in chapter order, then the report (also of the finished ones on Ctrl-C)."""
+    import json
+    import time
+
+    from tqdm import tqdm  # type: ignore[import-untyped]
+
+    from embcore.reproduce import Reproduction, load_all, reproduce
+    from embcore.reproduce.report import render_report
+
+    results: list[Reproduction] = []
+    seconds: dict[str, float] = {}
+    try:
+        for identifier in tqdm(list(load_all()), desc="reproduce", unit="item", disable=None, leave=False):
+            start = time.perf_counter()
+            results.append(reproduce(identifier, args.out, quick=args.quick))
+            seconds[identifier] = time.perf_counter() - start
+    finally:
+        path = render_report(results, args.out, quick=args.quick, seconds=seconds)
+    failed = [r.id for r in results if any(i.passed is False for i in r.items)]
+    if args.json:
+        print(json.dumps({"id": "all", "report": str(path), "reproductions": [r.to_dict() for r in results]}, default=float))
+    else:
+        checked = sum(i.passed is not None for r in results for i in r.items)
+        print(f"{len(results)} reproductions, {checked} checked items, failing: {', '.join(failed) or 'none'}")
+        print(f"report: {path} and {path.with_suffix('.html')}")
+    return 1 if failed else 0
 
 
 def _identify(args: argparse.Namespace) -> int:
