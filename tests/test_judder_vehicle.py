@@ -105,6 +105,6 @@ def test_bad_vehicle_inputs_name_the_parameter(corner: judder.BrakeCorner, desig
     with pytest.raises(ParameterError, match="accelerometer_bandwidth"):
         judder.simulate_vehicle_judder(PARAMS, corner, None, 1.0, sensing=judder.ProductionSensing(torque="deceleration", accelerometer_bandwidth=0.0))
     with pytest.raises(InputError, match="compensator"):
-        judder.simulate_vehicle_judder(PARAMS, corner, design.compensator("tustin", 1e-4), 1.0)
+        judder.simulate_vehicle_judder(PARAMS, corner, design.compensator("tustin", 1e-4), 1.0, sample_time=1e-3)
     with pytest.raises(ParameterError, match="pitch_error"):
         judder.simulate_vehicle_judder(PARAMS, corner, None, 1.0, sensing=judder.ProductionSensing(speed="tone-wheel", pitch_error=0.5))

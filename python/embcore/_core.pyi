@@ -409,7 +409,7 @@ def simulate_vehicle_judder(
     sample_time: float,
     duration: float,
     initial_speed: float,
-    compensator: LpvCompensator | None = None,
+    compensator: LpvCompensator | AfcCompensator | None = None,
     compensate_from: float = 0.0,
     torque_sensing: str = "sensor",
     torque_noise_std: float = 0.0,
@@ -420,6 +420,8 @@ def simulate_vehicle_judder(
     speed_noise_std: float = 0.0,
     teeth: int = 48,
     pitch_error: float = 0.0,
+    speed_bias: float = 0.0,
+    angle_sensing: str = "encoder",
     seed: int = 0,
 ) -> dict[str, _F64]: ...
 @final

@@ -7,7 +7,8 @@
 //!     (J_w + m·r²)·ω̇_d = T_g − Tb,    Tb = 2·μ·rd·Fcl + Tbtv(θd)   (3.27)
 //!
 //! so the wheel speed follows the brake torque (the dynamometer of Ch. 6 imposes it instead). The
-//! EMB is the closed-loop model (6.1)–(6.3) ([`LinearEmb`]), the compensator the LPV of Ch. 6.
+//! EMB is the closed-loop model (6.1)–(6.3) ([`LinearEmb`]), the compensator the LPV of Ch. 6 or
+//! the AFC of Ch. 7.
 //!
 //! Sensing:
 //! - [`TorqueSensing::Sensor`]: the rig's torque sensor, Tb plus Gaussian noise;
@@ -19,7 +20,13 @@
 //! - [`SpeedSensing::ToneWheel`]: an ABS tone wheel with `teeth` teeth whose edges sit at
 //!   (2π/teeth)·(j + ε_j), ε_j a fixed per-tooth pitch error (Gaussian, seeded); the speed is
 //!   the nominal pitch over the time between the last two edges, held between edges (edge times
-//!   interpolated within a sample). The integral of this speed is the encoder-less disc angle.
+//!   interpolated within a sample). The integral of this speed is the encoder-less disc angle;
+//! - a constant speed-sensor bias [rad/s] may be added to either speed;
+//! - [`AngleSensing::Encoder`]: the compensator sees the true disc angle θd;
+//!   [`AngleSensing::Integrated`]: it sees ∫ measured speed dt (forward Euler at the sample time,
+//!   from the true initial angle), which drifts: by the bias times the time, and with pitch errors
+//!   by a fixed amount per revolution (the reciprocal-time speed over-weights short pitches:
+//!   Σ_j Δt_j/Δt_{j−1} ≥ teeth over a revolution, about 3σ² of a pitch per tooth).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -79,6 +86,25 @@ pub enum SpeedSensing {
     Ideal { noise_std: f64 },
     /// Tone wheel with `teeth` teeth and per-tooth pitch error std `pitch_error` [fraction of a pitch].
     ToneWheel { teeth: usize, pitch_error: f64 },
+}
+
+/// Where the compensator's disc angle comes from (the AFC of Ch. 7 needs it; the LPV ignores it).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum AngleSensing {
+    /// A disc encoder: the true θd.
+    Encoder,
+    /// ∫ measured wheel speed dt (module docs).
+    Integrated,
+}
+
+/// What the compensator measures.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Sensing {
+    pub torque: TorqueSensing,
+    pub speed: SpeedSensing,
+    /// Constant bias added to the measured wheel speed [rad/s].
+    pub speed_bias: f64,
+    pub angle: AngleSensing,
 }
 
 fn non_negative(name: &'static str, v: f64, unit: &str) -> Result<()> {
@@ -155,6 +181,24 @@ pub struct VehicleColumns {
 }
 
 impl VehicleColumns {
+    /// Empty columns with room for `rows` rows each.
+    pub fn with_capacity(rows: usize) -> Self {
+        let column = || Vec::with_capacity(rows);
+        Self {
+            time: column(),
+            disc_angle: column(),
+            integrated_disc_angle: column(),
+            wheel_speed: column(),
+            measured_wheel_speed: column(),
+            brake_torque: column(),
+            measured_brake_torque: column(),
+            brake_torque_error: column(),
+            clamp_force: column(),
+            clamp_force_reference: column(),
+            compensating: column(),
+        }
+    }
+
     pub const NAMES: [&'static str; 11] = [
         "time",
         "disc_angle",
@@ -206,6 +250,8 @@ pub struct VehicleJudder {
     torque: TorqueSensing,
     /// Ideal-sensor speed noise std [rad/s] (unused with a tone wheel).
     speed_noise_std: f64,
+    speed_bias: f64,
+    angle_sensing: AngleSensing,
     tone_wheel: Option<ToneWheel>,
     rng: ChaCha8Rng,
     ts: f64,
@@ -227,8 +273,7 @@ impl VehicleJudder {
         brake: Brake,
         emb: LinearEmb,
         compensator: Option<Compensator>,
-        torque: TorqueSensing,
-        speed: SpeedSensing,
+        sensing: Sensing,
         torque_reference: f64,
         mu_hat: f64,
         fcl_max: f64,
@@ -242,6 +287,7 @@ impl VehicleJudder {
                 return Err(EmbError::InvalidParameter { name, value: v, allowed: format!("finite and > 0 [{unit}]") });
             }
         }
+        let Sensing { torque, speed, speed_bias, angle: angle_sensing } = sensing;
         match torque {
             TorqueSensing::Sensor { noise_std } => non_negative("sensing.torque_noise_std", noise_std, "N·m")?,
             TorqueSensing::Deceleration { noise_std, bias, bandwidth } => {
@@ -264,6 +310,9 @@ impl VehicleJudder {
                     return Err(EmbError::InvalidParameter { name: "sensing.pitch_error", value: pitch_error, allowed: "in [0, 0.1] [fraction of a pitch]".into() });
                 }
             }
+        }
+        if !speed_bias.is_finite() {
+            return Err(EmbError::InvalidParameter { name: "sensing.speed_bias", value: speed_bias, allowed: "finite [rad/s]".into() });
         }
         if !(initial_speed.is_finite() && initial_speed > 0.0) {
             return Err(EmbError::InvalidParameter { name: "initial_speed", value: initial_speed, allowed: "finite and > 0 [rad/s]".into() });
@@ -301,6 +350,8 @@ impl VehicleJudder {
             compensator,
             torque,
             speed_noise_std,
+            speed_bias,
+            angle_sensing,
             tone_wheel,
             rng,
             ts: sample_time,
@@ -339,7 +390,7 @@ impl VehicleJudder {
 
     /// Simulate `steps` samples, compensating from sample `compensate_from` on (reset state).
     pub fn run(&mut self, steps: usize, compensate_from: usize) -> VehicleColumns {
-        let mut out = VehicleColumns::default();
+        let mut out = VehicleColumns::with_capacity(steps);
         for k in 0..steps {
             let force = self.emb.clamp_force();
             let tb = 2.0 * self.brake.mu * self.brake.disc_radius * force + self.brake.btv.torque_variation(self.angle); // (3.27)
@@ -353,7 +404,7 @@ impl VehicleJudder {
                 }
             };
             let noise = if self.tone_wheel.is_none() { self.normal(self.speed_noise_std) } else { 0.0 };
-            let measured_speed = self.tone_wheel.as_ref().map_or(self.wheel_speed + noise, |w| w.speed);
+            let measured_speed = self.tone_wheel.as_ref().map_or(self.wheel_speed + noise, |w| w.speed) + self.speed_bias;
             let on = k >= compensate_from && self.compensator.is_some();
             if k == compensate_from {
                 if let Some(c) = self.compensator.as_mut() {
@@ -362,7 +413,11 @@ impl VehicleJudder {
             }
             let reference = match (&mut self.compensator, on) {
                 (Some(c), true) => {
-                    let disc = DiscMeasurement { angle: self.integrated_angle, speed: measured_speed };
+                    let angle = match self.angle_sensing {
+                        AngleSensing::Encoder => self.angle,
+                        AngleSensing::Integrated => self.integrated_angle,
+                    };
+                    let disc = DiscMeasurement { angle, speed: measured_speed };
                     c.step(measured_torque, self.torque_reference, &disc)
                 }
                 _ => (self.torque_reference / self.feed_forward_gain).clamp(0.0, self.fcl_max), // (6.17)
@@ -398,7 +453,13 @@ impl VehicleJudder {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::btv::afc::AfcCompensator;
+    use crate::btv::corner::{closed_loop_gains, BrakeCorner};
     use crate::params::EmbParams;
+
+    fn sensing(torque: TorqueSensing, speed: SpeedSensing) -> Sensing {
+        Sensing { torque, speed, speed_bias: 0.0, angle: AngleSensing::Encoder }
+    }
 
     fn vehicle(torque: TorqueSensing, speed: SpeedSensing, grade_torque: f64) -> VehicleJudder {
         let p = EmbParams::optimised();
@@ -407,7 +468,26 @@ mod tests {
         let force = 100.0 / (2.0 * 0.607 * 0.127);
         let emb = LinearEmb::new(p, 5155.0, 241.6, 400.0, 1e-3, force).unwrap();
         let v = QuarterVehicle { mass: 400.0, wheel_radius: 0.3, wheel_inertia: 1.0, grade_torque };
-        VehicleJudder::new(v, brake, emb, None, torque, speed, 100.0, 0.607, p.fcl_max, 1e-3, 31.4, 1).unwrap()
+        VehicleJudder::new(v, brake, emb, None, sensing(torque, speed), 100.0, 0.607, p.fcl_max, 1e-3, 31.4, 1).unwrap()
+    }
+
+    /// 7 Hz, Tb_r = 150 N·m on a balanced grade, BTV 15/5/2 N·m, an order-2 AFC (g = 3) at 250 Hz.
+    fn afc_vehicle(sensing: Sensing) -> VehicleJudder {
+        let p = EmbParams::optimised();
+        let (kp, kd) = closed_loop_gains(&p, 2.0, 4.0, 50.0, -0.006872).unwrap();
+        let corner = BrakeCorner::new(&p, 150.0, 0.9 * 0.607, 0.127, kp, kd).unwrap();
+        let ts = 4e-3;
+        let afc = Compensator::Afc(AfcCompensator::new(corner, 2, &[3.0], ts, 10.0, p.fcl_max).unwrap());
+        let brake = Brake { btv: FourierBtv::new(&[15.0, 5.0, 2.0], &[0.4, -1.1, 2.0]).unwrap(), mu: 0.607, disc_radius: 0.127 };
+        let emb = LinearEmb::new(p, kp, kd, corner.k_bar, ts, corner.feed_forward(150.0)).unwrap();
+        let v = QuarterVehicle { mass: 400.0, wheel_radius: 0.3, wheel_inertia: 1.0, grade_torque: 150.0 };
+        let speed = std::f64::consts::TAU * 7.0;
+        VehicleJudder::new(v, brake, emb, Some(afc), sensing, 150.0, 0.9 * 0.607, p.fcl_max, ts, speed, 3).unwrap()
+    }
+
+    fn rms(x: &[f64]) -> f64 {
+        let mean = x.iter().sum::<f64>() / x.len() as f64;
+        (x.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / x.len() as f64).sqrt()
     }
 
     #[test]
@@ -440,14 +520,68 @@ mod tests {
     }
 
     #[test]
+    fn speed_bias_drifts_the_integrated_angle_by_bias_times_time() {
+        let mut s = sensing(TorqueSensing::Sensor { noise_std: 0.0 }, SpeedSensing::Ideal { noise_std: 0.0 });
+        s.speed_bias = 0.05;
+        let mut sim = VehicleJudder::new(
+            QuarterVehicle { mass: 400.0, wheel_radius: 0.3, wheel_inertia: 1.0, grade_torque: 100.0 },
+            Brake { btv: FourierBtv::new(&[15.0], &[0.4]).unwrap(), mu: 0.607, disc_radius: 0.127 },
+            LinearEmb::new(EmbParams::optimised(), 5155.0, 241.6, 400.0, 1e-3, 100.0 / (2.0 * 0.607 * 0.127)).unwrap(),
+            None,
+            s,
+            100.0,
+            0.607,
+            EmbParams::optimised().fcl_max,
+            1e-3,
+            31.4,
+            1,
+        )
+        .unwrap();
+        let out = sim.run(5000, usize::MAX);
+        let k = 4999;
+        let drift = out.integrated_disc_angle[k] - out.disc_angle[k];
+        // Euler against the trapezoid adds ≤ ts·max|Δω| (a 15 N·m BTV moves ω by < 0.01 rad/s).
+        assert!((drift - 0.05 * out.time[k]).abs() < 1e-4, "{drift}");
+        assert!((out.measured_wheel_speed[k] - out.wheel_speed[k] - 0.05).abs() < 1e-12);
+    }
+
+    #[test]
+    fn afc_on_an_angle_integrated_from_an_exact_tone_wheel_matches_the_encoder() {
+        let tone = SpeedSensing::ToneWheel { teeth: 48, pitch_error: 0.0 };
+        let torque = TorqueSensing::Sensor { noise_std: 0.0 };
+        let encoder = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Encoder }).run(3000, 0);
+        let integrated = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Integrated }).run(3000, 0);
+        let (a, b) = (&encoder.brake_torque_error[2000..], &integrated.brake_torque_error[2000..]);
+        // Order 2 of 15/5/2 N·m: harmonic 3 remains, RMS 2/√2 N·m.
+        assert!((rms(a) - std::f64::consts::SQRT_2).abs() < 0.1, "{}", rms(a));
+        assert!((rms(b) - rms(a)).abs() < 0.01 * rms(a), "{} vs {}", rms(b), rms(a));
+        let drift = integrated.integrated_disc_angle[2999] - integrated.disc_angle[2999];
+        assert!(drift.abs() < std::f64::consts::TAU / 48.0, "{drift}");
+    }
+
+    #[test]
+    fn afc_with_a_drifting_angle_leaves_more_error() {
+        let torque = TorqueSensing::Sensor { noise_std: 0.0 };
+        let speed = SpeedSensing::Ideal { noise_std: 0.0 };
+        let run = |speed_bias: f64| {
+            let out = afc_vehicle(Sensing { torque, speed, speed_bias, angle: AngleSensing::Integrated }).run(3000, 0);
+            rms(&out.brake_torque_error[2000..])
+        };
+        let (exact, drifting) = (run(0.0), run(0.2));
+        assert!(drifting > exact + 0.1, "{drifting} vs {exact}");
+    }
+
+    #[test]
     fn rejects_bad_sensing() {
         let p = EmbParams::optimised();
         let brake = Brake { btv: FourierBtv::new(&[15.0], &[0.4]).unwrap(), mu: 0.607, disc_radius: 0.127 };
         let emb = LinearEmb::new(p, 5155.0, 241.6, 400.0, 1e-3, 700.0).unwrap();
         let v = QuarterVehicle { mass: 400.0, wheel_radius: 0.3, wheel_inertia: 1.0, grade_torque: 100.0 };
-        let err = VehicleJudder::new(v, brake, emb, None, TorqueSensing::Sensor { noise_std: 0.0 }, SpeedSensing::ToneWheel { teeth: 2, pitch_error: 0.0 }, 100.0, 0.5, p.fcl_max, 1e-3, 31.4, 0)
-            .unwrap_err()
-            .to_string();
+        let torque = TorqueSensing::Sensor { noise_std: 0.0 };
+        let build = |s: Sensing| VehicleJudder::new(v, brake.clone(), emb.clone(), None, s, 100.0, 0.5, p.fcl_max, 1e-3, 31.4, 0).unwrap_err().to_string();
+        let err = build(sensing(torque, SpeedSensing::ToneWheel { teeth: 2, pitch_error: 0.0 }));
         assert!(err.contains("teeth"), "{err}");
+        let err = build(Sensing { torque, speed: SpeedSensing::Ideal { noise_std: 0.0 }, speed_bias: f64::NAN, angle: AngleSensing::Integrated });
+        assert!(err.contains("sensing.speed_bias"), "{err}");
     }
 }

@@ -445,6 +445,18 @@ impl PyAfcCompensator {
     }
 }
 
+/// A copy of an `LpvCompensator` or `AfcCompensator` (None: none).
+pub(super) fn compensator_from(compensator: Option<&Bound<'_, PyAny>>) -> PyResult<Option<Compensator>> {
+    let Some(c) = compensator else { return Ok(None) };
+    if let Ok(lpv) = c.cast::<PyLpvCompensator>() {
+        Ok(Some(Compensator::Lpv(lpv.borrow().inner.clone())))
+    } else if let Ok(afc) = c.cast::<PyAfcCompensator>() {
+        Ok(Some(Compensator::Afc(afc.borrow().inner.clone())))
+    } else {
+        Err(InputError::new_err("compensator must be an LpvCompensator, an AfcCompensator or None"))
+    }
+}
+
 /// The judder rig advanced chunk by chunk.
 #[pyclass(module = "embcore._core", name = "JudderRun", unsendable)]
 pub struct PyJudderRun {
@@ -483,16 +495,7 @@ impl PyJudderRun {
         seed: u64,
     ) -> PyResult<Self> {
         let p = params_from(params)?;
-        let compensator = match compensator {
-            None => None,
-            Some(c) => Some(if let Ok(lpv) = c.cast::<PyLpvCompensator>() {
-                Compensator::Lpv(lpv.borrow().inner.clone())
-            } else if let Ok(afc) = c.cast::<PyAfcCompensator>() {
-                Compensator::Afc(afc.borrow().inner.clone())
-            } else {
-                return Err(InputError::new_err("compensator must be an LpvCompensator, an AfcCompensator or None"));
-            }),
-        };
+        let compensator = compensator_from(compensator)?;
         let emb = match model {
             "linear" => {
                 let force = torque_reference / (2.0 * mu_hat * dynamometer.inner.disc_radius);

@@ -5,11 +5,10 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::errors::{guarded, InputError};
-use super::judder::PyLpvCompensator;
+use super::judder::compensator_from;
 use super::params::params_from;
 use crate::btv::harness::LinearEmb;
-use crate::btv::vehicle::{Brake, QuarterVehicle, SpeedSensing, TorqueSensing, VehicleJudder};
-use crate::btv::Compensator;
+use crate::btv::vehicle::{AngleSensing, Brake, QuarterVehicle, Sensing, SpeedSensing, TorqueSensing, VehicleJudder};
 use crate::disc::FourierBtv;
 use crate::error::EmbError;
 
@@ -18,7 +17,7 @@ use crate::error::EmbError;
 #[pyo3(signature = (params, amplitudes, phases, mu, disc_radius, mass, wheel_radius, wheel_inertia, grade_torque,
     kp, kd, k_bar, torque_reference, mu_hat, sample_time, duration, initial_speed, compensator=None, compensate_from=0.0,
     torque_sensing="sensor", torque_noise_std=0.0, accelerometer_noise_std=0.0, accelerometer_bias=0.0,
-    accelerometer_bandwidth=50.0, speed_sensing="ideal", speed_noise_std=0.0, teeth=48, pitch_error=0.0, seed=0))]
+    accelerometer_bandwidth=50.0, speed_sensing="ideal", speed_noise_std=0.0, teeth=48, pitch_error=0.0, speed_bias=0.0, angle_sensing="encoder", seed=0))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_vehicle_judder<'py>(
     py: Python<'py>,
@@ -39,7 +38,7 @@ pub fn simulate_vehicle_judder<'py>(
     sample_time: f64,
     duration: f64,
     initial_speed: f64,
-    compensator: Option<&PyLpvCompensator>,
+    compensator: Option<&Bound<'_, PyAny>>,
     compensate_from: f64,
     torque_sensing: &str,
     torque_noise_std: f64,
@@ -50,6 +49,8 @@ pub fn simulate_vehicle_judder<'py>(
     speed_noise_std: f64,
     teeth: usize,
     pitch_error: f64,
+    speed_bias: f64,
+    angle_sensing: &str,
     seed: u64,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = params_from(params)?;
@@ -63,7 +64,13 @@ pub fn simulate_vehicle_judder<'py>(
         "tone-wheel" => SpeedSensing::ToneWheel { teeth, pitch_error },
         other => return Err(InputError::new_err(format!("input `speed_sensing` = {other:?} is invalid: allowed \"ideal\" or \"tone-wheel\""))),
     };
-    let compensator = compensator.map(|c| Compensator::Lpv(c.inner.clone()));
+    let angle = match angle_sensing {
+        "encoder" => AngleSensing::Encoder,
+        "integrated" => AngleSensing::Integrated,
+        other => return Err(InputError::new_err(format!("input `angle_sensing` = {other:?} is invalid: allowed \"encoder\" or \"integrated\""))),
+    };
+    let sensing = Sensing { torque, speed, speed_bias, angle };
+    let compensator = compensator_from(compensator)?;
     let columns = py.detach(|| {
         guarded(|| {
             for (name, v) in [("duration", duration), ("compensate_from", compensate_from)] {
@@ -76,7 +83,7 @@ pub fn simulate_vehicle_judder<'py>(
             let emb = LinearEmb::new(p, kp, kd, k_bar, sample_time, torque_reference / (2.0 * mu_hat * disc_radius))?;
             let vehicle = QuarterVehicle { mass, wheel_radius, wheel_inertia, grade_torque };
             let mut sim = VehicleJudder::new(
-                vehicle, brake, emb, compensator, torque, speed, torque_reference, mu_hat, p.fcl_max, sample_time, initial_speed, seed,
+                vehicle, brake, emb, compensator, sensing, torque_reference, mu_hat, p.fcl_max, sample_time, initial_speed, seed,
             )?;
             let steps = (duration / sample_time).round() as usize;
             let from = (compensate_from / sample_time).round() as usize;

@@ -7,8 +7,8 @@ case) and the wheel speed follows the brake torque::
 
     (J_w + m·r²)·ω̇_d = T_g − Tb,    Tb = 2·μ·rd·Fcl + Tbtv(θd)   (3.27)
 
-The EMB is the closed-loop model (6.1)–(6.3), the compensator the LPV of Ch. 6. Sensing options
-(:class:`ProductionSensing`):
+The EMB is the closed-loop model (6.1)–(6.3), the compensator the LPV of Ch. 6 or the AFC of
+Ch. 7. Sensing options (:class:`ProductionSensing`):
 
 - **torque** ``"sensor"`` (the rig's torque sensor, Gaussian noise) or ``"deceleration"``: a body
   accelerometer reads the specific force f = v̇ − g·sin β = −F_b/m (F_b the road's braking force on
@@ -20,8 +20,13 @@ The EMB is the closed-loop model (6.1)–(6.3), the compensator the LPV of Ch. 6
 - **speed** ``"ideal"`` (true speed, Gaussian noise) or ``"tone-wheel"``: an ABS tone wheel with
   ``teeth`` teeth, each edge displaced by a fixed pitch error (Gaussian, std ``pitch_error`` of a
   pitch, seeded), the speed being the nominal pitch over the time between the last two edges, held
-  in between. The LPV compensator needs no disc angle; the integral of the measured speed (the
-  encoder-less angle the AFC of Ch. 7 would use) is recorded with its drift.
+  in between; a constant ``speed_bias`` [rad/s] may be added to either;
+- **angle** (the AFC's schedule; the LPV needs none) ``"encoder"`` (the true disc angle) or
+  ``"integrated"``: ∫ measured speed dt (forward Euler at the sample time, from the true initial
+  angle), recorded as ``integrated_disc_angle``. It drifts by ``speed_bias``·t and, with pitch
+  errors, by a fixed amount per revolution: the reciprocal-time speed over-weights the short
+  pitches (Jensen: Σ_j Δt_j/Δt_{j−1} ≥ teeth over a revolution), ≈ 3σ² of a pitch per tooth for a
+  pitch-error std σ. Counting edges instead would not drift (not modelled).
 """
 
 from __future__ import annotations
@@ -39,6 +44,7 @@ from embcore.params import Params
 
 from .corner import BrakeCorner
 from .disc import DISC_RADIUS, MU, BtvProfile
+from .afc import AfcCompensator
 from .lpv import LpvCompensator
 
 __all__ = ["ProductionSensing", "QuarterVehicle", "VehicleResult", "simulate_vehicle_judder"]
@@ -107,6 +113,10 @@ class ProductionSensing:
         Tone-wheel teeth (default 48).
     pitch_error : float
         Per-tooth edge error std [fraction of a pitch] (default 0.005).
+    speed_bias : float
+        Constant bias of the measured speed [rad/s] (default 0).
+    angle : {"encoder", "integrated"}
+        The compensator's disc angle: the true one or ∫ measured speed dt (module docs).
     seed : int
         Noise and pitch-error seed.
     """
@@ -120,6 +130,8 @@ class ProductionSensing:
     speed_noise_std: float = 0.0
     teeth: int = 48
     pitch_error: float = 0.005
+    speed_bias: float = 0.0
+    angle: Literal["encoder", "integrated"] = "encoder"
     seed: int = 0
 
     def __post_init__(self) -> None:
@@ -127,6 +139,8 @@ class ProductionSensing:
             raise InputError(f"input `sensing.torque` = {self.torque!r} is invalid: allowed \"sensor\" or \"deceleration\"")
         if self.speed not in ("ideal", "tone-wheel"):
             raise InputError(f"input `sensing.speed` = {self.speed!r} is invalid: allowed \"ideal\" or \"tone-wheel\"")
+        if self.angle not in ("encoder", "integrated"):
+            raise InputError(f"input `sensing.angle` = {self.angle!r} is invalid: allowed \"encoder\" or \"integrated\"")
         if isinstance(self.teeth, bool) or not isinstance(self.teeth, int) or not 4 <= self.teeth <= 1000:
             raise ParameterError(f"parameter `sensing.teeth` = {self.teeth!r} is invalid: allowed an integer in 4..=1000")
         if isinstance(self.seed, bool) or not isinstance(self.seed, int) or self.seed < 0:
@@ -159,7 +173,7 @@ class VehicleResult:
 def simulate_vehicle_judder(
     params: Params,
     corner: BrakeCorner,
-    compensator: LpvCompensator | None,
+    compensator: LpvCompensator | AfcCompensator | None,
     duration: float,
     *,
     vehicle: QuarterVehicle | None = None,
@@ -167,7 +181,7 @@ def simulate_vehicle_judder(
     profile: BtvProfile | None = None,
     initial_speed: float = 2.0 * math.pi * 5.0,
     mu: float = MU,
-    sample_time: float = 1e-3,
+    sample_time: float | None = None,
     compensate_from: float = 0.0,
 ) -> VehicleResult:
     """Simulate the braked quarter vehicle (module docs).
@@ -177,8 +191,9 @@ def simulate_vehicle_judder(
     params : Params
     corner : BrakeCorner
         kp, kd, k̄ of the EMB model (6.1), Tb_r and μ̂ of the feed-forward.
-    compensator : LpvCompensator or None
+    compensator : LpvCompensator, AfcCompensator or None
         None: uncompensated (Fcl_r = Fcl_ff (6.17)); its sample time must be ``sample_time``.
+        Copied: the caller's state is untouched.
     duration : float
         [s].
     vehicle : QuarterVehicle, optional
@@ -190,23 +205,24 @@ def simulate_vehicle_judder(
         ω_d at t = 0 [rad/s] (default 5 Hz).
     mu : float
         True μ [-].
-    sample_time : float
-        Compensator and sensor period [s].
+    sample_time : float, optional
+        Compensator, sensor and EMB-model period [s] (default the compensator's, else 1 ms).
     compensate_from : float
         Compensation starts here [s] (from a reset state).
     """
     v = vehicle if vehicle is not None else QuarterVehicle()
     s = sensing if sensing is not None else ProductionSensing()
     btv = profile if profile is not None else BtvProfile.reference()
+    ts = sample_time if sample_time is not None else (compensator.sample_time if compensator is not None else 1e-3)
     tb_r = corner.torque_reference
     grade_torque = v.grade_torque if v.grade_torque is not None else tb_r
     columns = _core.simulate_vehicle_judder(
         params, list(btv.amplitudes), list(btv.phases), float(mu), DISC_RADIUS, v.mass, v.wheel_radius, v.wheel_inertia,
-        float(grade_torque), corner.kp, corner.kd, corner.k_bar, tb_r, corner.mu_hat, float(sample_time), float(duration),
+        float(grade_torque), corner.kp, corner.kd, corner.k_bar, tb_r, corner.mu_hat, float(ts), float(duration),
         float(initial_speed), compensator.rust if compensator is not None else None, float(compensate_from),
         torque_sensing=s.torque, torque_noise_std=float(s.torque_noise_std), accelerometer_noise_std=float(s.accelerometer_noise_std),
         accelerometer_bias=float(s.accelerometer_bias), accelerometer_bandwidth=float(s.accelerometer_bandwidth),
         speed_sensing=s.speed, speed_noise_std=float(s.speed_noise_std), teeth=int(s.teeth), pitch_error=float(s.pitch_error),
-        seed=int(s.seed),
+        speed_bias=float(s.speed_bias), angle_sensing=s.angle, seed=int(s.seed),
     )
     return VehicleResult(**columns)
