@@ -19,7 +19,7 @@ CHECKED = [
     "fig6.3", "table6.1", "fig6.4", "fig6.5", "fig6.6", "fig6.7", "fig6.8", "table6.2", "fig6.10", "fig6.11", "fig6.12",
     "lpv.online", "lpv.switching", "lpv.sensing",
     "fig5.24", "fig5.25", "fig5.26", "fig5.27", "fig5.28", "table5.3", "empc.tables", "empc.memory",
-    "fig7.2", "fig7.3", "fig7.4", "fig7.5", "fig7.7", "table7.1", "fig7.8",
+    "fig7.2", "fig7.3", "fig7.4", "fig7.5", "fig7.7", "table7.1", "fig7.8", "afc.sensing",
 ]
 
 

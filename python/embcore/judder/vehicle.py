@@ -213,6 +213,8 @@ def simulate_vehicle_judder(
     v = vehicle if vehicle is not None else QuarterVehicle()
     s = sensing if sensing is not None else ProductionSensing()
     btv = profile if profile is not None else BtvProfile.reference()
+    if compensator is not None and not isinstance(compensator, (LpvCompensator, AfcCompensator)):
+        raise InputError(f"input `compensator` = {compensator!r} is invalid: allowed an LpvCompensator, an AfcCompensator or None")
     ts = sample_time if sample_time is not None else (compensator.sample_time if compensator is not None else 1e-3)
     tb_r = corner.torque_reference
     grade_torque = v.grade_torque if v.grade_torque is not None else tb_r

@@ -14,7 +14,7 @@ from pathlib import Path
 __all__ = ["Item", "Reproduction", "REGISTRY", "MODULES", "load_all", "reproduce"]
 
 #: The modules that register reproductions, imported by :func:`load_all`.
-MODULES = ("ch3", "ch4", "ch5", "ch5_bandwidth", "ch5_time_optimal", "ch5_mpc", "ch5_empc", "ch6", "ch6_experiments", "ch6_beyond", "ch7", "ch7_experiments")
+MODULES = ("ch3", "ch4", "ch5", "ch5_bandwidth", "ch5_time_optimal", "ch5_mpc", "ch5_empc", "ch6", "ch6_experiments", "ch6_beyond", "ch7", "ch7_experiments", "ch7_beyond")
 
 
 @dataclass(frozen=True)
