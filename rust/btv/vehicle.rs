@@ -4,7 +4,9 @@
 //! Vehicle: one corner of mass `m` rolling without slip on a wheel of radius `r` and inertia `J_w`,
 //! on a grade whose downhill force balances `grade_torque` at the wheel:
 //!
-//!     (J_w + m·r²)·ω̇_d = T_g − Tb,    Tb = 2·μ·rd·Fcl + Tbtv(θd)   (3.27)
+//! ```text
+//! (J_w + m·r²)·ω̇_d = T_g − Tb,    Tb = 2·μ·rd·Fcl + Tbtv(θd)   (3.27)
+//! ```
 //!
 //! so the wheel speed follows the brake torque (the dynamometer of Ch. 6 imposes it instead). The
 //! EMB is the closed-loop model (6.1)–(6.3) ([`LinearEmb`]), the compensator the LPV of Ch. 6 or
