@@ -185,7 +185,7 @@ def lpv_sensing(folder: Path, quick: bool) -> Reproduction:
         "low-pass; it sees the BTV scaled by 1 − J_w/J_eq and shifts the mean by its bias. Not modelled: tyre slip and "
         "compliance, suspension pitch, the other corners' BTV in the same accelerometer.",
         "Wheel speed: ABS tone wheel, speed = pitch / time between the last two edges, held between edges. The LPV needs "
-        "no disc angle; the integrated-angle drift is reported for the AFC of Ch. 7.",
+        "no disc angle; the integrated-angle drift is reported here, its cost to the AFC of Ch. 7 in afc.sensing.",
         "Penalty = normalised RMSE with production sensing − with ideal sensors, same seed (0), 16–20 s of 20 s.",
     ]
     with _figure(folder, "lpv.sensing.png", rep) as fig:

@@ -212,7 +212,7 @@ def afc_sensing(folder: Path, quick: bool) -> Reproduction:
         for n, sweep in penalties.items():
             b.plot([100 * p for p in PITCH_ERRORS], sweep, "o-", label=f"order {n}")
         b.set_xlabel("tone-wheel pitch error std [% of a pitch]")
-        b.set_ylabel("penalty, integrated angle [points]")
+        b.set_ylabel("penalty vs ideal: tone-wheel speed, integrated angle [points]", fontsize=8)
         b.legend()
     return rep
 
