@@ -1,15 +1,20 @@
-"""Thesis reproductions (quick versions): every checked item passes, JSON is well-formed."""
+"""Thesis reproductions (quick versions): ``embcore reproduce all --quick`` runs every item once
+and writes the report; every checked item passes; JSON is well-formed."""
 
 from __future__ import annotations
 
+import contextlib
+import io
 import json
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from embcore.cli import main
 from embcore.errors import InputError
-from embcore.reproduce import reproduce
+from embcore.reproduce import load_all, reproduce
+from embcore.reproduce.errata import READINGS
 
 # fig5.17 runs 40 plants here; the full 1000-plant study is `embcore reproduce fig5.17`.
 CHECKED = [
@@ -23,16 +28,47 @@ CHECKED = [
 ]
 
 
+@pytest.fixture(scope="module")
+def report(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, dict[str, Any]]:
+    """``embcore reproduce all --quick --json``, once for the module."""
+    out = tmp_path_factory.mktemp("report")
+    printed = io.StringIO()
+    with contextlib.redirect_stdout(printed):
+        code = main(["reproduce", "all", "--quick", "--json", "--out", str(out)])
+    payload = json.loads(printed.getvalue())
+    assert code == 0, [r["id"] for r in payload["reproductions"] if any(i["pass"] is False for i in r["items"])]
+    return out, {r["id"]: r for r in payload["reproductions"]}
+
+
 @pytest.mark.parametrize("identifier", CHECKED)
-def test_reproduction_passes(identifier: str, tmp_path: Path) -> None:
-    result = reproduce(identifier, tmp_path, quick=True)
-    failed = [i.name for i in result.items if i.passed is False]
+def test_reproduction_passes(identifier: str, report: tuple[Path, dict[str, Any]]) -> None:
+    out, results = report
+    result = results[identifier]
+    failed = [i["name"] for i in result["items"] if i["pass"] is False]
     assert not failed, failed
-    assert any(i.passed for i in result.items)
-    folder = tmp_path / identifier
+    assert any(i["pass"] for i in result["items"])
+    folder = out / identifier
     assert (folder / "index.md").read_text().startswith(f"# {identifier}")
-    for name in result.files:
+    for name in result["files"]:
         assert (folder / name).stat().st_size > 1000
+
+
+def test_the_report_lists_every_item_and_the_errata(report: tuple[Path, dict[str, Any]]) -> None:
+    out, results = report
+    assert list(results) == list(load_all())
+    text = (out / "index.md").read_text()
+    html = (out / "index.html").read_text()
+    for identifier, result in results.items():
+        assert f"## {identifier}: " in text
+        for item in result["items"]:
+            assert item["name"].replace("|", "\\|") in text
+        for name in result["files"]:
+            tag = "src" if name.endswith(".png") else "href"
+            assert f"{identifier}/{name}" in text and f'{tag}="{identifier}/{name}"' in html
+    errata = [e for r in results.values() for e in r["errata"]]
+    assert errata and all(e["reason"] and e["thesis"] is not None for e in errata)
+    assert "## Errata" in text and all(r.printed in text for r in READINGS)
+    assert "<table>" in html
 
 
 def test_cli_json(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -129,7 +129,8 @@ def fig4_1(folder: Path, quick: bool) -> Reproduction:
         axes[2].set_xlabel("time [s]")
         axes[0].legend(fontsize=7, ncol=4)
     d = study.designs["D"][list(np.round(study.lengths, 3)).index(0.3)]
-    rep.add("0.3 s design: peak clamp force [kN]", 23.0, d.peak_force / 1e3, "reported (SPEC §6: not robust)", None)
+    rep.add("0.3 s design: peak clamp force [kN]", 23.0, d.peak_force / 1e3, "reported (SPEC §6: not robust)", None,
+            erratum="the design's peak force depends on R and on local optima within ≈ 1.2 in −log det M (SPEC §6)")
     worst = max(x.constraint_violation for ds in study.designs.values() for x in ds)
     rep.add("largest constraint violation [%]", None, 100 * worst, "≤ 1 %", worst <= 0.01)
     return rep

@@ -69,7 +69,8 @@ def gains(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("gains", "NTOC gains from LQR (5.35)–(5.39), Sec. 5.2.4")
     g = ntoc_gains_from_lqr(P, 4e-8, 0.03)
     rep.add("s_sat at rho = 4e-8 [rad]", 4.12, g.s_sat, "±0.01", abs(g.s_sat - 4.12) <= 0.01)
-    rep.add("omega_sat at gamma = 0.03 [rad/s]", 50.0, g.omega_sat, "reported (SPEC §6: literal mapping gives 86.6)", None)
+    rep.add("omega_sat at gamma = 0.03 [rad/s]", 50.0, g.omega_sat, "reported (SPEC §6: literal mapping gives 86.6)", None,
+            erratum="the printed mapping (5.37) gives this; no reading gives both 50 rad/s at γ = 0.03 and a negative ω_sat at γ = 0.001")
     try:
         ntoc_gains_from_lqr(P, 4e-8, 0.001)
         rejected = False
@@ -131,6 +132,13 @@ def _niae(controller: ClampForceController, reference: Triangle | Sine) -> float
     return metrics.niae(r.time[keep], r.clamp_force_reference[keep], r.clamp_force[keep])
 
 
+#: Table 5.2 entries that simulation does not reproduce, and why (SPEC §6).
+TABLE_5_2_ERRATA = {
+    ("simplified NTOC", "triangle"): "(5.31) is a set-point law (a ≈ 46 ms first-order lag here); 5.79 % cannot come from it as written",
+    ("general NTOC", "sine"): "hardware figure; on the simulated plant the general NTOC (5.26) tracks the 1 Hz sine almost exactly",
+}
+
+
 @register("table5.2")
 def table5_2(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("table5.2", "Tracking %nIAE (5.40): baseline PI vs NTOC, 1 Hz triangle 0–20 kN and sine 1 ± 0.5 kN")
@@ -144,7 +152,8 @@ def table5_2(folder: Path, quick: bool) -> Reproduction:
     thesis = {("PI", "triangle"): 15.65, ("PI", "sine"): 28.19, ("simplified NTOC", "triangle"): 5.79,
               ("simplified NTOC", "sine"): 9.71, ("general NTOC", "sine"): 3.02}
     for key, value in scores.items():
-        rep.add(f"{key[0]} {key[1]} %nIAE", thesis.get(key), value, "reported (hardware numbers)", None)
+        reason = TABLE_5_2_ERRATA.get(key)
+        rep.add(f"{key[0]} {key[1]} %nIAE", thesis.get(key), value, "reported (hardware numbers)", None, erratum=reason)
     for ref in ("triangle", "sine"):
         ratio = scores[("general NTOC", ref)] / scores[("PI", ref)]
         rep.add(f"general NTOC / PI, {ref}", None, ratio, "≤ 0.25", ratio <= 0.25)
@@ -199,7 +208,8 @@ def fig5_17(folder: Path, quick: bool) -> Reproduction:
         checked = name == "NTOC"
         worst_os, worst_sse = float(data[:, 0].max()), float(data[:, 1].max())
         worst_ok = max(float(data[stiff_ok, 0].max()), float(data[stiff_ok, 1].max()))
-        rep.add(f"{name}: worst overshoot (all)", 0.05 if checked else None, worst_os, "< 0.12", worst_os < 0.12 if checked else None)
+        rep.add(f"{name}: worst overshoot (all)", 0.05 if checked else None, worst_os, "< 0.12", worst_os < 0.12 if checked else None,
+                erratum="the stiffness scale drives the overshoot; all plants stay < 5 % only for stiffness ≤ ≈ 1.15 ×, so the thesis' 25 plants were a lucky draw" if checked and worst_os > 0.05 else None)
         rep.add(f"{name}: worst steady-state error, % of set-point (all)", 0.05 if checked else None, worst_sse, "< 0.07", worst_sse < 0.07 if checked else None)
         rep.add(f"{name}: worst steady-state error, % of the step (all)", None, float(data[:, 2].max()), "reported", None)
         rep.add(f"{name}: worst overshoot/ss error, stiffness ≤ 1.15", 0.05 if checked else None, worst_ok, "< 0.05", worst_ok < 0.05 if checked else None)

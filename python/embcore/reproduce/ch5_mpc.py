@@ -206,6 +206,7 @@ def fig5_27(folder: Path, quick: bool) -> Reproduction:
     lowest = min(float(np.min(e[np.isfinite(t)])) for t, e in fronts.values())
     rep.add(
         "time-optimal feedback uses the least energy", "yes", f"no: {toc_point[1]:.2f} J vs {lowest:.2f} J", "reported", None,
+        erratum="sampled at 1 kHz the time-optimal feedback overshoots and chatters at the set-point; 'least energy' holds for the continuous trajectory",
     )
     rep.notes.append(
         "Sampled at 1 kHz the time-optimal feedback overshoots and chatters between ±Tm_max at the set-point "

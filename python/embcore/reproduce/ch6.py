@@ -112,7 +112,8 @@ def _orders(folder: Path, quick: bool, identifier: str) -> Reproduction:
         floor = PROFILE.unmodelled_share(n)
         rep.add(f"order {n} normalised RMSE, full-order plant + NTOC, prewarped", TABLE_6_1[n][0], m.normalised_rmse,
                 f"floor {floor:.4f} ± 0.02", abs(m.normalised_rmse - floor) <= 0.02)
-        rep.add(f"order {n} average electrical power max(vq·iq, 0) [W]", TABLE_6_1[n][1], m.mean_electrical_power, "reported", None)
+        rep.add(f"order {n} average electrical power max(vq·iq, 0) [W]", TABLE_6_1[n][1], m.mean_electrical_power, "reported", None,
+                erratum="the thesis defines neither its power nor its BTV; ours is max(vq·iq, 0) for the `reference` profile (15/5/2 N·m)")
         rep.add(f"order {n} peak electrical power [W]", TABLE_6_1[n][2], m.peak_electrical_power, "reported", None)
         rep.add(f"order {n} average / peak mechanical |Tm·ω| [W]", None, f"{m.mean_mechanical_power:.3f} / {m.peak_mechanical_power:.3f}", "reported", None)
         power[n] = m.mean_electrical_power
@@ -183,7 +184,8 @@ def fig6_4(folder: Path, quick: bool) -> Reproduction:
         runs[f"Q/R = {q:g}"] = r
         rep.add(f"Q/R = {q:g}: normalised RMSE 3–4 s / 16–20 s", None, f"{_nrmse(r, base, (3.0, 4.0)):.4f} / {_nrmse(r, base):.4f}", "reported", None)
     rep.add("‖Kx‖ grows with Q/R", "grows", " < ".join(f"{v:.4g}" for v in norms), "strict", norms[0] < norms[1] < norms[2])
-    rep.add("‖Γ − Kx·Π‖ at 5 Hz (feed-forward gain)", "decreases", " → ".join(f"{v:.5g}" for v in feeds), "reported", None)
+    rep.add("‖Γ − Kx·Π‖ at 5 Hz (feed-forward gain)", "decreases", " → ".join(f"{v:.5g}" for v in feeds), "reported", None,
+            erratum="a larger Q/R raises ‖Kx‖ and with it the feed-forward gain Γ − Kx·Π; the steady error does not change")
     rep.notes.append(
         "The thesis says a larger Q/R lowers the feed-forward gain Γ − Kx·Π and the compensation; here ‖Γ − Kx·Π‖ "
         "grows with ‖Kx‖ and the steady normalised RMSE does not change (the regulator solution cancels every modelled "

@@ -50,7 +50,8 @@ def _fixed_speeds(folder: Path, quick: bool, identifier: str) -> Reproduction:
         euler[hz] = ratio
         rho = ds[1].spectral_radius(TWO_PI * hz, 1e-3, "euler", plant_gain=PLANT_GAIN)
         if identifier == "table6.2":
-            rep.add(f"{hz:g} Hz: normalised RMSE, order 1 Euler 1 ms", thesis, ratio, "reported (hardware)", None)
+            rep.add(f"{hz:g} Hz: normalised RMSE, order 1 Euler 1 ms", thesis, ratio, "reported (hardware)", None,
+                    erratum="forward Euler at 1 ms leaves the sampled loop marginal at 5 Hz and unstable at 7 Hz on this plant (the thesis' tuning is unknown)" if ratio > 1 else None)
             rep.add(f"{hz:g} Hz: spectral radius, order 1 Euler 1 ms", None, f"{rho:.7f} (ln ρ/ts = {math.log(rho) / 1e-3:+.3f} 1/s)", "reported", None)
             for n, method in ((1, "tustin"), (2, "tustin")):
                 r = run(ds[n], hz, method=method, model="full")
@@ -163,8 +164,11 @@ def _varying(folder: Path, quick: bool, identifier: str) -> Reproduction:
         r = _chunked(dyno, comp, duration, 2.0, reference)
         runs[label] = r
         m = judder.judder_metrics(r, base, window=window)
-        rep.add(f"{label}: normalised RMSE over {window[0]:g}–{window[1]:g} s", thesis if label.startswith("order 1") else None,
-                m.normalised_rmse, "reported (hardware)" if label.startswith("order 1") else "reported", None)
+        euler = label.startswith("order 1")
+        rep.add(f"{label}: normalised RMSE over {window[0]:g}–{window[1]:g} s", thesis if euler else None,
+                m.normalised_rmse, "reported (hardware)" if euler else "reported", None,
+                erratum="order-1 forward Euler at 1 ms is marginal to unstable above ≈ 5 Hz on this plant; the thesis' hardware tuning is unknown"
+                if euler and m.normalised_rmse > thesis + 0.1 else None)
         rep.add(f"{label}: |mean e_b| vs uncompensated [N·m]", "significantly reduced", f"{abs(m.mean_error):.3f} vs {abs(base_mean):.3f}",
                 "≤ 0.1 × uncompensated", abs(m.mean_error) <= 0.1 * abs(base_mean))
         if label.startswith("order 1"):

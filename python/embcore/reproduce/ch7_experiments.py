@@ -97,7 +97,9 @@ def table7_1(folder: Path, quick: bool) -> Reproduction:
             thesis = THESIS[hz][order]
             rep.add(f"{label}: RMSE [N·m]", thesis[0], rmse, "reported (hardware)", None)
             rep.add(f"{label}: RMSE w/o DC [N·m]", thesis[1], no_dc, "reported (hardware)", None)
-            rep.add(f"{label}: normalised RMSE", thesis[2], ratio, "reported (hardware)", None)
+            rep.add(f"{label}: normalised RMSE", thesis[2], ratio, "reported (hardware)", None,
+                    erratum="hardware measurement (unmodelled higher harmonics, sensor noise); in simulation the AFC leaves only the unmodelled harmonics"
+                    if order == 3 and ratio < 0.5 * thesis[2] else None)
             if order:
                 rep.add(f"{label}: |mean e_b| [N·m]", 0.0, abs(float(np.mean(e))), "≤ 0.5 (DC removed)", abs(float(np.mean(e))) <= 0.5)
             mean, peak = input_power(run.window(seg.time[0], seg.time[-1]))

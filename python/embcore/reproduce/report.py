@@ -49,6 +49,8 @@ def report_markdown(results: Sequence[Reproduction], *, quick: bool, seconds: di
         lines += [f'<a id="{_anchor(r.id)}"></a>', "", f"## {r.id}: {r.title}", "", *r.item_table(), ""]
         lines += [*r.notes, ""] if r.notes else []
         lines += [f"![{r.id} {f}]({r.id}/{f})" for f in r.files if f.endswith(".png")]
+        data = [f"[{f}]({r.id}/{f})" for f in r.files if not f.endswith(".png")]
+        lines += ["", "Data: " + ", ".join(data)] if data else []
         lines.append("")
     lines += ['<a id="errata"></a>', "", "## Errata", "", "### Published numbers that do not reproduce in simulation", ""]
     rows = [(r.id, e) for r in results for e in r.errata]
