@@ -121,12 +121,15 @@ def register(identifier: str) -> Callable[[Runner], Runner]:
 
 
 def load_all() -> dict[str, Runner]:
-    """Import every module in :data:`MODULES` (registering its items) and return the registry."""
+    """Import every module in :data:`MODULES` (registering its items); the registry in chapter
+    order (the order of :data:`MODULES`, then of registration within a module)."""
     from importlib import import_module
 
     for name in MODULES:
         import_module(f"embcore.reproduce.{name}")
-    return REGISTRY
+    rank = {f"embcore.reproduce.{name}": i for i, name in enumerate(MODULES)}
+    order = sorted(REGISTRY.items(), key=lambda kv: rank.get(kv[1].__module__, len(MODULES)))
+    return dict(order)
 
 
 def reproduce(identifier: str, out: Path, quick: bool = False) -> Reproduction:
