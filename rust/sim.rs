@@ -96,6 +96,36 @@ impl ClosedLoopColumns {
         ]
     }
 
+    /// [`Self::channels`], consumed.
+    pub fn into_named(self) -> [(&'static str, Vec<f64>); 11] {
+        let ClosedLoopColumns {
+            time,
+            clamp_force_reference,
+            clamp_force,
+            measured_clamp_force,
+            motor_angle,
+            motor_speed,
+            measured_motor_speed,
+            torque_reference,
+            motor_torque,
+            current,
+            voltage,
+        } = self;
+        [
+            ("time", time),
+            ("clamp_force_reference", clamp_force_reference),
+            ("clamp_force", clamp_force),
+            ("measured_clamp_force", measured_clamp_force),
+            ("motor_angle", motor_angle),
+            ("motor_speed", motor_speed),
+            ("measured_motor_speed", measured_motor_speed),
+            ("torque_reference", torque_reference),
+            ("motor_torque", motor_torque),
+            ("current", current),
+            ("voltage", voltage),
+        ]
+    }
+
     /// [`Self::channels`], mutable.
     pub fn channels_mut(&mut self) -> [(&'static str, &mut Vec<f64>); 11] {
         [

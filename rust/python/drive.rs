@@ -3,11 +3,11 @@
 
 use std::collections::{BTreeMap, HashMap};
 
-use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::control::PyController;
+use super::convert::{columns_dict, sensor_config, LogArguments};
 use super::errors::guarded;
 use super::judder::{PyDynamometer, PyLpvCompensator};
 use super::params::params_from;
@@ -16,10 +16,10 @@ use crate::btv::Compensator;
 use crate::drive::{CompensationGate, DriveColumns, DrivePeriods, DriveRun, Emb};
 use crate::driver::{DriveCycle, Driver, DriverGains};
 use crate::error::{EmbError, Result};
-use crate::log::mcap::{LogOptions, LogWriter};
+use crate::log::mcap::LogWriter;
 use crate::log::schema::DRIVE;
 use crate::plant::open_loop::Plant;
-use crate::sensors::{SensorConfig, Sensors, SpeedSensor};
+use crate::sensors::Sensors;
 use crate::vehicle::{Tyre, VehicleCorner, VehicleParams};
 
 /// `table[key]`, or an error naming `group.key`.
@@ -106,11 +106,7 @@ impl PyDriveRun {
     ) -> PyResult<Self> {
         let p = params_from(params)?;
         let kind = model_kind(model, friction, "euler", substeps, "auto")?;
-        let speed = match counts_per_revolution {
-            None => SpeedSensor::Ideal,
-            Some(counts_per_revolution) => SpeedSensor::Differentiated { counts_per_revolution },
-        };
-        let sensors = SensorConfig { force_noise_std, force_quantum, speed, speed_noise_std, seed };
+        let sensors = sensor_config(force_noise_std, force_quantum, counts_per_revolution, speed_noise_std, seed);
         let controller = controller.inner.clone();
         let compensator = compensator.map(|c| Compensator::Lpv(c.inner.clone()));
         let disc = disc.inner.clone();
@@ -129,14 +125,8 @@ impl PyDriveRun {
                 record: record_period,
             };
             let run = DriveRun::new(corner, driver, cycle, emb, disc, compensator, gate, mu_hat, periods)?;
-            let mut options = LogOptions { rows_per_block, preview_every, flush_period, ..LogOptions::default() };
-            if let Some(names) = &channels {
-                options = options.with_channels(names)?;
-            }
-            let log = match log_path {
-                Some(path) => Some(LogWriter::create_with_layout(&path, scenario, &metadata.unwrap_or_default(), options, DRIVE)?),
-                None => None,
-            };
+            let log = LogArguments { path: log_path, scenario, metadata, rows_per_block, preview_every, flush_period, channels }
+                .open(DRIVE)?;
             Ok(Self { run, log })
         })
     }
@@ -163,11 +153,7 @@ impl PyDriveRun {
                 Ok(out)
             })
         })?;
-        let out = PyDict::new(py);
-        for (name, column) in columns.into_named() {
-            out.set_item(name, PyArray1::from_vec(py, column))?;
-        }
-        Ok(out)
+        columns_dict(py, columns.into_named())
     }
 
     /// Complete the log (remaining rows, summary); idempotent.

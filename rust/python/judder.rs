@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::control::PyController;
+use super::convert::{columns_dict, same_length, sensor_config, slice};
 use super::errors::{guarded, InputError};
 use super::params::params_from;
 use super::simulate::model_kind;
@@ -17,16 +18,9 @@ use crate::btv::Compensator;
 use crate::disc::{BtvScaling, Dynamometer, FourierBtv, WheelSpeedProfile};
 use crate::error::{check_finite, EmbError};
 use crate::plant::open_loop::Plant;
-use crate::sensors::{SensorConfig, SpeedSensor};
 
 fn matrix<'py>(py: Python<'py>, m: DenseMatrix) -> PyResult<Bound<'py, PyArray2<f64>>> {
     PyArray1::from_vec(py, m.values).reshape([m.rows, m.cols])
-}
-
-fn array_slice<'a>(name: &'static str, a: &'a PyReadonlyArray1<'_, f64>) -> Result<&'a [f64], EmbError> {
-    let s = a.as_slice().map_err(|_| EmbError::InvalidInput { name, reason: "must be a contiguous 1-D float64 array".into() })?;
-    check_finite(name, s)?;
-    Ok(s)
 }
 
 /// The disc on its dynamometer: kinematics, BTV (with its force scaling), sensor noise.
@@ -97,7 +91,7 @@ impl PyDynamometer {
         py: Python<'py>,
         time: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
-        let t = guarded(|| array_slice("time", &time))?;
+        let t = guarded(|| slice("time", &time))?;
         let (mut a, mut s, mut c) = (Vec::with_capacity(t.len()), Vec::with_capacity(t.len()), Vec::with_capacity(t.len()));
         for &ti in t {
             let d = self.inner.disc(ti.max(0.0));
@@ -116,14 +110,9 @@ impl PyDynamometer {
         clamp_force: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (angle, force) = guarded(|| {
-            let angle = array_slice("disc_angle", &disc_angle)?;
-            let force = array_slice("clamp_force", &clamp_force)?;
-            if angle.len() != force.len() {
-                return Err(EmbError::InvalidInput {
-                    name: "clamp_force",
-                    reason: format!("has {} elements but disc_angle has {}", force.len(), angle.len()),
-                });
-            }
+            let angle = slice("disc_angle", &disc_angle)?;
+            let force = slice("clamp_force", &clamp_force)?;
+            same_length(["disc_angle", "clamp_force"], angle, force)?;
             Ok((angle, force))
         })?;
         let mut dyno = self.inner.clone();
@@ -507,11 +496,7 @@ impl PyJudderRun {
                     .ok_or_else(|| InputError::new_err(format!("model = {model:?} needs a clamp-force controller")))?
                     .inner
                     .clone();
-                let speed = match counts_per_revolution {
-                    None => SpeedSensor::Ideal,
-                    Some(counts_per_revolution) => SpeedSensor::Differentiated { counts_per_revolution },
-                };
-                let sensors = SensorConfig { force_noise_std, force_quantum, speed, speed_noise_std, seed };
+                let sensors = sensor_config(force_noise_std, force_quantum, counts_per_revolution, speed_noise_std, seed);
                 let emb = guarded(|| {
                     if !(mu_hat.is_finite() && mu_hat > 0.0) {
                         return Err(EmbError::InvalidParameter { name: "mu_hat", value: mu_hat, allowed: "finite and > 0 [-]".into() });
@@ -560,11 +545,7 @@ impl PyJudderRun {
                 Ok(out)
             })
         })?;
-        let out = PyDict::new(py);
-        for (name, column) in columns.into_named() {
-            out.set_item(name, PyArray1::from_vec(py, column))?;
-        }
-        Ok(out)
+        columns_dict(py, columns.into_named())
     }
 
     /// Change Tb_r [N·m] from the next compensator sample on.

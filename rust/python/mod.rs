@@ -1,6 +1,7 @@
 //! Python bindings: every #[pyclass]/#[pyfunction] lives here; nothing else imports pyo3.
 
 mod control;
+mod convert;
 mod drive;
 mod errors;
 mod ident;

@@ -3,32 +3,14 @@
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
+use super::convert::{same_length, slice};
 use super::errors::guarded;
 use super::params::params_from;
 use crate::disc::FourierBtv;
-use crate::error::{check_finite, EmbError, Result};
+use crate::error::{EmbError, Result};
 use crate::plant::{friction, stiffness};
 
 type Array<'py> = Bound<'py, PyArray1<f64>>;
-
-fn slice<'a>(name: &'static str, a: &'a PyReadonlyArray1<'_, f64>) -> Result<&'a [f64]> {
-    let s = a.as_slice().map_err(|_| EmbError::InvalidInput {
-        name,
-        reason: "must be a contiguous 1-D float64 array".into(),
-    })?;
-    check_finite(name, s)?;
-    Ok(s)
-}
-
-fn same_length(names: [&'static str; 2], a: &[f64], b: &[f64]) -> Result<()> {
-    if a.len() != b.len() {
-        return Err(EmbError::InvalidInput {
-            name: names[1],
-            reason: format!("has {} elements but {} has {}", b.len(), names[0], a.len()),
-        });
-    }
-    Ok(())
-}
 
 fn map1<'py>(
     py: Python<'py>,

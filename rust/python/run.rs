@@ -3,52 +3,18 @@
 
 use std::collections::BTreeMap;
 
-use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::control::{reference_from, PyController};
+use super::convert::{columns_dict, sensor_config, LogArguments};
 use super::errors::guarded;
 use super::params::params_from;
 use super::simulate::model_kind;
-use crate::log::mcap::{read_log as read_mcap, LogOptions, LogWriter};
+use crate::log::mcap::{read_log as read_mcap, LogWriter};
+use crate::log::schema::CLOSED_LOOP;
 use crate::plant::open_loop::Plant;
-use crate::sensors::{SensorConfig, SpeedSensor};
 use crate::sim::{ClosedLoop, ClosedLoopColumns, LoopTiming};
-
-fn columns_dict<'py>(py: Python<'py>, columns: ClosedLoopColumns) -> PyResult<Bound<'py, PyDict>> {
-    let out = PyDict::new(py);
-    let ClosedLoopColumns {
-        time,
-        clamp_force_reference,
-        clamp_force,
-        measured_clamp_force,
-        motor_angle,
-        motor_speed,
-        measured_motor_speed,
-        torque_reference,
-        motor_torque,
-        current,
-        voltage,
-    } = columns;
-    let named = [
-        ("time", time),
-        ("clamp_force_reference", clamp_force_reference),
-        ("clamp_force", clamp_force),
-        ("measured_clamp_force", measured_clamp_force),
-        ("motor_angle", motor_angle),
-        ("motor_speed", motor_speed),
-        ("measured_motor_speed", measured_motor_speed),
-        ("torque_reference", torque_reference),
-        ("motor_torque", motor_torque),
-        ("current", current),
-        ("voltage", voltage),
-    ];
-    for (name, column) in named {
-        out.set_item(name, PyArray1::from_vec(py, column))?;
-    }
-    Ok(out)
-}
 
 /// A closed loop advanced chunk by chunk; each chunk's rows are returned and, with a log path,
 /// appended to the MCAP log as the run goes.
@@ -96,24 +62,14 @@ impl PyClosedLoopRun {
         let kind = model_kind(model, friction, "euler", substeps, integrator)?;
         let profile = reference_from(reference)?;
         let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
-        let speed = match counts_per_revolution {
-            None => SpeedSensor::Ideal,
-            Some(counts_per_revolution) => SpeedSensor::Differentiated { counts_per_revolution },
-        };
-        let sensors = SensorConfig { force_noise_std, force_quantum, speed, speed_noise_std, seed };
+        let sensors = sensor_config(force_noise_std, force_quantum, counts_per_revolution, speed_noise_std, seed);
         let controller = controller.inner.clone();
         guarded(|| {
             let plant = Plant::new(p, kind, &x0)?;
             let timing = LoopTiming::from_periods(p.current_loop_period, control_period, reference_period, record_period)?;
             let closed_loop = ClosedLoop::new(plant, controller, profile, sensors, timing)?;
-            let mut options = LogOptions { rows_per_block, preview_every, flush_period, ..LogOptions::default() };
-            if let Some(names) = &channels {
-                options = options.with_channels(names)?;
-            }
-            let log = match log_path {
-                Some(path) => Some(LogWriter::create(&path, scenario, &metadata.unwrap_or_default(), options)?),
-                None => None,
-            };
+            let log = LogArguments { path: log_path, scenario, metadata, rows_per_block, preview_every, flush_period, channels }
+                .open(CLOSED_LOOP)?;
             Ok(Self { closed_loop, log, record_every: timing.record_every as u64 })
         })
     }
@@ -139,7 +95,7 @@ impl PyClosedLoopRun {
                 Ok(out)
             })
         })?;
-        columns_dict(py, columns)
+        columns_dict(py, columns.into_named())
     }
 
     /// Complete the log (remaining rows, summary); idempotent. The run can no longer log.
@@ -173,9 +129,5 @@ pub fn read_log<'py>(
     end: Option<f64>,
 ) -> PyResult<(Bound<'py, PyDict>, Option<String>, BTreeMap<String, String>, Option<String>)> {
     let contents = py.detach(|| guarded(|| read_mcap(path, channels.as_deref(), start, end)))?;
-    let out = PyDict::new(py);
-    for (name, values) in contents.columns {
-        out.set_item(name, PyArray1::from_vec(py, values))?;
-    }
-    Ok((out, contents.warning, contents.metadata, contents.scenario))
+    Ok((columns_dict(py, contents.columns)?, contents.warning, contents.metadata, contents.scenario))
 }

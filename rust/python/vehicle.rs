@@ -1,9 +1,9 @@
 //! The braked quarter vehicle with production-car sensing (`crate::btv::vehicle`), as one function.
 
-use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
+use super::convert::columns_dict;
 use super::errors::{guarded, InputError};
 use super::judder::compensator_from;
 use super::params::params_from;
@@ -90,9 +90,5 @@ pub fn simulate_vehicle_judder<'py>(
             Ok(sim.run(steps, from))
         })
     })?;
-    let out = PyDict::new(py);
-    for (name, column) in columns.into_named() {
-        out.set_item(name, PyArray1::from_vec(py, column))?;
-    }
-    Ok(out)
+    columns_dict(py, columns.into_named())
 }
