@@ -16,11 +16,11 @@
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
-use rand_distr::{Distribution, StandardNormal};
 
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::stiffness::{clamp_force_slope, motor_angle_near};
+use crate::sensors::gaussian;
 
 /// A BTV as a Fourier series in disc angle: Tbtv(θd) = a_0 + Σ_k a_k·cos(k·θd + φ_k) (3.29).
 ///
@@ -369,23 +369,14 @@ impl Dynamometer {
     pub fn sample_disc(&mut self, disc: DiscState, clamp_force: f64) -> DynamometerSample {
         let variation = self.torque_variation(disc.angle, clamp_force);
         let torque = 2.0 * self.mu * self.disc_radius * clamp_force + variation; // (3.27)
-        let noise_t = self.normal(self.torque_noise_std);
-        let noise_w = self.normal(self.speed_noise_std);
+        let noise_t = gaussian(&mut self.rng, self.torque_noise_std);
+        let noise_w = gaussian(&mut self.rng, self.speed_noise_std);
         DynamometerSample {
             disc,
             brake_torque: torque,
             torque_variation: variation,
             measured_brake_torque: torque + noise_t,
             measured_wheel_speed: disc.speed + noise_w,
-        }
-    }
-
-    fn normal(&mut self, std: f64) -> f64 {
-        if std > 0.0 {
-            let z: f64 = StandardNormal.sample(&mut self.rng);
-            std * z
-        } else {
-            0.0
         }
     }
 

@@ -73,6 +73,16 @@ pub struct Sensors {
     last_encoder: Option<f64>,
 }
 
+/// Zero-mean Gaussian noise of standard deviation `std` from `rng` (no draw when `std` is 0).
+pub fn gaussian(rng: &mut ChaCha8Rng, std: f64) -> f64 {
+    if std > 0.0 {
+        let z: f64 = StandardNormal.sample(rng);
+        std * z
+    } else {
+        0.0
+    }
+}
+
 fn quantise(value: f64, quantum: f64) -> f64 {
     if quantum > 0.0 {
         (value / quantum).round() * quantum
@@ -88,19 +98,10 @@ impl Sensors {
         Ok(Self { config, rng: ChaCha8Rng::seed_from_u64(config.seed), period, last_encoder: None })
     }
 
-    fn normal(&mut self, std: f64) -> f64 {
-        if std > 0.0 {
-            let z: f64 = StandardNormal.sample(&mut self.rng);
-            std * z
-        } else {
-            0.0
-        }
-    }
-
     /// Sample the true (θ, ω, Fcl).
     pub fn measure(&mut self, motor_angle: f64, motor_speed: f64, clamp_force: f64) -> Measurement {
         let c = self.config;
-        let force = quantise(clamp_force + self.normal(c.force_noise_std), c.force_quantum);
+        let force = quantise(clamp_force + gaussian(&mut self.rng, c.force_noise_std), c.force_quantum);
         let (angle, speed) = match c.speed {
             SpeedSensor::Ideal => (motor_angle, motor_speed),
             SpeedSensor::Differentiated { counts_per_revolution } => {
@@ -110,7 +111,7 @@ impl Sensors {
                 (encoder, speed)
             }
         };
-        Measurement { clamp_force: force, motor_angle: angle, motor_speed: speed + self.normal(c.speed_noise_std) }
+        Measurement { clamp_force: force, motor_angle: angle, motor_speed: speed + gaussian(&mut self.rng, c.speed_noise_std) }
     }
 
     pub fn reset(&mut self) {

@@ -30,7 +30,7 @@ use nalgebra::SVector;
 
 use super::corner::{check_order, BrakeCorner, MAX_ORDER};
 use super::lpv::AccelerationEstimator;
-use super::{BtvCompensator, DiscMeasurement};
+use super::{check_sample_time, BtvCompensator, DiscMeasurement, ForceLimit};
 use crate::error::{check_finite, EmbError, Result};
 
 /// Entries of γ̂ at the highest order: 2·MAX_ORDER + 1.
@@ -59,11 +59,10 @@ pub struct AfcCompensator {
     /// [g_offset, g_1, …, g_n] (entries beyond n unused).
     gains: [f64; MAX_ORDER + 1],
     sample_time: f64,
-    fcl_max: f64,
+    limit: ForceLimit,
     /// γ̂ = [γ_0, γ_1,1, γ_1,2, …] (entries beyond 2·active_order + 1 stay zero).
     parameters: SVector<f64, MAX_STATES>,
     last_acceleration: f64,
-    saturated_steps: u64,
 }
 
 impl AfcCompensator {
@@ -79,9 +78,7 @@ impl AfcCompensator {
         fcl_max: f64,
     ) -> Result<Self> {
         check_order(order)?;
-        if !(sample_time.is_finite() && sample_time > 0.0 && sample_time <= 0.1) {
-            return Err(EmbError::InvalidParameter { name: "sample_time", value: sample_time, allowed: "finite, > 0 and ≤ 0.1 [s]".into() });
-        }
+        check_sample_time(sample_time)?;
         check_finite("gain", gains)?;
         let mut g = [0.0; MAX_ORDER + 1];
         match gains.len() {
@@ -97,9 +94,7 @@ impl AfcCompensator {
         if let Some(&bad) = g[..=order].iter().find(|&&v| v <= 0.0) {
             return Err(EmbError::InvalidParameter { name: "gain", value: bad, allowed: "> 0 for every entry [1/s]".into() });
         }
-        if !(fcl_max.is_finite() && fcl_max > 0.0) {
-            return Err(EmbError::InvalidParameter { name: "fcl_max", value: fcl_max, allowed: "finite and > 0 [N]".into() });
-        }
+        let limit = ForceLimit::new(fcl_max)?;
         let estimator = AccelerationEstimator::new(acceleration_bandwidth, sample_time)?;
         Ok(Self {
             corner,
@@ -108,10 +103,9 @@ impl AfcCompensator {
             active_order: order,
             gains: g,
             sample_time,
-            fcl_max,
+            limit,
             parameters: SVector::zeros(),
             last_acceleration: 0.0,
-            saturated_steps: 0,
         })
     }
 
@@ -183,11 +177,7 @@ impl AfcCompensator {
     pub fn step_measured(&mut self, measured_brake_torque: f64, torque_reference: f64, disc_angle: f64, wheel_speed: f64) -> f64 {
         let acceleration = self.estimator.step(wheel_speed);
         let u = self.step_scheduled(measured_brake_torque - torque_reference, disc_angle, wheel_speed, acceleration); // (6.12)
-        let force = u + self.corner.feed_forward(torque_reference); // (7.2)
-        if !(0.0..=self.fcl_max).contains(&force) {
-            self.saturated_steps += 1;
-        }
-        force.clamp(0.0, self.fcl_max)
+        self.limit.apply(u + self.corner.feed_forward(torque_reference)) // (7.2)
     }
 
     /// γ̂ (length 2n + 1).
@@ -214,7 +204,7 @@ impl AfcCompensator {
 
     /// Steps at which Fcl_r was limited to [0, Fcl_max].
     pub fn saturated_steps(&self) -> u64 {
-        self.saturated_steps
+        self.limit.saturated_steps()
     }
 
     /// Zero γ̂ and restart the estimator (the active order is kept).
@@ -222,7 +212,7 @@ impl AfcCompensator {
         self.parameters = SVector::zeros();
         self.estimator.reset();
         self.last_acceleration = 0.0;
-        self.saturated_steps = 0;
+        self.limit.reset();
     }
 }
 

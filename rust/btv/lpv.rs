@@ -27,7 +27,7 @@
 use nalgebra::{SMatrix, SVector};
 
 use super::corner::{check_order, BrakeCorner};
-use super::{BtvCompensator, DiscMeasurement};
+use super::{check_sample_time, BtvCompensator, DiscMeasurement, ForceLimit};
 use crate::error::{check_finite, EmbError, Result};
 
 /// How the compensator is discretised at run time.
@@ -341,9 +341,8 @@ pub struct LpvCompensator {
     order: usize,
     method: Discretisation,
     sample_time: f64,
-    fcl_max: f64,
+    limit: ForceLimit,
     last_acceleration: f64,
-    saturated_steps: u64,
 }
 
 impl LpvCompensator {
@@ -359,9 +358,7 @@ impl LpvCompensator {
         fcl_max: f64,
     ) -> Result<Self> {
         check_order(order)?;
-        if !(sample_time.is_finite() && sample_time > 0.0 && sample_time <= 0.1) {
-            return Err(EmbError::InvalidParameter { name: "sample_time", value: sample_time, allowed: "finite, > 0 and ≤ 0.1 [s]".into() });
-        }
+        check_sample_time(sample_time)?;
         check_finite("kx", &gains.kx)?;
         check_finite("observer_gain", &gains.observer)?;
         let d = 2 * order + 3;
@@ -371,9 +368,7 @@ impl LpvCompensator {
                 reason: format!("has {} elements; order {order} needs 2·order + 3 = {d}", gains.observer.len()),
             });
         }
-        if !(fcl_max.is_finite() && fcl_max > 0.0) {
-            return Err(EmbError::InvalidParameter { name: "fcl_max", value: fcl_max, allowed: "finite and > 0 [N]".into() });
-        }
+        let limit = ForceLimit::new(fcl_max)?;
         let estimator = AccelerationEstimator::new(acceleration_bandwidth, sample_time)?;
         let (kx, l) = (gains.kx, gains.observer.as_slice());
         let core = match order {
@@ -381,7 +376,7 @@ impl LpvCompensator {
             2 => LpvOrder::Second(LpvCore::new(corner, kx, l, method, sample_time)),
             _ => LpvOrder::Third(LpvCore::new(corner, kx, l, method, sample_time)),
         };
-        Ok(Self { core, corner, estimator, order, method, sample_time, fcl_max, last_acceleration: 0.0, saturated_steps: 0 })
+        Ok(Self { core, corner, estimator, order, method, sample_time, limit, last_acceleration: 0.0 })
     }
 
     pub fn order(&self) -> usize {
@@ -413,11 +408,7 @@ impl LpvCompensator {
     pub fn step_measured(&mut self, measured_brake_torque: f64, torque_reference: f64, wheel_speed: f64) -> f64 {
         let acceleration = self.estimator.step(wheel_speed);
         let u = self.step_scheduled(measured_brake_torque - torque_reference, wheel_speed, acceleration); // (6.12)
-        let force = u + self.corner.feed_forward(torque_reference); // (6.33)
-        if !(0.0..=self.fcl_max).contains(&force) {
-            self.saturated_steps += 1;
-        }
-        force.clamp(0.0, self.fcl_max)
+        self.limit.apply(u + self.corner.feed_forward(torque_reference)) // (6.33)
     }
 
     /// α_d used at the last step [rad/s²].
@@ -432,7 +423,7 @@ impl LpvCompensator {
 
     /// Steps at which Fcl_r was limited to [0, Fcl_max].
     pub fn saturated_steps(&self) -> u64 {
-        self.saturated_steps
+        self.limit.saturated_steps()
     }
 
     /// (Ac, Bc, Cc) of (6.33) at (ω_d, α_d).
@@ -455,7 +446,7 @@ impl LpvCompensator {
         each_order!(&mut self.core, c => c.reset());
         self.estimator.reset();
         self.last_acceleration = 0.0;
-        self.saturated_steps = 0;
+        self.limit.reset();
     }
 }
 

@@ -8,6 +8,8 @@ pub mod harness;
 pub mod lpv;
 pub mod vehicle;
 
+use crate::error::{EmbError, Result};
+
 /// What a compensator may measure of the disc at a sample instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct DiscMeasurement {
@@ -27,6 +29,49 @@ pub trait BtvCompensator {
     /// The wheel acceleration the compensator used at its last step [rad/s²] (NaN if none).
     fn wheel_acceleration(&self) -> f64 {
         f64::NAN
+    }
+}
+
+/// An error unless a compensator's sample time is finite, > 0 and ≤ 0.1 s.
+pub fn check_sample_time(sample_time: f64) -> Result<()> {
+    if !(sample_time.is_finite() && sample_time > 0.0 && sample_time <= 0.1) {
+        return Err(EmbError::InvalidParameter { name: "sample_time", value: sample_time, allowed: "finite, > 0 and ≤ 0.1 [s]".into() });
+    }
+    Ok(())
+}
+
+/// A compensator's output limit: Fcl_r clipped to [0, Fcl_max], counting the clipped samples.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ForceLimit {
+    fcl_max: f64,
+    saturated_steps: u64,
+}
+
+impl ForceLimit {
+    /// The limit [0, fcl_max] [N]; `fcl_max` finite and > 0.
+    pub fn new(fcl_max: f64) -> Result<Self> {
+        if !(fcl_max.is_finite() && fcl_max > 0.0) {
+            return Err(EmbError::InvalidParameter { name: "fcl_max", value: fcl_max, allowed: "finite and > 0 [N]".into() });
+        }
+        Ok(Self { fcl_max, saturated_steps: 0 })
+    }
+
+    /// `force` [N] clipped to [0, Fcl_max].
+    #[inline]
+    pub fn apply(&mut self, force: f64) -> f64 {
+        if !(0.0..=self.fcl_max).contains(&force) {
+            self.saturated_steps += 1;
+        }
+        force.clamp(0.0, self.fcl_max)
+    }
+
+    /// Samples clipped since the last reset.
+    pub fn saturated_steps(&self) -> u64 {
+        self.saturated_steps
+    }
+
+    pub fn reset(&mut self) {
+        self.saturated_steps = 0;
     }
 }
 

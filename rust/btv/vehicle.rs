@@ -38,6 +38,7 @@ use super::harness::LinearEmb;
 use super::{BtvCompensator, Compensator, DiscMeasurement};
 use crate::disc::FourierBtv;
 use crate::error::{EmbError, Result};
+use crate::sensors::gaussian;
 
 /// Quarter-vehicle data (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -381,15 +382,6 @@ impl VehicleJudder {
         -(brake_torque + v.wheel_inertia * acceleration) / (v.mass * v.wheel_radius)
     }
 
-    fn normal(&mut self, std: f64) -> f64 {
-        if std > 0.0 {
-            let z: f64 = StandardNormal.sample(&mut self.rng);
-            std * z
-        } else {
-            0.0
-        }
-    }
-
     /// Simulate `steps` samples, compensating from sample `compensate_from` on (reset state).
     pub fn run(&mut self, steps: usize, compensate_from: usize) -> VehicleColumns {
         let mut out = VehicleColumns::with_capacity(steps);
@@ -397,15 +389,15 @@ impl VehicleJudder {
             let force = self.emb.clamp_force();
             let tb = 2.0 * self.brake.mu * self.brake.disc_radius * force + self.brake.btv.torque_variation(self.angle); // (3.27)
             let measured_torque = match self.torque {
-                TorqueSensing::Sensor { noise_std } => tb + self.normal(noise_std),
+                TorqueSensing::Sensor { noise_std } => tb + gaussian(&mut self.rng, noise_std),
                 TorqueSensing::Deceleration { noise_std, bias, bandwidth } => {
-                    let f = self.specific_force(tb) + bias + self.normal(noise_std);
+                    let f = self.specific_force(tb) + bias + gaussian(&mut self.rng, noise_std);
                     let a = 1.0 - (-std::f64::consts::TAU * bandwidth * self.ts).exp();
                     self.filtered_force += a * (f - self.filtered_force);
                     -self.vehicle.mass * self.vehicle.wheel_radius * self.filtered_force
                 }
             };
-            let noise = if self.tone_wheel.is_none() { self.normal(self.speed_noise_std) } else { 0.0 };
+            let noise = if self.tone_wheel.is_none() { gaussian(&mut self.rng, self.speed_noise_std) } else { 0.0 };
             let measured_speed = self.tone_wheel.as_ref().map_or(self.wheel_speed + noise, |w| w.speed) + self.speed_bias;
             let on = k >= compensate_from && self.compensator.is_some();
             if k == compensate_from {
