@@ -11,11 +11,14 @@ import json
 import math
 import subprocess
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
+from typing import Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
 from embcore import __version__, metrics
 from embcore.control import (
@@ -76,15 +79,18 @@ class ScenarioRun:
     figures: dict[str, float]
 
     def lines(self) -> list[str]:
-        status = "INTERRUPTED (log is complete up to here)" if self.interrupted else "done"
-        out = [
-            f"{self.scenario.name}: {status}, simulated {self.simulated:g} s in {self.wall_time:.2f} s "
-            f"({self.simulated / max(self.wall_time, 1e-9):.0f}x real time)"
-        ]
-        if self.log_path is not None:
-            out.append(f"log: {self.log_path}")
+        out = _status_lines(self.scenario.name, self.interrupted, self.simulated, self.wall_time, self.log_path)
         out += [f"  {k}: {v:.6g}" for k, v in self.figures.items()]
         return out
+
+
+def _status_lines(name: str, interrupted: bool, simulated: float, wall_time: float, log_path: Path | None) -> list[str]:
+    """The first lines of a run's summary: how it ended, its speed and its log."""
+    status = "INTERRUPTED (log is complete up to here)" if interrupted else "done"
+    out = [f"{name}: {status}, simulated {simulated:g} s in {wall_time:.2f} s ({simulated / max(wall_time, 1e-9):.0f}x real time)"]
+    if log_path is not None:
+        out.append(f"log: {log_path}")
+    return out
 
 
 def controller_for(scenario: Scenario, params: Params) -> ClampForceController:
@@ -142,6 +148,80 @@ def _git_hash() -> str:
     return done.stdout.strip() if done.returncode == 0 else "unknown"
 
 
+def _log_metadata(name: str, params: Params) -> dict[str, str]:
+    """The MCAP metadata record of a run: embcore version, git hash, scenario name, parameters."""
+    return {
+        "embcore_version": __version__,
+        "git_hash": _git_hash(),
+        "scenario": name,
+        "params": json.dumps(params.to_dict()),
+    }
+
+
+def _check_duration(total: float) -> None:
+    if not (math.isfinite(total) and total > 0):
+        raise ScenarioError(f"scenario key `duration` = {total}; allowed > 0 s")
+
+
+def _prepare_log_path(scenario: Scenario, log_path: Path | None, log: bool) -> Path | None:
+    """``log_path`` (default :func:`default_log_path`) with its folder created; None without a log."""
+    path = (log_path or default_log_path(scenario)) if log else None
+    if path is not None:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    return path
+
+
+class _ChunkedRun(Protocol):
+    """A Rust run advanced chunk by chunk (``_core.ClosedLoopRun``, ``_core.DriveRun``)."""
+
+    def advance(self, duration: float, final_row: bool = False) -> dict[str, NDArray[np.float64]]: ...
+
+    def finish(self) -> None: ...
+
+
+def _advance_in_chunks(
+    run: _ChunkedRun,
+    total: float,
+    period: float,
+    chunk_seconds: float,
+    on_chunk: Callable[[dict[str, NDArray[np.float64]]], None],
+    *,
+    rerun: RerunSink | None,
+    progress: bool,
+) -> tuple[int, bool]:
+    """Advance ``run`` by ``total`` [s] in chunks of ``chunk_seconds`` (whole current-loop periods
+    ``period``), each chunk to ``on_chunk`` and then to ``rerun``; a tqdm bar when ``progress`` and
+    ``total`` > 2 s. Ctrl-C stops the loop; the run (and its log) and rerun are finished either way.
+
+    Returns
+    -------
+    (int, bool)
+        Current-loop periods done, and whether Ctrl-C stopped the run.
+    """
+    from tqdm import tqdm  # type: ignore[import-untyped]
+
+    steps = round(total / period)
+    chunk = round(chunk_seconds / period)
+    done, interrupted = 0, False
+    with tqdm(total=total, unit="s sim", disable=not progress or total <= 2.0, leave=False) as bar:
+        try:
+            while done < steps:
+                n = min(chunk, steps - done)
+                columns = run.advance(n * period)
+                done += n
+                on_chunk(columns)
+                if rerun is not None:
+                    rerun.send(columns)
+                bar.update(n * period)
+        except KeyboardInterrupt:
+            interrupted = True
+        finally:
+            run.finish()
+            if rerun is not None:
+                rerun.close()
+    return done, interrupted
+
+
 def run_scenario(
     scenario: Scenario,
     *,
@@ -157,17 +237,9 @@ def run_scenario(
     """
     params = scenario.plant.params()
     total = duration if duration is not None else scenario.duration
-    if not (math.isfinite(total) and total > 0):
-        raise ScenarioError(f"scenario key `duration` = {total}; allowed > 0 s")
-    path = (log_path or default_log_path(scenario)) if log else None
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
-    metadata = {
-        "embcore_version": __version__,
-        "git_hash": _git_hash(),
-        "scenario": scenario.name,
-        "params": json.dumps(params.to_dict()),
-    }
+    _check_duration(total)
+    path = _prepare_log_path(scenario, log_path, log)
+    metadata = _log_metadata(scenario.name, params)
     s = scenario.sensors
     x0 = None
     if scenario.plant.initial_force > 0:
@@ -181,31 +253,15 @@ def run_scenario(
         preview_every=max(1, round(scenario.log.rate / scenario.log.preview_rate)),
         channels=[c for c in scenario.log.channels if c != "time"],
     )  # fmt: skip
-    from tqdm import tqdm  # type: ignore[import-untyped]
-
     period = params.current_loop_period
-    steps = round(total / period)
-    chunk = round(CHUNK_SECONDS / period)
-    done, interrupted = 0, False
     collected: list[dict[str, np.ndarray]] = []
+
+    def collect(columns: dict[str, np.ndarray]) -> None:
+        if len(collected) * CHUNK_SECONDS < 60.0:
+            collected.append(columns)  # metrics from the first minute; memory stays bounded
+
     start = time.perf_counter()
-    with tqdm(total=total, unit="s sim", disable=not progress or total <= 2.0, leave=False) as bar:
-        try:
-            while done < steps:
-                n = min(chunk, steps - done)
-                columns = run.advance(n * period)
-                done += n
-                if rerun is not None:
-                    rerun.send(columns)
-                if len(collected) * CHUNK_SECONDS < 60.0:
-                    collected.append(columns)  # metrics from the first minute; memory stays bounded
-                bar.update(n * period)
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            run.finish()
-            if rerun is not None:
-                rerun.close()
+    done, interrupted = _advance_in_chunks(run, total, period, CHUNK_SECONDS, collect, rerun=rerun, progress=progress)
     wall = time.perf_counter() - start
     figures = _figures(scenario, collected) if collected else {}
     return ScenarioRun(scenario, path, done * period, wall, interrupted, figures)

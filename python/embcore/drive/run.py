@@ -8,7 +8,6 @@ and readable up to the interrupt, and the events so far are tabulated.
 
 from __future__ import annotations
 
-import json
 import math
 import time
 from dataclasses import dataclass
@@ -18,12 +17,19 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from embcore import __version__, _core
+from embcore import _core
 from embcore.io.rerun import RerunSink
 from embcore.judder import BrakeCorner, BtvProfile, Dynamometer, LpvCompensator, design_lpv
 from embcore.params import Params
-from embcore.run import _git_hash, controller_for, default_log_path
-from embcore.scenario import RatesSpec, Scenario, ScenarioError
+from embcore.run import (
+    _advance_in_chunks,
+    _check_duration,
+    _log_metadata,
+    _prepare_log_path,
+    _status_lines,
+    controller_for,
+)
+from embcore.scenario import RatesSpec, Scenario
 
 from .events import BrakingEvents
 from .scenario import DriveScenario
@@ -100,13 +106,7 @@ def start_drive(
     emb = Scenario(controller=scenario.controller, rates=RatesSpec(control=scenario.rates.control), sensors=s)
     cycle = scenario.cycle.cycle()
     comp = compensator if compensator is not None else compensator_for(scenario, params)
-    metadata = {
-        "embcore_version": __version__,
-        "git_hash": _git_hash(),
-        "scenario": scenario.name,
-        "params": json.dumps(params.to_dict()),
-        "cycle": cycle.name,
-    }
+    metadata = {**_log_metadata(scenario.name, params), "cycle": cycle.name}
     r = scenario.rates
     return _core.DriveRun(
         params, controller_for(emb, params).rust, _disc(scenario, params).rust, cycle.dt, cycle.speeds.tolist(),
@@ -140,13 +140,7 @@ class DriveResult:
     rms_speed_error: float
 
     def lines(self) -> list[str]:
-        status = "INTERRUPTED (log is complete up to here)" if self.interrupted else "done"
-        out = [
-            f"{self.scenario.name}: {status}, simulated {self.simulated:g} s in {self.wall_time:.2f} s "
-            f"({self.simulated / max(self.wall_time, 1e-9):.0f}x real time)"
-        ]
-        if self.log_path is not None:
-            out.append(f"log: {self.log_path}")
+        out = _status_lines(self.scenario.name, self.interrupted, self.simulated, self.wall_time, self.log_path)
         out.append(f"  speed error: max {self.max_speed_error:.3f} m/s, rms {self.rms_speed_error:.3f} m/s")
         out.append("  energy [kJ]: " + ", ".join(f"{k} {v / 1e3:.1f}" for k, v in self.energy.items()))
         ev = self.events
@@ -188,42 +182,24 @@ def run_drive(
         Overrides the scenario's compensator.
     """
     total = duration if duration is not None else scenario.total_duration
-    if not (math.isfinite(total) and total > 0):
-        raise ScenarioError(f"scenario key `duration` = {total}; allowed > 0 s")
-    path = (log_path or default_log_path(Scenario(name=scenario.name))) if log else None
-    if path is not None:
-        path.parent.mkdir(parents=True, exist_ok=True)
+    _check_duration(total)
+    path = _prepare_log_path(Scenario(name=scenario.name), log_path, log)
     run = start_drive(scenario, log_path=path, compensator=compensator)
-    from tqdm import tqdm  # type: ignore[import-untyped]
-
     period = scenario.plant.params().current_loop_period
-    steps = round(total / period)
-    chunk = round(CHUNK_SECONDS / period)
-    done, interrupted = 0, False
     events = BrakingEvents(scenario.events)
     worst, square, rows = 0.0, 0.0, 0
+
+    def tabulate(columns: dict[str, FloatArray]) -> None:
+        nonlocal worst, square, rows
+        events.feed(columns)
+        error = columns["cycle_speed"] - columns["vehicle_speed"]
+        if error.size:
+            worst = max(worst, float(np.max(np.abs(error))))
+            square += float(np.sum(error**2))
+            rows += error.size
+
     start = time.perf_counter()
-    with tqdm(total=total, unit="s sim", disable=not progress or total <= 2.0, leave=False) as bar:
-        try:
-            while done < steps:
-                n = min(chunk, steps - done)
-                columns = run.advance(n * period)
-                done += n
-                events.feed(columns)
-                error = columns["cycle_speed"] - columns["vehicle_speed"]
-                if error.size:
-                    worst = max(worst, float(np.max(np.abs(error))))
-                    square += float(np.sum(error**2))
-                    rows += error.size
-                if rerun is not None:
-                    rerun.send(columns)
-                bar.update(n * period)
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            run.finish()
-            if rerun is not None:
-                rerun.close()
+    done, interrupted = _advance_in_chunks(run, total, period, CHUNK_SECONDS, tabulate, rerun=rerun, progress=progress)
     events.close()
     wall = time.perf_counter() - start
     rms = math.sqrt(square / rows) if rows else float("nan")
