@@ -25,7 +25,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
-from typing import Any, Literal, TypeVar, get_args, get_origin, get_type_hints
+from typing import Any, Literal, Self, TypeVar, get_args, get_origin, get_type_hints
 
 from embcore.errors import InputError, ParameterError
 from embcore.params import Params
@@ -177,8 +177,34 @@ class LogSpec:
     channels: list[str] = field(default_factory=lambda: list(CHANNELS))
 
 
+class _TomlScenario:
+    """Reading and writing a scenario dataclass as TOML; ``source`` keeps the text it was read from."""
+
+    source: str
+
+    @classmethod
+    def from_dict(cls, data: dict[str, Any], source: str = "") -> Self:
+        """Build and validate from a parsed TOML table (errors name the key path)."""
+        built = _build(cls, data, "")
+        if source:
+            object.__setattr__(built, "source", source)
+        return built
+
+    @classmethod
+    def from_toml(cls, text: str) -> Self:
+        try:
+            data = tomllib.loads(text)
+        except tomllib.TOMLDecodeError as error:
+            raise ScenarioError(f"scenario is not valid TOML: {error}") from None
+        return cls.from_dict(data, source=text)
+
+    def to_toml(self) -> str:
+        """The scenario as TOML (the log attachment when not loaded from a file)."""
+        return self.source or _to_toml(self)
+
+
 @dataclass(frozen=True)
-class Scenario:
+class Scenario(_TomlScenario):
     """A whole run. ``Scenario.from_dict(tomllib.load(...))`` validates; so does the constructor."""
 
     name: str = "scenario"
@@ -198,31 +224,8 @@ class Scenario:
         _check_dataclass(self, "")
         _check_cross(self)
 
-    @classmethod
-    def from_dict(cls, data: dict[str, Any], source: str = "") -> Scenario:
-        """Build and validate from a parsed TOML table (errors name the key path)."""
-        built = _build(cls, data, "")
-        return built if not source else _replace_source(built, source)
-
-    @classmethod
-    def from_toml(cls, text: str) -> Scenario:
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as error:
-            raise ScenarioError(f"scenario is not valid TOML: {error}") from None
-        return cls.from_dict(data, source=text)
-
-    def to_toml(self) -> str:
-        """The scenario as TOML (the log attachment when not loaded from a file)."""
-        return self.source or _to_toml(self)
-
 
 T = TypeVar("T")
-
-
-def _replace_source(s: Scenario, text: str) -> Scenario:
-    object.__setattr__(s, "source", text)
-    return s
 
 
 def _build(cls: type[T], data: Any, path: str) -> T:
@@ -306,16 +309,21 @@ def _multiple(key: str, rate: float) -> None:
         raise ScenarioError(f"scenario key `{key}` = {rate:g} Hz; allowed rates whose period is a whole number of 200 µs current-loop periods (5000, 2500, 1000, 500, 250, 125, … Hz)")
 
 
+def _check_log(channels: list[str], allowed: tuple[str, ...], rate: float, preview_rate: float) -> None:
+    """``[log]``: ``channels`` among ``allowed`` (or ``time``), preview no faster than the log."""
+    unknown = [c for c in channels if c not in allowed and c != "time"]
+    if unknown:
+        raise ScenarioError(f"scenario key `log.channels` holds {unknown[0]!r}; allowed: {', '.join(allowed)}")
+    if preview_rate > rate:
+        raise ScenarioError(f"scenario key `log.preview_rate` = {preview_rate:g}; allowed ≤ log.rate = {rate:g} Hz")
+
+
 def _check_cross(s: Scenario) -> None:
     _multiple("rates.control", s.rates.control)
     if s.rates.reference is not None:
         _multiple("rates.reference", s.rates.reference)
     _multiple("log.rate", s.log.rate)
-    unknown = [c for c in s.log.channels if c not in CHANNELS and c != "time"]
-    if unknown:
-        raise ScenarioError(f"scenario key `log.channels` holds {unknown[0]!r}; allowed: {', '.join(CHANNELS)}")
-    if s.log.preview_rate > s.log.rate:
-        raise ScenarioError(f"scenario key `log.preview_rate` = {s.log.preview_rate:g}; allowed ≤ log.rate = {s.log.rate:g} Hz")
+    _check_log(s.log.channels, CHANNELS, s.log.rate, s.log.preview_rate)
     r = s.reference
     if r.kind == "sine" and (r.mean - r.amplitude < 0 or r.mean + r.amplitude > 30e3):
         raise ScenarioError("scenario key `reference.amplitude`: mean ± amplitude must stay within [0, 30000] N")
@@ -364,14 +372,17 @@ def _toml_value(v: Any) -> str:
     return repr(v)
 
 
+def _read_scenario_file(path: Path) -> str:
+    try:
+        return path.read_text()
+    except OSError as error:
+        raise ScenarioError(f"scenario file `{path}` cannot be read: {error.strerror}") from None
+
+
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario TOML file."""
     p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as error:
-        raise ScenarioError(f"scenario file `{p}` cannot be read: {error.strerror}") from None
-    scenario = Scenario.from_toml(text)
+    scenario = Scenario.from_toml(_read_scenario_file(p))
     if scenario.reference.kind == "file" and not Path(scenario.reference.path).is_absolute():
         object.__setattr__(scenario.reference, "path", str(p.parent / scenario.reference.path))
     return scenario

@@ -21,7 +21,7 @@ import math
 import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 from embcore.judder import DEFAULT_MU_HAT, DISC_RADIUS, MU
 from embcore.scenario import (
@@ -29,11 +29,12 @@ from embcore.scenario import (
     PlantSpec,
     ScenarioError,
     SensorSpec,
-    _build,
     _check_dataclass,
+    _check_log,
     _multiple,
     _range,
-    _to_toml,
+    _read_scenario_file,
+    _TomlScenario,
 )
 
 from .cycle import DriveCycle, load_cycle
@@ -174,7 +175,7 @@ class EventRules:
 
 
 @dataclass(frozen=True)
-class DriveScenario:
+class DriveScenario(_TomlScenario):
     """A whole drive-cycle run; ``duration`` defaults to the cycle's length."""
 
     name: str = "drive"
@@ -197,25 +198,6 @@ class DriveScenario:
         _check_dataclass(self, "")
         _check_cross(self)
 
-    @classmethod
-    def from_dict(cls, data: dict[str, Any], source: str = "") -> DriveScenario:
-        """Build and validate from a parsed TOML table (errors name the key path)."""
-        built = _build(cls, data, "")
-        if source:
-            object.__setattr__(built, "source", source)
-        return built
-
-    @classmethod
-    def from_toml(cls, text: str) -> DriveScenario:
-        try:
-            data = tomllib.loads(text)
-        except tomllib.TOMLDecodeError as error:
-            raise ScenarioError(f"scenario is not valid TOML: {error}") from None
-        return cls.from_dict(data, source=text)
-
-    def to_toml(self) -> str:
-        return self.source or _to_toml(self)
-
     @property
     def total_duration(self) -> float:
         """Simulated time [s]: ``duration``, else the cycle's length."""
@@ -228,11 +210,7 @@ def _check_cross(s: DriveScenario) -> None:
         _multiple(key, rate)  # fmt: skip
     if s.plant.initial_force != 0.0:
         raise ScenarioError("scenario key `plant.initial_force`: a drive cycle starts with the brake open; allowed 0 N")
-    unknown = [c for c in s.log.channels if c not in DRIVE_CHANNELS and c != "time"]
-    if unknown:
-        raise ScenarioError(f"scenario key `log.channels` holds {unknown[0]!r}; allowed: {', '.join(DRIVE_CHANNELS)}")
-    if s.log.preview_rate > s.log.rate:
-        raise ScenarioError(f"scenario key `log.preview_rate` = {s.log.preview_rate:g}; allowed ≤ log.rate = {s.log.rate:g} Hz")
+    _check_log(s.log.channels, DRIVE_CHANNELS, s.log.rate, s.log.preview_rate)
     d = s.disc
     if d.profile == "custom" and (not d.amplitudes or len(d.amplitudes) != len(d.phases)):
         raise ScenarioError("scenario key `disc.phases`: a custom profile needs one phase per amplitude (≥ 1 harmonic)")
@@ -255,9 +233,4 @@ def is_drive_scenario(path: str | Path) -> bool:
 
 def load_drive_scenario(path: str | Path) -> DriveScenario:
     """Read and validate a drive-scenario TOML file."""
-    p = Path(path)
-    try:
-        text = p.read_text()
-    except OSError as error:
-        raise ScenarioError(f"scenario file `{p}` cannot be read: {error.strerror}") from None
-    return DriveScenario.from_toml(text)
+    return DriveScenario.from_toml(_read_scenario_file(Path(path)))
