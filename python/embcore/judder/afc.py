@@ -55,7 +55,7 @@ from embcore._arrays import as_float_array
 from embcore.errors import EmbcoreError, InputError, ParameterError
 
 from .corner import BrakeCorner, check_order
-from .lpv import DEFAULT_WHEEL_SPEED_RANGE
+from .lpv import DEFAULT_WHEEL_SPEED_RANGE, _positive
 
 __all__ = [
     "DEFAULT_WHEEL_ACCELERATION_RANGE",
@@ -76,13 +76,6 @@ DEFAULT_WHEEL_ACCELERATION_RANGE = (-5.0, 0.0)
 GAIN_CANDIDATES: tuple[float, ...] = tuple(0.25 * k for k in range(1, 41))
 #: Relative residual up to which a solver's P is accepted as satisfying (7.14b).
 LMI_RESIDUAL = 1e-7
-
-
-def _positive(name: str, value: float) -> float:
-    v = float(value)
-    if not (math.isfinite(v) and v > 0):
-        raise ParameterError(f"parameter `{name}` = {value} is invalid: allowed finite and > 0")
-    return v
 
 
 def gain_vector(order: int, gain: float | ArrayLike) -> FloatArray:

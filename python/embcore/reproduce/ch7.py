@@ -45,10 +45,11 @@ MU_HAT_RATIO = 0.9
 AFC_PERIOD = 4e-3
 
 
-def input_power(result: JudderResult) -> tuple[float, float]:
-    """(mean, peak) of the electrical input power max(vq·iq, 0) over ``result``'s rows [W]."""
-    p = np.maximum(result.electrical_power, 0.0)
-    return float(np.mean(p)), float(np.max(p))
+def input_power(result: JudderResult, window: tuple[float, float]) -> tuple[float, float]:
+    """(mean, peak) of the electrical input power max(vq·iq, 0) over all of ``result``'s rows in
+    ``window`` [s], as :func:`~embcore.judder.judder_metrics` gives it [W]."""
+    m = judder_metrics(result, window=window)
+    return m.mean_electrical_power, m.peak_electrical_power
 
 
 def at_samples(result: JudderResult, period: float = AFC_PERIOD) -> JudderResult:
@@ -191,7 +192,7 @@ def fig7_4(folder: Path, quick: bool) -> Reproduction:
     for n, r in runs.items():
         m = judder_metrics(at_samples(r), at_samples(base), window=window)
         ratios.append(m.normalised_rmse)
-        mean, peak = input_power(r.window(*window))
+        mean, peak = input_power(r, window)
         power.append(mean)
         rep.add(f"order {n}: normalised RMSE", None, m.normalised_rmse, f"≤ {gates[n]:.2f} (floor {profile.unmodelled_share(n):.3f})",
                 m.normalised_rmse <= gates[n])

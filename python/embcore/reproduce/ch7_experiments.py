@@ -102,7 +102,7 @@ def table7_1(folder: Path, quick: bool) -> Reproduction:
                     if order == 3 and ratio < 0.5 * thesis[2] else None)
             if order:
                 rep.add(f"{label}: |mean e_b| [N·m]", 0.0, abs(float(np.mean(e))), "≤ 0.5 (DC removed)", abs(float(np.mean(e))) <= 0.5)
-            mean, peak = input_power(run.window(seg.time[0], seg.time[-1]))
+            mean, peak = input_power(run, (seg.time[0], seg.time[-1]))
             rep.add(f"{label}: input power mean / peak [W]", None, f"{mean:.2f} / {peak:.2f}", "reported", None)
         rep.add(f"{hz:g} Hz: normalised RMSE falls with each order", "yes", str([round(r, 4) for r in ratios]), "decreasing",
                 all(a > b for a, b in pairwise(ratios)))
@@ -186,7 +186,7 @@ def fig7_8(folder: Path, quick: bool) -> Reproduction:
         rep.add(f"order {n}: normalised RMSE", 0.56 if checked else None, m.normalised_rmse, "≤ 0.56 (thesis: 44 % reduction)" if checked else "reported",
                 m.normalised_rmse <= 0.56 if checked else None)
         rep.add(f"order {n}: |mean e_b| [N·m]", 0.0 if checked else None, abs(m.mean_error), "≤ 0.5", abs(m.mean_error) <= 0.5)
-        mean, peak = input_power(r.window(*window))
+        mean, peak = input_power(r, window)
         rep.add(f"order {n}: input power mean / peak [W]", None, f"{mean:.2f} / {peak:.2f}", "reported", None)
     estimate = at_samples(runs[2]).window(*window).estimated_wheel_acceleration
     worst = float(np.max(np.abs(estimate + 2.0)))
