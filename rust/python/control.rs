@@ -6,6 +6,7 @@ use pyo3::types::PyDict;
 
 use super::errors::{guarded, InputError};
 use super::params::params_from;
+use super::timing::mean_step_ns;
 use crate::control::ntoc::{BoundaryLayer, Ntoc, NtocGains, NtocLaw};
 use crate::control::pi::{CascadedPi, PiGains};
 use crate::control::switching::{ExactSwitchingCurve, SwitchingPolynomial};
@@ -183,16 +184,10 @@ pub(super) fn reference_from(spec: &Bound<'_, PyDict>) -> PyResult<ReferenceProf
 #[pyfunction]
 pub fn time_controller_steps(py: Python<'_>, controller: &PyController, steps: usize) -> PyResult<f64> {
     let mut inner = controller.inner.clone();
-    Ok(py.detach(|| {
-        let start = std::time::Instant::now();
-        let mut sink = 0.0;
-        for k in 0..steps {
-            let phase = (k % 1000) as f64 * 1e-3;
-            let m = Measurement { clamp_force: 20e3 * phase, motor_angle: 30.0 * phase, motor_speed: 600.0 * phase - 300.0 };
-            let r = ForceReference { clamp_force: 15e3, rate: 0.0, acceleration: 0.0 };
-            sink += inner.step(std::hint::black_box(&m), std::hint::black_box(&r));
-        }
-        std::hint::black_box(sink);
-        start.elapsed().as_secs_f64() * 1e9 / steps.max(1) as f64
+    Ok(mean_step_ns(py, steps, |k| {
+        let phase = (k % 1000) as f64 * 1e-3;
+        let m = Measurement { clamp_force: 20e3 * phase, motor_angle: 30.0 * phase, motor_speed: 600.0 * phase - 300.0 };
+        let r = ForceReference { clamp_force: 15e3, rate: 0.0, acceleration: 0.0 };
+        inner.step(std::hint::black_box(&m), std::hint::black_box(&r))
     }))
 }

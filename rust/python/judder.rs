@@ -10,6 +10,7 @@ use super::convert::{columns_dict, same_length, sensor_config, slice};
 use super::errors::{guarded, InputError};
 use super::params::params_from;
 use super::simulate::model_kind;
+use super::timing::mean_step_ns;
 use crate::btv::afc::AfcCompensator;
 use crate::btv::corner::{check_order, closed_loop_gains as core_gains, BrakeCorner};
 use crate::btv::harness::{ClosedLoopEmb, EmbModel, JudderColumns, JudderRig, LinearEmb, RigTiming};
@@ -330,16 +331,10 @@ impl PyLpvCompensator {
     /// Mean cost of one `step` [ns] over `steps` calls (a copy; this compensator is untouched).
     fn time_steps(&self, py: Python<'_>, steps: usize) -> f64 {
         let mut c = self.inner.clone();
-        py.detach(|| {
-            let start = std::time::Instant::now();
-            let mut sink = 0.0;
-            for k in 0..steps {
-                let phase = (k % 1000) as f64 * 1e-3;
-                let torque = 100.0 + 15.0 * (std::f64::consts::TAU * 5.0 * phase).cos();
-                sink += c.step_measured(std::hint::black_box(torque), 100.0, std::hint::black_box(31.4 - 2.0 * phase));
-            }
-            std::hint::black_box(sink);
-            start.elapsed().as_secs_f64() * 1e9 / steps.max(1) as f64
+        mean_step_ns(py, steps, |k| {
+            let phase = (k % 1000) as f64 * 1e-3;
+            let torque = 100.0 + 15.0 * (std::f64::consts::TAU * 5.0 * phase).cos();
+            c.step_measured(std::hint::black_box(torque), 100.0, std::hint::black_box(31.4 - 2.0 * phase))
         })
     }
 }
@@ -418,18 +413,12 @@ impl PyAfcCompensator {
     /// Mean cost of one `step` [ns] over `steps` calls (a copy; this compensator is untouched).
     fn time_steps(&self, py: Python<'_>, steps: usize) -> f64 {
         let mut c = self.inner.clone();
-        py.detach(|| {
-            let start = std::time::Instant::now();
-            let mut sink = 0.0;
-            for k in 0..steps {
-                let t = (k % 1000) as f64 * 4e-3;
-                let speed = 31.4 - 2.0 * t;
-                let angle = 31.4 * t - t * t;
-                let torque = 150.0 + 15.0 * angle.cos();
-                sink += c.step_measured(std::hint::black_box(torque), 150.0, std::hint::black_box(angle), std::hint::black_box(speed));
-            }
-            std::hint::black_box(sink);
-            start.elapsed().as_secs_f64() * 1e9 / steps.max(1) as f64
+        mean_step_ns(py, steps, |k| {
+            let t = (k % 1000) as f64 * 4e-3;
+            let speed = 31.4 - 2.0 * t;
+            let angle = 31.4 * t - t * t;
+            let torque = 150.0 + 15.0 * angle.cos();
+            c.step_measured(std::hint::black_box(torque), 150.0, std::hint::black_box(angle), std::hint::black_box(speed))
         })
     }
 }

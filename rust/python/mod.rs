@@ -13,6 +13,7 @@ mod params;
 mod run;
 mod simulate;
 mod time_optimal;
+mod timing;
 mod vehicle;
 
 use pyo3::prelude::*;
