@@ -6,9 +6,11 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::control::PyController;
+use super::convert::{columns_dict, same_length, sensor_config, slice};
 use super::errors::{guarded, InputError};
 use super::params::params_from;
 use super::simulate::model_kind;
+use super::timing::mean_step_ns;
 use crate::btv::afc::AfcCompensator;
 use crate::btv::corner::{check_order, closed_loop_gains as core_gains, BrakeCorner};
 use crate::btv::harness::{ClosedLoopEmb, EmbModel, JudderColumns, JudderRig, LinearEmb, RigTiming};
@@ -17,16 +19,9 @@ use crate::btv::Compensator;
 use crate::disc::{BtvScaling, Dynamometer, FourierBtv, WheelSpeedProfile};
 use crate::error::{check_finite, EmbError};
 use crate::plant::open_loop::Plant;
-use crate::sensors::{SensorConfig, SpeedSensor};
 
 fn matrix<'py>(py: Python<'py>, m: DenseMatrix) -> PyResult<Bound<'py, PyArray2<f64>>> {
     PyArray1::from_vec(py, m.values).reshape([m.rows, m.cols])
-}
-
-fn array_slice<'a>(name: &'static str, a: &'a PyReadonlyArray1<'_, f64>) -> Result<&'a [f64], EmbError> {
-    let s = a.as_slice().map_err(|_| EmbError::InvalidInput { name, reason: "must be a contiguous 1-D float64 array".into() })?;
-    check_finite(name, s)?;
-    Ok(s)
 }
 
 /// The disc on its dynamometer: kinematics, BTV (with its force scaling), sensor noise.
@@ -97,7 +92,7 @@ impl PyDynamometer {
         py: Python<'py>,
         time: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<(Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>, Bound<'py, PyArray1<f64>>)> {
-        let t = guarded(|| array_slice("time", &time))?;
+        let t = guarded(|| slice("time", &time))?;
         let (mut a, mut s, mut c) = (Vec::with_capacity(t.len()), Vec::with_capacity(t.len()), Vec::with_capacity(t.len()));
         for &ti in t {
             let d = self.inner.disc(ti.max(0.0));
@@ -116,14 +111,9 @@ impl PyDynamometer {
         clamp_force: PyReadonlyArray1<'py, f64>,
     ) -> PyResult<Bound<'py, PyArray1<f64>>> {
         let (angle, force) = guarded(|| {
-            let angle = array_slice("disc_angle", &disc_angle)?;
-            let force = array_slice("clamp_force", &clamp_force)?;
-            if angle.len() != force.len() {
-                return Err(EmbError::InvalidInput {
-                    name: "clamp_force",
-                    reason: format!("has {} elements but disc_angle has {}", force.len(), angle.len()),
-                });
-            }
+            let angle = slice("disc_angle", &disc_angle)?;
+            let force = slice("clamp_force", &clamp_force)?;
+            same_length(["disc_angle", "clamp_force"], angle, force)?;
             Ok((angle, force))
         })?;
         let mut dyno = self.inner.clone();
@@ -341,16 +331,10 @@ impl PyLpvCompensator {
     /// Mean cost of one `step` [ns] over `steps` calls (a copy; this compensator is untouched).
     fn time_steps(&self, py: Python<'_>, steps: usize) -> f64 {
         let mut c = self.inner.clone();
-        py.detach(|| {
-            let start = std::time::Instant::now();
-            let mut sink = 0.0;
-            for k in 0..steps {
-                let phase = (k % 1000) as f64 * 1e-3;
-                let torque = 100.0 + 15.0 * (std::f64::consts::TAU * 5.0 * phase).cos();
-                sink += c.step_measured(std::hint::black_box(torque), 100.0, std::hint::black_box(31.4 - 2.0 * phase));
-            }
-            std::hint::black_box(sink);
-            start.elapsed().as_secs_f64() * 1e9 / steps.max(1) as f64
+        mean_step_ns(py, steps, |k| {
+            let phase = (k % 1000) as f64 * 1e-3;
+            let torque = 100.0 + 15.0 * (std::f64::consts::TAU * 5.0 * phase).cos();
+            c.step_measured(std::hint::black_box(torque), 100.0, std::hint::black_box(31.4 - 2.0 * phase))
         })
     }
 }
@@ -429,18 +413,12 @@ impl PyAfcCompensator {
     /// Mean cost of one `step` [ns] over `steps` calls (a copy; this compensator is untouched).
     fn time_steps(&self, py: Python<'_>, steps: usize) -> f64 {
         let mut c = self.inner.clone();
-        py.detach(|| {
-            let start = std::time::Instant::now();
-            let mut sink = 0.0;
-            for k in 0..steps {
-                let t = (k % 1000) as f64 * 4e-3;
-                let speed = 31.4 - 2.0 * t;
-                let angle = 31.4 * t - t * t;
-                let torque = 150.0 + 15.0 * angle.cos();
-                sink += c.step_measured(std::hint::black_box(torque), 150.0, std::hint::black_box(angle), std::hint::black_box(speed));
-            }
-            std::hint::black_box(sink);
-            start.elapsed().as_secs_f64() * 1e9 / steps.max(1) as f64
+        mean_step_ns(py, steps, |k| {
+            let t = (k % 1000) as f64 * 4e-3;
+            let speed = 31.4 - 2.0 * t;
+            let angle = 31.4 * t - t * t;
+            let torque = 150.0 + 15.0 * angle.cos();
+            c.step_measured(std::hint::black_box(torque), 150.0, std::hint::black_box(angle), std::hint::black_box(speed))
         })
     }
 }
@@ -507,11 +485,7 @@ impl PyJudderRun {
                     .ok_or_else(|| InputError::new_err(format!("model = {model:?} needs a clamp-force controller")))?
                     .inner
                     .clone();
-                let speed = match counts_per_revolution {
-                    None => SpeedSensor::Ideal,
-                    Some(counts_per_revolution) => SpeedSensor::Differentiated { counts_per_revolution },
-                };
-                let sensors = SensorConfig { force_noise_std, force_quantum, speed, speed_noise_std, seed };
+                let sensors = sensor_config(force_noise_std, force_quantum, counts_per_revolution, speed_noise_std, seed);
                 let emb = guarded(|| {
                     if !(mu_hat.is_finite() && mu_hat > 0.0) {
                         return Err(EmbError::InvalidParameter { name: "mu_hat", value: mu_hat, allowed: "finite and > 0 [-]".into() });
@@ -560,11 +534,7 @@ impl PyJudderRun {
                 Ok(out)
             })
         })?;
-        let out = PyDict::new(py);
-        for (name, column) in columns.into_named() {
-            out.set_item(name, PyArray1::from_vec(py, column))?;
-        }
-        Ok(out)
+        columns_dict(py, columns.into_named())
     }
 
     /// Change Tb_r [N·m] from the next compensator sample on.

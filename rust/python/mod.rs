@@ -1,6 +1,7 @@
 //! Python bindings: every #[pyclass]/#[pyfunction] lives here; nothing else imports pyo3.
 
 mod control;
+mod convert;
 mod drive;
 mod errors;
 mod ident;
@@ -12,6 +13,7 @@ mod params;
 mod run;
 mod simulate;
 mod time_optimal;
+mod timing;
 mod vehicle;
 
 use pyo3::prelude::*;
