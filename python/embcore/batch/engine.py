@@ -67,7 +67,9 @@ def run_item(study: Study, index: int) -> Row:
 
 
 def _chunks(size: int, workers: int) -> int:
-    return max(1, size // (8 * workers))
+    """Items per task: small, so the last tasks leave no worker idle for long (a task of k items
+    can idle the others for k item-times at the end), yet enough to amortise the round trip."""
+    return max(1, size // (64 * workers))
 
 
 def _local(study: Study, workers: int, progress: Callable[[int], None]) -> Iterator[Row]:
