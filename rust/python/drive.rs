@@ -54,7 +54,7 @@ fn driver_from(t: &HashMap<String, f64>) -> Result<DriverGains> {
 }
 
 /// A drive cycle advanced chunk by chunk; with a log path, each chunk is appended to the MCAP log.
-#[pyclass(module = "embcore._core", name = "DriveRun", unsendable)]
+#[pyclass(module = "embcore._core", name = "DriveRun")]
 pub struct PyDriveRun {
     run: DriveRun,
     log: Option<LogWriter>,

@@ -436,7 +436,7 @@ pub(super) fn compensator_from(compensator: Option<&Bound<'_, PyAny>>) -> PyResu
 }
 
 /// The judder rig advanced chunk by chunk.
-#[pyclass(module = "embcore._core", name = "JudderRun", unsendable)]
+#[pyclass(module = "embcore._core", name = "JudderRun")]
 pub struct PyJudderRun {
     rig: JudderRig,
 }

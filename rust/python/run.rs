@@ -18,7 +18,7 @@ use crate::sim::{ClosedLoop, ClosedLoopColumns, LoopTiming};
 
 /// A closed loop advanced chunk by chunk; each chunk's rows are returned and, with a log path,
 /// appended to the MCAP log as the run goes.
-#[pyclass(module = "embcore._core", name = "ClosedLoopRun", unsendable)]
+#[pyclass(module = "embcore._core", name = "ClosedLoopRun")]
 pub struct PyClosedLoopRun {
     closed_loop: ClosedLoop,
     log: Option<LogWriter>,
