@@ -74,6 +74,7 @@ FloatArray = NDArray[np.float64]
 LayoutKind = Literal["thesis", "force_error", "error_at_force"]
 _LAYOUT_KINDS: dict[str, LayoutKind] = {"thesis": "thesis", "force_error": "force_error", "error_at_force": "error_at_force"}
 Storage = Literal["f64", "f32", "i16"]
+_STORAGES: dict[str, Storage] = {"f64": "f64", "f32": "f32", "i16": "i16"}
 Mode = Literal["linear", "nearest"]
 #: A batched law: physical inputs (m, 4) = (Fcl_r [N], Fcl [N], ω [rad/s], Tm(k−1) [N·m]) → ΔTm (m,) [N·m].
 Law = Callable[[FloatArray], ArrayLike]
@@ -430,9 +431,7 @@ class Table:
 
     @property
     def storage(self) -> Storage:
-        s = self._rust.storage
-        assert s in ("f64", "f32", "i16")
-        return "f64" if s == "f64" else "f32" if s == "f32" else "i16"
+        return _STORAGES[self._rust.storage]
 
     @property
     def value_scale(self) -> float:

@@ -91,17 +91,17 @@ def table5_3(folder: Path, quick: bool) -> Reproduction:
         previous[0] = float(solution.torque[0])
         return previous[0]
 
-    def python_loop() -> None:
+    def python_loop(seconds: float) -> None:
         plant = embcore._core.Plant(P, "full")
         previous[0], u = 0.0, 0.0
-        for _ in range(int(round(duration * MPC_RATE))):
+        for _ in range(int(round(seconds * MPC_RATE))):
             u = python_step(plant.sample(u))
             plant.advance(u, 1.0 / MPC_RATE)
 
-    steps = 0.05 if quick else duration
+    simulated = 0.05 if quick else duration
     start = time.perf_counter()
-    python_loop() if not quick else [python_step({"clamp_force": 0.0, "motor_angle": 0.0, "motor_speed": 0.0}) for _ in range(int(steps * MPC_RATE))]
-    python = (time.perf_counter() - start) * duration / steps
+    python_loop(simulated)
+    python = (time.perf_counter() - start) * duration / simulated
     layout = "compact error table (i16)" if quick else "thesis grid (f64)"
     rep.add("no controller [ms]", 104.0, 1e3 * none, "reported", None)
     rep.add(f"explicit MPC, {layout} [ms]", 177.0, 1e3 * with_table, "reported", None)
