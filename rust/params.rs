@@ -52,6 +52,8 @@ pub struct EmbParams {
     pub vq_max: f64,
     /// Motor-speed limit (amplifier) [rad/s].
     pub omega_max: f64,
+    /// Amplifier current limit |iq| ≤ i_max [A]; Tm_max/Kt by default, so that Kt·|iq| ≤ Tm_max.
+    pub i_max: f64,
 }
 
 impl EmbParams {
@@ -81,6 +83,7 @@ impl EmbParams {
             tm_max: 3.0,
             vq_max: 42.0,
             omega_max: 300.0,
+            i_max: 3.0 / kt,
         }
     }
 
@@ -99,7 +102,7 @@ impl EmbParams {
     }
 
     /// All fields with their names, in declaration order.
-    pub fn fields(&self) -> [(&'static str, f64); 22] {
+    pub fn fields(&self) -> [(&'static str, f64); 23] {
         [
             ("J", self.j),
             ("Kt", self.kt),
@@ -123,6 +126,7 @@ impl EmbParams {
             ("Tm_max", self.tm_max),
             ("vq_max", self.vq_max),
             ("omega_max", self.omega_max),
+            ("i_max", self.i_max),
         ]
     }
 
@@ -148,6 +152,7 @@ impl EmbParams {
             ("Tm_max", self.tm_max),
             ("vq_max", self.vq_max),
             ("omega_max", self.omega_max),
+            ("i_max", self.i_max),
         ];
         let non_negative = [
             ("TC", self.tc),

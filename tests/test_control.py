@@ -142,18 +142,44 @@ def test_encoder_speed_and_air_gap_release() -> None:
     assert r.clamp_force[-1] == 0.0
 
 
-@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@settings(max_examples=20, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(
     target=st.floats(500.0, 30e3),
     law=st.sampled_from(["simplified", "general"]),
     rate=st.sampled_from([250.0, 1000.0, 5000.0]),
+    record_rate=st.sampled_from([1000.0, 5000.0]),
+    noisy=st.booleans(),
+    seed=st.integers(0, 2**32 - 1),
 )
-def test_limits_are_never_exceeded(target: float, law: str, rate: float) -> None:
-    r = simulate_closed_loop(P, Ntoc(P, law=law), Step(target), 0.2, control_rate=rate)  # type: ignore[arg-type]
+def test_limits_are_never_exceeded(target: float, law: str, rate: float, record_rate: float, noisy: bool, seed: int) -> None:
+    # Torque, current and voltage limits at every recorded sample, also with sensor noise (which
+    # made the current loop overshoot to Kt·iq = 3.7–4.3 N·m before the amplifier's limit).
+    sensors = Sensors(force_noise_std=20.0, counts_per_revolution=4096, speed_noise_std=1.0, seed=seed) if noisy else None
+    r = simulate_closed_loop(P, Ntoc(P, law=law), Step(target), 0.2, control_rate=rate, record_rate=max(rate, record_rate),  # type: ignore[arg-type]
+                             sensors=sensors)  # fmt: skip
     assert np.max(np.abs(r.torque_reference)) <= P.Tm_max
+    assert np.max(np.abs(r.current)) <= P.current_limit
+    assert np.max(np.abs(r.motor_torque)) <= P.Tm_max * (1 + 1e-12)
     assert np.max(np.abs(r.voltage)) <= P.vq_max
     assert np.all(r.clamp_force >= 0.0)
     assert np.max(np.abs(r.motor_speed)) < 1.1 * P.omega_max
+
+
+def test_the_amplifier_limits_the_current() -> None:
+    # Noise-free 30 kN step recorded at 5 kHz: the current loop's overshoot reached Kt·iq = 3.30 N·m
+    # without the limit; with it the torque stays at Tm_max, and a lower limit is obeyed too.
+    unlimited = simulate_closed_loop(P.replace(i_max=1e3), Ntoc(P), Step(30e3), 0.2, record_rate=5000)
+    assert np.max(np.abs(unlimited.motor_torque)) > 1.05 * P.Tm_max
+    limited = simulate_closed_loop(P, Ntoc(P), Step(30e3), 0.2, record_rate=5000)
+    assert np.max(np.abs(limited.motor_torque)) == pytest.approx(P.Tm_max, rel=1e-12)
+    low = P.replace(i_max=0.8 * P.Tm_max / P.Kt)
+    slow = simulate_closed_loop(low, Ntoc(low), Step(30e3), 0.2, record_rate=5000)
+    assert np.max(np.abs(slow.current)) <= low.current_limit
+    rise = [metrics.rise_time(r.time, r.clamp_force, r.clamp_force[0], 30e3) for r in (limited, slow)]
+    assert rise[1] > rise[0]
+    assert P.current_limit == P.Tm_max / P.Kt and P.replace(Tm_max=2.0).current_limit == 2.0 / P.Kt
+    with pytest.raises(ParameterError, match="i_max"):
+        P.replace(i_max=-1.0)
 
 
 def test_bad_inputs_are_named() -> None:

@@ -57,6 +57,10 @@ class Params:
         Current-loop sample period [s] (200 µs: 5 kHz).
     Fcl_max, Tm_max, vq_max, omega_max : float
         Limits: clamp force [N], motor torque [N·m], voltage [V], motor speed [rad/s].
+    i_max : float or None
+        The amplifier's current limit ``|iq| ≤ i_max`` [A] in the full-order plant; None (the
+        default) means ``Tm_max/Kt``, so that ``Kt·|iq|`` never exceeds ``Tm_max`` even while the
+        current loop overshoots. :attr:`current_limit` is the value in force.
     """
 
     J: float
@@ -81,10 +85,13 @@ class Params:
     Tm_max: float = 3.0
     vq_max: float = 42.0
     omega_max: float = 300.0
+    i_max: float | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "i_max" and value is None:
+                continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise ParameterError(
                     f"parameter `{f.name}` = {value!r} is invalid: allowed a real number"
@@ -119,7 +126,7 @@ class Params:
             k1=-2.98e-1, k2=3.29e1, TC=1.28e-1, Ts0=4.31e-2, Tv=1.09e-3, mu_s=5.40e-5, omega_s=1.17e1
         )
 
-    def replace(self, **changes: float) -> Params:
+    def replace(self, **changes: float | None) -> Params:
         """A copy with some fields changed (validated again).
 
         Raises
@@ -136,8 +143,15 @@ class Params:
         return dataclasses.replace(self, **changes)
 
     def to_dict(self) -> dict[str, float]:
-        """All fields by name."""
-        return {f.name: float(getattr(self, f.name)) for f in fields(self)}
+        """All fields by name (``i_max`` as :attr:`current_limit`, the value in force)."""
+        values = {f.name: getattr(self, f.name) for f in fields(self)}
+        values["i_max"] = self.current_limit
+        return {k: float(v) for k, v in values.items()}
+
+    @property
+    def current_limit(self) -> float:
+        """The amplifier's current limit in force [A]: ``i_max``, or ``Tm_max/Kt`` if it is None."""
+        return self.Tm_max / self.Kt if self.i_max is None else self.i_max
 
     def clamp_force(self, motor_angle: ArrayLike) -> Any:
         """Clamp force ``Fcl(θ)`` (3.8) [N]; 0 in the air gap θ < 0. Vectorised."""

@@ -4,7 +4,11 @@
 //! Each current-loop period the PI samples iq, computes vq (held by a zero-order hold) and
 //! integrates its error by forward Euler, with clamping anti-wind-up while vq is saturated
 //! (the thesis does not say how its amplifier handles wind-up; clamping is the common choice).
-//! The torque reference is limited to ±Tm_max before it becomes the current reference.
+//! The torque reference is limited to ±Tm_max before it becomes the current reference, and
+//! the amplifier limits the current itself to |iq| ≤ i_max (default Tm_max/Kt): when iq reaches
+//! the limit while the voltage would drive it further, the amplifier applies just the voltage
+//! that holds it there (Rm·iq + Kb·ω), until the PI's voltage no longer pushes past it. So
+//! Kt·|iq| never exceeds Kt·i_max, even while the PI overshoots.
 //!
 //! Between samples the mechanics are integrated by [`super::integrate`]: explicit RK4 in
 //! Karnopp slip when a global bound of h·‖J‖∞ is ≤ 1 (the slip ODE is not stiff), SDIRK3 for the
@@ -70,6 +74,8 @@ struct ArmatureRhs<'a> {
     voltage: f64,
     /// Some(s): Karnopp slip friction with sign s; None: smooth friction.
     slip_sign: Option<f64>,
+    /// Some(c): the amplifier holds iq at c·i_max (iq' = 0); None: the armature ODE.
+    current_held: Option<f64>,
 }
 
 impl StiffRhs<3> for ArmatureRhs<'_> {
@@ -84,11 +90,11 @@ impl StiffRhs<3> for ArmatureRhs<'_> {
             None => (p.eps * omega).tanh(),
         };
         let tf = p.tv * omega + level * direction; // (3.9) slipping, or (3.12)
-        Vector3::new(
-            omega,
-            (-p.n * force - tf + p.kt * x[2]) * self.inv.j, // (3.6)
-            (-p.rm * x[2] - p.kb * omega + self.voltage) * self.inv.lm,
-        )
+        let current_rate = match self.current_held {
+            Some(_) => 0.0,
+            None => (-p.rm * x[2] - p.kb * omega + self.voltage) * self.inv.lm,
+        };
+        Vector3::new(omega, (-p.n * force - tf + p.kt * x[2]) * self.inv.j, current_rate) // (3.6)
     }
 
     fn jacobian(&self, x: &Vector3<f64>) -> Matrix3<f64> {
@@ -101,7 +107,7 @@ impl StiffRhs<3> for ArmatureRhs<'_> {
             }
         };
         let (df_dtheta, df_domega) = friction_partials(p, x[0], x[1], direction, slope);
-        let (inv_j, inv_lm) = (self.inv.j, self.inv.lm);
+        let (inv_j, inv_lm) = (self.inv.j, if self.current_held.is_some() { 0.0 } else { self.inv.lm });
         Matrix3::new(
             0.0,
             1.0,
@@ -147,6 +153,8 @@ pub struct FullOrderPlant {
     explicit: Explicit,
     state: FullState,
     mode: Mode,
+    /// Some(c) while the amplifier holds iq at c·i_max in slip.
+    current_held: Option<f64>,
     time: f64,
 }
 
@@ -169,7 +177,14 @@ impl FullOrderPlant {
             "x0",
             &[initial.motor_angle, initial.motor_speed, initial.current, initial.integrator],
         )?;
-        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, explicit: Explicit::Never, state: initial, mode: Mode::Smooth, time: 0.0 };
+        if initial.current.abs() > params.i_max {
+            return Err(EmbError::OutOfRange {
+                name: "x0 (current)",
+                value: initial.current,
+                allowed: format!("[-i_max, i_max] = ±{} A, the amplifier's current limit", params.i_max),
+            });
+        }
+        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, explicit: Explicit::Never, state: initial, mode: Mode::Smooth, current_held: None, time: 0.0 };
         plant = plant.with_scheme(SlipScheme::Auto);
         plant.mode = plant.initial_mode();
         Ok(plant)
@@ -238,9 +253,23 @@ impl FullOrderPlant {
         (unsaturated.clamp(-p.vq_max, p.vq_max), unsaturated, error)
     }
 
-    /// The voltage the current loop would apply now for this torque reference [V].
+    /// The voltage the amplifier applies now for this torque reference [V]: the PI's, or while
+    /// it holds the current at its limit the smaller voltage that keeps it there.
     pub fn voltage_for(&self, torque_reference: f64) -> f64 {
-        self.current_controller(torque_reference).0
+        let voltage = self.current_controller(torque_reference).0;
+        match self.limit_holds(voltage) {
+            Some(c) => c * self.params.rm * self.params.i_max + self.params.kb * self.state.motor_speed,
+            None => voltage,
+        }
+    }
+
+    /// Some(c) if iq is at c·i_max and `voltage` would drive it beyond: the amplifier holds it.
+    fn limit_holds(&self, voltage: f64) -> Option<f64> {
+        let p = &self.params;
+        let c = self.state.current.signum();
+        let at_limit = self.state.current.abs() >= p.i_max * (1.0 - 1e-12);
+        let pushes = c * (voltage - p.kb * self.state.motor_speed) > p.rm * p.i_max;
+        (at_limit && pushes).then_some(c)
     }
 
     /// Advance by `duration`, an integer number of current-loop periods, holding the reference.
@@ -269,7 +298,8 @@ impl FullOrderPlant {
     fn current_loop_period(&mut self, torque_reference: f64) -> Result<()> {
         let period = self.params.current_loop_period;
         let (voltage, unsaturated, error) = self.current_controller(torque_reference);
-        let saturated = voltage != unsaturated;
+        // Clamping anti-wind-up while the voltage saturates or the amplifier limits the current.
+        let saturated = voltage != unsaturated || self.limit_holds(voltage).is_some();
         if !saturated || error.signum() != unsaturated.signum() {
             self.state.integrator += period * error; // e0' = iq_r − iq (3.13), forward Euler
         }
@@ -300,8 +330,10 @@ impl FullOrderPlant {
         Ok(())
     }
 
-    /// Stuck: θ and ω fixed, Lm·iq' = −Rm·iq + vq solved exactly up to break-away.
+    /// Stuck: θ and ω fixed, Lm·iq' = −Rm·iq + vq solved exactly up to break-away; the current
+    /// is monotone, so the amplifier's limit is a clamp (and no break-away lies beyond it).
     fn stick_for(&mut self, voltage: f64, duration: f64) -> Advance {
+        self.current_held = None;
         let p = &self.params;
         let theta = self.state.motor_angle;
         let load = load_torque(p, theta);
@@ -311,9 +343,9 @@ impl FullOrderPlant {
         let start = self.state.current;
         let upper = (load + ts) / p.kt;
         let lower = (load - ts) / p.kt;
-        let breakaway = if settled > upper {
+        let breakaway = if settled > upper && upper < p.i_max {
             Some((tau * ((settled - start) / (settled - upper)).ln().max(0.0), upper, 1.0))
-        } else if settled < lower {
+        } else if settled < lower && lower > -p.i_max {
             Some((tau * ((start - settled) / (lower - settled)).ln().max(0.0), lower, -1.0))
         } else {
             None
@@ -325,45 +357,57 @@ impl FullOrderPlant {
                 Advance { duration: t, switched: true }
             }
             _ => {
-                self.state.current = settled + (start - settled) * (-duration / tau).exp();
+                let current = settled + (start - settled) * (-duration / tau).exp();
+                self.state.current = current.clamp(-p.i_max, p.i_max);
                 Advance { duration, switched: false }
             }
         }
     }
 
-    /// Slipping (or smooth friction): one implicit step, cut short at a zero crossing of ω.
+    /// Slipping (or smooth friction): one step, cut short at the first event: a zero crossing
+    /// of ω, the current reaching its limit, or the held current being released.
     fn slip_for(&mut self, voltage: f64, h: f64, time: f64) -> Result<Advance> {
         let sign = match self.mode {
             Mode::Slip(s) => Some(s),
             _ => None,
         };
-        let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign };
+        self.current_held = self.limit_holds(voltage);
+        let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign, current_held: self.current_held };
         let x0 = Vector3::new(self.state.motor_angle, self.state.motor_speed, self.state.current);
         let x1 = advance_armature(&rhs, &x0, h, time, self.explicit)?;
-        let Some(s) = sign else {
+        let limit = self.params.i_max;
+        let reaching = (self.current_held.is_none() && x1[2].abs() > limit).then(|| x1[2].signum());
+        let events = SlipEvents { p: &self.params, voltage, slip_sign: sign, reaching, held: self.current_held, scale: 1.0 + x0[1].abs() };
+        if events.margin(&x1) >= 0.0 {
             self.set_armature(&x1);
-            return Ok(Advance { duration: h, switched: false });
-        };
-        if x1[1] * s >= 0.0 {
-            self.set_armature(&x1);
-            let stopped = x1[1].abs() <= self.params.eps_v;
+            let stopped = sign.is_some() && x1[1].abs() <= self.params.eps_v;
             if stopped && self.mode_at_rest() == Mode::Stick {
                 self.mode = Mode::Stick;
                 return Ok(Advance { duration: h, switched: true });
             }
             return Ok(Advance { duration: h, switched: false });
         }
-        let (tau, x_cross) = locate_crossing(&rhs, &x0, &x1, h, s, time, self.explicit)?;
-        self.set_armature(&x_cross);
-        self.state.motor_speed = 0.0;
-        self.mode = match self.mode_at_rest() {
-            // Crossing means the net torque opposes s; re-slipping the same way is round-off.
-            Mode::Slip(again) if again == s => {
-                self.state.motor_speed = 0.0;
-                Mode::Stick
+        let (tau, x_event) = locate_event(&rhs, &x0, &x1, h, |x| events.margin(x), time, self.explicit)?;
+        let event = events.first(&x_event);
+        self.set_armature(&x_event);
+        match event {
+            SlipEvent::LimitReached(c) => {
+                self.state.current = c * limit;
+                self.current_held = Some(c);
             }
-            other => other,
-        };
+            SlipEvent::LimitReleased => self.current_held = None,
+            SlipEvent::SpeedZero(s) => {
+                self.state.motor_speed = 0.0;
+                self.mode = match self.mode_at_rest() {
+                    // Crossing means the net torque opposes s; re-slipping the same way is round-off.
+                    Mode::Slip(again) if again == s => {
+                        self.state.motor_speed = 0.0;
+                        Mode::Stick
+                    }
+                    other => other,
+                };
+            }
+        }
         Ok(Advance { duration: tau, switched: true })
     }
 
@@ -377,6 +421,56 @@ impl FullOrderPlant {
 struct Advance {
     duration: f64,
     switched: bool,
+}
+
+/// What ends a slip step early.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum SlipEvent {
+    /// ω reaches 0 from the side of sign s (Karnopp slip).
+    SpeedZero(f64),
+    /// iq reaches c·i_max while free.
+    LimitReached(f64),
+    /// The held current is released: the PI's voltage no longer drives it past the limit.
+    LimitReleased,
+}
+
+/// The events a slip step watches, as margins that are ≥ 0 before their event and cross zero at
+/// it, all in the units of the speed margin s·ω (the others scaled by `scale` = 1 + |ω0|, so the
+/// crossing search has one tolerance).
+struct SlipEvents<'a> {
+    p: &'a EmbParams,
+    voltage: f64,
+    slip_sign: Option<f64>,
+    /// Some(c): the step took the free current beyond c·i_max.
+    reaching: Option<f64>,
+    /// Some(c): the current is held at c·i_max.
+    held: Option<f64>,
+    scale: f64,
+}
+
+impl SlipEvents<'_> {
+    fn margins(&self, x: &Vector3<f64>) -> [(f64, SlipEvent); 3] {
+        let p = self.p;
+        let speed = self.slip_sign.map_or((f64::INFINITY, SlipEvent::SpeedZero(0.0)), |s| (s * x[1], SlipEvent::SpeedZero(s)));
+        let reached = self.reaching.map_or((f64::INFINITY, SlipEvent::LimitReached(0.0)), |c| {
+            ((p.i_max - c * x[2]) / p.i_max * self.scale, SlipEvent::LimitReached(c))
+        });
+        let released = self.held.map_or((f64::INFINITY, SlipEvent::LimitReleased), |c| {
+            ((c * (self.voltage - p.kb * x[1]) - p.rm * p.i_max) / p.vq_max * self.scale, SlipEvent::LimitReleased)
+        });
+        [speed, reached, released]
+    }
+
+    /// The smallest margin: it crosses zero at the first event.
+    fn margin(&self, x: &Vector3<f64>) -> f64 {
+        self.margins(x).iter().fold(f64::INFINITY, |m, e| m.min(e.0))
+    }
+
+    /// The event whose margin is smallest at `x` (the one a located crossing belongs to).
+    fn first(&self, x: &Vector3<f64>) -> SlipEvent {
+        let margins = self.margins(x);
+        margins.iter().copied().fold(margins[0], |best, e| if e.0 < best.0 { e } else { best }).1
+    }
 }
 
 /// Largest h·‖J‖∞ for which a Karnopp slip step is taken by explicit RK4 (its real stability
@@ -436,25 +530,26 @@ fn slip_jacobian_bound(p: &EmbParams) -> Option<f64> {
     Some(mechanical.max(electrical).max(1.0))
 }
 
-/// Step length τ ∈ (0, h] at which ω reaches 0, by Illinois regula falsi on re-stepped ω(τ).
-fn locate_crossing(
+/// Step length τ ∈ (0, h] at which `margin` (≥ 0 at x0, < 0 at x1) reaches 0, by Illinois
+/// regula falsi on re-stepped states.
+fn locate_event(
     rhs: &ArmatureRhs<'_>,
     x0: &Vector3<f64>,
     x1: &Vector3<f64>,
     h: f64,
-    sign: f64,
+    margin: impl Fn(&Vector3<f64>) -> f64,
     time: f64,
     explicit: Explicit,
 ) -> Result<(f64, Vector3<f64>)> {
-    let (mut a, mut fa) = (0.0, x0[1] * sign);
-    let (mut b, mut fb) = (h, x1[1] * sign);
+    let (mut a, mut fa) = (0.0, margin(x0));
+    let (mut b, mut fb) = (h, margin(x1));
     let mut xb = *x1;
     let mut side = 0;
     for _ in 0..60 {
         let tau = if fa - fb > 0.0 { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
         let tau = tau.clamp(a + 1e-3 * (b - a), b - 1e-3 * (b - a));
         let x = advance_armature(rhs, x0, tau, time, explicit)?;
-        let f = x[1] * sign;
+        let f = margin(&x);
         if f.abs() <= 1e-9 * (1.0 + x0[1].abs()) || (b - a) <= 1e-14 * h.max(1e-300) {
             return Ok((tau, x));
         }
@@ -541,6 +636,33 @@ mod tests {
             assert!(plant.voltage_for(tref).abs() <= 42.0);
             plant.advance(tref, 2e-4).unwrap();
         }
+    }
+
+    #[test]
+    fn the_amplifier_holds_the_current_at_its_limit() {
+        for friction in [FrictionModel::Karnopp, FrictionModel::Smooth] {
+            for scale in [1.0, 0.5] {
+                let mut plant = plant_at(0.0, friction);
+                plant.params.i_max *= scale;
+                let limit = plant.params.i_max;
+                let mut at_limit = 0;
+                for k in 0..1500 {
+                    let tref = if k < 500 || k >= 1000 { 3.0 } else { -3.0 };
+                    plant.advance(tref, 2e-4).unwrap();
+                    let s = plant.state();
+                    assert!(s.current.abs() <= limit, "{friction:?} ×{scale}: iq = {} A > {limit} A", s.current);
+                    assert!(plant.voltage_for(tref).abs() <= plant.params.vq_max);
+                    at_limit += usize::from(s.current.abs() == limit);
+                }
+                // The PI overshoots its reference (Kt·iq ≈ 3.3 N·m without the limit), so the default
+                // limit engages briefly after each reversal; half of it holds almost throughout.
+                let expected = if scale == 1.0 { 2 } else { 1400 };
+                assert!(at_limit >= expected, "{friction:?} ×{scale}: the limit held {at_limit} periods");
+            }
+        }
+        let p = EmbParams::optimised();
+        let over = FullState { current: 1.01 * p.i_max, ..Default::default() };
+        assert!(FullOrderPlant::new(p, FrictionModel::Karnopp, 1, over).is_err());
     }
 
     #[test]

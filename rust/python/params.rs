@@ -37,9 +37,21 @@ pub fn params_from(obj: &Bound<'_, PyAny>) -> PyResult<EmbParams> {
         tm_max: get("Tm_max")?,
         vq_max: get("vq_max")?,
         omega_max: get("omega_max")?,
+        i_max: current_limit(obj)?,
     };
     guarded(|| p.validate())?;
     Ok(p)
+}
+
+/// `i_max`, or Tm_max/Kt when it is None (the default: the current limit follows the torque limit).
+fn current_limit(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
+    let missing = || PyTypeError::new_err("params must be an embcore.Params (field `i_max` missing or not a float or None)");
+    let value = obj.getattr("i_max").map_err(|_| missing())?;
+    if value.is_none() {
+        let (tm_max, kt) = (obj.getattr("Tm_max")?.extract::<f64>()?, obj.getattr("Kt")?.extract::<f64>()?);
+        return Ok(tm_max / kt);
+    }
+    value.extract::<f64>().map_err(|_| missing())
 }
 
 /// Validate a parameter object; raises ParameterError naming the field.
