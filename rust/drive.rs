@@ -24,6 +24,7 @@ use crate::error::{EmbError, Result};
 use crate::log::schema::DRIVE_CHANNELS;
 use crate::plant::open_loop::Plant;
 use crate::reference::ForceReference;
+use crate::resources::{check_rows, never, Poll, POLL_EVERY};
 use crate::sensors::Sensors;
 use crate::vehicle::{EnergyLedger, VehicleCorner};
 
@@ -277,6 +278,16 @@ impl DriveRun {
 
     /// Advance `periods` current-loop periods, appending a row at every record instant.
     pub fn run(&mut self, periods: u64, out: &mut DriveColumns) -> Result<()> {
+        self.run_polled(periods, out, &mut never())
+    }
+
+    /// Rows `periods` more periods record, checked against the memory available.
+    pub fn rows_for(&self, periods: u64) -> Result<usize> {
+        check_rows("duration", periods / self.record_every() + 1, 8 * 22)
+    }
+
+    /// [`Self::run`], calling `poll` every [`POLL_EVERY`] periods.
+    pub fn run_polled(&mut self, periods: u64, out: &mut DriveColumns, poll: &mut Poll<'_>) -> Result<()> {
         let e = self.every;
         let end = self.step + periods;
         while self.step < end {
@@ -303,7 +314,10 @@ impl DriveRun {
             }
             let until_next = [e.driver, e.compensator, e.control, e.record, e.vehicle].iter().map(|n| n - k % n).min().unwrap_or(1);
             let block = until_next.min(end - k);
-            self.emb.plant.advance_periods(self.motor_command, block as usize)?;
+            self.emb.plant.advance_periods_polled(self.motor_command, block as usize, poll)?;
+            if self.step / POLL_EVERY != (self.step + block) / POLL_EVERY {
+                poll()?;
+            }
             self.step += block;
         }
         Ok(())

@@ -39,6 +39,9 @@ pub enum EmbError {
     /// The integrator could not advance (Newton failure at the smallest step, event storm).
     #[error("integration failed at t = {time} s: {reason}")]
     Integration { time: f64, reason: String },
+    /// A long loop was stopped by its caller's poll (Ctrl-C in Python, `resources::Poll`).
+    #[error("interrupted")]
+    Interrupted,
 }
 
 pub type Result<T> = std::result::Result<T, EmbError>;

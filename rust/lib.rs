@@ -14,6 +14,7 @@ pub mod mpc;
 pub mod params;
 pub mod plant;
 pub mod reference;
+pub mod resources;
 pub mod sensors;
 pub mod sim;
 pub mod vehicle;

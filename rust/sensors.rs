@@ -52,17 +52,21 @@ impl SensorConfig {
         non_negative("sensors.force_quantum", self.force_quantum, "N")?;
         non_negative("sensors.speed_noise_std", self.speed_noise_std, "rad/s")?;
         if let SpeedSensor::Differentiated { counts_per_revolution: c } = self.speed {
-            if !(c.is_finite() && c >= 1.0) {
+            // Beyond 2^32 counts the quantum 2π/c no longer resolves motor angles of a few rad.
+            if !(c.is_finite() && (1.0..=MAX_COUNTS_PER_REVOLUTION).contains(&c)) {
                 return Err(EmbError::InvalidParameter {
                     name: "sensors.counts_per_revolution",
                     value: c,
-                    allowed: "finite and ≥ 1".into(),
+                    allowed: format!("[1, {MAX_COUNTS_PER_REVOLUTION:e}] counts"),
                 });
             }
         }
         Ok(())
     }
 }
+
+/// Finest encoder the sensor model accepts: 2^32 counts per revolution.
+pub const MAX_COUNTS_PER_REVOLUTION: f64 = 4_294_967_296.0;
 
 /// The sensors with their state (random stream, last encoder reading).
 #[derive(Debug, Clone)]

@@ -10,6 +10,7 @@ use crate::control::{ClampForceController, Controller, Measurement};
 use crate::error::{EmbError, Result};
 use crate::plant::open_loop::Plant;
 use crate::reference::{ForceReference, ReferenceProfile};
+use crate::resources::{check_rows, never, Poll, POLL_EVERY};
 use crate::sensors::{SensorConfig, Sensors};
 
 /// Loop rates as integer multiples of the current-loop period.
@@ -207,6 +208,17 @@ impl ClosedLoop {
 
     /// Advance `periods` current-loop periods, appending a row at every record instant.
     pub fn run(&mut self, periods: u64, out: &mut ClosedLoopColumns) -> Result<()> {
+        self.run_polled(periods, out, &mut never())
+    }
+
+    /// Rows of columns `periods` more periods record (the capacity a chunk needs), checked
+    /// against the memory available.
+    pub fn rows_for(&self, periods: u64) -> Result<usize> {
+        check_rows("duration", periods / self.timing.record_every as u64 + 1, 8 * 11)
+    }
+
+    /// [`Self::run`], calling `poll` every [`POLL_EVERY`] periods.
+    pub fn run_polled(&mut self, periods: u64, out: &mut ClosedLoopColumns, poll: &mut Poll<'_>) -> Result<()> {
         let t = self.timing;
         let (reference, control, record) = (t.reference_every as u64, t.control_every as u64, t.record_every as u64);
         let end = self.step + periods;
@@ -227,7 +239,10 @@ impl ClosedLoop {
             // Hold the command up to the next update of any of the three rates.
             let until_next = [reference, control, record].iter().map(|every| every - k % every).min().unwrap_or(1);
             let block = until_next.min(end - k);
-            self.plant.advance_periods(self.command, block as usize)?;
+            self.plant.advance_periods_polled(self.command, block as usize, poll)?;
+            if self.step / POLL_EVERY != (self.step + block) / POLL_EVERY {
+                poll()?;
+            }
             self.step += block;
         }
         Ok(())
@@ -258,8 +273,7 @@ impl ClosedLoop {
 /// Run a closed loop for `duration` seconds and return its columns.
 pub fn simulate_closed_loop(closed_loop: &mut ClosedLoop, duration: f64) -> Result<ClosedLoopColumns> {
     let periods = closed_loop.periods_in(duration)?;
-    let rows = periods / closed_loop.timing.record_every as u64 + 1;
-    let mut out = ClosedLoopColumns::with_capacity(rows as usize);
+    let mut out = ClosedLoopColumns::with_capacity(closed_loop.rows_for(periods)?);
     closed_loop.run(periods, &mut out)?;
     if periods % closed_loop.timing.record_every as u64 == 0 {
         closed_loop.record(closed_loop.time(), &mut out);

@@ -129,7 +129,18 @@ def reference_for(scenario: Scenario) -> Reference:
         raise ScenarioError(f"scenario key `reference.path` = {r.path!r}: {error}") from None
     if r.column not in frame.columns:
         raise ScenarioError(f"scenario key `reference.column` = {r.column!r}; allowed: {', '.join(frame.columns)}")
-    return Samples(frame[r.column].cast(pl.Float64).to_list(), r.dt)
+    try:
+        values = frame[r.column].cast(pl.Float64, strict=True)
+    except pl.exceptions.PolarsError:
+        raise ScenarioError(
+            f"scenario key `reference.column` = {r.column!r}: the column of `{r.path}` holds {frame[r.column].dtype} "
+            "values that are not all numbers; allowed: clamp forces [N]"
+        ) from None
+    bad = values.is_null() | ~values.is_finite() | (values < 0.0) | (values > 30e3)
+    if values.len() == 0 or bad.any():
+        where = f"row {int(bad.arg_true()[0])} is {values[int(bad.arg_true()[0])]}" if bad.any() else "it is empty"
+        raise ScenarioError(f"scenario key `reference.column` = {r.column!r}: {where}; allowed finite forces in [0, 30000] N")
+    return Samples(values.to_list(), r.dt)
 
 
 def default_log_path(scenario: Scenario, folder: Path = Path("logs")) -> Path:

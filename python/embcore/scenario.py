@@ -137,7 +137,7 @@ class SensorSpec:
 
     force_noise_std: float = field(default=0.0, metadata=_range(0.0, 1e4, "N"))
     force_quantum: float = field(default=0.0, metadata=_range(0.0, 1e3, "N"))
-    counts_per_revolution: float | None = field(default=None, metadata=_range(1.0, None, "counts"))
+    counts_per_revolution: float | None = field(default=None, metadata=_range(1.0, 2.0**32, "counts"))
     speed_noise_std: float = field(default=0.0, metadata=_range(0.0, 100.0, "rad/s"))
 
 
@@ -325,6 +325,8 @@ def _check_cross(s: Scenario) -> None:
     _multiple("log.rate", s.log.rate)
     _check_log(s.log.channels, CHANNELS, s.log.rate, s.log.preview_rate)
     r = s.reference
+    if r.kind in ("step", "ramp") and r.at >= s.duration:
+        raise ScenarioError(f"scenario key `reference.at` = {r.at:g}; allowed < duration = {s.duration:g} s (the step must happen in the run)")
     if r.kind == "sine" and (r.mean - r.amplitude < 0 or r.mean + r.amplitude > 30e3):
         raise ScenarioError("scenario key `reference.amplitude`: mean ± amplitude must stay within [0, 30000] N")
     if r.kind == "triangle" and r.high < r.low:
@@ -374,9 +376,13 @@ def _toml_value(v: Any) -> str:
 
 def _read_scenario_file(path: Path) -> str:
     try:
-        return path.read_text()
+        return path.read_text(encoding="utf-8")
     except OSError as error:
         raise ScenarioError(f"scenario file `{path}` cannot be read: {error.strerror}") from None
+    except UnicodeDecodeError as error:
+        raise ScenarioError(
+            f"scenario file `{path}` is not UTF-8 text (TOML must be): byte {error.object[error.start]:#04x} at offset {error.start}"
+        ) from None
 
 
 def load_scenario(path: str | Path) -> Scenario:

@@ -23,6 +23,7 @@ use crate::params::EmbParams;
 use crate::plant::friction::smooth_friction;
 use crate::plant::open_loop::Plant;
 use crate::reference::ForceReference;
+use crate::resources::{check_rows, never, Poll, POLL_EVERY};
 use crate::sensors::{SensorConfig, Sensors};
 
 /// The closed-loop model (6.1)–(6.3), exact ZOH over `period`.
@@ -405,6 +406,16 @@ impl JudderRig {
 
     /// Advance `periods` base periods, appending a row at every record instant.
     pub fn run(&mut self, periods: u64, out: &mut JudderColumns) -> Result<()> {
+        self.run_polled(periods, out, &mut never())
+    }
+
+    /// Rows `periods` more base periods record, checked against the memory available.
+    pub fn rows_for(&self, periods: u64) -> Result<usize> {
+        check_rows("duration", periods / self.record_every + 1, 8 * 17)
+    }
+
+    /// [`Self::run`], calling `poll` every [`POLL_EVERY`] base periods.
+    pub fn run_polled(&mut self, periods: u64, out: &mut JudderColumns, poll: &mut Poll<'_>) -> Result<()> {
         let end = self.step + periods;
         while self.step < end {
             let k = self.step;
@@ -442,7 +453,10 @@ impl JudderRig {
                         l.advance(self.force_reference);
                     }
                 }
-                EmbModel::ClosedLoop(c) => c.plant.advance_periods(c.command, block as usize)?,
+                EmbModel::ClosedLoop(c) => c.plant.advance_periods_polled(c.command, block as usize, poll)?,
+            }
+            if self.step / POLL_EVERY != (self.step + block) / POLL_EVERY {
+                poll()?;
             }
             self.step += block;
         }
@@ -506,7 +520,7 @@ fn check_torque_reference(torque_reference: f64, gain: f64, fcl_max: f64) -> Res
 /// Run a rig for `duration` seconds and return its columns (with a final row).
 pub fn simulate_rig(rig: &mut JudderRig, duration: f64) -> Result<JudderColumns> {
     let periods = rig.periods_in(duration)?;
-    let mut out = JudderColumns::with_capacity((periods / rig.record_every + 1) as usize);
+    let mut out = JudderColumns::with_capacity(rig.rows_for(periods)?);
     rig.run(periods, &mut out)?;
     if periods % rig.record_every == 0 {
         let t = rig.time();

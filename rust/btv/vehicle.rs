@@ -38,6 +38,7 @@ use super::harness::LinearEmb;
 use super::{BtvCompensator, Compensator, DiscMeasurement};
 use crate::disc::FourierBtv;
 use crate::error::{EmbError, Result};
+use crate::resources::{check_rows, never, Poll, POLL_EVERY};
 use crate::sensors::gaussian;
 
 /// Quarter-vehicle data (SI units).
@@ -383,9 +384,18 @@ impl VehicleJudder {
     }
 
     /// Simulate `steps` samples, compensating from sample `compensate_from` on (reset state).
-    pub fn run(&mut self, steps: usize, compensate_from: usize) -> VehicleColumns {
-        let mut out = VehicleColumns::with_capacity(steps);
+    pub fn run(&mut self, steps: usize, compensate_from: usize) -> Result<VehicleColumns> {
+        self.run_polled(steps, compensate_from, &mut never())
+    }
+
+    /// [`Self::run`], calling `poll` every [`POLL_EVERY`] samples; the rows are checked against
+    /// the memory available first.
+    pub fn run_polled(&mut self, steps: usize, compensate_from: usize, poll: &mut Poll<'_>) -> Result<VehicleColumns> {
+        let mut out = VehicleColumns::with_capacity(check_rows("duration", steps as u64, 8 * 13)?);
         for k in 0..steps {
+            if (k as u64 + 1) % POLL_EVERY == 0 {
+                poll()?;
+            }
             let force = self.emb.clamp_force();
             let tb = 2.0 * self.brake.mu * self.brake.disc_radius * force + self.brake.btv.torque_variation(self.angle); // (3.27)
             let measured_torque = match self.torque {
@@ -440,7 +450,7 @@ impl VehicleJudder {
             self.emb.advance(reference);
             self.time += self.ts;
         }
-        out
+        Ok(out)
     }
 }
 
@@ -487,7 +497,7 @@ mod tests {
     #[test]
     fn balanced_grade_holds_the_mean_speed_and_the_estimate_has_the_inertia_gain_error() {
         let mut sim = vehicle(TorqueSensing::Deceleration { noise_std: 0.0, bias: 0.0, bandwidth: 1e6 }, SpeedSensing::Ideal { noise_std: 0.0 }, 100.0);
-        let out = sim.run(10_000, usize::MAX);
+        let out = sim.run(10_000, usize::MAX).unwrap();
         let last = *out.wheel_speed.last().unwrap();
         assert!((last - 31.4).abs() < 0.01, "{last}");
         // T̂b − T_g = (1 − J_w/J_eq)·(Tb − T_g): the BTV seen scaled by 36/37.
@@ -501,7 +511,7 @@ mod tests {
     #[test]
     fn tone_wheel_speed_is_exact_without_pitch_error_and_lags_half_a_pitch() {
         let mut sim = vehicle(TorqueSensing::Sensor { noise_std: 0.0 }, SpeedSensing::ToneWheel { teeth: 48, pitch_error: 0.0 }, 0.0);
-        let out = sim.run(3000, usize::MAX);
+        let out = sim.run(3000, usize::MAX).unwrap();
         // Decelerating at 100/37 rad/s²: the mean speed over the last pitch, which ended 0–1 pitch
         // (plus ≤ 1 sample) ago, exceeds the present speed by 0.5–1.5 pitch times of deceleration.
         let k = 2500;
@@ -531,7 +541,7 @@ mod tests {
             1,
         )
         .unwrap();
-        let out = sim.run(5000, usize::MAX);
+        let out = sim.run(5000, usize::MAX).unwrap();
         let k = 4999;
         let drift = out.integrated_disc_angle[k] - out.disc_angle[k];
         // Euler against the trapezoid adds ≤ ts·max|Δω| (a 15 N·m BTV moves ω by < 0.01 rad/s).
@@ -543,8 +553,8 @@ mod tests {
     fn afc_on_an_angle_integrated_from_an_exact_tone_wheel_matches_the_encoder() {
         let tone = SpeedSensing::ToneWheel { teeth: 48, pitch_error: 0.0 };
         let torque = TorqueSensing::Sensor { noise_std: 0.0 };
-        let encoder = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Encoder }).run(3000, 0);
-        let integrated = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Integrated }).run(3000, 0);
+        let encoder = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Encoder }).run(3000, 0).unwrap();
+        let integrated = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Integrated }).run(3000, 0).unwrap();
         let (a, b) = (&encoder.brake_torque_error[2000..], &integrated.brake_torque_error[2000..]);
         // Order 2 of 15/5/2 N·m: harmonic 3 remains, RMS 2/√2 N·m.
         assert!((rms(a) - std::f64::consts::SQRT_2).abs() < 0.1, "{}", rms(a));
@@ -558,7 +568,7 @@ mod tests {
         let torque = TorqueSensing::Sensor { noise_std: 0.0 };
         let speed = SpeedSensing::Ideal { noise_std: 0.0 };
         let run = |speed_bias: f64| {
-            let out = afc_vehicle(Sensing { torque, speed, speed_bias, angle: AngleSensing::Integrated }).run(3000, 0);
+            let out = afc_vehicle(Sensing { torque, speed, speed_bias, angle: AngleSensing::Integrated }).run(3000, 0).unwrap();
             rms(&out.brake_torque_error[2000..])
         };
         let (exact, drifting) = (run(0.0), run(0.2));

@@ -68,6 +68,8 @@ pub enum SolveStatus {
     IterationLimit,
     /// The line search found no decrease along a non-negligible Newton step.
     Stalled,
+    /// The cost at the returned levels is not finite.
+    Failed,
 }
 
 impl SolveStatus {
@@ -76,10 +78,11 @@ impl SolveStatus {
             SolveStatus::Converged => "converged",
             SolveStatus::IterationLimit => "iteration_limit",
             SolveStatus::Stalled => "stalled",
+            SolveStatus::Failed => "failed",
         }
     }
 
-    /// 0 converged, 1 iteration limit, 2 stalled (the batched solve's status column).
+    /// 0 converged, 1 iteration limit, 2 stalled, 3 failed (the batched solve's status column).
     pub fn code(self) -> u8 {
         self as u8
     }
@@ -257,16 +260,39 @@ impl Nmpc {
         &self.settings
     }
 
-    fn check_state(state: &MpcState) -> Result<()> {
+    fn check_finite_state(state: &MpcState) -> Result<()> {
         check_finite(
             "state",
             &[state.reference, state.motor_angle, state.motor_speed, state.previous_torque],
         )
     }
 
+    /// A finite state inside the model's envelope: reference in [0, Fcl_max], θ between a 100 rad
+    /// air gap and the stiffness curve's peak, |ω| up to the no-load speed vq_max/Kb, and
+    /// |Tm(k−1)| ≤ Tm_max.
+    fn check_state(&self, state: &MpcState) -> Result<()> {
+        Self::check_finite_state(state)?;
+        let p = &self.params;
+        let peak = if p.k1 < 0.0 { -2.0 * p.k2 / (3.0 * p.k1) } else { f64::INFINITY };
+        let no_load = p.vq_max / p.kb;
+        let checks = [
+            ("reference", state.reference, 0.0, p.fcl_max, "[0, Fcl_max] N"),
+            ("motor_angle", state.motor_angle, -100.0, peak, "[-100 rad, the stiffness curve's peak]"),
+            ("motor_speed", state.motor_speed, -no_load, no_load, "±vq_max/Kb, the no-load speed"),
+            ("previous_torque", state.previous_torque, -p.tm_max, p.tm_max, "±Tm_max"),
+        ];
+        for (name, value, lo, hi, what) in checks {
+            let slack = 1e-12 * hi.abs().max(lo.abs()).min(1e300);
+            if !(lo - slack..=hi + slack).contains(&value) {
+                return Err(EmbError::OutOfRange { name, value, allowed: format!("[{lo}, {hi}] ({what})") });
+            }
+        }
+        Ok(())
+    }
+
     /// The cost (5.42) with the penalty for given levels u_1..u_Hu (length Hu) [-].
     pub fn cost(&self, state: &MpcState, levels: &[f64]) -> Result<f64> {
-        Self::check_state(state)?;
+        self.check_state(state)?;
         check_finite("levels", levels)?;
         if levels.len() != self.settings.hu {
             return Err(EmbError::InvalidInput {
@@ -284,7 +310,7 @@ impl Nmpc {
 
     /// Solve Problem 5.3 from `state`, optionally warm-started at `warm_start` (Hu levels).
     pub fn solve(&self, state: &MpcState, warm_start: Option<&[f64]>) -> Result<NmpcSolution> {
-        Self::check_state(state)?;
+        self.check_state(state)?;
         let warm = match warm_start {
             None => None,
             Some(w) => {
@@ -403,7 +429,8 @@ impl Nmpc {
             cost,
             iterations,
             evaluations: evaluations + 1,
-            status: best.status,
+            // A cost that is not finite (e.g. overflow far outside the envelope) is no solution.
+            status: if cost.is_finite() { best.status } else { SolveStatus::Failed },
             excess,
         }
     }
@@ -468,9 +495,9 @@ impl Nmpc {
         threads: usize,
     ) -> Result<BatchOutput> {
         for (i, state) in states.iter().enumerate() {
-            Self::check_state(state).map_err(|_| EmbError::InvalidInput {
+            self.check_state(state).map_err(|e| EmbError::InvalidInput {
                 name: "states",
-                reason: format!("state {i} is not finite: {state:?}"),
+                reason: format!("state {i} ({state:?}): {e}"),
             })?;
         }
         if let Some(w) = warm_start {
@@ -570,7 +597,7 @@ impl ClampForceController for NmpcController {
             motor_speed: m.motor_speed,
             previous_torque: self.previous_torque,
         };
-        if Nmpc::check_state(&state).is_err() {
+        if Nmpc::check_finite_state(&state).is_err() {
             // A non-finite measurement: hold the last command (the Python layer rejects these).
             return self.previous_torque;
         }

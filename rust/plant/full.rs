@@ -27,6 +27,7 @@ use super::integrate::{rk4_step, step_robust, StiffRhs};
 use super::stiffness::{clamp_force, clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
+use crate::resources::{never, Poll, POLL_EVERY};
 
 /// Friction model of the simulation plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -286,11 +287,19 @@ impl FullOrderPlant {
 
     /// Advance a whole number of current-loop periods, holding the reference.
     pub fn advance_periods(&mut self, torque_reference: f64, periods: usize) -> Result<()> {
+        self.advance_periods_polled(torque_reference, periods, &mut never())
+    }
+
+    /// [`Self::advance_periods`], calling `poll` every [`POLL_EVERY`] periods.
+    pub fn advance_periods_polled(&mut self, torque_reference: f64, periods: usize, poll: &mut Poll<'_>) -> Result<()> {
         if !torque_reference.is_finite() {
             return Err(EmbError::InvalidInput { name: "torque", reason: format!("{torque_reference} is not finite") });
         }
-        for _ in 0..periods {
+        for k in 1..=periods as u64 {
             self.current_loop_period(torque_reference)?;
+            if k % POLL_EVERY == 0 {
+                poll()?;
+            }
         }
         Ok(())
     }

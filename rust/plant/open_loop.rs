@@ -3,11 +3,12 @@
 
 use nalgebra::Vector2;
 
-use super::full::{FrictionModel, FullOrderPlant, FullState, SlipScheme};
+use super::full::{periods_in, FrictionModel, FullOrderPlant, FullState, SlipScheme};
 use super::reduced::{DiscreteMethod, DiscretePlant, ReducedPlant};
-use super::stiffness::clamp_force;
+use super::stiffness::{clamp_force, motor_angle};
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
+use crate::resources::{check_rows, never, Poll, POLL_EVERY};
 
 /// Which model to simulate, with its numerical options.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -54,6 +55,7 @@ impl Plant {
                 reason: format!("has {} elements; allowed {allowed}", x0.len()),
             });
         }
+        check_envelope(&params, x0)?;
         let pair = Vector2::new(x0[0], x0[1]);
         Ok(match model {
             ModelKind::Full { friction, substeps, scheme } => {
@@ -80,20 +82,36 @@ impl Plant {
 
     /// Hold `torque_reference` for `dt` seconds.
     pub fn advance(&mut self, torque_reference: f64, dt: f64) -> Result<()> {
+        self.advance_polled(torque_reference, dt, &mut never())
+    }
+
+    /// [`Self::advance`], calling `poll` every [`POLL_EVERY`] steps.
+    pub fn advance_polled(&mut self, torque_reference: f64, dt: f64, poll: &mut Poll<'_>) -> Result<()> {
         match self {
-            Plant::Full(p) => p.advance(torque_reference, dt),
-            Plant::Reduced(p) => p.advance(torque_reference, dt),
+            Plant::Full(p) => {
+                if !torque_reference.is_finite() {
+                    return Err(EmbError::InvalidInput { name: "torque", reason: format!("{torque_reference} is not finite") });
+                }
+                let periods = periods_in(dt, p.params().current_loop_period)?;
+                p.advance_periods_polled(torque_reference, periods, poll)
+            }
+            Plant::Reduced(p) => p.advance_polled(torque_reference, dt, poll),
             Plant::Discrete(p) => p.advance(torque_reference, dt),
         }
     }
 
     /// Hold `torque_reference` for `periods` current-loop periods (no float step check).
     pub fn advance_periods(&mut self, torque_reference: f64, periods: usize) -> Result<()> {
+        self.advance_periods_polled(torque_reference, periods, &mut never())
+    }
+
+    /// [`Self::advance_periods`], calling `poll` every [`POLL_EVERY`] steps.
+    pub fn advance_periods_polled(&mut self, torque_reference: f64, periods: usize, poll: &mut Poll<'_>) -> Result<()> {
         match self {
-            Plant::Full(p) => p.advance_periods(torque_reference, periods),
+            Plant::Full(p) => p.advance_periods_polled(torque_reference, periods, poll),
             Plant::Reduced(_) | Plant::Discrete(_) => {
                 let period = self.params().current_loop_period;
-                self.advance(torque_reference, periods as f64 * period)
+                self.advance_polled(torque_reference, periods as f64 * period, poll)
             }
         }
     }
@@ -125,6 +143,35 @@ impl Plant {
             voltage,
         }
     }
+}
+
+/// Deepest air gap an initial state may start from [rad].
+const MAX_AIR_GAP: f64 = 100.0;
+
+/// The initial states the models are defined for: θ from a [`MAX_AIR_GAP`] air gap up to the
+/// angle of Fcl_max, |ω| up to the no-load speed at full voltage, vq_max/Kb.
+fn check_envelope(p: &EmbParams, x0: &[f64]) -> Result<()> {
+    p.validate()?;
+    let top = motor_angle(p, p.fcl_max)?;
+    if !(-MAX_AIR_GAP..=top * (1.0 + 1e-9)).contains(&x0[0]) {
+        return Err(EmbError::OutOfRange {
+            name: "x0 (motor_angle)",
+            value: x0[0],
+            allowed: format!(
+                "[-{MAX_AIR_GAP}, {top:.4}] rad: from a {MAX_AIR_GAP} rad air gap to the angle of Fcl_max = {} N",
+                p.fcl_max
+            ),
+        });
+    }
+    let no_load = p.vq_max / p.kb;
+    if x0[1].abs() > no_load {
+        return Err(EmbError::OutOfRange {
+            name: "x0 (motor_speed)",
+            value: x0[1],
+            allowed: format!("[-{no_load:.0}, {no_load:.0}] rad/s, the no-load speed at vq_max"),
+        });
+    }
+    Ok(())
 }
 
 /// Recorded open-loop trajectory: n + 1 rows at t = 0, dt, …, n·dt.
@@ -176,6 +223,12 @@ impl Trajectory {
 
 /// Drive `plant` with `torque[k]` held for `dt` each and record every sample instant.
 pub fn simulate_open_loop(plant: &mut Plant, torque: &[f64], dt: f64) -> Result<Trajectory> {
+    simulate_open_loop_polled(plant, torque, dt, &mut never())
+}
+
+/// [`simulate_open_loop`], calling `poll` between units of work; a state that leaves the
+/// finite numbers (an unstable explicit step) is an error, never a NaN row.
+pub fn simulate_open_loop_polled(plant: &mut Plant, torque: &[f64], dt: f64, poll: &mut Poll<'_>) -> Result<Trajectory> {
     check_finite("torque", torque)?;
     if torque.is_empty() {
         return Err(EmbError::InvalidInput { name: "torque", reason: "is empty; give at least one sample".into() });
@@ -184,14 +237,30 @@ pub fn simulate_open_loop(plant: &mut Plant, torque: &[f64], dt: f64) -> Result<
         return Err(EmbError::InvalidInput { name: "dt", reason: format!("{dt} s; must be finite and > 0") });
     }
     let electrical = matches!(plant, Plant::Full(_));
-    let mut out = Trajectory::with_capacity(torque.len() + 1, electrical);
+    let rows = check_rows("torque", torque.len() as u64 + 1, 8 * if electrical { 8 } else { 6 })?;
+    let mut out = Trajectory::with_capacity(rows, electrical);
     for (k, &tm) in torque.iter().enumerate() {
-        out.push(k as f64 * dt, tm, &plant.sample(tm));
-        plant.advance(tm, dt)?;
+        out.push(k as f64 * dt, tm, &finite(plant.sample(tm), k as f64 * dt)?);
+        plant.advance_polled(tm, dt, poll)?;
+        if (k as u64 + 1) % POLL_EVERY == 0 {
+            poll()?;
+        }
     }
     let last = torque[torque.len() - 1];
-    out.push(torque.len() as f64 * dt, last, &plant.sample(last));
+    let end = torque.len() as f64 * dt;
+    out.push(end, last, &finite(plant.sample(last), end)?);
     Ok(out)
+}
+
+/// `sample`, or an integration error if its state is not finite.
+fn finite(sample: PlantSample, time: f64) -> Result<PlantSample> {
+    if sample.motor_angle.is_finite() && sample.motor_speed.is_finite() && sample.current.is_none_or(f64::is_finite) {
+        return Ok(sample);
+    }
+    Err(EmbError::Integration {
+        time,
+        reason: "the state left the finite numbers (an explicit step too long for the model's dynamics?)".into(),
+    })
 }
 
 #[cfg(test)]
@@ -220,5 +289,34 @@ mod tests {
         assert!(simulate_open_loop(&mut plant, &[1.0, f64::INFINITY], 1e-3).is_err());
         assert!(simulate_open_loop(&mut plant, &[], 1e-3).is_err());
         assert!(simulate_open_loop(&mut plant, &[1.0], -1e-3).is_err());
+        for x0 in [[1e6, 0.0], [0.0, 1e12], [1000.0, 0.0], [-1e3, 0.0]] {
+            assert!(matches!(Plant::new(p, model, &x0), Err(EmbError::OutOfRange { .. })), "{x0:?}");
+        }
+    }
+
+    #[test]
+    fn an_unstable_step_is_an_error_not_nan() {
+        let p = EmbParams::optimised();
+        let mut plant = Plant::new(p, ModelKind::Discrete { method: DiscreteMethod::Euler }, &[5.0, 0.0]).unwrap();
+        let error = simulate_open_loop(&mut plant, &[3.0; 50], 1.0).unwrap_err();
+        assert!(matches!(error, EmbError::Integration { .. }), "{error}");
+    }
+
+    #[test]
+    fn a_poll_stops_a_long_hold() {
+        let p = EmbParams::optimised();
+        let model = ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: SlipScheme::Auto };
+        let mut plant = Plant::new(p, model, &[0.0, 0.0]).unwrap();
+        let mut calls = 0;
+        let mut poll = || {
+            calls += 1;
+            if calls == 3 {
+                Err(EmbError::Interrupted)
+            } else {
+                Ok(())
+            }
+        };
+        let error = simulate_open_loop_polled(&mut plant, &[1.0; 3], 1e9, &mut poll).unwrap_err();
+        assert_eq!(error, EmbError::Interrupted);
     }
 }

@@ -12,6 +12,7 @@ use super::integrate::{step_robust, StiffRhs};
 use super::stiffness::{clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
+use crate::resources::{never, Poll, POLL_EVERY};
 
 /// x' = f(x, Tm) of (3.22) with the torque held: x = [θ, ω].
 pub struct ReducedRhs<'a> {
@@ -106,6 +107,11 @@ impl ReducedPlant {
 
     /// Integrate over `dt` with the torque held (limited to ±Tm_max).
     pub fn advance(&mut self, torque: f64, dt: f64) -> Result<()> {
+        self.advance_polled(torque, dt, &mut never())
+    }
+
+    /// [`Self::advance`], calling `poll` every [`POLL_EVERY`] steps.
+    pub fn advance_polled(&mut self, torque: f64, dt: f64, poll: &mut Poll<'_>) -> Result<()> {
         check_step(dt, torque)?;
         let torque = torque.clamp(-self.params.tm_max, self.params.tm_max);
         let steps = (dt / self.max_step * (1.0 - 1e-12)).ceil().max(1.0) as usize;
@@ -113,6 +119,9 @@ impl ReducedPlant {
         let rhs = ReducedRhs { p: &self.params, torque };
         for k in 0..steps {
             self.state = step_robust(&rhs, &self.state, h, self.time + k as f64 * h)?;
+            if (k as u64 + 1) % POLL_EVERY == 0 {
+                poll()?;
+            }
         }
         self.time += dt;
         Ok(())

@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 
 use super::control::PyController;
 use super::convert::{columns_dict, sensor_config, LogArguments};
-use super::errors::guarded;
+use super::errors::{guarded, guarded_polled};
 use super::judder::{PyDynamometer, PyLpvCompensator};
 use super::params::params_from;
 use super::simulate::model_kind;
@@ -137,21 +137,19 @@ impl PyDriveRun {
     fn advance<'py>(&mut self, py: Python<'py>, duration: f64, final_row: bool) -> PyResult<Bound<'py, PyDict>> {
         let run = &mut self.run;
         let log = &mut self.log;
-        let columns = py.detach(|| {
-            guarded(|| {
-                let periods = run.periods_in(duration)?;
-                let mut out = DriveColumns::with_capacity((periods / run.record_every() + 1) as usize);
-                run.run(periods, &mut out)?;
-                if let Some(log) = log.as_mut() {
-                    let slices: Vec<&[f64]> = out.columns.iter().map(|c| c.as_slice()).collect();
-                    log.append_columns(&slices)?;
-                }
-                if final_row {
-                    let t = run.time();
-                    run.record(t, &mut out);
-                }
-                Ok(out)
-            })
+        let columns = guarded_polled(py, |poll| {
+            let periods = run.periods_in(duration)?;
+            let mut out = DriveColumns::with_capacity(run.rows_for(periods)?);
+            run.run_polled(periods, &mut out, poll)?;
+            if let Some(log) = log.as_mut() {
+                let slices: Vec<&[f64]> = out.columns.iter().map(|c| c.as_slice()).collect();
+                log.append_columns(&slices)?;
+            }
+            if final_row {
+                let t = run.time();
+                run.record(t, &mut out);
+            }
+            Ok(out)
         })?;
         columns_dict(py, columns.into_named())
     }

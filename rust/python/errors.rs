@@ -2,6 +2,7 @@
 //! (classes defined in `embcore/errors.py`).
 
 use std::panic::{catch_unwind, AssertUnwindSafe};
+use std::time::{Duration, Instant};
 
 use pyo3::prelude::*;
 
@@ -26,7 +27,54 @@ pub fn to_py(error: EmbError) -> PyErr {
         EmbError::Log { .. } => LogError::new_err(message),
         EmbError::TableFile { .. } => TableFileError::new_err(message),
         EmbError::TableMismatch { .. } => TableMismatchError::new_err(message),
+        EmbError::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(message),
     }
+}
+
+/// The poll handed to long core loops: at most every 50 ms of work it takes the GIL and runs
+/// Python's signal handlers; an exception from them (KeyboardInterrupt on Ctrl-C) stops the loop
+/// and is what [`Self::result`] raises.
+pub struct SignalPoll {
+    last: Instant,
+    raised: Option<PyErr>,
+}
+
+impl SignalPoll {
+    pub fn new() -> Self {
+        Self { last: Instant::now(), raised: None }
+    }
+
+    pub fn poll(&mut self) -> Result<(), EmbError> {
+        if self.last.elapsed() < Duration::from_millis(50) {
+            return Ok(());
+        }
+        self.last = Instant::now();
+        match Python::attach(|py| py.check_signals()) {
+            Ok(()) => Ok(()),
+            Err(error) => {
+                self.raised = Some(error);
+                Err(EmbError::Interrupted)
+            }
+        }
+    }
+
+    /// `result`, with the signal handler's exception in place of the core's `Interrupted`.
+    pub fn result<T>(self, result: PyResult<T>) -> PyResult<T> {
+        match (result, self.raised) {
+            (Err(_), Some(raised)) => Err(raised),
+            (result, _) => result,
+        }
+    }
+}
+
+/// [`guarded`] with a [`SignalPoll`] for the core code's long loops, run with the GIL released.
+pub fn guarded_polled<T: Send>(
+    py: Python<'_>,
+    f: impl FnOnce(&mut dyn FnMut() -> Result<(), EmbError>) -> Result<T, EmbError> + Send,
+) -> PyResult<T> {
+    let mut poll = SignalPoll::new();
+    let result = py.detach(|| guarded(|| f(&mut || poll.poll())));
+    poll.result(result)
 }
 
 /// Run core code, turning its errors and any panic into Python exceptions.

@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 
 use super::control::PyController;
 use super::convert::{columns_dict, same_length, sensor_config, slice};
-use super::errors::{guarded, InputError};
+use super::errors::{guarded, guarded_polled, InputError};
 use super::params::params_from;
 use super::simulate::model_kind;
 use super::timing::mean_step_ns;
@@ -522,17 +522,15 @@ impl PyJudderRun {
     #[pyo3(signature = (duration, final_row=false))]
     fn advance<'py>(&mut self, py: Python<'py>, duration: f64, final_row: bool) -> PyResult<Bound<'py, PyDict>> {
         let rig = &mut self.rig;
-        let columns = py.detach(|| {
-            guarded(|| {
-                let periods = rig.periods_in(duration)?;
-                let mut out = JudderColumns::with_capacity((periods / rig.record_every() + 1) as usize);
-                rig.run(periods, &mut out)?;
-                if final_row {
-                    let t = rig.time();
-                    rig.record(t, &mut out);
-                }
-                Ok(out)
-            })
+        let columns = guarded_polled(py, |poll| {
+            let periods = rig.periods_in(duration)?;
+            let mut out = JudderColumns::with_capacity(rig.rows_for(periods)?);
+            rig.run_polled(periods, &mut out, poll)?;
+            if final_row {
+                let t = rig.time();
+                rig.record(t, &mut out);
+            }
+            Ok(out)
         })?;
         columns_dict(py, columns.into_named())
     }

@@ -132,7 +132,7 @@ fn column<'a>(name: &'static str, a: &'a PyReadonlyArray1<'_, f64>, n: Option<us
 
 /// Solve many independent problems with the GIL released, on `threads` threads (default: all
 /// cores). Returns columns: first_move, torque (n, hu), cost, iterations, evaluations, status
-/// (0 converged, 1 iteration limit, 2 stalled), force_excess, speed_excess, motor_angle,
+/// (0 converged, 1 iteration limit, 2 stalled, 3 failed), force_excess, speed_excess, motor_angle,
 /// solve_time [s].
 #[pyfunction]
 #[pyo3(signature = (params, settings, reference, motor_speed, previous_torque, *, clamp_force=None, motor_angle=None, warm_start=None, threads=None))]

@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 
 use super::control::{reference_from, PyController};
 use super::convert::{columns_dict, sensor_config, LogArguments};
-use super::errors::guarded;
+use super::errors::{guarded, guarded_polled};
 use super::params::params_from;
 use super::simulate::model_kind;
 use crate::log::mcap::{read_log as read_mcap, LogWriter};
@@ -22,7 +22,6 @@ use crate::sim::{ClosedLoop, ClosedLoopColumns, LoopTiming};
 pub struct PyClosedLoopRun {
     closed_loop: ClosedLoop,
     log: Option<LogWriter>,
-    record_every: u64,
 }
 
 #[pymethods]
@@ -70,7 +69,7 @@ impl PyClosedLoopRun {
             let closed_loop = ClosedLoop::new(plant, controller, profile, sensors, timing)?;
             let log = LogArguments { path: log_path, scenario, metadata, rows_per_block, preview_every, flush_period, channels }
                 .open(CLOSED_LOOP)?;
-            Ok(Self { closed_loop, log, record_every: timing.record_every as u64 })
+            Ok(Self { closed_loop, log })
         })
     }
 
@@ -80,20 +79,17 @@ impl PyClosedLoopRun {
     fn advance<'py>(&mut self, py: Python<'py>, duration: f64, final_row: bool) -> PyResult<Bound<'py, PyDict>> {
         let closed_loop = &mut self.closed_loop;
         let log = &mut self.log;
-        let record_every = self.record_every;
-        let columns = py.detach(|| {
-            guarded(|| {
-                let periods = closed_loop.periods_in(duration)?;
-                let mut out = ClosedLoopColumns::with_capacity((periods / record_every + 1) as usize);
-                closed_loop.run(periods, &mut out)?;
-                if let Some(log) = log.as_mut() {
-                    log.append(&out)?;
-                }
-                if final_row {
-                    closed_loop.record(closed_loop.time(), &mut out);
-                }
-                Ok(out)
-            })
+        let columns = guarded_polled(py, |poll| {
+            let periods = closed_loop.periods_in(duration)?;
+            let mut out = ClosedLoopColumns::with_capacity(closed_loop.rows_for(periods)?);
+            closed_loop.run_polled(periods, &mut out, poll)?;
+            if let Some(log) = log.as_mut() {
+                log.append(&out)?;
+            }
+            if final_row {
+                closed_loop.record(closed_loop.time(), &mut out);
+            }
+            Ok(out)
         })?;
         columns_dict(py, columns.into_named())
     }

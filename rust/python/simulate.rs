@@ -4,7 +4,7 @@ use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::errors::{guarded, InputError};
+use super::errors::{guarded, guarded_polled, InputError};
 use super::params::params_from;
 use crate::error::check_finite;
 use crate::plant::full::{FrictionModel, SlipScheme};
@@ -65,11 +65,9 @@ pub fn simulate_open_loop<'py>(
     let torque = torque
         .as_slice()
         .map_err(|_| InputError::new_err("input `torque` is invalid: must be a contiguous 1-D float64 array"))?;
-    let trajectory = py.detach(|| {
-        guarded(|| {
-            let mut plant = Plant::new(p, kind, &x0)?;
-            open_loop::simulate_open_loop(&mut plant, torque, dt)
-        })
+    let trajectory = guarded_polled(py, |poll| {
+        let mut plant = Plant::new(p, kind, &x0)?;
+        open_loop::simulate_open_loop_polled(&mut plant, torque, dt, poll)
     })?;
     let out = PyDict::new(py);
     out.set_item("time", PyArray1::from_vec(py, trajectory.time))?;
@@ -118,7 +116,7 @@ impl PyPlant {
     /// Hold `torque_reference` [N·m] for `dt` [s].
     fn advance(&mut self, py: Python<'_>, torque_reference: f64, dt: f64) -> PyResult<()> {
         let plant = &mut self.plant;
-        py.detach(|| guarded(|| plant.advance(torque_reference, dt)))?;
+        guarded_polled(py, |poll| plant.advance_polled(torque_reference, dt, poll))?;
         self.time += dt;
         Ok(())
     }

@@ -4,7 +4,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::convert::columns_dict;
-use super::errors::{guarded, InputError};
+use super::errors::{guarded_polled, InputError};
 use super::judder::compensator_from;
 use super::params::params_from;
 use crate::btv::harness::LinearEmb;
@@ -71,8 +71,7 @@ pub fn simulate_vehicle_judder<'py>(
     };
     let sensing = Sensing { torque, speed, speed_bias, angle };
     let compensator = compensator_from(compensator)?;
-    let columns = py.detach(|| {
-        guarded(|| {
+    let columns = guarded_polled(py, |poll| {
             for (name, v) in [("duration", duration), ("compensate_from", compensate_from)] {
                 if !(v.is_finite() && v >= 0.0) {
                     return Err(EmbError::InvalidParameter { name, value: v, allowed: "finite and ≥ 0 [s]".into() });
@@ -87,8 +86,7 @@ pub fn simulate_vehicle_judder<'py>(
             )?;
             let steps = (duration / sample_time).round() as usize;
             let from = (compensate_from / sample_time).round() as usize;
-            Ok(sim.run(steps, from))
-        })
+            sim.run_polled(steps, from, poll)
     })?;
     columns_dict(py, columns.into_named())
 }

@@ -49,10 +49,10 @@ __all__ = [
 ]
 
 FloatArray = NDArray[np.float64]
-SolveStatus = Literal["converged", "iteration_limit", "stalled"]
+SolveStatus = Literal["converged", "iteration_limit", "stalled", "failed"]
 
 #: The batched solve's status codes.
-STATUS_NAMES: tuple[SolveStatus, ...] = ("converged", "iteration_limit", "stalled")
+STATUS_NAMES: tuple[SolveStatus, ...] = ("converged", "iteration_limit", "stalled", "failed")
 
 
 @dataclass(frozen=True)
@@ -125,7 +125,8 @@ class NmpcSolution:
         Newton iterations over all local starts.
     evaluations : int
         Cost evaluations (seeds, line searches, Newton iterations).
-    status : {"converged", "iteration_limit", "stalled"}
+    status : {"converged", "iteration_limit", "stalled", "failed"}
+        "failed": the cost at the levels is not finite (never reported as converged).
     force_excess, speed_excess : float
         Largest predicted Fcl − force_limit [N] and |ω| − speed_limit [rad/s] (≤ 0: the state
         constraints are inactive).
@@ -160,7 +161,7 @@ def _solution(t: tuple[float, list[float], float, int, int, str, float, float]) 
 class NmpcBatchSolution:
     """Solutions of a batch, one row per state (columns as :class:`NmpcSolution`).
 
-    ``status`` holds codes 0 converged, 1 iteration limit, 2 stalled; ``motor_angle`` the
+    ``status`` holds codes 0 converged, 1 iteration limit, 2 stalled, 3 failed; ``motor_angle`` the
     states' angles [rad]; ``solve_time`` each solve's wall time [s].
     """
 

@@ -226,8 +226,8 @@ def _check_cross(s: DriveScenario) -> None:
 def is_drive_scenario(path: str | Path) -> bool:
     """Whether a TOML file describes a drive cycle (it has a ``[cycle]`` table)."""
     try:
-        return "cycle" in tomllib.loads(Path(path).read_text())
-    except (OSError, tomllib.TOMLDecodeError):
+        return "cycle" in tomllib.loads(Path(path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
         return False
 
 

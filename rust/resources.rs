@@ -1,0 +1,99 @@
+//! What a run may take from the machine: memory for its result columns, checked before they are
+//! allocated, and cooperative cancellation of long loops.
+//!
+//! A result that cannot fit is a clear [`EmbError::InvalidInput`] naming the argument that sets
+//! its size, never an allocation abort. Long loops call a [`Poll`] every [`POLL_EVERY`] units of
+//! work (a current-loop period or a sample, ≈ 1–5 µs each); the Python layer's poll checks for
+//! Ctrl-C at most every few tens of milliseconds and stops the loop with [`EmbError::Interrupted`].
+
+use crate::error::{EmbError, Result};
+
+/// Called by long loops between units of work; an error ends the loop with that error.
+pub type Poll<'a> = dyn FnMut() -> Result<()> + 'a;
+
+/// Units of work between two calls of a [`Poll`].
+pub const POLL_EVERY: u64 = 1024;
+
+/// A poll that never stops anything (pure-Rust callers, tests).
+pub fn never() -> impl FnMut() -> Result<()> {
+    || Ok(())
+}
+
+/// Check that `rows` rows of `bytes_per_row` bytes fit in the memory this process can still get;
+/// returns `rows` as a usize. `name` is the argument that sets the row count (`duration`, `torque`).
+pub fn check_rows(name: &'static str, rows: u64, bytes_per_row: u64) -> Result<usize> {
+    let bytes = rows
+        .checked_mul(bytes_per_row)
+        .filter(|b| *b <= isize::MAX as u64);
+    let available = available_memory();
+    match (bytes, available) {
+        (Some(b), Some(a)) if b <= a => Ok(rows as usize),
+        (Some(_), None) => Ok(rows as usize),
+        (needed, available) => Err(EmbError::InvalidInput {
+            name,
+            reason: format!(
+                "the result would take {} ({rows} rows of {bytes_per_row} bytes), more than the {} this \
+                 process can allocate: shorten the run, lower the record rate, or advance it in chunks",
+                needed.map_or_else(|| "more than 2^63 bytes".to_string(), format_bytes),
+                available.map_or_else(|| "address space".to_string(), format_bytes),
+            ),
+        }),
+    }
+}
+
+fn format_bytes(bytes: u64) -> String {
+    let b = bytes as f64;
+    match b {
+        b if b >= 1e12 => format!("{:.1} TB", b / 1e12),
+        b if b >= 1e9 => format!("{:.1} GB", b / 1e9),
+        b if b >= 1e6 => format!("{:.1} MB", b / 1e6),
+        _ => format!("{bytes} B"),
+    }
+}
+
+/// The memory still available to this process: the smaller of the system's available memory
+/// and what the address-space limit (`ulimit -v`) leaves beside the process' present size, where
+/// the platform tells (Linux); None elsewhere.
+pub fn available_memory() -> Option<u64> {
+    let system = proc_field("/proc/meminfo", "MemAvailable:").map(|kb| kb.saturating_mul(1024));
+    let limit = std::fs::read_to_string("/proc/self/limits").ok().and_then(|text| {
+        let line = text.lines().find(|line| line.starts_with("Max address space"))?;
+        line.split_whitespace().nth(3)?.parse::<u64>().ok()
+    });
+    let size = proc_field("/proc/self/status", "VmSize:").map_or(0, |kb| kb.saturating_mul(1024));
+    match (system, limit.map(|l| l.saturating_sub(size))) {
+        (Some(s), Some(l)) => Some(s.min(l)),
+        (s, l) => s.or(l),
+    }
+}
+
+/// The number of a `key:  N kB` line of a /proc file.
+fn proc_field(path: &str, key: &str) -> Option<u64> {
+    let text = std::fs::read_to_string(path).ok()?;
+    let rest = text.lines().find_map(|line| line.strip_prefix(key))?;
+    rest.trim().trim_end_matches("kB").trim().parse().ok()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_result_beyond_memory_is_an_error_naming_the_argument() {
+        let error = check_rows("duration", 1_000_000_000_000, 88).unwrap_err();
+        let message = error.to_string();
+        assert!(
+            message.contains("duration") && message.contains("88.0 TB"),
+            "{message}"
+        );
+        assert!(check_rows("torque", u64::MAX, 8).is_err());
+        assert_eq!(check_rows("torque", 1000, 48).unwrap(), 1000);
+    }
+
+    #[test]
+    fn memory_is_known_on_linux() {
+        if cfg!(target_os = "linux") {
+            assert!(available_memory().is_some_and(|b| b > 1 << 20));
+        }
+    }
+}
