@@ -203,7 +203,12 @@ impl ClosedLoop {
 
     /// Number of current-loop periods in `duration` (which must be a whole number of them).
     pub fn periods_in(&self, duration: f64) -> Result<u64> {
-        Ok(crate::plant::full::periods_in(duration, self.period)? as u64)
+        crate::plant::full::periods_in(duration, self.period)
+            .map(|n| n as u64)
+            .map_err(|e| match e {
+                EmbError::InvalidInput { reason, .. } => EmbError::InvalidInput { name: "duration", reason },
+                other => other,
+            })
     }
 
     /// Advance `periods` current-loop periods, appending a row at every record instant.

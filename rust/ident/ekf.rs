@@ -398,7 +398,8 @@ fn filter<T: Scalar>(
 /// Run the filter: the trajectory, the cost V and, with `gradient`, ∂V/∂θ (forward-mode AD).
 pub fn run_ekf(problem: &EkfProblem, parameters: &EkfParameters, gradient: bool) -> Result<EkfRun> {
     let physical = validate(problem, parameters)?;
-    let mut out = EkfRun::with_capacity(problem.measurements.len());
+    let rows = crate::resources::check_rows("measurements", problem.measurements.len() as u64, 8 * 24)?;
+    let mut out = EkfRun::with_capacity(rows);
     if gradient {
         let theta = parameters.to_theta();
         // θ_i + dθ_i; Q = exp(log Q) gets derivative Q with its value kept exactly as given.

@@ -144,7 +144,7 @@ pub fn simulate_with_sensitivities(
         return Err(EmbError::InvalidParameter { name: "omega_s", value: p.omega_s, allowed: "> 0 rad/s".into() });
     }
     let h = sample_time / substeps as f64;
-    let n = torque.len();
+    let n = crate::resources::check_rows("torque", torque.len() as u64 + 1, 8 * (2 + 2 * N_PARAMS as u64 + 4))? - 1;
     let mut out = SensitivityRun {
         outputs: Vec::with_capacity(n + 1),
         output_parameter: Vec::with_capacity(n + 1),
