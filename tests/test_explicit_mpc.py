@@ -200,6 +200,7 @@ def test_rust_parallel_build_agrees_with_the_python_law() -> None:
     np.testing.assert_array_equal(via_build_table.values, rust.with_storage("f32").values)
 
 
+@pytest.mark.usefixtures("default_sigint")
 def test_ctrl_c_stops_a_rust_build() -> None:
     def progress(done: int, total: int) -> None:
         signal.raise_signal(signal.SIGINT)
@@ -216,6 +217,7 @@ def test_build_rejects_bad_laws() -> None:
         build_table(layout, lambda q: np.where(np.arange(len(q)) == 1, np.nan, 0.0), progress=False, workers=2, chunk=64)
 
 
+@pytest.mark.usefixtures("default_sigint")
 @pytest.mark.parametrize("workers", [1, 2])
 def test_ctrl_c_stops_the_build_cleanly(workers: int) -> None:
     calls = 0

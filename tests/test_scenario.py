@@ -122,11 +122,17 @@ def test_cli_run_info_analyze(tmp_path: Path, capsys: pytest.CaptureFixture[str]
     assert "absent.mcap" in capsys.readouterr().err
 
 
+def _default_sigint() -> None:
+    # An ignored SIGINT (a suite run as a background job) survives exec; the child's Python
+    # installs its KeyboardInterrupt handler only if SIGINT arrives with its default disposition.
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_stops_cleanly_with_a_valid_log(tmp_path: Path) -> None:
     log = tmp_path / "long.mcap"
     child = subprocess.Popen(
         [sys.executable, "-m", "embcore", "run", str(SCENARIOS / "long-hold.toml"), "--mcap", str(log)],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint,
     )  # fmt: skip
     deadline = time.monotonic() + 60
     while (not log.exists() or log.stat().st_size < 200_000) and time.monotonic() < deadline:
