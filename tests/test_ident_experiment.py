@@ -23,7 +23,7 @@ NON_WEAK = [0, 1, 2, 4, 5, 6]  # all but Ts0
 @pytest.fixture(scope="module")
 def design() -> embcore.ident.ExperimentDesign:
     # Designed on what is known before identification: the Table 3.1 model.
-    return design_experiment(NOMINAL, 0.3, starts=1, seed=0)
+    return design_experiment(NOMINAL, 0.3, seed=0)
 
 
 @pytest.fixture(scope="module")

@@ -115,6 +115,99 @@ pub(crate) fn implicit_step(p: &EmbParams, x: &Vector2<f64>, torque: f64, h: f64
     Err(EmbError::Integration { time: 0.0, reason: "backward-Euler Newton did not converge".into() })
 }
 
+/// The state of the discrete map and its sensitivities between samples: advanced one sample at
+/// a time, and cheap to copy, so a caller can branch from any sample (the experiment design's
+/// finite differences resume from the hold they perturb).
+#[derive(Debug, Clone, Copy)]
+pub struct SensitivityStepper {
+    p: EmbParams,
+    p_nom: [f64; N_PARAMS],
+    h: f64,
+    substeps: usize,
+    x: Vector2<f64>,
+    s_p: SMatrix<f64, 2, N_PARAMS>, // ∂x/∂p̄ (4.11)
+    s_x: Matrix2<f64>,              // ∂x/∂x0
+}
+
+/// h̄, ∂h̄/∂p̄ and ∂h̄/∂x0 at one sample.
+pub type SampleOutputs = ([f64; 2], SMatrix<f64, 2, N_PARAMS>, Matrix2<f64>);
+
+impl SensitivityStepper {
+    /// Validate the inputs and start from `x0` with parameters p̄·p_nom.
+    pub fn new(
+        base: &EmbParams,
+        p_bar: &[f64; N_PARAMS],
+        p_nom: &[f64; N_PARAMS],
+        x0: [f64; 2],
+        sample_time: f64,
+        substeps: usize,
+    ) -> Result<Self> {
+        check_finite("p_bar", p_bar)?;
+        check_finite("x0", &x0)?;
+        if !(sample_time.is_finite() && sample_time > 0.0) || substeps == 0 {
+            return Err(EmbError::InvalidInput {
+                name: "sample_time",
+                reason: format!("{sample_time} s with {substeps} substeps; need > 0 and ≥ 1"),
+            });
+        }
+        // No full validation: an estimator's trial point may bend the stiffness curve over before
+        // 30 kN, which is harmless where the experiment never goes; only the divisors must be sane.
+        let p = with_parameters(base, p_bar, p_nom);
+        base.validate()?;
+        if !(p.omega_s > 0.0 && p.j > 0.0) {
+            return Err(EmbError::InvalidParameter { name: "omega_s", value: p.omega_s, allowed: "> 0 rad/s".into() });
+        }
+        Ok(Self {
+            p,
+            p_nom: *p_nom,
+            h: sample_time / substeps as f64,
+            substeps,
+            x: Vector2::new(x0[0], x0[1]),
+            s_p: SMatrix::zeros(),
+            s_x: Matrix2::identity(),
+        })
+    }
+
+    /// The model's parameters p̄·p_nom.
+    pub fn params(&self) -> &EmbParams {
+        &self.p
+    }
+
+    /// The state [θ, ω].
+    pub fn state(&self) -> Vector2<f64> {
+        self.x
+    }
+
+    /// Advance one sample with the torque `u` (limited to ±Tm_max) held.
+    pub fn step(&mut self, u: f64) -> Result<()> {
+        let u = u.clamp(-self.p.tm_max, self.p.tm_max);
+        let scale_p = SMatrix::<f64, N_PARAMS, N_PARAMS>::from_diagonal(&SMatrix::<f64, N_PARAMS, 1>::from_column_slice(&self.p_nom));
+        for _ in 0..self.substeps {
+            let y = implicit_step(&self.p, &self.x, u, self.h)?;
+            let (jx, jp) = partials(&self.p, &y);
+            let lhs = (Matrix2::identity() - jx * self.h)
+                .try_inverse()
+                .ok_or_else(|| EmbError::Integration { time: 0.0, reason: "singular sensitivity matrix".into() })?;
+            self.s_p = lhs * (self.s_p + jp * scale_p * self.h);
+            self.s_x = lhs * self.s_x;
+            self.x = y;
+        }
+        Ok(())
+    }
+
+    /// The outputs and their sensitivities at the current sample.
+    pub fn outputs(&self) -> SampleOutputs {
+        let (p, x) = (&self.p, &self.x);
+        let slope = clamp_force_slope(p, x[0]);
+        let hx = Matrix2::new(slope * OUTPUT_SCALE[0], 0.0, 0.0, OUTPUT_SCALE[1]); // ∂h̄/∂x
+        let (cube, square) = if x[0] > 0.0 { (x[0].powi(3), x[0] * x[0]) } else { (0.0, 0.0) };
+        let mut hp = SMatrix::<f64, 2, N_PARAMS>::zeros(); // ∂h̄/∂p̄
+        hp[(0, 0)] = cube * self.p_nom[0] * OUTPUT_SCALE[0];
+        hp[(0, 1)] = square * self.p_nom[1] * OUTPUT_SCALE[0];
+        ([clamp_force(p, x[0]) * OUTPUT_SCALE[0], x[1] * OUTPUT_SCALE[1]], hx * self.s_p + hp, hx * self.s_x)
+    }
+}
+
 /// Simulate the identification model for `torque` (held `sample_time` each, |Tm| ≤ Tm_max) with
 /// parameters p̄·p_nom from `x0`, returning outputs and sensitivities at every sample (the first
 /// row is at x0).
@@ -127,60 +220,24 @@ pub fn simulate_with_sensitivities(
     sample_time: f64,
     substeps: usize,
 ) -> Result<SensitivityRun> {
-    check_finite("p_bar", p_bar)?;
-    check_finite("x0", &x0)?;
     check_finite("torque", torque)?;
-    if !(sample_time.is_finite() && sample_time > 0.0) || substeps == 0 {
-        return Err(EmbError::InvalidInput {
-            name: "sample_time",
-            reason: format!("{sample_time} s with {substeps} substeps; need > 0 and ≥ 1"),
-        });
-    }
-    // No full validation: an estimator's trial point may bend the stiffness curve over before
-    // 30 kN, which is harmless where the experiment never goes; only the divisors must be sane.
-    let p = with_parameters(base, p_bar, p_nom);
-    base.validate()?;
-    if !(p.omega_s > 0.0 && p.j > 0.0) {
-        return Err(EmbError::InvalidParameter { name: "omega_s", value: p.omega_s, allowed: "> 0 rad/s".into() });
-    }
-    let h = sample_time / substeps as f64;
+    let mut stepper = SensitivityStepper::new(base, p_bar, p_nom, x0, sample_time, substeps)?;
     let n = torque.len();
     let mut out = SensitivityRun {
         outputs: Vec::with_capacity(n + 1),
         output_parameter: Vec::with_capacity(n + 1),
         output_initial: Vec::with_capacity(n + 1),
     };
-    let scale_p = SMatrix::<f64, N_PARAMS, N_PARAMS>::from_diagonal(&SMatrix::<f64, N_PARAMS, 1>::from_column_slice(p_nom));
-    let mut x = Vector2::new(x0[0], x0[1]);
-    let mut s_p = SMatrix::<f64, 2, N_PARAMS>::zeros(); // ∂x/∂p̄ (4.11)
-    let mut s_x = Matrix2::<f64>::identity(); // ∂x/∂x0
-    let mut record = |x: &Vector2<f64>, s_p: &SMatrix<f64, 2, N_PARAMS>, s_x: &Matrix2<f64>| {
-        let slope = clamp_force_slope(&p, x[0]);
-        let hx = Matrix2::new(slope * OUTPUT_SCALE[0], 0.0, 0.0, OUTPUT_SCALE[1]); // ∂h̄/∂x
-        let (cube, square) = if x[0] > 0.0 { (x[0].powi(3), x[0] * x[0]) } else { (0.0, 0.0) };
-        let mut hp = SMatrix::<f64, 2, N_PARAMS>::zeros(); // ∂h̄/∂p̄
-        hp[(0, 0)] = cube * p_nom[0] * OUTPUT_SCALE[0];
-        hp[(0, 1)] = square * p_nom[1] * OUTPUT_SCALE[0];
-        let dp = hx * s_p + hp;
-        let dx = hx * s_x;
-        out.outputs.push([clamp_force(&p, x[0]) * OUTPUT_SCALE[0], x[1] * OUTPUT_SCALE[1]]);
+    let mut record = |stepper: &SensitivityStepper| {
+        let (h, dp, dx) = stepper.outputs();
+        out.outputs.push(h);
         out.output_parameter.push([std::array::from_fn(|i| dp[(0, i)]), std::array::from_fn(|i| dp[(1, i)])]);
         out.output_initial.push([[dx[(0, 0)], dx[(0, 1)]], [dx[(1, 0)], dx[(1, 1)]]]);
     };
-    record(&x, &s_p, &s_x);
+    record(&stepper);
     for &u in torque {
-        let u = u.clamp(-p.tm_max, p.tm_max);
-        for _ in 0..substeps {
-            let y = implicit_step(&p, &x, u, h)?;
-            let (jx, jp) = partials(&p, &y);
-            let lhs = (Matrix2::identity() - jx * h)
-                .try_inverse()
-                .ok_or_else(|| EmbError::Integration { time: 0.0, reason: "singular sensitivity matrix".into() })?;
-            s_p = lhs * (s_p + jp * scale_p * h);
-            s_x = lhs * s_x;
-            x = y;
-        }
-        record(&x, &s_p, &s_x);
+        stepper.step(u)?;
+        record(&stepper);
     }
     Ok(out)
 }

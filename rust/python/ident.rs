@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 
 use super::errors::{guarded, InputError};
 use super::params::params_from;
+use crate::ident::design::{Criterion, DesignProblem};
 use crate::ident::ekf::{ekf_cost, run_ekf, EkfParameters, EkfProblem};
 use crate::ident::sensitivity::{simulate_with_sensitivities, N_PARAMS};
 use crate::params::EmbParams;
@@ -40,6 +41,47 @@ pub fn ident_sensitivities<'py>(
         PyArray1::from_vec(py, d_params).reshape([rows, 2, N_PARAMS])?.into_any(),
         PyArray1::from_vec(py, d_x0).reshape([rows, 2, 2])?.into_any(),
     ))
+}
+
+/// The experiment-design criterion of the hold `levels` (Problem 4.1) on the model p̄·p_nom
+/// (the rest from `params`, eps included): (cost, value, log det M, peak force [N], peak |ω| [rad/s], ∂cost/∂levels or None).
+/// With `gradient_step`, the gradient by central differences of that relative step.
+#[pyfunction]
+#[pyo3(signature = (params, p_bar, p_nom, levels, hold, sample_time, substeps, output_noise_std, criterion, force_limit, speed_limit, gradient_step=None))]
+#[allow(clippy::too_many_arguments)]
+pub fn ident_design<'py>(
+    py: Python<'py>,
+    params: &Bound<'py, PyAny>,
+    p_bar: [f64; N_PARAMS],
+    p_nom: [f64; N_PARAMS],
+    levels: PyReadonlyArray1<'py, f64>,
+    hold: usize,
+    sample_time: f64,
+    substeps: usize,
+    output_noise_std: [f64; 2],
+    criterion: &str,
+    force_limit: f64,
+    speed_limit: f64,
+    gradient_step: Option<f64>,
+) -> PyResult<(f64, f64, f64, f64, f64, Option<Bound<'py, PyAny>>)> {
+    let base = params_from(params)?;
+    let criterion = match criterion {
+        "D" => Criterion::D,
+        "A" => Criterion::A,
+        other => return Err(InputError::new_err(format!("input `criterion` = {other:?}; allowed 'D' or 'A'"))),
+    };
+    let levels = levels
+        .as_slice()
+        .map_err(|_| InputError::new_err("input `levels` is invalid: must be a contiguous 1-D float64 array"))?;
+    let problem = DesignProblem { base, p_bar, p_nom, hold, sample_time, substeps, output_noise_std, criterion, force_limit, speed_limit };
+    let (point, gradient) = py.detach(|| {
+        guarded(|| match gradient_step {
+            None => problem.evaluate(levels).map(|point| (point, None)),
+            Some(step) => problem.evaluate_with_gradient(levels, step).map(|(point, g)| (point, Some(g))),
+        })
+    })?;
+    let gradient = gradient.map(|g| PyArray1::from_vec(py, g).into_any());
+    Ok((point.cost, point.value, point.log_det, point.peak_force, point.peak_speed, gradient))
 }
 
 /// Predictions, innovations, S_k, filtered states, filtered covariances, cost, gradient or None.
