@@ -11,13 +11,21 @@ import pytest
 
 import embcore
 from embcore.errors import InputError
-from embcore.ident import design_experiment, estimate_oem, simulate_identification_model
+from embcore.ident import design_experiment, estimate_oem, fisher_information, simulate_identification_model
 from embcore.ident.experiment import SensorNoise, designed_force, model_experiment, run_experiment, step_force
 from embcore.ident.study import Study, identifiability, normalised, run_study
 
 NOMINAL, TRUTH = embcore.Params.nominal(), embcore.Params.optimised()
 P_TRUE = normalised(TRUTH)
 NON_WEAK = [0, 1, 2, 4, 5, 6]  # all but Ts0
+#: The best −log det M known for the 0.3 s D-optimal design on Table 3.1 with R = diag(20 N,
+#: 1 rad/s)²: `design_experiment(Params.nominal(), 0.3, starts=12, candidates=1024,
+#: max_iterations=600, seed=101).value` (96 s; seeds 100 and 102 of that search gave −92.80 and
+#: less). Local optima of Problem 4.1 span −40 … −96; the default search reaches −92.42. A design
+#: within BEST_KNOWN_MARGIN of it has a geometric-mean Cramér–Rao std within e^(5/14) = 1.43× the
+#: best known's.
+BEST_KNOWN_D = -96.34068453630678
+BEST_KNOWN_MARGIN = 5.0
 
 
 @pytest.fixture(scope="module")
@@ -42,6 +50,28 @@ def _full_order_study(reference: np.ndarray, name: str) -> Study:
     return run_study(experiments, _oem, name=name, truth=P_TRUE, weak=["Ts0"], progress=False)
 
 
+def test_design_is_near_the_best_known_and_meets_its_constraints(design: embcore.ident.ExperimentDesign) -> None:
+    assert BEST_KNOWN_D - BEST_KNOWN_MARGIN <= design.value <= BEST_KNOWN_D + BEST_KNOWN_MARGIN
+    assert design.criterion == "D" and design.value == -design.log_det
+    assert design.constraint_violation <= 0.01
+    assert np.abs(design.levels).max() <= NOMINAL.Tm_max and design.torque.size == 300
+    # the reported criterion and peaks are those of the returned input, recomputed with numpy
+    run = simulate_identification_model(NOMINAL, design.torque)
+    sign, log_det = np.linalg.slogdet(fisher_information(run, (20.0, 1.0)))
+    assert sign > 0 and abs(log_det - design.log_det) <= 1e-9 * abs(log_det)
+    assert design.peak_force == pytest.approx(run.outputs[:, 0].max() * 1e4, rel=1e-12)
+    assert design.peak_speed == pytest.approx(np.abs(run.outputs[:, 1]).max() * 1e2, rel=1e-12)
+
+
+def test_design_arguments_are_checked() -> None:
+    with pytest.raises(InputError, match="starts"):
+        design_experiment(NOMINAL, 0.1, starts=0)
+    with pytest.raises(InputError, match="candidates"):
+        design_experiment(NOMINAL, 0.1, starts=4, candidates=2)
+    with pytest.raises(InputError, match="criterion"):
+        design_experiment(NOMINAL, 0.1, criterion="E")  # type: ignore[arg-type]
+
+
 def test_estimator_is_unbiased_and_efficient_on_model_data(design: embcore.ident.ExperimentDesign) -> None:
     # No model mismatch: exact torque, output noise only. Every parameter: mean within 3 % or
     # 3 standard errors of the mean; spread 0.6–1.6 × the mean Cramér–Rao bound.
@@ -60,10 +90,12 @@ def test_full_order_truth_tiers_and_weak_flag(design: embcore.ident.ExperimentDe
     for i, name in enumerate(embcore.ident.IDENTIFIED):
         if name in tiers:
             assert abs(relative[i]) < tiers[name], (name, relative[i])
-    # Ts0 is reported, and flagged: its bound exceeds 15 % and it leads the weakest direction.
+    # Ts0 is reported, and the least determined: the largest relative bound (above 15 %, "weak",
+    # with poorer designs), leading the weakest direction.
     clean = run_experiment(TRUTH, designed_force(design, NOMINAL), noise=SensorNoise(0.0, 0.0, 0.0))
     analysis = identifiability(TRUTH, clean.true_torque)  # the experiment as run
-    assert analysis.weak == ["Ts0"]
+    assert embcore.ident.IDENTIFIED[int(np.argmax(analysis.relative_bound))] == "Ts0"
+    assert set(analysis.weak) <= {"Ts0"}
     assert analysis.dominant(1) == ["Ts0"]
     assert np.isfinite(study.mean[3])
     assert study.summary().height == 7 and study.to_polars().height == 140

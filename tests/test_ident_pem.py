@@ -21,7 +21,7 @@ INJECTED_TORQUE_NOISE = 0.014  # N·m, SensorNoise default
 
 @pytest.fixture(scope="module")
 def experiments() -> list[Experiment]:
-    design = design_experiment(NOMINAL, 0.3, starts=1, seed=0)
+    design = design_experiment(NOMINAL, 0.3, seed=0)
     reference = designed_force(design, NOMINAL)
     return [run_experiment(TRUTH, reference, seed=s) for s in range(20)]
 

@@ -32,6 +32,7 @@ __all__ = [
     "clamp_force_slope",
     "explicit_mpc_controller",
     "fit_switching_polynomial",
+    "ident_design",
     "ident_ekf",
     "ident_ekf_cost",
     "ident_sensitivities",
@@ -286,6 +287,20 @@ def ident_sensitivities(
     sample_time: float = 1e-3,
     substeps: int = 4,
 ) -> tuple[_F64, _F64, _F64]: ...
+def ident_design(
+    params: Any,
+    p_bar: list[float],
+    p_nom: list[float],
+    levels: _F64,
+    hold: int,
+    sample_time: float,
+    substeps: int,
+    output_noise_std: list[float],
+    criterion: str,
+    force_limit: float,
+    speed_limit: float,
+    gradient_step: float | None = None,
+) -> tuple[float, float, float, float, float, _F64 | None]: ...
 def ident_ekf(
     params: Any,
     p_bar: list[float],
