@@ -167,7 +167,7 @@ def main() -> None:
     ref = numpy_sensitivities(TRUTH, TORQUE)
     agreement = float(np.max(np.abs(ref[:, 1, 1:] * 1e-2 - run.d_params[:, 1, :])) / np.max(np.abs(run.d_params)))
 
-    design_s, design = timed(lambda: design_experiment(NOMINAL, 0.3, starts=2, seed=0))
+    design_s, design = timed(lambda: design_experiment(NOMINAL, 0.3, seed=0))
     reference = designed_force(design, NOMINAL)  # type: ignore[arg-type]
     experiments = [run_experiment(TRUTH, reference, seed=s) for s in range(20)]
     e = experiments[0]

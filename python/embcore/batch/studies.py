@@ -164,7 +164,7 @@ class EndOfLineStudy:
         from embcore.ident.design import design_experiment
         from embcore.ident.experiment import designed_force
 
-        design = design_experiment(Params.nominal(), duration, starts=2, seed=0)
+        design = design_experiment(Params.nominal(), duration, seed=0)
         return tuple(float(v) for v in designed_force(design, Params.nominal()))
 
     @property

@@ -303,8 +303,8 @@ def design_study(
     **options: Any,
 ) -> DesignStudy:
     """Solve Problem 4.1 for each length in increasing order, warm-starting each from the
-    previous optimum (``starts`` random starts at the first length, one more at each later one;
-    ``options`` go to :func:`design_experiment`)."""
+    previous optimum (``starts`` local searches from screened candidates at the first length, the
+    warm start and one more at each later one; ``options`` go to :func:`design_experiment`)."""
     from tqdm import tqdm  # type: ignore[import-untyped]
 
     t = np.sort(as_vector("lengths", lengths))

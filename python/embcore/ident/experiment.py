@@ -299,7 +299,7 @@ def simulate_experiment_logs(
     if count < 1:
         raise InputError(f"input `count` = {count}; allowed ≥ 1")
     os.makedirs(folder, exist_ok=True)
-    design = design_experiment(Params.nominal(), duration, starts=2, seed=0)
+    design = design_experiment(Params.nominal(), duration, seed=0)
     reference = designed_force(design, Params.nominal())
     paths = []
     for s in range(seed, seed + count):
