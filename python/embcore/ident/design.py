@@ -8,7 +8,7 @@ each sample's relative violation (a 1 % violation at one sample costs about as m
 criterion changes near the optimum), and reported.
 
 The criterion is very multimodal in the hold levels (single local searches from random starts
-end anywhere between −log det M ≈ −40 and −95 for the 0.3 s design), so the search is global
+end anywhere between −log det M ≈ −40 and −96 for the 0.3 s design), so the search is global
 and, above all, the same on every machine:
 
 1. a seeded screen: ``candidates`` random level vectors (and the warm start), each evaluated once;
@@ -20,8 +20,11 @@ criterion, M and its Cholesky factor, and the central-difference gradient in the
 (``_core.ident_design``); the optimiser's inner products by :func:`math.fsum` (exactly rounded,
 so independent of summation order) and otherwise elementwise numpy operations, which are exactly
 rounded on every CPU. So a design is bit-for-bit the same whatever numpy's CPU dispatch
-(AVX2, AVX-512) or OpenBLAS kernel. (scipy's L-BFGS-B, used before, calls BLAS: its path, and
-with it the local optimum reached, changed with ``OPENBLAS_CORETYPE``.)
+(AVX2, AVX-512) or OpenBLAS kernel (tests/test_cpu_features.py). The core's only CPU-dependent
+calls are the C library's ``ln`` and ``tanh``, which use the same FMA variants on every CPU with
+FMA (all AVX2 and AVX-512 ones). scipy's L-BFGS-B, used before, calls BLAS: its path, and with
+it the local optimum reached, changed with ``OPENBLAS_CORETYPE`` (−78.38 by default, −76.61
+with Sandybridge kernels, −75.81 with Prescott ones, from the same start).
 """
 
 from __future__ import annotations
