@@ -20,9 +20,9 @@ criterion, M and its Cholesky factor, and the central-difference gradient in the
 (``_core.ident_design``); the optimiser's inner products by :func:`math.fsum` (exactly rounded,
 so independent of summation order) and otherwise elementwise numpy operations, which are exactly
 rounded on every CPU. So a design is bit-for-bit the same whatever numpy's CPU dispatch
-(AVX2, AVX-512) or OpenBLAS kernel (tests/test_cpu_features.py). The core's only CPU-dependent
-calls are the C library's ``ln`` and ``tanh``, which use the same FMA variants on every CPU with
-FMA (all AVX2 and AVX-512 ones). scipy's L-BFGS-B, used before, calls BLAS: its path, and with
+(AVX2, AVX-512) or OpenBLAS kernel (tests/test_cpu_features.py). The core's only possibly
+CPU-dependent calls are the C library's ``ln`` and ``tanh`` (glibc picks FMA variants of some
+functions at run time: the same ones on every AVX2 or AVX-512 CPU). scipy's L-BFGS-B, used before, calls BLAS: its path, and with
 it the local optimum reached, changed with ``OPENBLAS_CORETYPE`` (−78.38 by default, −76.61
 with Sandybridge kernels, −75.81 with Prescott ones, from the same start).
 """
