@@ -21,9 +21,9 @@ NON_WEAK = [0, 1, 2, 4, 5, 6]  # all but Ts0
 #: The best −log det M known for the 0.3 s D-optimal design on Table 3.1 with R = diag(20 N,
 #: 1 rad/s)²: `design_experiment(Params.nominal(), 0.3, starts=12, candidates=1024,
 #: max_iterations=600, seed=101).value` (96 s; seeds 100 and 102 of that search gave −92.80 and
-#: less). Local optima of Problem 4.1 span −40 … −96; the default search (4 local searches, each
-#: converged: 500 iterations give the same value as 200) reaches −92.42 with seed 0 (−87.21,
-#: −93.33, −91.19 with seeds 1–3; the estimator gates below hold with each of those). A design
+#: less). Local optima of Problem 4.1 span −40 … −96; the default search (4 local searches)
+#: reaches −92.42 with seed 0 (converged: max_iterations=400 gives the identical value), −87.20,
+#: −93.33, −91.19 with seeds 1–3 (the estimator gates below hold with each of those). A design
 #: within BEST_KNOWN_MARGIN of the best known has a geometric-mean Cramér–Rao std within
 #: e^(5/14) = 1.43× the best known's.
 BEST_KNOWN_D = -96.34068453630678
