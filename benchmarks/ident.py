@@ -13,7 +13,7 @@ What it measures
 * **Fits** on full-order experiments (Table 4.3 truth, the 0.3 s D-optimal design tracked by the
   general NTOC, σ = 20 N, 1 rad/s, 0.014 N·m): one OEM fit; one PEM fit with Q estimated; one
   with Q held at the pooled estimate; the pooled PEM over 20 records; the 20-repetition studies.
-* **Design**: one ``design_experiment`` of 0.3 s on the Table 3.1 model (D criterion, 2 starts).
+* **Design**: one ``design_experiment`` of 0.3 s on the Table 3.1 model (D criterion, the default search).
 
 Goals of the issue: OEM fit < 0.2 s, PEM fit < 1 s, design < 30 s, kernels ≥ 50× the
 pure-Python version. The last line printed is one JSON object.
@@ -202,7 +202,7 @@ def main() -> None:
     print(f"  PEM fit, Q held at the pooled estimate    {pem_held:8.3f} s ({verdict(pem_held < 1.0)} < 1 s)")
     print(f"  pooled PEM over 20 records (√Q = {q:.4f})  {pooled_s:8.2f} s")
     print(f"  20-repetition studies: OEM {oem_study:6.2f} s, PEM {pem_study:6.2f} s (PEM/OEM per fit {pem_study / oem_study:.1f}x; thesis ≈ 10x)")
-    print(f"  D-optimal design, 0.3 s, 2 starts         {design_s:8.2f} s ({verdict(design_s < 30)} < 30 s)")
+    print(f"  D-optimal design, 0.3 s, default search   {design_s:8.2f} s ({verdict(design_s < 30)} < 30 s)")
     print(json.dumps({"benchmark": "ident", "kernel_ms": round(ours * 1e3, 3), "numpy_kernel_ms": round(baseline * 1e3, 1),
                       "ratio_vs_numpy_kernel": round(baseline / ours, 1), "kernel_agreement": agreement,
                       "ekf_ms": round(ekf_ours * 1e3, 3), "numpy_ekf_ms": round(ekf_numpy * 1e3, 1),
