@@ -20,7 +20,6 @@ numpy criterion, reached −78.38 by default and −76.61 there).
 
 from __future__ import annotations
 
-import importlib
 import json
 import math
 import os
@@ -71,15 +70,29 @@ print(json.dumps({
 }))
 '''
 
-#: numpy's dispatched targets found on this CPU (X86_V3 = AVX2/FMA3; X86_V4, AVX512_ICL,
-#: AVX512_SPR on AVX-512 machines); the baseline cannot be disabled.
-_UMATH = importlib.import_module("numpy._core._multiarray_umath")
-DISPATCHED = [f for f in _UMATH.__cpu_dispatch__ if _UMATH.__cpu_features__.get(f)]
+FEATURES = """
+from numpy._core import _multiarray_umath as umath
+print(" ".join(f for f in umath.__cpu_dispatch__ if umath.__cpu_features__.get(f)))
+"""
+
+
+def _environment(settings: dict[str, str]) -> dict[str, str]:
+    """This environment without CPU-feature settings (the suite itself may run under them),
+    plus ``settings``."""
+    env = {k: v for k, v in os.environ.items() if k not in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE")}
+    env.update(settings)
+    return env
+
+
+def _dispatched() -> list[str]:
+    """numpy's dispatched targets found on this CPU (X86_V3 = AVX2/FMA3; X86_V4, AVX512_ICL,
+    AVX512_SPR on AVX-512 machines); the baseline cannot be disabled."""
+    done = subprocess.run([sys.executable, "-c", FEATURES], env=_environment({}), capture_output=True, text=True, timeout=60, check=True)
+    return done.stdout.split()
 
 
 def _run(tmp_path: Path, name: str, settings: dict[str, str], reproductions: str) -> subprocess.Popen[str]:
-    env = {k: v for k, v in os.environ.items() if k not in ("NPY_DISABLE_CPU_FEATURES", "OPENBLAS_CORETYPE")}
-    env.update(settings)
+    env = _environment(settings)
     env.setdefault("OPENBLAS_NUM_THREADS", "1")
     out = tmp_path / name
     out.mkdir()
@@ -92,7 +105,8 @@ def _close(a: float, b: float, rtol: float = 1e-6) -> bool:
 
 
 def test_same_results_with_and_without_the_dispatched_cpu_features(tmp_path: Path) -> None:
-    disabled = " ".join(DISPATCHED)
+    dispatched = _dispatched()
+    disabled = " ".join(dispatched)
     children = [
         _run(tmp_path, "default", {}, "fig4.1,table4.1"),
         _run(tmp_path, "reduced", {"NPY_DISABLE_CPU_FEATURES": disabled, "OPENBLAS_CORETYPE": "Haswell"}, "fig4.1,table4.1"),
@@ -104,7 +118,7 @@ def test_same_results_with_and_without_the_dispatched_cpu_features(tmp_path: Pat
         assert child.returncode == 0, err[-4000:]
         results.append(json.loads(out))
     default, reduced, sandybridge = results
-    assert default["simd"] == DISPATCHED and reduced["simd"] == sandybridge["simd"] == []  # the setting took effect
+    assert default["simd"] == dispatched and reduced["simd"] == sandybridge["simd"] == []  # the setting took effect
     for other in (reduced, sandybridge):
         assert _close(default["design_value"], other["design_value"])
         assert all(_close(a, b) for a, b in zip(default["design_levels"], other["design_levels"], strict=True))
