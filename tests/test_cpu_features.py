@@ -1,5 +1,5 @@
 """The same numbers on every machine (issue 13): the identification results and the ident
-reproductions, computed in two child processes — the default environment, and numpy's dispatched
+reproductions, computed in child processes — the default environment, and numpy's dispatched
 SIMD targets all switched off (NPY_DISABLE_CPU_FEATURES: the AVX-512 targets on a CPU that has
 them, and AVX2/FMA) with OpenBLAS on its Haswell kernels — agree within stated tolerances:
 
