@@ -1,19 +1,17 @@
-//! MCAP log writer and reader (zstd-compressed chunks, protobuf messages, see [`super::schema`]).
+//! The MCAP log writer (zstd-compressed chunks, protobuf messages, see [`super::schema`]).
 //!
 //! The writer is fed column chunks while the simulation runs and keeps only the rows of one
 //! unfinished block in memory, so memory is bounded for any run length. Every `flush_period`
 //! of simulated time it closes the current MCAP chunk and flushes the file, so a killed process
-//! leaves a file whose chunks up to that point are intact. The reader decodes block messages
-//! straight into columns and, on a truncated or damaged tail, returns the intact prefix with a
-//! warning.
+//! leaves a file whose chunks up to that point are intact (read back by [`super::read`]). A log
+//! is created exclusively: an existing file is never overwritten.
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
-use std::fs::File;
-use std::io::BufWriter;
+use std::fs::{File, OpenOptions};
+use std::io::{BufWriter, ErrorKind};
 
-use mcap::read::{LinearReader, MessageStream, Options};
-use mcap::records::{MessageHeader, Metadata, Record};
+use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
 use prost::Message;
 
@@ -23,7 +21,6 @@ use crate::sim::ClosedLoopColumns;
 
 pub const BLOCK_TOPIC: &str = "/embcore/blocks";
 pub const PREVIEW_TOPIC: &str = "/embcore/preview";
-const MAGIC: &[u8] = b"\x89MCAP0\r\n";
 
 /// How a log is laid out.
 #[derive(Debug, Clone, PartialEq)]
@@ -79,6 +76,24 @@ fn log_error(path: &str, reason: impl std::fmt::Display) -> EmbError {
     EmbError::Log { path: path.into(), reason: reason.to_string() }
 }
 
+/// Create `path` for writing; an existing file is an error, never overwritten.
+pub(super) fn create_new(path: &str) -> Result<File> {
+    OpenOptions::new().write(true).create_new(true).open(path).map_err(|e| match e.kind() {
+        ErrorKind::AlreadyExists => log_error(path, "exists already (a log is never overwritten; choose another path)"),
+        _ => log_error(path, e),
+    })
+}
+
+/// How every embcore log is written: zstd chunks of at most 4 MiB, all CRCs and indexes.
+pub(super) fn write_options() -> WriteOptions {
+    WriteOptions::new()
+        .compression(Some(mcap::Compression::Zstd))
+        .compression_level(1)
+        .chunk_size(Some(4 << 20))
+        .profile("")
+        .library(concat!("embcore ", env!("CARGO_PKG_VERSION")))
+}
+
 /// Streams named columns (closed-loop runs, drive cycles: a [`LogLayout`]) into an MCAP file.
 pub struct LogWriter {
     path: String,
@@ -118,15 +133,8 @@ impl LogWriter {
                 reason: "rows_per_block and preview_every must be ≥ 1 and flush_period > 0".into(),
             });
         }
-        let file = File::create(path).map_err(|e| log_error(path, e))?;
-        let mut writer = WriteOptions::new()
-            .compression(Some(mcap::Compression::Zstd))
-            .compression_level(1)
-            .chunk_size(Some(4 << 20))
-            .profile("")
-            .library(concat!("embcore ", env!("CARGO_PKG_VERSION")))
-            .create(BufWriter::new(file))
-            .map_err(|e| log_error(path, e))?;
+        let file = create_new(path)?;
+        let mut writer = write_options().create(BufWriter::new(file)).map_err(|e| log_error(path, e))?;
         let descriptors = descriptor_set(&layout);
         let err = |e: mcap::McapError| log_error(path, e);
         let block_schema = writer.add_schema("embcore.ColumnBlock", "protobuf", &descriptors).map_err(err)?;
@@ -270,132 +278,9 @@ impl LogWriter {
     }
 }
 
-/// What [`read_log`] recovered.
-#[derive(Debug, Clone, Default)]
-pub struct LogContents {
-    /// (name, values) in channel order.
-    pub columns: Vec<(String, Vec<f64>)>,
-    /// Set when the file ended early or was damaged after a readable prefix.
-    pub warning: Option<String>,
-    pub metadata: BTreeMap<String, String>,
-    pub scenario: Option<String>,
-}
-
-/// Read the block messages of an embcore log into columns.
-///
-/// `channels` selects columns (all by default; `time` is always included); `start`/`end` keep
-/// rows with start ≤ time ≤ end.
-pub fn read_log(path: &str, channels: Option<&[String]>, start: Option<f64>, end: Option<f64>) -> Result<LogContents> {
-    let bytes = std::fs::read(path).map_err(|e| log_error(path, e))?;
-    if bytes.len() < MAGIC.len() || &bytes[..MAGIC.len()] != MAGIC {
-        return Err(log_error(path, "not an MCAP file (bad magic bytes)"));
-    }
-    let logged = logged_channels(&bytes);
-    let selected: Vec<&str> = match channels {
-        None => logged.clone().unwrap_or_else(|| CLOSED_LOOP.channels.to_vec()),
-        Some(names) => {
-            let allowed = logged.clone().unwrap_or_else(|| LAYOUTS.iter().flat_map(|l| l.channels.iter().copied()).collect());
-            let known_anywhere = |name: &str| LAYOUTS.iter().flat_map(|l| l.channels.iter()).find(|c| **c == name).copied();
-            let mut out = vec!["time"];
-            for name in names {
-                let known = known_anywhere(name.as_str())
-                    .ok_or_else(|| log_error(path, format!("unknown channel {name:?}; allowed: {}", allowed.join(", "))))?;
-                if !out.contains(&known) {
-                    out.push(known);
-                }
-            }
-            out
-        }
-    };
-    let (lo, hi) = (start.unwrap_or(f64::NEG_INFINITY), end.unwrap_or(f64::INFINITY));
-    let mut contents = LogContents {
-        columns: selected.iter().map(|n| (n.to_string(), Vec::new())).collect(),
-        ..Default::default()
-    };
-    read_records(&bytes, &mut contents);
-    let stream = MessageStream::new_with_options(&bytes, Options::IgnoreEndMagic.into())
-        .map_err(|e| log_error(path, format!("unreadable MCAP: {e}")))?;
-    let mut blocks = 0usize;
-    for message in stream {
-        let message = match message {
-            Ok(m) => m,
-            Err(e) => {
-                contents.warning = Some(format!(
-                    "`{path}` ends early or is damaged ({e}); read the intact prefix of {blocks} blocks"
-                ));
-                break;
-            }
-        };
-        if message.channel.topic != BLOCK_TOPIC {
-            continue;
-        }
-        let block = ColumnBlock::decode(message.data.as_ref())
-            .map_err(|e| log_error(path, format!("block {blocks} does not decode as embcore.ColumnBlock: {e}")))?;
-        blocks += 1;
-        let time = block
-            .columns
-            .iter()
-            .find(|c| c.name == "time")
-            .ok_or_else(|| log_error(path, format!("block {blocks} has no time column")))?;
-        let rows = time.values.len();
-        let whole = time.values.first().is_some_and(|t| *t >= lo) && time.values.last().is_some_and(|t| *t <= hi);
-        let keep: Vec<bool> = if whole { Vec::new() } else { time.values.iter().map(|t| *t >= lo && *t <= hi).collect() };
-        let mut columns = block.columns;
-        for (name, out) in contents.columns.iter_mut() {
-            let column = columns
-                .iter_mut()
-                .find(|c| c.name == *name)
-                .ok_or_else(|| log_error(path, format!("channel {name:?} is not in this log (block {blocks})")))?;
-            if column.values.len() != rows {
-                return Err(log_error(path, format!("block {blocks}: column {name:?} has a different length")));
-            }
-            if whole {
-                out.append(&mut column.values);
-            } else {
-                out.extend(column.values.iter().zip(&keep).filter(|(_, k)| **k).map(|(v, _)| *v));
-            }
-        }
-    }
-    if blocks == 0 && contents.warning.is_none() {
-        return Err(log_error(path, format!("no embcore block messages on {BLOCK_TOPIC}: not an embcore log")));
-    }
-    Ok(contents)
-}
-
-/// The channels of the first block (a log may carry a subset), in its layout's order.
-fn logged_channels(bytes: &[u8]) -> Option<Vec<&'static str>> {
-    let stream = MessageStream::new_with_options(bytes, Options::IgnoreEndMagic.into()).ok()?;
-    for message in stream {
-        let message = message.ok()?;
-        if message.channel.topic == BLOCK_TOPIC {
-            let block = ColumnBlock::decode(message.data.as_ref()).ok()?;
-            let has = |c: &&str| block.columns.iter().any(|col| col.name == *c);
-            let layout = LAYOUTS.iter().find(|l| block.columns.iter().all(|col| l.channels.contains(&col.name.as_str())))?;
-            return Some(layout.channels.iter().copied().filter(has).collect());
-        }
-    }
-    None
-}
-
-/// Metadata and the scenario attachment (top-level records; stops quietly at damage).
-fn read_records(bytes: &[u8], contents: &mut LogContents) {
-    let Ok(reader) = LinearReader::new_with_options(bytes, Options::IgnoreEndMagic.into()) else {
-        return;
-    };
-    for record in reader {
-        match record {
-            Ok(Record::Metadata(m)) if m.name == "embcore" => contents.metadata = m.metadata,
-            Ok(Record::Attachment { header, data, .. }) if header.name == "scenario.toml" => {
-                contents.scenario = Some(String::from_utf8_lossy(&data).into_owned());
-            }
-            Ok(_) => {}
-            Err(_) => break,
-        }
-    }
-}
-
 #[cfg(test)]
 mod tests {
+    use super::super::read::read_log;
     use super::*;
 
     fn columns(rows: usize, offset: usize) -> ClosedLoopColumns {
@@ -408,7 +293,9 @@ mod tests {
     }
 
     fn temp(name: &str) -> String {
-        std::env::temp_dir().join(format!("embcore-{}-{name}.mcap", std::process::id())).to_string_lossy().into()
+        let path = std::env::temp_dir().join(format!("embcore-{}-{name}.mcap", std::process::id()));
+        std::fs::remove_file(&path).ok();
+        path.to_string_lossy().into()
     }
 
     #[test]

@@ -44,6 +44,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mpc::nmpc_solve_batch, m)?)?;
     m.add_class::<run::PyClosedLoopRun>()?;
     m.add_function(wrap_pyfunction!(run::read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(run::recover_log, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_sensitivities, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_ekf, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_ekf_cost, m)?)?;

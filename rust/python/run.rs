@@ -11,7 +11,9 @@ use super::convert::{columns_dict, sensor_config, LogArguments};
 use super::errors::guarded;
 use super::params::params_from;
 use super::simulate::model_kind;
-use crate::log::mcap::{read_log as read_mcap, LogWriter};
+use crate::log::mcap::LogWriter;
+use crate::log::read::read_log as read_mcap;
+use crate::log::recover::recover_log as recover;
 use crate::log::schema::CLOSED_LOOP;
 use crate::plant::open_loop::Plant;
 use crate::sim::{ClosedLoop, ClosedLoopColumns, LoopTiming};
@@ -130,4 +132,12 @@ pub fn read_log<'py>(
 ) -> PyResult<(Bound<'py, PyDict>, Option<String>, BTreeMap<String, String>, Option<String>)> {
     let contents = py.detach(|| guarded(|| read_mcap(path, channels.as_deref(), start, end)))?;
     Ok((columns_dict(py, contents.columns)?, contents.warning, contents.metadata, contents.scenario))
+}
+
+/// Rewrite the intact prefix of the log `src` as the complete new log `dst`:
+/// (rows, messages, why the source ended early or None).
+#[pyfunction]
+pub fn recover_log(py: Python<'_>, src: &str, dst: &str) -> PyResult<(u64, u64, Option<String>)> {
+    let recovered = py.detach(|| guarded(|| recover(src, dst)))?;
+    Ok((recovered.rows, recovered.messages, recovered.problem))
 }
