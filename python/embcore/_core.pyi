@@ -44,6 +44,7 @@ __all__ = [
     "ntoc_controller",
     "pi_controller",
     "read_log",
+    "recover_log",
     "simulate_open_loop",
     "simulate_vehicle_judder",
     "smooth_friction",
@@ -276,6 +277,7 @@ class DriveRun:
 def read_log(
     path: str, channels: list[str] | None = None, start: float | None = None, end: float | None = None
 ) -> tuple[dict[str, _F64], str | None, dict[str, str], str | None]: ...
+def recover_log(src: str, dst: str) -> tuple[int, int, str | None]: ...
 def time_controller_steps(controller: Controller, steps: int) -> float: ...
 def ident_sensitivities(
     params: Any,

@@ -8,15 +8,20 @@ chatter) live in :mod:`embcore.metrics`; this module adds error norms, spectra a
 from __future__ import annotations
 
 import os
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from embcore import metrics
 from embcore._arrays import as_float_array
-from embcore.errors import InputError
+from embcore.errors import InputError, LogError
+
+if TYPE_CHECKING:
+    import polars as pl
 
 __all__ = [
     "LogReport",
@@ -117,16 +122,45 @@ class LogReport:
     path: str
     figures: dict[str, float]
     plots: list[str] = field(default_factory=list)
+    #: Reader warnings: the figures are of the intact prefix of a truncated or damaged log.
+    warnings: list[str] = field(default_factory=list)
 
     def lines(self) -> list[str]:
-        return [self.path] + [f"  {k}: {v:.6g}" for k, v in self.figures.items()] + [f"  plot: {p}" for p in self.plots]
+        return (
+            [self.path]
+            + [f"  TRUNCATED: {w}" for w in self.warnings]
+            + [f"  {k}: {v:.6g}" for k, v in self.figures.items()]
+            + [f"  plot: {p}" for p in self.plots]
+        )
+
+
+def _read_intact(path: str | os.PathLike[str], notes: list[str]) -> pl.DataFrame:
+    """:func:`embcore.io.read_log`, its truncation warning re-issued and added to ``notes``; a
+    log without an intact row is an error."""
+    from embcore.io import read_log
+    from embcore.io.mcap import TruncatedLogWarning
+
+    with warnings.catch_warnings(record=True) as caught:
+        warnings.simplefilter("always")
+        frame = read_log(path)
+    for w in caught:
+        if issubclass(w.category, TruncatedLogWarning):
+            notes.append(str(w.message))
+        warnings.warn_explicit(w.message, w.category, w.filename, w.lineno)
+    if frame.height == 0:
+        raise LogError(f"log file `{os.fspath(path)}`: no intact rows to analyze ({'; '.join(notes) or 'empty'})")
+    return frame
 
 
 def analyze_log(path: str | os.PathLike[str], *, against: str | os.PathLike[str] | None = None, plot: bool = False) -> LogReport:
-    """Tracking, power and energy figures of a log; PNG plots next to it with ``plot``."""
-    from embcore.io import read_log
+    """Tracking, power and energy figures of a log; PNG plots next to it with ``plot``.
 
-    frame = read_log(path)
+    Of a truncated or damaged log, the figures are of its intact prefix, and the report's
+    ``warnings`` say so (the :class:`~embcore.io.mcap.TruncatedLogWarning` is issued too); a log
+    without an intact row raises :class:`~embcore.errors.LogError`.
+    """
+    notes: list[str] = []
+    frame = _read_intact(path, notes)
     t = frame["time"].to_numpy()
     force, ref = frame["clamp_force"].to_numpy(), frame["clamp_force_reference"].to_numpy()
     voltage, current = frame["voltage"].to_numpy(), frame["current"].to_numpy()
@@ -143,10 +177,10 @@ def analyze_log(path: str | os.PathLike[str], *, against: str | os.PathLike[str]
         mean_p, peak_p = electrical_power(voltage, current)
         figures.update({"power_mean_W": mean_p, "power_peak_W": peak_p, "energy_J": metrics.energy(t, voltage, current)})
     if against is not None:
-        other = read_log(against)
+        other = _read_intact(against, notes)
         figures["normalised_rmse_vs_other"] = normalised_rmse(force - ref, other["clamp_force"].to_numpy() - other["clamp_force_reference"].to_numpy())
     plots = _plots(Path(path), frame) if plot else []
-    return LogReport(os.fspath(path), figures, plots)
+    return LogReport(os.fspath(path), figures, plots, notes)
 
 
 def _plots(path: Path, frame: object) -> list[str]:

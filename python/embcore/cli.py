@@ -88,6 +88,14 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _log_recover(args: argparse.Namespace) -> int:
+    from embcore.io import recover_log
+
+    for line in recover_log(args.log, args.out).lines():
+        print(line)
+    return 0
+
+
 def _analyze(args: argparse.Namespace) -> int:
     from embcore.analysis import analyze_log
 
@@ -258,7 +266,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     demo.set_defaults(handler=_demo)
     run = commands.add_parser("run", help="run a scenario (the built-in demo without one), log it as MCAP, print metrics")
     run.add_argument("scenario", nargs="?", type=Path, default=None, help="scenario TOML file (see scenarios/)")
-    run.add_argument("--mcap", type=Path, default=None, help="log path (default logs/<scenario>-<UTC timestamp>.mcap)")
+    run.add_argument("--mcap", type=Path, default=None, help="log path, must not exist (default logs/<scenario>-<UTC timestamp>[-N].mcap)")
     run.add_argument("--no-log", action="store_true", help="do not write an MCAP log")
     run.add_argument("--rerun", nargs="+", metavar=("MODE", "TARGET"), default=None,
                      help="none | spawn | save PATH.rrd | connect URL")
@@ -298,6 +306,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     analyze.add_argument("--against", type=Path, default=None, help="second log: normalised RMSE of one against the other")
     analyze.add_argument("--plot", action="store_true", help="write PNG plots next to the log")
     analyze.set_defaults(handler=_analyze)
+    log = commands.add_parser("log", help="repair MCAP logs (recover)")
+    log_commands = log.add_subparsers(dest="log_command", required=True)
+    recover = log_commands.add_parser("recover", help="rewrite the intact prefix of a killed or damaged log as a complete MCAP file")
+    recover.add_argument("log", type=Path, help="the broken log")
+    recover.add_argument("-o", "--out", type=Path, required=True, help="the new log (must not exist)")
+    recover.set_defaults(handler=_log_recover)
     ident = commands.add_parser("identify", help="estimate friction and stiffness parameters from experiment logs (Ch. 4)")
     ident.add_argument("logs", nargs="*", type=Path, help="closed-loop MCAP logs of identification experiments")
     ident.add_argument("--method", choices=["oem", "pem"], default="oem", help="output-error (4.12) or prediction-error (4.18)")

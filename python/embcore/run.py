@@ -15,7 +15,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from pathlib import Path
-from typing import Protocol
+from typing import Protocol, TypeVar
 
 import numpy as np
 from numpy.typing import NDArray
@@ -43,7 +43,10 @@ from embcore.control import (
 )
 from embcore.io.rerun import RerunSink
 from embcore.params import Params
+from embcore.errors import LogError
 from embcore.scenario import Scenario, ScenarioError
+
+R = TypeVar("R")
 
 __all__ = ["ScenarioRun", "demo_scenarios", "run_scenario"]
 
@@ -132,10 +135,10 @@ def reference_for(scenario: Scenario) -> Reference:
     return Samples(frame[r.column].cast(pl.Float64).to_list(), r.dt)
 
 
-def default_log_path(scenario: Scenario, folder: Path = Path("logs")) -> Path:
-    """``logs/<scenario>-<UTC timestamp>.mcap``."""
-    stamp = datetime.now(UTC).strftime("%Y%m%dT%H%M%SZ")
-    return folder / f"{scenario.name}-{stamp}.mcap"
+def default_log_path(name: str, stamp: datetime, counter: int = 0, folder: Path = Path("logs")) -> Path:
+    """``logs/<name>-<YYYYmmddTHHMMSS.ffffffZ>[-<counter>].mcap`` (``stamp`` in UTC)."""
+    suffix = f"-{counter}" if counter else ""
+    return folder / f"{name}-{stamp.strftime('%Y%m%dT%H%M%S.%fZ')}{suffix}.mcap"
 
 
 def _git_hash() -> str:
@@ -163,12 +166,30 @@ def _check_duration(total: float) -> None:
         raise ScenarioError(f"scenario key `duration` = {total}; allowed > 0 s")
 
 
-def _prepare_log_path(scenario: Scenario, log_path: Path | None, log: bool) -> Path | None:
-    """``log_path`` (default :func:`default_log_path`) with its folder created; None without a log."""
-    path = (log_path or default_log_path(scenario)) if log else None
-    if path is not None:
+#: Default log names tried per run before giving up (another run took each one meanwhile).
+_NAME_ATTEMPTS = 100
+
+
+def _start_logged(name: str, log_path: Path | None, log: bool, start: Callable[[str | None], R]) -> tuple[R, Path | None]:
+    """``start(path)`` with the run's log created exclusively (never overwriting a file): at
+    ``log_path``, else at :func:`default_log_path` now, with the next counter while the name is
+    taken (runs started in the same microsecond); ``start(None)`` without a log. Creates the
+    log's folder. Returns the run and the log's path."""
+    if not log:
+        return start(None), None
+    if log_path is not None:
+        log_path.parent.mkdir(parents=True, exist_ok=True)
+        return start(str(log_path)), log_path
+    stamp = datetime.now(UTC)
+    for counter in range(_NAME_ATTEMPTS):
+        path = default_log_path(name, stamp, counter)
         path.parent.mkdir(parents=True, exist_ok=True)
-    return path
+        try:
+            return start(str(path)), path
+        except LogError as error:
+            if "exists already" not in str(error):
+                raise
+    raise LogError(f"log file `{default_log_path(name, stamp)}`: it and {_NAME_ATTEMPTS - 1} numbered variants exist already")
 
 
 class _ChunkedRun(Protocol):
@@ -238,21 +259,20 @@ def run_scenario(
     params = scenario.plant.params()
     total = duration if duration is not None else scenario.duration
     _check_duration(total)
-    path = _prepare_log_path(scenario, log_path, log)
     metadata = _log_metadata(scenario.name, params)
     s = scenario.sensors
     x0 = None
     if scenario.plant.initial_force > 0:
         x0 = (float(params.motor_angle(scenario.plant.initial_force)), 0.0)
-    run = start_run(
+    run, path = _start_logged(scenario.name, log_path, log, lambda path: start_run(
         params, controller_for(scenario, params), reference_for(scenario), x0=x0,
         model=scenario.plant.model, friction=scenario.plant.friction, integrator=scenario.plant.integrator,
         control_rate=scenario.rates.control, reference_rate=scenario.rates.reference, record_rate=scenario.log.rate,
         sensors=Sensors(s.force_noise_std, s.force_quantum, s.counts_per_revolution, s.speed_noise_std, scenario.seed),
-        log_path=None if path is None else str(path), scenario=scenario.to_toml(), metadata=metadata,
+        log_path=path, scenario=scenario.to_toml(), metadata=metadata,
         preview_every=max(1, round(scenario.log.rate / scenario.log.preview_rate)),
         channels=[c for c in scenario.log.channels if c != "time"],
-    )  # fmt: skip
+    ))  # fmt: skip
     period = params.current_loop_period
     collected: list[dict[str, np.ndarray]] = []
 

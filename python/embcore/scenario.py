@@ -22,6 +22,7 @@ Example (``scenarios/ntoc-step.toml``)::
 from __future__ import annotations
 
 import math
+import re
 import tomllib
 from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
@@ -221,8 +222,22 @@ class Scenario(_TomlScenario):
     source: str = field(default="", repr=False, compare=False, metadata={"internal": True})
 
     def __post_init__(self) -> None:
+        _check_name(self.name)
         _check_dataclass(self, "")
         _check_cross(self)
+
+
+#: A scenario name is the stem of its log files (``logs/<name>-<stamp>.mcap``).
+_NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
+
+
+def _check_name(name: object) -> None:
+    """Reject a scenario ``name`` that is not a safe file-name stem (no folders, never empty)."""
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise ScenarioError(
+            f"scenario key `name` = {name!r}; allowed: 1 to 64 letters, digits, '.', '_' or '-', "
+            "starting with a letter or digit (it names the log file)"
+        )
 
 
 T = TypeVar("T")

@@ -9,6 +9,7 @@ and readable up to the interrupt, and the events so far are tabulated.
 from __future__ import annotations
 
 import math
+import os
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,7 +26,7 @@ from embcore.run import (
     _advance_in_chunks,
     _check_duration,
     _log_metadata,
-    _prepare_log_path,
+    _start_logged,
     _status_lines,
     controller_for,
 )
@@ -94,7 +95,7 @@ def compensator_for(scenario: DriveScenario, params: Params) -> LpvCompensator |
 def start_drive(
     scenario: DriveScenario,
     *,
-    log_path: Path | None = None,
+    log_path: str | os.PathLike[str] | None = None,
     compensator: LpvCompensator | None = None,
 ) -> _core.DriveRun:
     """The Rust drive run of a scenario (advance it with ``run.advance(seconds)``).
@@ -117,7 +118,7 @@ def start_drive(
         friction=scenario.plant.friction, control_period=1.0 / r.control, compensator_period=1.0 / r.compensator,
         vehicle_period=1.0 / r.vehicle, driver_period=1.0 / r.driver, record_period=1.0 / scenario.log.rate,
         force_noise_std=s.force_noise_std, force_quantum=s.force_quantum, counts_per_revolution=s.counts_per_revolution,
-        speed_noise_std=s.speed_noise_std, seed=scenario.seed, log_path=None if log_path is None else str(log_path),
+        speed_noise_std=s.speed_noise_std, seed=scenario.seed, log_path=None if log_path is None else os.fspath(log_path),
         scenario=scenario.to_toml(), metadata=metadata,
         preview_every=max(1, round(scenario.log.rate / scenario.log.preview_rate)),
         channels=[c for c in scenario.log.channels if c != "time"],
@@ -169,7 +170,8 @@ def run_drive(
     ----------
     scenario : DriveScenario
     log_path : Path, optional
-        Default ``logs/<scenario>-<UTC timestamp>.mcap``.
+        Must not exist (a log is never overwritten); default
+        ``logs/<scenario>-<YYYYmmddTHHMMSS.ffffffZ>[-N].mcap``.
     log : bool
         Write the MCAP log.
     rerun : RerunSink, optional
@@ -183,8 +185,7 @@ def run_drive(
     """
     total = duration if duration is not None else scenario.total_duration
     _check_duration(total)
-    path = _prepare_log_path(Scenario(name=scenario.name), log_path, log)
-    run = start_drive(scenario, log_path=path, compensator=compensator)
+    run, path = _start_logged(scenario.name, log_path, log, lambda path: start_drive(scenario, log_path=path, compensator=compensator))
     period = scenario.plant.params().current_loop_period
     events = BrakingEvents(scenario.events)
     worst, square, rows = 0.0, 0.0, 0

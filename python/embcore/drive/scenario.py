@@ -31,6 +31,7 @@ from embcore.scenario import (
     SensorSpec,
     _check_dataclass,
     _check_log,
+    _check_name,
     _multiple,
     _range,
     _read_scenario_file,
@@ -195,6 +196,7 @@ class DriveScenario(_TomlScenario):
     source: str = field(default="", repr=False, compare=False, metadata={"internal": True})
 
     def __post_init__(self) -> None:
+        _check_name(self.name)
         _check_dataclass(self, "")
         _check_cross(self)
 

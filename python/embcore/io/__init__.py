@@ -2,6 +2,6 @@
 
 from __future__ import annotations
 
-from .mcap import LogInfo, log_info, read_log
+from .mcap import LogInfo, RecoveredLog, log_info, read_log, recover_log
 
-__all__ = ["LogInfo", "log_info", "read_log"]
+__all__ = ["LogInfo", "RecoveredLog", "log_info", "read_log", "recover_log"]

@@ -22,7 +22,7 @@ from embcore import _core
 if TYPE_CHECKING:
     import polars as pl
 
-__all__ = ["LogInfo", "TruncatedLogWarning", "log_info", "read_log"]
+__all__ = ["LogInfo", "RecoveredLog", "TruncatedLogWarning", "log_info", "read_log", "recover_log"]
 
 
 class TruncatedLogWarning(UserWarning):
@@ -52,7 +52,10 @@ def read_log(
     Warns
     -----
     TruncatedLogWarning
-        If the file ends early or is damaged: the intact prefix is returned.
+        If the file ends early (a killed run) or is damaged: the intact prefix is returned — rows
+        up to the first truncation, damaged chunk (failing its CRC or size), missing block or
+        non-finite or decreasing time; no row of a damaged chunk is ever returned. The warning
+        says why and what was kept.
 
     Raises
     ------
@@ -82,6 +85,7 @@ class LogInfo:
     scenario: str | None
     truncated: bool
     size_bytes: int
+    warning: str | None = None
 
     def lines(self) -> list[str]:
         out = [
@@ -90,11 +94,17 @@ class LogInfo:
             "channels: " + ", ".join(self.channels),
         ]
         out += [f"{k}: {v}" for k, v in sorted(self.metadata.items())]
+        if self.warning is not None:
+            out.append(f"warning: {self.warning}")
         return out
 
 
 def log_info(path: str | os.PathLike[str]) -> LogInfo:
-    """Summarise a log (reads its time column, metadata and scenario)."""
+    """Summarise a log (reads its time column, metadata and scenario).
+
+    A truncated or damaged log is summarised by its intact prefix, with ``truncated`` set and
+    the reader's ``warning``.
+    """
     columns, warning, metadata, scenario = _core.read_log(os.fspath(path), ["time"], None, None)
     time = columns["time"]
     full, _, _, _ = _core.read_log(os.fspath(path), None, 0.0, -1.0)
@@ -108,4 +118,48 @@ def log_info(path: str | os.PathLike[str]) -> LogInfo:
         scenario=scenario,
         truncated=warning is not None,
         size_bytes=os.path.getsize(path),
+        warning=warning,
     )
+
+
+@dataclass(frozen=True)
+class RecoveredLog:
+    """What :func:`recover_log` wrote."""
+
+    source: str
+    path: str
+    rows: int
+    messages: int
+    problem: str | None
+
+    def lines(self) -> list[str]:
+        why = f"the source {self.problem}" if self.problem is not None else "the source was complete and intact"
+        return [f"{self.path}: {self.rows} rows, {self.messages} messages from {self.source}", why]
+
+
+def recover_log(source: str | os.PathLike[str], path: str | os.PathLike[str]) -> RecoveredLog:
+    """Rewrite the intact prefix of a killed or damaged log as a complete MCAP file.
+
+    Schemas, channels, the scenario attachment, the metadata and every message up to the first
+    damage (exactly the rows :func:`read_log` returns from ``source``) are written to ``path``
+    with the summary and indexes, so MCAP viewers and ``rerun mcap check`` accept it and
+    :func:`read_log` reads it without a warning.
+
+    Parameters
+    ----------
+    source : path-like
+        The broken log.
+    path : path-like
+        The new log; must not exist.
+
+    Returns
+    -------
+    RecoveredLog
+
+    Raises
+    ------
+    LogError
+        If ``source`` is missing or not an embcore MCAP log, or ``path`` exists already.
+    """
+    rows, messages, problem = _core.recover_log(os.fspath(source), os.fspath(path))
+    return RecoveredLog(os.fspath(source), os.fspath(path), rows, messages, problem)
