@@ -80,20 +80,20 @@ impl LogRecords {
 
     fn check_block(&mut self, data: &[u8]) -> std::result::Result<ColumnBlock, String> {
         let k = self.blocks;
-        let block = ColumnBlock::decode(data).map_err(|e| format!("block {k} does not decode as embcore.ColumnBlock: {e}"))?;
+        let block = ColumnBlock::decode(data).map_err(|e| format!("has a block {k} that does not decode as embcore.ColumnBlock: {e}"))?;
         if block.first_row != self.rows {
-            return Err(format!("block {k} starts at row {}, expected {} (a block is missing)", block.first_row, self.rows));
+            return Err(format!("has block {k} starting at row {}, expected {} (a block is missing)", block.first_row, self.rows));
         }
-        let time = block.columns.iter().find(|c| c.name == "time").ok_or_else(|| format!("block {k} has no time column"))?;
+        let time = block.columns.iter().find(|c| c.name == "time").ok_or_else(|| format!("has block {k} without a time column"))?;
         let rows = time.values.len();
         if rows == 0 || block.columns.iter().any(|c| c.values.len() != rows) {
-            return Err(format!("block {k} has empty columns or columns of different lengths"));
+            return Err(format!("has block {k} with empty columns or columns of different lengths"));
         }
         let mut last = self.last_time;
         for (i, &t) in time.values.iter().enumerate() {
             if !t.is_finite() || t < last {
                 let what = if t.is_finite() { "decreasing" } else { "non-finite" };
-                return Err(format!("row {} has time {t} ({what}; times must be finite and never decrease)", self.rows + i as u64));
+                return Err(format!("has time {t} at row {} ({what}; times must be finite and never decrease)", self.rows + i as u64));
             }
             last = t;
         }
@@ -361,7 +361,7 @@ mod tests {
         let n = check_prefix(&Ok(read.clone()), &truth);
         let intact = read_bytes(&bytes[..at], "before").unwrap();
         assert_eq!(n, intact.columns[0].1.len());
-        assert!(read.warning.unwrap().contains(&format!("damaged record (opcode 0x06) at byte {at}")));
+        assert!(read.warning.unwrap().contains(&format!("is damaged at byte {at} (a record of opcode 0x06)")));
     }
 
     #[test]
@@ -397,7 +397,7 @@ mod tests {
             std::fs::remove_file(&path).ok();
             assert_eq!(check_prefix(&Ok(read.clone()), &truth), 1200, "{name}");
             let warning = read.warning.unwrap();
-            assert!(warning.contains("row 1234 has time") && warning.contains("1200 rows, t ≤ 1.199 s"), "{warning}");
+            assert!(warning.contains("time NaN at row 1234") || warning.contains("time inf at row 1234") || warning.contains("time -1 at row 1234") && warning.contains("1200 rows, t ≤ 1.199 s"), "{warning}");
         }
     }
 
@@ -420,7 +420,7 @@ mod tests {
         std::fs::remove_file(&path).ok();
         assert_eq!(read.columns, [("time".to_string(), vec![0.0, 1.0, 2.0, 3.0])]);
         let warning = read.warning.unwrap();
-        assert!(warning.contains("block 2 starts at row 5, expected 4 (a block is missing)"), "{warning}");
+        assert!(warning.contains("has block 2 starting at row 5, expected 4 (a block is missing)"), "{warning}");
     }
 
     #[test]

@@ -27,6 +27,8 @@ const OP_CHUNK: u8 = 0x06;
 const OP_ATTACHMENT: u8 = 0x09;
 const OP_METADATA: u8 = 0x0C;
 const OP_DATA_END: u8 = 0x0F;
+/// The length of a chunk the mcap writer has begun but not finished (it patches it at the end).
+const UNFINISHED: u64 = u64::MAX;
 /// Opcode + length.
 const RECORD_HEADER_BYTES: u64 = 9;
 
@@ -111,7 +113,7 @@ impl McapReader {
         let before_record = self.crc.clone();
         let left = self.len - self.pos;
         if left == 0 {
-            return Err(format!("ends without its summary after byte {start} (no DataEnd record: a killed run?)"));
+            return Err(format!("ends without its summary after byte {start} (a killed run, or a copy cut at a record's end?)"));
         }
         if left < RECORD_HEADER_BYTES {
             return Err(format!("ends inside a record header at byte {start}"));
@@ -121,7 +123,10 @@ impl McapReader {
         let opcode = head[0];
         let length = u64::from_le_bytes(head[1..].try_into().expect("8 bytes"));
         if opcode == 0 {
-            return Err(format!("damaged at byte {start}: reserved opcode 0x00"));
+            return Err(format!("is damaged at byte {start}: reserved opcode 0x00"));
+        }
+        if opcode == OP_CHUNK && length == UNFINISHED {
+            return Err(format!("ends without its summary, in the unfinished chunk at byte {start} (a killed run?)"));
         }
         if length > self.len - self.pos {
             return Err(format!(
@@ -132,21 +137,21 @@ impl McapReader {
         match opcode {
             OP_SCHEMA | OP_CHANNEL | OP_MESSAGE | OP_ATTACHMENT | OP_METADATA | OP_CHUNK | OP_DATA_END => {
                 if length > MAX_RECORD_BYTES {
-                    return Err(format!("damaged at byte {start}: a record of {length} bytes (at most {MAX_RECORD_BYTES})"));
+                    return Err(format!("is damaged at byte {start}: a record of {length} bytes (at most {MAX_RECORD_BYTES})"));
                 }
                 let mut body = vec![0u8; length as usize];
                 if opcode == OP_DATA_END {
                     let crc = before_record.finalize();
                     self.read_exact_unhashed(&mut body)?;
                     self.done = true;
-                    let declared = Cursor::new(&body).u32().map_err(|e| format!("damaged DataEnd record at byte {start}: {e}"))?;
+                    let declared = Cursor::new(&body).u32().map_err(|e| format!("has a damaged DataEnd record at byte {start}: {e}"))?;
                     if declared != 0 && declared != crc {
-                        return Err(format!("damaged outside its chunks: data section CRC {crc:#010x}, expected {declared:#010x}"));
+                        return Err(format!("is damaged outside its chunks: data section CRC {crc:#010x}, expected {declared:#010x}"));
                     }
                     return self.summary().map(|()| None);
                 }
                 self.read_exact(&mut body)?;
-                let at = |e: String| format!("damaged record (opcode {opcode:#04x}) at byte {start}: {e}");
+                let at = |e: String| format!("is damaged at byte {start} (a record of opcode {opcode:#04x}): {e}");
                 if opcode == OP_CHUNK {
                     self.pending = chunk_records(&body).map_err(at)?;
                     return Ok(None);
@@ -179,7 +184,7 @@ impl McapReader {
             if head[0] == OP_FOOTER {
                 let mut magic = [0u8; 8];
                 if self.len - self.pos != 8 || self.read_exact_unhashed(&mut magic).is_err() || &magic != MAGIC {
-                    return Err(format!("damaged after its footer at byte {} (no closing magic; all chunks intact)", self.pos));
+                    return Err(format!("is damaged after its footer at byte {} (no closing magic; all chunks intact)", self.pos));
                 }
                 return Ok(());
             }
@@ -193,14 +198,14 @@ impl McapReader {
     }
 
     fn read_exact_unhashed(&mut self, buf: &mut [u8]) -> Parse<()> {
-        self.file.read_exact(buf).map_err(|e| format!("unreadable at byte {}: {e}", self.pos))?;
+        self.file.read_exact(buf).map_err(|e| format!("is unreadable at byte {}: {e}", self.pos))?;
         self.pos += buf.len() as u64;
         Ok(())
     }
 
     fn skip(&mut self, length: u64) -> Parse<()> {
         let mut sink = HashSink(&mut self.crc);
-        let copied = io::copy(&mut (&mut self.file).take(length), &mut sink).map_err(|e| format!("unreadable at byte {}: {e}", self.pos))?;
+        let copied = io::copy(&mut (&mut self.file).take(length), &mut sink).map_err(|e| format!("is unreadable at byte {}: {e}", self.pos))?;
         self.pos += copied;
         if copied != length {
             return Err(format!("ends inside a record at byte {}", self.pos));
@@ -209,7 +214,7 @@ impl McapReader {
     }
 
     fn skip_unhashed(&mut self, length: u64) -> Parse<()> {
-        let copied = io::copy(&mut (&mut self.file).take(length), &mut io::sink()).map_err(|e| format!("unreadable at byte {}: {e}", self.pos))?;
+        let copied = io::copy(&mut (&mut self.file).take(length), &mut io::sink()).map_err(|e| format!("is unreadable at byte {}: {e}", self.pos))?;
         self.pos += copied;
         if copied != length {
             return Err(format!("ends inside a record at byte {}", self.pos));
