@@ -2,19 +2,24 @@
 
 from __future__ import annotations
 
+import re
 import shutil
 import signal
 import subprocess
 import sys
 import time
 import warnings
+from concurrent.futures import ThreadPoolExecutor
+from datetime import UTC, datetime, tzinfo
 from pathlib import Path
 from typing import Any
 
 import pytest
 
 import embcore
+import embcore.run
 from embcore.cli import main
+from embcore.errors import LogError
 from embcore.io.mcap import TruncatedLogWarning
 from embcore.run import run_scenario
 from embcore.scenario import Scenario, ScenarioError, load_scenario
@@ -139,3 +144,80 @@ def test_ctrl_c_stops_cleanly_with_a_valid_log(tmp_path: Path) -> None:
         warnings.simplefilter("error", TruncatedLogWarning)
         frame = embcore.read_log(log)  # finished properly: no truncation warning
     assert 1.0 < frame["time"].max() < 600.0
+
+
+# --- log names: never overwritten, never outside logs/ -------------------------------------
+
+QUICK = {"name": "quick", "duration": 0.05, "reference": {"kind": "step", "target": 5e3}}
+
+
+class _FrozenClock(datetime):
+    """``datetime.now`` stuck at one instant: every default log name gets the same stamp."""
+
+    @classmethod
+    def now(cls, tz: tzinfo | None = None) -> _FrozenClock:
+        return cls(2026, 12, 18, 19, 30, 0, 123456, tzinfo=UTC)
+
+
+def _logs(folder: Path) -> list[Path]:
+    return sorted((folder / "logs").glob("quick-*.mcap"))
+
+
+def test_quick_runs_each_get_their_own_log(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    for _ in range(4):
+        run_scenario(Scenario.from_dict(QUICK), progress=False)
+    logs = _logs(tmp_path)
+    assert len(logs) == 4
+    assert all(re.fullmatch(r"quick-\d{8}T\d{6}\.\d{6}Z(-\d+)?\.mcap", p.name) for p in logs), logs
+    # Runs in the same microsecond: the counter.
+    monkeypatch.setattr(embcore.run, "datetime", _FrozenClock)
+    paths = [run_scenario(Scenario.from_dict(QUICK), progress=False).log_path for _ in range(3)]
+    stem = "logs/quick-20261218T193000.123456Z"
+    assert [str(p) for p in paths] == [f"{stem}.mcap", f"{stem}-1.mcap", f"{stem}-2.mcap"]
+    for path in _logs(tmp_path):
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", TruncatedLogWarning)
+            assert embcore.read_log(path).height == 50
+
+
+def test_concurrent_runs_write_separate_readable_logs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.chdir(tmp_path)
+    (tmp_path / "quick.toml").write_text('name = "quick"\nduration = 0.5\n[reference]\nkind = "step"\ntarget = 5e3\n')
+    command = [sys.executable, "-m", "embcore", "run", "quick.toml"]
+    children = [subprocess.Popen(command, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
+    for child in children:
+        out, err = child.communicate(timeout=120)
+        assert child.returncode == 0, err
+    # Two threads with one frozen stamp race for the same name: exclusive creation settles it.
+    monkeypatch.setattr(embcore.run, "datetime", _FrozenClock)
+    with ThreadPoolExecutor(2) as pool:
+        runs = list(pool.map(lambda _: run_scenario(Scenario.from_dict({**QUICK, "duration": 0.5}), progress=False), range(2)))
+    assert len({r.log_path for r in runs}) == 2
+    logs = _logs(tmp_path)
+    assert len(logs) == 4
+    for path in logs:
+        with warnings.catch_warnings():
+            warnings.simplefilter("error", TruncatedLogWarning)
+            assert embcore.read_log(path).height == 500
+
+
+def test_an_existing_log_path_is_an_error_and_left_alone(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    taken = tmp_path / "taken.mcap"
+    taken.write_bytes(b"precious")
+    with pytest.raises(LogError, match="exists already"):
+        run_scenario(Scenario.from_dict(QUICK), log_path=taken, progress=False)
+    assert main(["run", str(SCENARIOS / "ntoc-step.toml"), "--mcap", str(taken)]) == 2
+    assert "exists already" in capsys.readouterr().err
+    assert taken.read_bytes() == b"precious"
+
+
+@pytest.mark.parametrize("name", ["../../escaped", "a/b/c", "", ".", "..", "-flag", "with space", "x" * 65, "a\\b"])
+def test_scenario_names_are_safe_file_stems(name: str) -> None:
+    from embcore.drive import DriveScenario
+
+    for kind in (Scenario, DriveScenario):
+        with pytest.raises(ScenarioError, match=r"scenario key `name` = .*allowed: 1 to 64 letters, digits"):
+            kind.from_dict({"name": name})
+    for good in ("hardware-like", "udds-200", "ident_3", "v1.2", "x" * 64):
+        assert Scenario.from_dict({"name": good}).name == good
