@@ -10,7 +10,10 @@ copies through ``read_log`` in a worker process. A case is 1–3 mutations: bit 
 The oracle for every case: the worker answers within ``--timeout`` seconds (else a hang: the
 worker is killed and restarted), does not die (a crash), raises no "internal error" (a caught
 Rust panic), and either raises ``LogError`` or returns rows that equal the true rows at the
-same index bitwise (a prefix), with a warning whenever rows are missing.
+same index bitwise (a prefix), with a warning whenever rows are missing. The counts: ``full``
+(all rows, no warning), ``all_rows_with_warning`` (damage outside the rows, e.g. in the
+summary), ``prefix_with_warning``, ``log_error``, and the findings: ``hangs``, ``panics``,
+``crashes``, ``damaged_rows_yielded``, ``silent_truncations``.
 
     python benchmarks/fuzz_log.py --cases 20000 --seed 0
 
@@ -147,7 +150,12 @@ def worker(log: str, truth_path: str, seed: int) -> None:
             same = list(columns) == list(truth) and n <= rows and all(
                 np.array_equal(columns[k].view(np.uint64), truth[k][:n].view(np.uint64)) for k in truth
             )
-            outcome = "damaged" if not same else ("full" if n == rows and warning is None else "silent" if warning is None else "prefix")
+            if not same:
+                outcome = "damaged"
+            elif warning is None:
+                outcome = "full" if n == rows else "silent"
+            else:
+                outcome = "warned_full" if n == rows else "prefix"
         print(json.dumps({"index": index, "outcome": outcome}), flush=True)
 
 
@@ -201,7 +209,7 @@ def run(cases: int, seed: int, timeout: float, log: Path | None) -> dict[str, ob
             child.wait()
             child = start_worker(log, truth, seed)
         counts[outcome] += 1
-        if outcome not in ("full", "prefix", "error"):
+        if outcome not in ("full", "warned_full", "prefix", "error"):
             findings.append(f"case {index}: {outcome}: {'; '.join(case_bytes(data, layout, seed, index)[1])}")
     seconds = time.perf_counter() - started
     assert child.stdin is not None
@@ -216,6 +224,7 @@ def run(cases: int, seed: int, timeout: float, log: Path | None) -> dict[str, ob
         "seconds": round(seconds, 2),
         "cases_per_s": round(cases / seconds, 1),
         "full": counts["full"],
+        "all_rows_with_warning": counts["warned_full"],
         "prefix_with_warning": counts["prefix"],
         "log_error": counts["error"],
         "hangs": counts["hang"],
@@ -241,7 +250,7 @@ def main() -> None:
     result = run(args.cases, args.seed, args.timeout, args.log)
     print(f"read_log fuzzing: {result['cases']} cases (seed {result['seed']}) over a {result['log_bytes']} byte log, "
           f"{result['log_rows']} rows in {result['chunks']} chunks; {result['seconds']} s ({result['cases_per_s']} cases/s)")  # fmt: skip
-    for key in ("full", "prefix_with_warning", "log_error", "hangs", "panics", "crashes", "damaged_rows_yielded", "silent_truncations"):
+    for key in ("full", "all_rows_with_warning", "prefix_with_warning", "log_error", "hangs", "panics", "crashes", "damaged_rows_yielded", "silent_truncations"):
         print(f"  {key:22s} {result[key]}")
     for finding in result["findings"]:  # type: ignore[attr-defined]
         print("  " + finding)
