@@ -221,3 +221,12 @@ def test_scenario_names_are_safe_file_stems(name: str) -> None:
             kind.from_dict({"name": name})
     for good in ("hardware-like", "udds-200", "ident_3", "v1.2", "x" * 64):
         assert Scenario.from_dict({"name": good}).name == good
+
+
+def test_simulated_experiment_logs_are_never_overwritten(tmp_path: Path) -> None:
+    from embcore.ident.experiment import simulate_experiment_logs
+
+    (tmp_path / "ident-3.mcap").write_bytes(b"precious")
+    with pytest.raises(LogError, match=r"ident-3\.mcap`: exists already"):
+        simulate_experiment_logs(2, tmp_path, seed=2)  # fails before designing the experiment
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["ident-3.mcap"]

@@ -25,7 +25,7 @@ from embcore._arrays import as_vector
 from embcore.control import Ntoc, Sensors, friction_eps_for, start_run
 from embcore.control.controllers import ClampForceController
 from embcore.control.references import Samples
-from embcore.errors import InputError
+from embcore.errors import InputError, LogError
 from embcore.params import Params
 
 from .design import ExperimentDesign
@@ -293,17 +293,19 @@ def simulate_experiment_logs(
 ) -> list[str]:
     """Design the D-optimal experiment of ``duration`` on the Table 3.1 model, run it ``count``
     times (seeds ``seed``, ``seed + 1``, …) on ``truth`` (Table 4.3 by default) and log each run
-    to ``folder/ident-<seed>.mcap``, as a test rig would record them. Returns the paths."""
+    to ``folder/ident-<seed>.mcap``, as a test rig would record them (none of them may exist: a
+    log is never overwritten). Returns the paths."""
     from .design import design_experiment
 
     if count < 1:
         raise InputError(f"input `count` = {count}; allowed ≥ 1")
+    paths = [os.path.join(os.fspath(folder), f"ident-{s}.mcap") for s in range(seed, seed + count)]
+    taken = [p for p in paths if os.path.exists(p)]
+    if taken:
+        raise LogError(f"log file `{taken[0]}`: exists already (a log is never overwritten; choose another folder or seed)")
     os.makedirs(folder, exist_ok=True)
     design = design_experiment(Params.nominal(), duration, starts=2, seed=0)
     reference = designed_force(design, Params.nominal())
-    paths = []
-    for s in range(seed, seed + count):
-        path = os.path.join(os.fspath(folder), f"ident-{s}.mcap")
+    for s, path in zip(range(seed, seed + count), paths):
         run_experiment(truth if truth is not None else Params.optimised(), reference, seed=s, name=f"ident-{s}", log_path=path)
-        paths.append(path)
     return paths
