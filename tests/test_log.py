@@ -125,6 +125,8 @@ def test_foreign_files_are_rejected(tmp_path: Path) -> None:
         embcore.read_log(text)
     with pytest.raises(LogError, match="absent.mcap"):
         embcore.read_log(tmp_path / "absent.mcap")
+    with pytest.raises(LogError, match="is a directory"):
+        embcore.read_log(tmp_path)
 
 
 @pytest.fixture(scope="module")

@@ -41,9 +41,9 @@ from embcore.control import (
     start_run,
     tune_baseline_pi,
 )
+from embcore.errors import LogError
 from embcore.io.rerun import RerunSink
 from embcore.params import Params
-from embcore.errors import LogError
 from embcore.scenario import Scenario, ScenarioError
 
 R = TypeVar("R")

@@ -69,7 +69,11 @@ impl McapReader {
     /// Open `path` and check its magic bytes (nothing else is read yet).
     pub fn open(path: &str) -> Result<Self> {
         let file = File::open(path).map_err(|e| log_error(path, e))?;
-        let len = file.metadata().map_err(|e| log_error(path, e))?.len();
+        let metadata = file.metadata().map_err(|e| log_error(path, e))?;
+        if metadata.is_dir() {
+            return Err(log_error(path, "is a directory, not a log file"));
+        }
+        let len = metadata.len();
         let mut file = BufReader::with_capacity(1 << 16, file);
         let mut magic = [0u8; 8];
         if len < MAGIC.len() as u64 || file.read_exact(&mut magic).is_err() || &magic != MAGIC {
