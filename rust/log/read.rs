@@ -260,15 +260,14 @@ mod tests {
     fn write_log(path: &str, time: impl Fn(usize) -> f64) -> Vec<Vec<f64>> {
         let options = LogOptions { rows_per_block: 100, preview_every: 10, flush_period: 0.35, channels: None };
         let mut writer = LogWriter::create(path, "name = 'fuzz'", &BTreeMap::from([("k".into(), "v".into())]), options).unwrap();
-        let mut truth: Vec<Vec<f64>> = (0..CLOSED_LOOP.channels.len())
+        let truth: Vec<Vec<f64>> = (0..CLOSED_LOOP.channels.len())
             .map(|k| (0..ROWS).map(|r| if k == 0 { time(r) } else { (r as f64 * 0.37 + k as f64).sin() * 1e4 }).collect())
             .collect();
-        for part in truth[0].chunks(400).enumerate().map(|(i, _)| i * 400..(i + 1) * 400) {
-            let columns: Vec<&[f64]> = truth.iter().map(|c| &c[part.clone()]).collect();
+        for start in (0..ROWS).step_by(400) {
+            let columns: Vec<&[f64]> = truth.iter().map(|c| &c[start..start + 400]).collect();
             writer.append_columns(&columns).unwrap();
         }
         writer.finish().unwrap();
-        truth.truncate(CLOSED_LOOP.channels.len());
         truth
     }
 
@@ -324,7 +323,7 @@ mod tests {
     }
 
     #[test]
-    fn an_intact_log_reads_whole_and_checks_every_crc() {
+    fn an_intact_log_reads_whole_without_a_warning() {
         let (bytes, truth) = sample_log();
         assert!(chunks(&bytes).len() >= 6);
         let read = read_bytes(&bytes, "intact").unwrap();
