@@ -189,6 +189,9 @@ def test_recover_rewrites_a_killed_runs_log(killed: tuple[Path, float], tmp_path
     assert "exists already" in capsys.readouterr().err
     with pytest.raises(LogError, match="absent.mcap"):
         recover_log(tmp_path / "absent.mcap", tmp_path / "out.mcap")
+    garbage = damaged_copy(tmp_path, MAGIC + b"\xff" * 1000, "garbage.mcap")
+    with pytest.raises(LogError, match="no intact rows to recover"):
+        recover_log(garbage, tmp_path / "out.mcap")
     assert not (tmp_path / "out.mcap").exists()
 
 

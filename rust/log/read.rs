@@ -442,6 +442,11 @@ mod tests {
         assert_eq!((fixed.scenario, fixed.metadata), (broken.scenario, broken.metadata));
         let again = recover_log(&src, &dst).unwrap_err().to_string();
         assert!(again.contains("exists already"), "{again}");
+        std::fs::write(&src, &bytes[..chunks(&bytes)[1].0]).unwrap();
+        let empty = temp("empty");
+        let nothing = recover_log(&src, &empty).unwrap_err().to_string();
+        assert!(nothing.contains("ends without its summary") && nothing.contains("no intact rows to recover"), "{nothing}");
+        assert!(!std::path::Path::new(&empty).exists());
         assert!(mcap::MessageStream::new(&std::fs::read(&dst).unwrap()).unwrap().all(|m| m.is_ok()));
         std::fs::remove_file(&src).ok();
         std::fs::remove_file(&dst).ok();

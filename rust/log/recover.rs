@@ -25,7 +25,8 @@ pub struct Recovered {
 
 /// Write the intact prefix of the log `src` (schemas, channels, attachments, metadata and every
 /// message up to the first damage, exactly as [`super::read::read_log`] reads it) to the new
-/// file `dst`, completed with its summary. `dst` must not exist; it is removed again on error.
+/// file `dst`, completed with its summary. `dst` must not exist; it is removed again on error,
+/// and a source without an intact row is an error.
 pub fn recover_log(src: &str, dst: &str) -> Result<Recovered> {
     let mut records = LogRecords::open(src)?;
     let file = create_new(dst)?;
@@ -67,8 +68,12 @@ fn copy_prefix(records: &mut LogRecords, file: std::fs::File, src: &str, dst: &s
         }
         .map_err(err)?;
     }
-    if blocks == 0 && records.problem().is_none() {
-        return Err(EmbError::Log { path: src.into(), reason: "no embcore block messages: not an embcore log".into() });
+    if blocks == 0 {
+        let reason = match records.problem() {
+            Some(problem) => format!("{problem}: no intact rows to recover"),
+            None => "no embcore block messages: not an embcore log".into(),
+        };
+        return Err(EmbError::Log { path: src.into(), reason });
     }
     writer.finish().map_err(err)?;
     Ok(messages)
