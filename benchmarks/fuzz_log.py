@@ -134,7 +134,7 @@ def worker(log: str, truth_path: str, seed: int) -> None:
     layout = records(data)
     truth = dict(np.load(truth_path))
     rows = len(truth["time"])
-    scratch = Path(tempfile.mkdtemp(prefix="fuzz-log-")) / "case.mcap"
+    scratch = Path(truth_path).parent / f"case-{os.getpid()}.mcap"  # removed with the parent's folder
     for line in sys.stdin:
         index = int(line)
         mutated, _ = case_bytes(data, layout, seed, index)
@@ -177,9 +177,13 @@ def start_worker(log: Path, truth: Path, seed: int) -> subprocess.Popen[str]:
 
 
 def run(cases: int, seed: int, timeout: float, log: Path | None) -> dict[str, object]:
+    with tempfile.TemporaryDirectory(prefix="fuzz-log-") as folder:
+        return run_in(Path(folder), cases, seed, timeout, log)
+
+
+def run_in(folder: Path, cases: int, seed: int, timeout: float, log: Path | None) -> dict[str, object]:
     from embcore import _core
 
-    folder = Path(tempfile.mkdtemp(prefix="fuzz-log-"))
     log = log if log is not None else write_log(folder)
     data = log.read_bytes()
     layout = records(data)
