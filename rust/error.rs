@@ -26,6 +26,9 @@ pub enum EmbError {
     /// A log file could not be written or read.
     #[error("log file `{path}`: {reason}")]
     Log { path: String, reason: String },
+    /// A log would overwrite an existing file (logs are created exclusively).
+    #[error("log file `{path}`: exists already (a log is never overwritten; choose another path)")]
+    LogExists { path: String },
     /// An explicit-MPC table file is missing, foreign, truncated, corrupt or of an unknown format
     /// version (`mpc::table`).
     #[error("table file `{path}`: {reason}")]

@@ -22,7 +22,7 @@ from hypothesis import strategies as st
 import embcore
 from embcore.control import Ntoc, Sensors, Sine, start_run
 from embcore.cli import main
-from embcore.errors import LogError
+from embcore.errors import LogError, LogExistsError
 from embcore.io import log_info, recover_log
 from embcore.io.mcap import TruncatedLogWarning
 
@@ -182,7 +182,7 @@ def test_recover_rewrites_a_killed_runs_log(killed: tuple[Path, float], tmp_path
     assert not info.truncated and info.metadata == broken_info.metadata and info.scenario == broken_info.scenario
     # Never overwrites, and a source that is not a log is an error naming it.
     before = fixed.read_bytes()
-    with pytest.raises(LogError, match="exists already"):
+    with pytest.raises(LogExistsError, match="exists already"):
         recover_log(path, fixed)
     assert fixed.read_bytes() == before
     assert main(["log", "recover", str(path), "-o", str(fixed)]) == 2

@@ -9,7 +9,6 @@ import subprocess
 import sys
 import threading
 import time
-from collections.abc import Iterator
 from pathlib import Path
 
 import numpy as np
@@ -21,14 +20,6 @@ from embcore.errors import InputError, OutOfRangeError
 from embcore.scenario import Scenario, ScenarioError, load_scenario
 
 P = embcore.Params.optimised()
-
-
-@pytest.fixture
-def default_sigint() -> Iterator[None]:
-    """Ctrl-C raises KeyboardInterrupt even where the suite runs as a background job (SIG_IGN)."""
-    previous = signal.signal(signal.SIGINT, signal.default_int_handler)
-    yield
-    signal.signal(signal.SIGINT, previous)
 
 
 def _interrupt_after(seconds: float) -> threading.Timer:

@@ -19,7 +19,7 @@ import pytest
 import embcore
 import embcore.run
 from embcore.cli import main
-from embcore.errors import LogError
+from embcore.errors import LogError, LogExistsError
 from embcore.io.mcap import TruncatedLogWarning
 from embcore.run import run_scenario
 from embcore.scenario import Scenario, ScenarioError, load_scenario
@@ -211,7 +211,7 @@ def test_concurrent_runs_write_separate_readable_logs(tmp_path: Path, monkeypatc
 def test_an_existing_log_path_is_an_error_and_left_alone(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     taken = tmp_path / "taken.mcap"
     taken.write_bytes(b"precious")
-    with pytest.raises(LogError, match="exists already"):
+    with pytest.raises(LogExistsError, match="exists already"):
         run_scenario(Scenario.from_dict(QUICK), log_path=taken, progress=False)
     assert main(["run", str(SCENARIOS / "ntoc-step.toml"), "--mcap", str(taken)]) == 2
     assert "exists already" in capsys.readouterr().err
@@ -233,6 +233,6 @@ def test_simulated_experiment_logs_are_never_overwritten(tmp_path: Path) -> None
     from embcore.ident.experiment import simulate_experiment_logs
 
     (tmp_path / "ident-3.mcap").write_bytes(b"precious")
-    with pytest.raises(LogError, match=r"ident-3\.mcap`: exists already"):
+    with pytest.raises(LogExistsError, match=r"ident-3\.mcap`: exists already"):
         simulate_experiment_logs(2, tmp_path, seed=2)  # fails before designing the experiment
     assert sorted(p.name for p in tmp_path.iterdir()) == ["ident-3.mcap"]

@@ -13,6 +13,7 @@ __all__ = [
     "OutOfRangeError",
     "IntegrationError",
     "LogError",
+    "LogExistsError",
     "TableFileError",
     "TableMismatchError",
 ]
@@ -40,6 +41,10 @@ class IntegrationError(EmbcoreError, RuntimeError):
 
 class LogError(EmbcoreError, ValueError):
     """A log file is not an embcore MCAP log, is corrupt, or cannot be written."""
+
+
+class LogExistsError(LogError, FileExistsError):
+    """A log would overwrite an existing file: logs are created exclusively, never overwritten."""
 
 
 class TableFileError(EmbcoreError, ValueError):

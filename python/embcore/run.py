@@ -41,7 +41,7 @@ from embcore.control import (
     start_run,
     tune_baseline_pi,
 )
-from embcore.errors import LogError
+from embcore.errors import LogExistsError
 from embcore.io.rerun import RerunSink
 from embcore.params import Params
 from embcore.scenario import Scenario, ScenarioError
@@ -197,10 +197,9 @@ def _start_logged(name: str, log_path: Path | None, log: bool, start: Callable[[
         path.parent.mkdir(parents=True, exist_ok=True)
         try:
             return start(str(path)), path
-        except LogError as error:
-            if "exists already" not in str(error):
-                raise
-    raise LogError(f"log file `{default_log_path(name, stamp)}`: it and {_NAME_ATTEMPTS - 1} numbered variants exist already")
+        except LogExistsError:
+            continue
+    raise LogExistsError(f"log file `{default_log_path(name, stamp)}`: it and {_NAME_ATTEMPTS - 1} numbered variants exist already")
 
 
 class _ChunkedRun(Protocol):

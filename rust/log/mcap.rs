@@ -79,7 +79,7 @@ fn log_error(path: &str, reason: impl std::fmt::Display) -> EmbError {
 /// Create `path` for writing; an existing file is an error, never overwritten.
 pub(super) fn create_new(path: &str) -> Result<File> {
     OpenOptions::new().write(true).create_new(true).open(path).map_err(|e| match e.kind() {
-        ErrorKind::AlreadyExists => log_error(path, "exists already (a log is never overwritten; choose another path)"),
+        ErrorKind::AlreadyExists => EmbError::LogExists { path: path.into() },
         _ => log_error(path, e),
     })
 }

@@ -14,6 +14,7 @@ pyo3::import_exception!(embcore.errors, InputError);
 pyo3::import_exception!(embcore.errors, OutOfRangeError);
 pyo3::import_exception!(embcore.errors, IntegrationError);
 pyo3::import_exception!(embcore.errors, LogError);
+pyo3::import_exception!(embcore.errors, LogExistsError);
 pyo3::import_exception!(embcore.errors, TableFileError);
 pyo3::import_exception!(embcore.errors, TableMismatchError);
 
@@ -25,6 +26,7 @@ pub fn to_py(error: EmbError) -> PyErr {
         EmbError::OutOfRange { .. } => OutOfRangeError::new_err(message),
         EmbError::Integration { .. } => IntegrationError::new_err(message),
         EmbError::Log { .. } => LogError::new_err(message),
+        EmbError::LogExists { .. } => LogExistsError::new_err(message),
         EmbError::TableFile { .. } => TableFileError::new_err(message),
         EmbError::TableMismatch { .. } => TableMismatchError::new_err(message),
         EmbError::Interrupted => pyo3::exceptions::PyKeyboardInterrupt::new_err(message),

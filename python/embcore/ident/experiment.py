@@ -25,7 +25,7 @@ from embcore._arrays import as_vector
 from embcore.control import Ntoc, Sensors, friction_eps_for, start_run
 from embcore.control.controllers import ClampForceController
 from embcore.control.references import Samples
-from embcore.errors import InputError, LogError
+from embcore.errors import InputError, LogExistsError
 from embcore.params import Params
 
 from .design import ExperimentDesign
@@ -302,7 +302,7 @@ def simulate_experiment_logs(
     paths = [os.path.join(os.fspath(folder), f"ident-{s}.mcap") for s in range(seed, seed + count)]
     taken = [p for p in paths if os.path.exists(p)]
     if taken:
-        raise LogError(f"log file `{taken[0]}`: exists already (a log is never overwritten; choose another folder or seed)")
+        raise LogExistsError(f"log file `{taken[0]}`: exists already (a log is never overwritten; choose another folder or seed)")
     os.makedirs(folder, exist_ok=True)
     design = design_experiment(Params.nominal(), duration, seed=0)
     reference = designed_force(design, Params.nominal())

@@ -159,8 +159,9 @@ def recover_log(source: str | os.PathLike[str], path: str | os.PathLike[str]) ->
     Raises
     ------
     LogError
-        If ``source`` is missing, not an embcore MCAP log or without an intact row, or ``path``
-        exists already.
+        If ``source`` is missing, not an embcore MCAP log or without an intact row.
+    LogExistsError
+        If ``path`` exists already (a log is never overwritten).
     """
     rows, messages, problem = _core.recover_log(os.fspath(source), os.fspath(path))
     return RecoveredLog(os.fspath(source), os.fspath(path), rows, messages, problem)
