@@ -152,8 +152,8 @@ def test_encoder_speed_and_air_gap_release() -> None:
     seed=st.integers(0, 2**32 - 1),
 )
 def test_limits_are_never_exceeded(target: float, law: str, rate: float, record_rate: float, noisy: bool, seed: int) -> None:
-    # Torque, current and voltage limits at every recorded sample, also with sensor noise (which
-    # made the current loop overshoot to Kt·iq = 3.7–4.3 N·m before the amplifier's limit).
+    # Torque, current and voltage limits at every recorded sample, also with sensor noise: before
+    # the amplifier's current limit the current loop's overshoot took Kt·iq to 3.30 N·m here.
     sensors = Sensors(force_noise_std=20.0, counts_per_revolution=4096, speed_noise_std=1.0, seed=seed) if noisy else None
     r = simulate_closed_loop(P, Ntoc(P, law=law), Step(target), 0.2, control_rate=rate, record_rate=max(rate, record_rate),  # type: ignore[arg-type]
                              sensors=sensors)  # fmt: skip
