@@ -117,7 +117,7 @@ _SCALED = ["J", "Kt", "Lm", "Rm", "k1", "k2", "TC", "Ts0", "Tv", "mu_s", "omega_
 @given(
     torque=st.lists(st.floats(-6.0, 6.0), min_size=1, max_size=40),
     scales=st.lists(st.floats(0.5, 1.5), min_size=len(_SCALED), max_size=len(_SCALED)),
-    x0=st.tuples(st.floats(-5.0, 30.0), st.floats(-300.0, 300.0), st.floats(-60.0, 60.0)),
+    x0=st.tuples(st.floats(-5.0, 30.0), st.floats(-300.0, 300.0), st.floats(-1.0, 1.0)),
     friction=st.sampled_from(["karnopp", "smooth"]),
 )
 def test_invariants_for_random_inputs(
@@ -129,11 +129,13 @@ def test_invariants_for_random_inputs(
         assume(False)  # a ±50 % stiffness that is no longer increasing up to 30 kN
         raise
     theta0 = min(x0[0], params.motor_angle(params.Fcl_max))
-    r = simulate_open_loop(params, torque, 1e-3, x0=[theta0, x0[1], x0[2], 0.0], friction=friction)  # type: ignore[arg-type]
+    current0 = x0[2] * params.current_limit  # any current the amplifier allows
+    r = simulate_open_loop(params, torque, 1e-3, x0=[theta0, x0[1], current0, 0.0], friction=friction)  # type: ignore[arg-type]
     for name, column in r.columns().items():
         assert np.all(np.isfinite(column)), name
     assert r.voltage is not None
     assert np.max(np.abs(r.voltage)) <= params.vq_max
+    assert r.current is not None and np.max(np.abs(r.current)) <= params.current_limit
     assert np.all(r.clamp_force >= 0.0)
     assert np.max(np.abs(r.torque_reference)) <= 6.0
 
