@@ -61,10 +61,33 @@ pub fn available_memory() -> Option<u64> {
         line.split_whitespace().nth(3)?.parse::<u64>().ok()
     });
     let size = proc_field("/proc/self/status", "VmSize:").map_or(0, |kb| kb.saturating_mul(1024));
-    match (system, limit.map(|l| l.saturating_sub(size))) {
-        (Some(s), Some(l)) => Some(s.min(l)),
-        (s, l) => s.or(l),
+    [system, limit.map(|l| l.saturating_sub(size)), cgroup_headroom()].into_iter().flatten().min()
+}
+
+/// What the process' memory cgroup still allows, if it sets a limit: v2 `memory.max` −
+/// `memory.current`, or v1 `memory.limit_in_bytes` − `memory.usage_in_bytes` (the cgroup's own
+/// folder, or the mount's root where a container shows only its own cgroup there).
+fn cgroup_headroom() -> Option<u64> {
+    let membership = std::fs::read_to_string("/proc/self/cgroup").ok()?;
+    let read = |path: String| std::fs::read_to_string(path).ok().and_then(|t| t.trim().parse::<u64>().ok());
+    let headroom = |limit: Option<u64>, usage: Option<u64>| Some(limit?.saturating_sub(usage?));
+    for line in membership.lines() {
+        if let Some(path) = line.strip_prefix("0::") {
+            let folder = format!("/sys/fs/cgroup{}", path.trim());
+            // "max" (no limit) does not parse: no headroom to report.
+            if let Some(h) = headroom(read(format!("{folder}/memory.max")), read(format!("{folder}/memory.current"))) {
+                return Some(h);
+            }
+        } else if let Some(path) = line.split(':').nth(2).filter(|_| line.split(':').nth(1) == Some("memory")) {
+            for folder in [format!("/sys/fs/cgroup/memory{}", path.trim()), "/sys/fs/cgroup/memory".to_string()] {
+                let limit = read(format!("{folder}/memory.limit_in_bytes"));
+                if let Some(h) = headroom(limit, read(format!("{folder}/memory.usage_in_bytes"))) {
+                    return Some(h);
+                }
+            }
+        }
     }
+    None
 }
 
 /// The number of a `key:  N kB` line of a /proc file.

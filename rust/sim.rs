@@ -239,6 +239,10 @@ impl ClosedLoop {
                 self.command = self.controller.step(&self.measurement, &self.held_reference);
             }
             if k % record == 0 {
+                let s = self.plant.sample(self.command);
+                if !(s.motor_angle.is_finite() && s.motor_speed.is_finite()) {
+                    return Err(EmbError::Integration { time, reason: "the state left the finite numbers".into() });
+                }
                 self.record(time, out);
             }
             // Hold the command up to the next update of any of the three rates.

@@ -39,14 +39,32 @@ def test_a_huge_hold_stops_on_ctrl_c(model: str, default_sigint: None) -> None:
     assert time.perf_counter() - start < 0.3 + 1.0
 
 
-def test_a_long_closed_loop_chunk_stops_on_ctrl_c(default_sigint: None) -> None:
-    run = embcore.control.start_run(P, Ntoc(P), Step(20e3))
+def test_a_long_closed_loop_chunk_stops_on_ctrl_c(default_sigint: None, tmp_path: Path) -> None:
+    log = tmp_path / "run.mcap"
+    run = embcore.control.start_run(P, Ntoc(P), Step(20e3), log_path=str(log))
+    run.advance(0.1)
     timer = _interrupt_after(0.3)
     start = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
         run.advance(3600.0)
     timer.join()
     assert time.perf_counter() - start < 0.3 + 1.0
+    # Its state no longer matches its time: it refuses to go on, and its log keeps the whole chunks.
+    with pytest.raises(embcore.errors.EmbcoreError, match="interrupted"):
+        run.advance(0.1)
+    run.finish()
+    assert embcore.read_log(log).height == 100  # read while the run object is alive: flushed, no warning
+
+
+def test_an_interrupted_plant_stays_where_it_was(default_sigint: None) -> None:
+    plant = embcore.Plant(P)
+    plant.advance(2.0, 0.01)
+    before = plant.sample()
+    timer = _interrupt_after(0.3)
+    with pytest.raises(KeyboardInterrupt):
+        plant.advance(1.0, 1e9)
+    timer.join()
+    assert plant.sample() == before
 
 
 def test_a_result_beyond_memory_is_an_error_not_an_abort() -> None:

@@ -411,7 +411,7 @@ impl JudderRig {
 
     /// Rows `periods` more base periods record, checked against the memory available.
     pub fn rows_for(&self, periods: u64) -> Result<usize> {
-        check_rows("duration", periods / self.record_every + 1, 8 * 17)
+        check_rows("duration", periods / self.record_every + 1, 8 * JudderColumns::NAMES.len() as u64)
     }
 
     /// [`Self::run`], calling `poll` every [`POLL_EVERY`] base periods.

@@ -391,7 +391,7 @@ impl VehicleJudder {
     /// [`Self::run`], calling `poll` every [`POLL_EVERY`] samples; the rows are checked against
     /// the memory available first.
     pub fn run_polled(&mut self, steps: usize, compensate_from: usize, poll: &mut Poll<'_>) -> Result<VehicleColumns> {
-        let mut out = VehicleColumns::with_capacity(check_rows("duration", steps as u64, 8 * 13)?);
+        let mut out = VehicleColumns::with_capacity(check_rows("duration", steps as u64, 8 * 11)?);
         for k in 0..steps {
             if (k as u64 + 1) % POLL_EVERY == 0 {
                 poll()?;

@@ -9,7 +9,7 @@
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
-use std::io::{BufWriter, ErrorKind};
+use std::io::{BufWriter, ErrorKind, Write};
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
@@ -97,7 +97,8 @@ pub(super) fn write_options() -> WriteOptions {
 /// Streams named columns (closed-loop runs, drive cycles: a [`LogLayout`]) into an MCAP file.
 pub struct LogWriter {
     path: String,
-    writer: Writer<BufWriter<File>>,
+    /// None once finished (its file flushed and closed).
+    writer: Option<Writer<BufWriter<File>>>,
     block_channel: u16,
     preview_channel: u16,
     options: LogOptions,
@@ -156,7 +157,7 @@ impl LogWriter {
         writer.flush().map_err(err)?;
         Ok(Self {
             path: path.into(),
-            writer,
+            writer: Some(writer),
             block_channel,
             preview_channel,
             options,
@@ -205,7 +206,7 @@ impl LogWriter {
         if let Some(&t) = columns[0].last() {
             if t - self.last_flush >= self.options.flush_period {
                 self.last_flush = t;
-                self.writer.flush().map_err(|e| self.err(e))?;
+                self.writer()?.flush().map_err(|e| self.err(e))?;
             }
         }
         Ok(())
@@ -234,7 +235,7 @@ impl LogWriter {
             log_time,
             publish_time: log_time,
         };
-        self.writer.write_to_known_channel(&header, &block.encode_to_vec()).map_err(|e| self.err(e))?;
+        self.writer()?.write_to_known_channel(&header, &block.encode_to_vec()).map_err(|e| self.err(e))?;
         self.rows += count as u64;
         Ok(())
     }
@@ -253,7 +254,10 @@ impl LogWriter {
                     log_time: time_ns,
                     publish_time: time_ns,
                 };
-                self.writer.write_to_known_channel(&header, &self.sample).map_err(|e| log_error(&self.path, e))?;
+                let sample = std::mem::take(&mut self.sample);
+                let written = self.writer()?.write_to_known_channel(&header, &sample);
+                self.sample = sample;
+                written.map_err(|e| self.err(e))?;
             }
         }
         Ok(())
@@ -269,8 +273,15 @@ impl LogWriter {
             self.write_block(remaining)?;
         }
         self.finished = true;
-        self.writer.finish().map_err(|e| self.err(e))?;
-        Ok(())
+        self.writer()?.finish().map_err(|e| self.err(e))?;
+        // The summary and footer sit in the buffer until it is flushed: flush now, not on drop.
+        let mut file = self.writer.take().map(Writer::into_inner);
+        file.as_mut().map_or(Ok(()), |f| f.flush()).map_err(|e| log_error(&self.path, e))
+    }
+
+    fn writer(&mut self) -> Result<&mut Writer<BufWriter<File>>> {
+        let path = &self.path;
+        self.writer.as_mut().ok_or_else(|| log_error(path, "the log is finished"))
     }
 
     pub fn rows(&self) -> u64 {

@@ -33,6 +33,8 @@ pub struct LogRecords {
     rows: u64,
     blocks: u64,
     last_time: f64,
+    /// The channel names of the first block: every later block must carry the same.
+    channels: Vec<String>,
     problem: Option<String>,
 }
 
@@ -44,6 +46,7 @@ impl LogRecords {
             rows: 0,
             blocks: 0,
             last_time: f64::NEG_INFINITY,
+            channels: Vec::new(),
             problem: None,
         })
     }
@@ -88,6 +91,12 @@ impl LogRecords {
         let rows = time.values.len();
         if rows == 0 || block.columns.iter().any(|c| c.values.len() != rows) {
             return Err(format!("has block {k} with empty columns or columns of different lengths"));
+        }
+        let names: Vec<String> = block.columns.iter().map(|c| c.name.clone()).collect();
+        if k == 0 {
+            self.channels = names;
+        } else if names != self.channels {
+            return Err(format!("has block {k} with channels {names:?}, not the first block's {:?}", self.channels));
         }
         let mut last = self.last_time;
         for (i, &t) in time.values.iter().enumerate() {

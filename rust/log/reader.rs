@@ -5,11 +5,12 @@
 //! damaged files. Every length is checked against the bytes left in the file and against a hard
 //! cap before anything is allocated; bodies are parsed with checked little-endian reads; a chunk
 //! is decompressed with an output bound and must have exactly its declared size and CRC-32
-//! before any of its records is handed out. Memory is bounded by the largest record, not by the
-//! file. The reader stops at the first damage or truncation and says what it found
+//! before any of its records is handed out. Memory is bounded by the largest record (at most the
+//! bytes the file holds, and 256 MiB) or decompressed chunk (64 MiB), not by the file; a chunk's
+//! records are parsed from its bytes as they are handed out. The reader stops at the first damage or truncation and says what it found
 //! ([`McapReader::problem`]); everything handed out before that is intact.
 
-use std::collections::{BTreeMap, VecDeque};
+use std::collections::BTreeMap;
 use std::fs::File;
 use std::io::{self, BufReader, Read};
 
@@ -18,6 +19,9 @@ use crate::error::{EmbError, Result};
 pub const MAGIC: &[u8; 8] = b"\x89MCAP0\r\n";
 /// The longest record (and decompressed chunk) the reader accepts [bytes].
 pub const MAX_RECORD_BYTES: u64 = 256 << 20;
+/// The largest decompressed chunk the reader accepts [bytes]: 16 × the 4 MiB chunks embcore
+/// writes, so a small file cannot make it allocate much more.
+pub const MAX_CHUNK_BYTES: u64 = 64 << 20;
 
 const OP_FOOTER: u8 = 0x02;
 const OP_SCHEMA: u8 = 0x03;
@@ -55,7 +59,10 @@ pub struct McapReader {
     /// CRC-32 of every byte read before the DataEnd record.
     crc: crc32fast::Hasher,
     /// Records of the last validated chunk not yet handed out.
-    pending: VecDeque<Record>,
+    /// The last validated chunk's decompressed records, and the offset of the next one to hand
+    /// out (parsed on demand, so memory is the chunk's bytes, not one object per record).
+    chunk: Vec<u8>,
+    chunk_pos: usize,
     /// Whether the data section has ended (DataEnd read, or damage).
     done: bool,
     problem: Option<String>,
@@ -81,7 +88,7 @@ impl McapReader {
         }
         let mut crc = crc32fast::Hasher::new();
         crc.update(&magic);
-        Ok(Self { file, len, pos: 8, crc, pending: VecDeque::new(), done: false, problem: None })
+        Ok(Self { file, len, pos: 8, crc, chunk: Vec::new(), chunk_pos: 0, done: false, problem: None })
     }
 
     /// Why reading stopped before a complete file's end, once [`Self::next_record`] returned
@@ -93,7 +100,7 @@ impl McapReader {
     /// The next record of the data section; `None` at its end or at the first damage.
     pub fn next_record(&mut self) -> Option<Record> {
         loop {
-            if let Some(record) = self.pending.pop_front() {
+            if let Some(record) = self.next_chunk_record() {
                 return Some(record);
             }
             if self.done {
@@ -108,6 +115,25 @@ impl McapReader {
                 }
             }
         }
+    }
+
+    /// The next record of the validated chunk, if any is left.
+    fn next_chunk_record(&mut self) -> Option<Record> {
+        while self.chunk_pos < self.chunk.len() {
+            let mut c = Cursor::new(&self.chunk[self.chunk_pos..]);
+            let record = next_in_chunk(&mut c);
+            self.chunk_pos = self.chunk.len() - c.data.len();
+            match record {
+                Ok(Some(record)) => return Some(record),
+                Ok(None) => {}
+                // Unreachable: the whole chunk parsed when it was read; stop rather than guess.
+                Err(reason) => {
+                    (self.problem, self.done, self.chunk_pos) = (Some(reason), true, self.chunk.len());
+                    return None;
+                }
+            }
+        }
+        None
     }
 
     /// Read one top-level record: `Some` for a wanted record outside chunks, `None` after a
@@ -157,7 +183,8 @@ impl McapReader {
                 self.read_exact(&mut body)?;
                 let at = |e: String| format!("is damaged at byte {start} (a record of opcode {opcode:#04x}): {e}");
                 if opcode == OP_CHUNK {
-                    self.pending = chunk_records(&body).map_err(at)?;
+                    self.chunk = chunk_records(&body).map_err(at)?;
+                    self.chunk_pos = 0;
                     return Ok(None);
                 }
                 parse_record(opcode, &body).map_err(at)
@@ -341,21 +368,21 @@ fn parse_record(opcode: u8, body: &[u8]) -> Parse<Option<Record>> {
     }))
 }
 
-/// The records of a chunk body, all or none: the chunk must decompress to exactly its declared
-/// size with its declared CRC-32 and every record in it must parse.
-fn chunk_records(body: &[u8]) -> Parse<VecDeque<Record>> {
+/// The decompressed records of a chunk body, all or none: the chunk must decompress to exactly
+/// its declared size with its declared CRC-32 and every record in it must parse.
+fn chunk_records(body: &[u8]) -> Parse<Vec<u8>> {
     let mut c = Cursor::new(body);
     let (_start, _end, size, declared_crc) = (c.u64()?, c.u64()?, c.u64()?, c.u32()?);
     let compression = c.string()?;
     let compressed = c.bytes_u64()?;
-    if size > MAX_RECORD_BYTES {
-        return Err(format!("a chunk declares {size} uncompressed bytes (at most {MAX_RECORD_BYTES})"));
+    if size > MAX_CHUNK_BYTES {
+        return Err(format!("a chunk declares {size} uncompressed bytes (at most {MAX_CHUNK_BYTES})"));
     }
     let data = match compression.as_str() {
         "" => compressed.to_vec(),
         "zstd" => {
             let decoder = zstd::stream::read::Decoder::with_buffer(compressed).map_err(|e| format!("zstd: {e}"))?;
-            let mut out = Vec::new();
+            let mut out = Vec::with_capacity(size as usize + 1); // one byte more shows an overlong chunk
             decoder.take(size + 1).read_to_end(&mut out).map_err(|e| format!("the chunk does not decompress: {e}"))?;
             out
         }
@@ -368,16 +395,20 @@ fn chunk_records(body: &[u8]) -> Parse<VecDeque<Record>> {
     if declared_crc != 0 && crc != declared_crc {
         return Err(format!("the chunk fails its CRC ({crc:#010x}, expected {declared_crc:#010x})"));
     }
-    let mut records = VecDeque::new();
     let mut c = Cursor::new(&data);
     while !c.data.is_empty() {
-        let opcode = c.array::<1>()?[0];
-        let body = c.bytes_u64()?;
-        match opcode {
-            OP_SCHEMA | OP_CHANNEL | OP_MESSAGE => records.extend(parse_record(opcode, body)?),
-            0 => return Err("a record in the chunk has the reserved opcode 0x00".into()),
-            _ => {}
-        }
+        next_in_chunk(&mut c)?;
     }
-    Ok(records)
+    Ok(data)
+}
+
+/// The next record of a decompressed chunk (None for one a log reader skips).
+fn next_in_chunk(c: &mut Cursor<'_>) -> Parse<Option<Record>> {
+    let opcode = c.array::<1>()?[0];
+    let body = c.bytes_u64()?;
+    match opcode {
+        OP_SCHEMA | OP_CHANNEL | OP_MESSAGE => parse_record(opcode, body),
+        0 => Err("a record in the chunk has the reserved opcode 0x00".into()),
+        _ => Ok(None),
+    }
 }

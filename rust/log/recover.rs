@@ -2,7 +2,7 @@
 //! indexes), which any MCAP reader and viewer accepts.
 
 use std::borrow::Cow;
-use std::io::BufWriter;
+use std::io::{BufWriter, Write};
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::Attachment;
@@ -76,5 +76,6 @@ fn copy_prefix(records: &mut LogRecords, file: std::fs::File, src: &str, dst: &s
         return Err(EmbError::Log { path: src.into(), reason });
     }
     writer.finish().map_err(err)?;
+    writer.into_inner().flush().map_err(|e| EmbError::Log { path: dst.into(), reason: e.to_string() })?;
     Ok(messages)
 }

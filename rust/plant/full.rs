@@ -269,7 +269,8 @@ impl FullOrderPlant {
         let p = &self.params;
         let c = self.state.current.signum();
         let at_limit = self.state.current.abs() >= p.i_max * (1.0 - 1e-12);
-        let pushes = c * (voltage - p.kb * self.state.motor_speed) > p.rm * p.i_max;
+        // A margin of 1e-8·vq_max keeps a located release (found to 1e-9·vq_max) released.
+        let pushes = c * (voltage - p.kb * self.state.motor_speed) - p.rm * p.i_max > 1e-8 * p.vq_max;
         (at_limit && pushes).then_some(c)
     }
 
@@ -397,8 +398,10 @@ impl FullOrderPlant {
             return Ok(Advance { duration: h, switched: false });
         }
         let (tau, x_event) = locate_event(&rhs, &x0, &x1, h, |x| events.margin(x), time, self.explicit)?;
-        let event = events.first(&x_event);
+        let event = events.first(&x_event, &x1);
         self.set_armature(&x_event);
+        // Two events within the tolerance of each other: whichever is taken, iq stays in range.
+        self.state.current = self.state.current.clamp(-limit, limit);
         match event {
             SlipEvent::LimitReached(c) => {
                 self.state.current = c * limit;
@@ -475,10 +478,13 @@ impl SlipEvents<'_> {
         self.margins(x).iter().fold(f64::INFINITY, |m, e| m.min(e.0))
     }
 
-    /// The event whose margin is smallest at `x` (the one a located crossing belongs to).
-    fn first(&self, x: &Vector3<f64>) -> SlipEvent {
+    /// The event a located crossing at `x` belongs to: of those whose margin the whole step
+    /// (ending at `x1`) crossed, the one with the smallest margin at `x`.
+    fn first(&self, x: &Vector3<f64>, x1: &Vector3<f64>) -> SlipEvent {
+        let crossed = self.margins(x1).map(|e| e.0 < 0.0);
         let margins = self.margins(x);
-        margins.iter().copied().fold(margins[0], |best, e| if e.0 < best.0 { e } else { best }).1
+        let candidates = margins.iter().zip(crossed).filter(|(_, c)| *c).map(|(e, _)| *e);
+        candidates.fold((f64::INFINITY, margins[0].1), |best, e| if e.0 < best.0 { e } else { best }).1
     }
 }
 

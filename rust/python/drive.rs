@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 
 use super::control::PyController;
 use super::convert::{columns_dict, sensor_config, LogArguments};
-use super::errors::{guarded, guarded_polled};
+use super::errors::{guarded, guarded_polled, Interrupted};
 use super::judder::{PyDynamometer, PyLpvCompensator};
 use super::params::params_from;
 use super::simulate::model_kind;
@@ -58,6 +58,7 @@ fn driver_from(t: &HashMap<String, f64>) -> Result<DriverGains> {
 pub struct PyDriveRun {
     run: DriveRun,
     log: Option<LogWriter>,
+    interrupted: Interrupted,
 }
 
 #[pymethods]
@@ -127,7 +128,7 @@ impl PyDriveRun {
             let run = DriveRun::new(corner, driver, cycle, emb, disc, compensator, gate, mu_hat, periods)?;
             let log = LogArguments { path: log_path, scenario, metadata, rows_per_block, preview_every, flush_period, channels }
                 .open(DRIVE)?;
-            Ok(Self { run, log })
+            Ok(Self { run, log, interrupted: Interrupted::default() })
         })
     }
 
@@ -135,9 +136,11 @@ impl PyDriveRun {
     /// state at the end, not logged).
     #[pyo3(signature = (duration, final_row=false))]
     fn advance<'py>(&mut self, py: Python<'py>, duration: f64, final_row: bool) -> PyResult<Bound<'py, PyDict>> {
+        self.interrupted.check()?;
+        let interrupted = &mut self.interrupted;
         let run = &mut self.run;
         let log = &mut self.log;
-        let columns = guarded_polled(py, |poll| {
+        let columns = interrupted.note(py, guarded_polled(py, |poll| {
             let periods = run.periods_in(duration)?;
             let mut out = DriveColumns::with_capacity(run.rows_for(periods)?);
             run.run_polled(periods, &mut out, poll)?;
@@ -150,7 +153,7 @@ impl PyDriveRun {
                 run.record(t, &mut out);
             }
             Ok(out)
-        })?;
+        }))?;
         columns_dict(py, columns.into_named())
     }
 

@@ -79,6 +79,32 @@ pub fn guarded_polled<T: Send>(
     poll.result(result)
 }
 
+/// Whether a chunked run was interrupted inside a chunk: its state then no longer matches its
+/// time, so it refuses to advance again (`finish()` still completes its log up to the last
+/// whole chunk).
+#[derive(Debug, Default)]
+pub struct Interrupted(bool);
+
+impl Interrupted {
+    pub fn check(&self) -> PyResult<()> {
+        if self.0 {
+            return Err(EmbcoreError::new_err(
+                "this run was interrupted inside a chunk (Ctrl-C): its state no longer matches its time; \
+                 finish() it and start a new run",
+            ));
+        }
+        Ok(())
+    }
+
+    /// `result`, remembering a KeyboardInterrupt.
+    pub fn note<T>(&mut self, py: Python<'_>, result: PyResult<T>) -> PyResult<T> {
+        if result.as_ref().is_err_and(|e| e.is_instance_of::<pyo3::exceptions::PyKeyboardInterrupt>(py)) {
+            self.0 = true;
+        }
+        result
+    }
+}
+
 /// Run core code, turning its errors and any panic into Python exceptions.
 pub fn guarded<T>(f: impl FnOnce() -> Result<T, EmbError>) -> PyResult<T> {
     match catch_unwind(AssertUnwindSafe(f)) {

@@ -7,7 +7,7 @@ use pyo3::types::PyDict;
 
 use super::control::PyController;
 use super::convert::{columns_dict, same_length, sensor_config, slice};
-use super::errors::{guarded, guarded_polled, InputError};
+use super::errors::{guarded, guarded_polled, InputError, Interrupted};
 use super::params::params_from;
 use super::simulate::model_kind;
 use super::timing::mean_step_ns;
@@ -439,6 +439,7 @@ pub(super) fn compensator_from(compensator: Option<&Bound<'_, PyAny>>) -> PyResu
 #[pyclass(module = "embcore._core", name = "JudderRun")]
 pub struct PyJudderRun {
     rig: JudderRig,
+    interrupted: Interrupted,
 }
 
 #[pymethods]
@@ -514,15 +515,17 @@ impl PyJudderRun {
         let rig = guarded(|| {
             JudderRig::new(emb, dyno, compensator, torque_reference, mu_hat, RigTiming { compensator_period, record_period }, compensating)
         })?;
-        Ok(Self { rig })
+        Ok(Self { rig, interrupted: Interrupted::default() })
     }
 
     /// Advance `duration` [s]; this chunk's rows as float64 columns (with `final_row`, also the
     /// state at the end).
     #[pyo3(signature = (duration, final_row=false))]
     fn advance<'py>(&mut self, py: Python<'py>, duration: f64, final_row: bool) -> PyResult<Bound<'py, PyDict>> {
+        self.interrupted.check()?;
+        let interrupted = &mut self.interrupted;
         let rig = &mut self.rig;
-        let columns = guarded_polled(py, |poll| {
+        let columns = interrupted.note(py, guarded_polled(py, |poll| {
             let periods = rig.periods_in(duration)?;
             let mut out = JudderColumns::with_capacity(rig.rows_for(periods)?);
             rig.run_polled(periods, &mut out, poll)?;
@@ -531,7 +534,7 @@ impl PyJudderRun {
                 rig.record(t, &mut out);
             }
             Ok(out)
-        })?;
+        }))?;
         columns_dict(py, columns.into_named())
     }
 

@@ -8,7 +8,7 @@ use pyo3::types::PyDict;
 
 use super::control::{reference_from, PyController};
 use super::convert::{columns_dict, sensor_config, LogArguments};
-use super::errors::{guarded, guarded_polled};
+use super::errors::{guarded, guarded_polled, Interrupted};
 use super::params::params_from;
 use super::simulate::model_kind;
 use crate::log::mcap::LogWriter;
@@ -24,6 +24,7 @@ use crate::sim::{ClosedLoop, ClosedLoopColumns, LoopTiming};
 pub struct PyClosedLoopRun {
     closed_loop: ClosedLoop,
     log: Option<LogWriter>,
+    interrupted: Interrupted,
 }
 
 #[pymethods]
@@ -71,7 +72,7 @@ impl PyClosedLoopRun {
             let closed_loop = ClosedLoop::new(plant, controller, profile, sensors, timing)?;
             let log = LogArguments { path: log_path, scenario, metadata, rows_per_block, preview_every, flush_period, channels }
                 .open(CLOSED_LOOP)?;
-            Ok(Self { closed_loop, log })
+            Ok(Self { closed_loop, log, interrupted: Interrupted::default() })
         })
     }
 
@@ -79,9 +80,11 @@ impl PyClosedLoopRun {
     /// rows as float64 columns. With `final_row`, also the state at the end of the chunk.
     #[pyo3(signature = (duration, final_row=false))]
     fn advance<'py>(&mut self, py: Python<'py>, duration: f64, final_row: bool) -> PyResult<Bound<'py, PyDict>> {
+        self.interrupted.check()?;
+        let interrupted = &mut self.interrupted;
         let closed_loop = &mut self.closed_loop;
         let log = &mut self.log;
-        let columns = guarded_polled(py, |poll| {
+        let columns = interrupted.note(py, guarded_polled(py, |poll| {
             let periods = closed_loop.periods_in(duration)?;
             let mut out = ClosedLoopColumns::with_capacity(closed_loop.rows_for(periods)?);
             closed_loop.run_polled(periods, &mut out, poll)?;
@@ -92,7 +95,7 @@ impl PyClosedLoopRun {
                 closed_loop.record(closed_loop.time(), &mut out);
             }
             Ok(out)
-        })?;
+        }))?;
         columns_dict(py, columns.into_named())
     }
 

@@ -115,8 +115,12 @@ impl PyPlant {
 
     /// Hold `torque_reference` [N·m] for `dt` [s].
     fn advance(&mut self, py: Python<'_>, torque_reference: f64, dt: f64) -> PyResult<()> {
+        let before = self.plant.clone();
         let plant = &mut self.plant;
-        guarded_polled(py, |poll| plant.advance_polled(torque_reference, dt, poll))?;
+        if let Err(error) = guarded_polled(py, |poll| plant.advance_polled(torque_reference, dt, poll)) {
+            self.plant = before; // interrupted or failed: the plant stays where it was
+            return Err(error);
+        }
         self.time += dt;
         Ok(())
     }

@@ -269,7 +269,9 @@ def parameter_hash(params: Params | None = None, settings: Mapping[str, float | 
     """A stable 64-bit hash of model parameters and MPC settings, for :attr:`Table.parameter_hash`.
 
     BLAKE2b of a canonical JSON of the fields (floats by their exact hex form, keys sorted):
-    the same parameters and settings give the same hash on every machine and run.
+    the same parameters and settings give the same hash on every machine and run. The amplifier's
+    current limit enters only when set (``i_max`` not None), so tables hashed before it existed
+    keep their hash.
     """
 
     def canonical(value: float | str) -> str:
@@ -277,7 +279,8 @@ def parameter_hash(params: Params | None = None, settings: Mapping[str, float | 
 
     record: dict[str, object] = {}
     if params is not None:
-        record["params"] = {k: canonical(v) for k, v in sorted(params.to_dict().items())}
+        fields = {k: v for k, v in params.to_dict().items() if k != "i_max" or params.i_max is not None}
+        record["params"] = {k: canonical(v) for k, v in sorted(fields.items())}
     if settings is not None:
         record["settings"] = {k: canonical(v) for k, v in sorted(settings.items())}
     digest = hashlib.blake2b(json.dumps(record, sort_keys=True).encode(), digest_size=8).digest()
