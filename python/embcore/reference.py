@@ -3,9 +3,10 @@
 For validation and benchmarks only: it shares no code with the Rust integrator, only the
 equations (3.6), (3.9)–(3.14) and the discrete current loop's conventions (PI sampled once per
 period, forward-Euler integrator with clamping anti-wind-up, torque reference limited to
-±Tm_max). Each current-loop period is one ``solve_ivp`` call with the voltage held. With Karnopp
-friction, slip and stick phases are separate calls ended by terminal events (ω = 0 in slip,
-|Kt·iq − N·Fcl| = Ts in stick).
+±Tm_max) and the amplifier's current limit |iq| ≤ i_max (held there, iq' = 0, while the PI's
+voltage drives it further). Each current-loop period is one ``solve_ivp`` call with the voltage
+held. With Karnopp friction, slip and stick phases are separate calls ended by terminal events
+(ω = 0 in slip, |Kt·iq − N·Fcl| = Ts in stick); so are reaching and leaving the current limit.
 """
 
 from __future__ import annotations
@@ -63,6 +64,8 @@ def simulate_full_order_scipy(
     period = p.current_loop_period
     periods_per_sample = int(round(dt / period))
     theta, omega, iq, e0 = (float(v) for v in np.asarray(x0, dtype=float))
+    limit = p.current_limit
+    held: float | None = None  # c while the amplifier holds iq at c·limit
     sign: float | None = None
     stuck = False
     if friction == "karnopp":
@@ -74,13 +77,21 @@ def simulate_full_order_scipy(
         else:
             sign = float(np.sign(external))
 
-    def rhs(_t: float, x: NDArray[np.float64], vq: float, s: float | None) -> list[float]:
+    def rhs(_t: float, x: NDArray[np.float64], vq: float, s: float | None, c: float | None) -> list[float]:
         load = p.N * _clamp_force(p, x[0])
         return [
             x[1],
             (-load - _friction(p, x[0], x[1], s) + p.Kt * x[2]) / p.J,
-            (-p.Rm * x[2] - p.Kb * x[1] + vq) / p.Lm,
+            0.0 if c is not None else (-p.Rm * x[2] - p.Kb * x[1] + vq) / p.Lm,
         ]
+
+    def pushes(vq: float, speed: float, c: float) -> bool:
+        """Whether ``vq`` drives a current at c·limit further (the amplifier then holds it)."""
+        return c * (vq - p.Kb * speed) - p.Rm * limit > 1e-8 * p.vq_max
+
+    def holding(vq: float) -> float | None:
+        c = float(np.sign(iq))
+        return c if abs(iq) >= limit * (1 - 1e-12) and pushes(vq, omega, c) else None
 
     def voltage(tm_ref: float) -> tuple[float, float, float]:
         error = np.clip(tm_ref, -p.Tm_max, p.Tm_max) / p.Kt - iq
@@ -97,45 +108,66 @@ def simulate_full_order_scipy(
         rows["motor_torque"].append(p.Kt * iq)
         rows["torque_reference"].append(tm_ref)
         rows["current"].append(iq)
-        rows["voltage"].append(voltage(tm_ref)[0])
+        vq = voltage(tm_ref)[0]
+        c = holding(vq)
+        rows["voltage"].append(vq if c is None else c * p.Rm * limit + p.Kb * omega)
 
     for k, tm_ref in enumerate(samples):
         record(k, float(tm_ref))
         for _ in range(periods_per_sample):
             vq, unsat, error = voltage(float(tm_ref))
-            if vq == unsat or np.sign(error) != np.sign(unsat):
+            if (vq == unsat and holding(vq) is None) or np.sign(error) != np.sign(unsat):
                 e0 += period * error
             t, end = 0.0, period
             while end - t > 1e-12 * period:
-                if stuck:
+                held = holding(vq)
+                if stuck and held is not None:
+                    t = end  # θ, ω and iq all fixed
+                elif stuck:
                     load = p.N * _clamp_force(p, theta)
                     ts = _static(p, theta)
 
                     def breakaway(_t: float, x: NDArray[np.float64], load: float = load, ts: float = ts) -> float:
                         return float(abs(p.Kt * x[0] - load) - ts)
 
+                    def at_limit(_t: float, x: NDArray[np.float64]) -> float:
+                        return float(abs(x[0]) - limit)
+
                     breakaway.terminal = True  # type: ignore[attr-defined]
+                    at_limit.terminal = True  # type: ignore[attr-defined]
                     sol = solve_ivp(lambda _t, x, vq=vq: [(-p.Rm * x[0] + vq) / p.Lm], (t, end), [iq],
-                                    method=method, rtol=rtol, atol=atol, events=breakaway)
-                    iq = float(sol.y[0, -1])
-                    if sol.status == 1:
+                                    method=method, rtol=rtol, atol=atol, events=[breakaway, at_limit])
+                    iq = float(np.clip(sol.y[0, -1], -limit, limit))
+                    if sol.status == 1 and sol.t_events[0].size:
                         t = float(sol.t_events[0][0])
                         stuck, sign = False, float(np.sign(p.Kt * iq - load))
+                    elif sol.status == 1:
+                        t, iq = float(sol.t_events[1][0]), float(np.sign(iq)) * limit
                     else:
                         t = end
                 else:
-                    events = None
-                    if sign is not None:
-                        def stop(_t: float, x: NDArray[np.float64], *_args: object) -> float:
-                            return float(x[1])
+                    def stop(_t: float, x: NDArray[np.float64], *_args: object) -> float:
+                        return float(x[1]) if sign is not None else 1.0
 
-                        stop.terminal = True  # type: ignore[attr-defined]
-                        stop.direction = -sign  # type: ignore[attr-defined]
-                        events = stop
+                    def reach(_t: float, x: NDArray[np.float64], *_args: object) -> float:
+                        return float(abs(x[2]) - limit) if held is None else -1.0
+
+                    def release(_t: float, x: NDArray[np.float64], *_args: object) -> float:
+                        return float(held * (vq - p.Kb * x[1]) - p.Rm * limit) if held is not None else 1.0
+
+                    for event, direction in ((stop, -(sign or 1.0)), (reach, 1.0), (release, -1.0)):
+                        event.terminal = True  # type: ignore[attr-defined]
+                        event.direction = direction  # type: ignore[attr-defined]
                     sol = solve_ivp(rhs, (t, end), [theta, omega, iq], method=method, rtol=rtol,
-                                    atol=atol, args=(vq, sign), events=events)
+                                    atol=atol, args=(vq, sign, held), events=[stop, reach, release])
                     theta, omega, iq = (float(v) for v in sol.y[:, -1])
-                    if sol.status == 1:
+                    iq = float(np.clip(iq, -limit, limit))
+                    fired = [k for k in range(3) if sol.status == 1 and sol.t_events[k].size]
+                    if fired and fired[0] == 1:
+                        t, iq = float(sol.t_events[1][0]), float(np.sign(iq)) * limit
+                    elif fired and fired[0] == 2:
+                        t = float(sol.t_events[2][0])
+                    elif fired:
                         t = float(sol.t_events[0][0])
                         omega = 0.0
                         external = p.Kt * iq - p.N * _clamp_force(p, theta)
