@@ -14,6 +14,9 @@ pub type Poll<'a> = dyn FnMut() -> Result<()> + 'a;
 /// Units of work between two calls of a [`Poll`].
 pub const POLL_EVERY: u64 = 1024;
 
+/// Results up to this size [bytes] are not checked against the memory available.
+const ALWAYS_AVAILABLE: u64 = 64 << 20;
+
 /// A poll that never stops anything (pure-Rust callers, tests).
 pub fn never() -> impl FnMut() -> Result<()> {
     || Ok(())
@@ -22,9 +25,10 @@ pub fn never() -> impl FnMut() -> Result<()> {
 /// Check that `rows` rows of `bytes_per_row` bytes fit in the memory this process can still get;
 /// returns `rows` as a usize. `name` is the argument that sets the row count (`duration`, `torque`).
 pub fn check_rows(name: &'static str, rows: u64, bytes_per_row: u64) -> Result<usize> {
-    let bytes = rows
-        .checked_mul(bytes_per_row)
-        .filter(|b| *b <= isize::MAX as u64);
+    let bytes = rows.checked_mul(bytes_per_row).filter(|b| *b <= isize::MAX as u64);
+    if bytes.is_some_and(|b| b <= ALWAYS_AVAILABLE) {
+        return Ok(rows as usize); // not worth reading /proc (tens of µs) for
+    }
     let available = available_memory();
     match (bytes, available) {
         (Some(b), Some(a)) if b <= a => Ok(rows as usize),

@@ -267,11 +267,13 @@ impl FullOrderPlant {
     /// Some(c) if iq is at c·i_max and `voltage` would drive it beyond: the amplifier holds it.
     fn limit_holds(&self, voltage: f64) -> Option<f64> {
         let p = &self.params;
+        if self.state.current.abs() < p.i_max * (1.0 - 1e-12) {
+            return None;
+        }
         let c = self.state.current.signum();
-        let at_limit = self.state.current.abs() >= p.i_max * (1.0 - 1e-12);
         // A margin of 1e-8·vq_max keeps a located release (found to 1e-9·vq_max) released.
         let pushes = c * (voltage - p.kb * self.state.motor_speed) - p.rm * p.i_max > 1e-8 * p.vq_max;
-        (at_limit && pushes).then_some(c)
+        pushes.then_some(c)
     }
 
     /// Advance by `duration`, an integer number of current-loop periods, holding the reference.
@@ -309,7 +311,8 @@ impl FullOrderPlant {
         let period = self.params.current_loop_period;
         let (voltage, unsaturated, error) = self.current_controller(torque_reference);
         // Clamping anti-wind-up while the voltage saturates or the amplifier limits the current.
-        let saturated = voltage != unsaturated || self.limit_holds(voltage).is_some();
+        self.current_held = self.limit_holds(voltage); // kept up to date by the events below
+        let saturated = voltage != unsaturated || self.current_held.is_some();
         if !saturated || error.signum() != unsaturated.signum() {
             self.state.integrator += period * error; // e0' = iq_r − iq (3.13), forward Euler
         }
@@ -381,14 +384,19 @@ impl FullOrderPlant {
             Mode::Slip(s) => Some(s),
             _ => None,
         };
-        self.current_held = self.limit_holds(voltage);
         let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign, current_held: self.current_held };
         let x0 = Vector3::new(self.state.motor_angle, self.state.motor_speed, self.state.current);
         let x1 = advance_armature(&rhs, &x0, h, time, self.explicit)?;
         let limit = self.params.i_max;
         let reaching = (self.current_held.is_none() && x1[2].abs() > limit).then(|| x1[2].signum());
-        let events = SlipEvents { p: &self.params, voltage, slip_sign: sign, reaching, held: self.current_held, scale: 1.0 + x0[1].abs() };
-        if events.margin(&x1) >= 0.0 {
+        // Without the current limit in play only the speed can cross (the common, fast case).
+        let quiet = reaching.is_none() && self.current_held.is_none();
+        let crossed = if quiet {
+            sign.is_some_and(|s| x1[1] * s < 0.0)
+        } else {
+            self.slip_events(voltage, sign, reaching, &x0).margin(&x1) < 0.0
+        };
+        if !crossed {
             self.set_armature(&x1);
             let stopped = sign.is_some() && x1[1].abs() <= self.params.eps_v;
             if stopped && self.mode_at_rest() == Mode::Stick {
@@ -397,8 +405,33 @@ impl FullOrderPlant {
             }
             return Ok(Advance { duration: h, switched: false });
         }
-        let (tau, x_event) = locate_event(&rhs, &x0, &x1, h, |x| events.margin(x), time, self.explicit)?;
-        let event = events.first(&x_event, &x1);
+        self.slip_event(voltage, h, time, sign, reaching, &x0, &x1)
+    }
+
+    fn slip_events(&self, voltage: f64, slip_sign: Option<f64>, reaching: Option<f64>, x0: &Vector3<f64>) -> SlipEvents<'_> {
+        SlipEvents { p: &self.params, voltage, slip_sign, reaching, held: self.current_held, scale: 1.0 + x0[1].abs() }
+    }
+
+    /// The rest of a slip step that crossed an event: locate it and switch (kept out of the hot
+    /// path, which it would otherwise slow by a third).
+    #[cold]
+    #[inline(never)]
+    #[allow(clippy::too_many_arguments)]
+    fn slip_event(
+        &mut self,
+        voltage: f64,
+        h: f64,
+        time: f64,
+        sign: Option<f64>,
+        reaching: Option<f64>,
+        x0: &Vector3<f64>,
+        x1: &Vector3<f64>,
+    ) -> Result<Advance> {
+        let limit = self.params.i_max;
+        let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign, current_held: self.current_held };
+        let events = self.slip_events(voltage, sign, reaching, x0);
+        let (tau, x_event) = locate_event(&rhs, x0, x1, h, |x| events.margin(x), time, self.explicit)?;
+        let event = events.first(&x_event, x1);
         self.set_armature(&x_event);
         // Two events within the tolerance of each other: whichever is taken, iq stays in range.
         self.state.current = self.state.current.clamp(-limit, limit);
