@@ -29,18 +29,10 @@ from embcore.io.mcap import TruncatedLogWarning
 P = embcore.Params.optimised()
 ROOT = Path(__file__).parent.parent
 MAGIC = b"\x89MCAP0\r\n"
+sys.path.insert(0, str(ROOT / "benchmarks"))
+from fuzz_log import records  # type: ignore[import-not-found]  # noqa: E402  (the fuzzer's record walk)
 RERUN_ENV = {**os.environ, "RERUN_ANALYTICS": "0"}
 needs_rerun = pytest.mark.skipif(shutil.which("rerun") is None, reason="the rerun CLI ships with rerun-sdk")
-
-
-def records(data: bytes) -> list[tuple[int, int, int]]:
-    """(offset, opcode, total length) of the top-level records of an intact MCAP file."""
-    out, at = [], len(MAGIC)
-    while at + 9 <= len(data) - len(MAGIC):
-        length = int.from_bytes(data[at + 1 : at + 9], "little")
-        out.append((at, data[at], 9 + length))
-        at += 9 + length
-    return out
 
 
 def chunks(data: bytes) -> list[tuple[int, int]]:
