@@ -1,5 +1,5 @@
 //! Clamp-force controllers (Ch. 5) behind one trait (the explicit MPC's lookup controller lives in
-//! `crate::mpc::lookup`), and what they share: the measurement
+//! `crate::control::mpc::lookup`), and what they share: the measurement
 //! and reference they see, and the force→angle conversion through the inverse stiffness.
 //!
 //! **Air gap.** Below contact (θ < 0) the clamp force is zero and force feedback sees nothing.
@@ -8,8 +8,11 @@
 //! encoder angle (relative to the calibrated contact point) below it, so a zero-force reference
 //! with a `clearance` drives the pads back to θ = −clearance as a position (clearance) controller.
 
+pub mod controller;
+pub mod mpc;
 pub mod ntoc;
 pub mod pi;
+pub mod reference;
 pub mod switching;
 pub mod time_optimal;
 pub mod toc;
@@ -18,7 +21,7 @@ use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::friction::smooth_friction_with;
 use crate::plant::stiffness::{clamp_force, clamp_force_slope, load_torque, motor_angle_near};
-use crate::reference::ForceReference;
+use crate::control::reference::ForceReference;
 
 /// What a clamp-force controller measures at a sample instant.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -159,40 +162,6 @@ impl AngleMemo {
 #[inline]
 pub fn sat(x: f64) -> f64 {
     x.clamp(-1.0, 1.0)
-}
-
-/// Every controller the simulator runs (enum dispatch: no allocation or vtable in the loop).
-#[derive(Debug, Clone, PartialEq)]
-pub enum Controller {
-    Pi(pi::CascadedPi),
-    TimeOptimal(toc::TimeOptimalFeedback),
-    Ntoc(ntoc::Ntoc),
-    /// The explicit MPC (5.43): a table lookup (`mpc::lookup`).
-    ExplicitMpc(crate::mpc::lookup::LookupController),
-    /// Online NMPC (Sec. 5.3), solving Problem 5.3 at every sample.
-    Nmpc(crate::mpc::nmpc::NmpcController),
-}
-
-impl ClampForceController for Controller {
-    fn step(&mut self, measurement: &Measurement, reference: &ForceReference) -> f64 {
-        match self {
-            Controller::Pi(c) => c.step(measurement, reference),
-            Controller::TimeOptimal(c) => c.step(measurement, reference),
-            Controller::Ntoc(c) => c.step(measurement, reference),
-            Controller::ExplicitMpc(c) => c.step(measurement, reference),
-            Controller::Nmpc(c) => c.step(measurement, reference),
-        }
-    }
-
-    fn reset(&mut self) {
-        match self {
-            Controller::Pi(c) => c.reset(),
-            Controller::TimeOptimal(c) => c.reset(),
-            Controller::Ntoc(c) => c.reset(),
-            Controller::ExplicitMpc(c) => c.reset(),
-            Controller::Nmpc(c) => c.reset(),
-        }
-    }
 }
 
 #[cfg(test)]

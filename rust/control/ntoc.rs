@@ -15,7 +15,7 @@
 use super::switching::SwitchingPolynomial;
 use super::{sat, AngleMemo, ClampForceController, ControlModel, Measurement};
 use crate::error::{EmbError, Result};
-use crate::reference::ForceReference;
+use crate::control::reference::ForceReference;
 
 /// NTOC gains (Sec. 5.2.4): the boundary layer and the velocity-limit regulator.
 #[derive(Debug, Clone, Copy, PartialEq)]

@@ -9,7 +9,7 @@
 
 use super::{ClampForceController, Measurement};
 use crate::error::{EmbError, Result};
-use crate::reference::ForceReference;
+use crate::control::reference::ForceReference;
 
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PiGains {

@@ -8,7 +8,7 @@
 use super::switching::ExactSwitchingCurve;
 use super::{AngleMemo, ClampForceController, ControlModel, Measurement};
 use crate::error::Result;
-use crate::reference::ForceReference;
+use crate::control::reference::ForceReference;
 
 #[derive(Debug, Clone, PartialEq)]
 pub struct TimeOptimalFeedback {

@@ -398,7 +398,7 @@ fn filter<T: Scalar>(
 /// Run the filter: the trajectory, the cost V and, with `gradient`, ∂V/∂θ (forward-mode AD).
 pub fn run_ekf(problem: &EkfProblem, parameters: &EkfParameters, gradient: bool) -> Result<EkfRun> {
     let physical = validate(problem, parameters)?;
-    let rows = crate::resources::check_rows("measurements", problem.measurements.len() as u64, 8 * 24)?;
+    let rows = crate::sim::resources::check_rows("measurements", problem.measurements.len() as u64, 8 * 24)?;
     let mut out = EkfRun::with_capacity(rows);
     if gradient {
         let theta = parameters.to_theta();

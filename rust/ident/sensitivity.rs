@@ -222,7 +222,7 @@ pub fn simulate_with_sensitivities(
 ) -> Result<SensitivityRun> {
     check_finite("torque", torque)?;
     let mut stepper = SensitivityStepper::new(base, p_bar, p_nom, x0, sample_time, substeps)?;
-    let n = crate::resources::check_rows("torque", torque.len() as u64 + 1, 8 * (2 + 2 * N_PARAMS as u64 + 4))? - 1;
+    let n = crate::sim::resources::check_rows("torque", torque.len() as u64 + 1, 8 * (2 + 2 * N_PARAMS as u64 + 4))? - 1;
     let mut out = SensitivityRun {
         outputs: Vec::with_capacity(n + 1),
         output_parameter: Vec::with_capacity(n + 1),

@@ -27,7 +27,7 @@ use super::integrate::{rk4_step, step_robust, StiffRhs};
 use super::stiffness::{clamp_force, clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
-use crate::resources::{never, Poll, POLL_EVERY};
+use crate::sim::resources::{never, Poll, POLL_EVERY};
 
 /// Friction model of the simulation plant.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]

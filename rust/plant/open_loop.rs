@@ -8,7 +8,7 @@ use super::reduced::{DiscreteMethod, DiscretePlant, ReducedPlant};
 use super::stiffness::{clamp_force, motor_angle};
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
-use crate::resources::{check_rows, never, Poll, POLL_EVERY};
+use crate::sim::resources::{check_rows, never, Poll, POLL_EVERY};
 
 /// Which model to simulate, with its numerical options.
 #[derive(Debug, Clone, Copy, PartialEq)]

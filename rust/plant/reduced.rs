@@ -12,7 +12,7 @@ use super::integrate::{step_robust, StiffRhs};
 use super::stiffness::{clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
-use crate::resources::{never, Poll, POLL_EVERY};
+use crate::sim::resources::{never, Poll, POLL_EVERY};
 
 /// x' = f(x, Tm) of (3.22) with the torque held: x = [θ, ω].
 pub struct ReducedRhs<'a> {

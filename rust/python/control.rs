@@ -11,9 +11,10 @@ use crate::control::ntoc::{BoundaryLayer, Ntoc, NtocGains, NtocLaw};
 use crate::control::pi::{CascadedPi, PiGains};
 use crate::control::switching::{ExactSwitchingCurve, SwitchingPolynomial};
 use crate::control::toc::TimeOptimalFeedback;
-use crate::control::{ClampForceController, ControlModel, Controller, Measurement};
+use crate::control::controller::Controller;
+use crate::control::{ClampForceController, ControlModel, Measurement};
 use crate::error::check_finite;
-use crate::reference::{ForceReference, ReferenceProfile};
+use crate::control::reference::{ForceReference, ReferenceProfile};
 
 /// A clamp-force controller: `step(measurement, reference) -> Tm_ref`, `reset()`.
 #[pyclass(module = "embcore._core", name = "Controller")]

@@ -8,9 +8,9 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use crate::error::{check_finite, EmbError, Result};
-use crate::log::mcap::{LogOptions, LogWriter};
-use crate::log::schema::LogLayout;
-use crate::sensors::{SensorConfig, SpeedSensor};
+use crate::io::mcap::{LogOptions, LogWriter};
+use crate::io::schema::LogLayout;
+use crate::sim::sensors::{SensorConfig, SpeedSensor};
 
 /// A contiguous 1-D float64 array as a slice of finite values, or an error naming `name`.
 pub fn slice<'a>(name: &'static str, a: &'a PyReadonlyArray1<'_, f64>) -> Result<&'a [f64]> {

@@ -12,15 +12,15 @@ use super::errors::{guarded, guarded_polled, Interrupted};
 use super::judder::{PyDynamometer, PyLpvCompensator};
 use super::params::params_from;
 use super::simulate::model_kind;
-use crate::btv::Compensator;
-use crate::drive::{CompensationGate, DriveColumns, DrivePeriods, DriveRun, Emb};
-use crate::driver::{DriveCycle, Driver, DriverGains};
+use crate::judder::Compensator;
+use crate::drive::run::{CompensationGate, DriveColumns, DrivePeriods, DriveRun, Emb};
+use crate::drive::driver::{DriveCycle, Driver, DriverGains};
 use crate::error::{EmbError, Result};
-use crate::log::mcap::LogWriter;
-use crate::log::schema::DRIVE;
+use crate::io::mcap::LogWriter;
+use crate::io::schema::DRIVE;
 use crate::plant::open_loop::Plant;
-use crate::sensors::Sensors;
-use crate::vehicle::{Tyre, VehicleCorner, VehicleParams};
+use crate::sim::sensors::Sensors;
+use crate::drive::vehicle_corner::{Tyre, VehicleCorner, VehicleParams};
 
 /// `table[key]`, or an error naming `group.key`.
 fn key(table: &HashMap<String, f64>, group: &str, name: &'static str) -> Result<f64> {

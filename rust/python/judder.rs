@@ -1,5 +1,5 @@
 //! Brake judder (Ch. 6–7): the dynamometer, the brake-corner model, the LPV and adaptive
-//! feed-forward compensators and the judder rig, as thin wrappers over `crate::disc` and `crate::btv`.
+//! feed-forward compensators and the judder rig, as thin wrappers over `crate::judder`.
 
 use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray1};
 use pyo3::prelude::*;
@@ -11,12 +11,12 @@ use super::errors::{guarded, guarded_polled, InputError, Interrupted};
 use super::params::params_from;
 use super::simulate::model_kind;
 use super::timing::mean_step_ns;
-use crate::btv::afc::AfcCompensator;
-use crate::btv::corner::{check_order, closed_loop_gains as core_gains, BrakeCorner};
-use crate::btv::harness::{ClosedLoopEmb, EmbModel, JudderColumns, JudderRig, LinearEmb, RigTiming};
-use crate::btv::lpv::{DenseMatrix, Discretisation, LpvCompensator, LpvGains};
-use crate::btv::Compensator;
-use crate::disc::{BtvScaling, Dynamometer, FourierBtv, WheelSpeedProfile};
+use crate::judder::afc::AfcCompensator;
+use crate::judder::corner::{check_order, closed_loop_gains as core_gains, BrakeCorner};
+use crate::judder::rig::{ClosedLoopEmb, EmbModel, JudderColumns, JudderRig, LinearEmb, RigTiming};
+use crate::judder::lpv::{DenseMatrix, Discretisation, LpvCompensator, LpvGains};
+use crate::judder::Compensator;
+use crate::judder::disc::{BtvScaling, Dynamometer, FourierBtv, WheelSpeedProfile};
 use crate::error::{check_finite, EmbError};
 use crate::plant::open_loop::Plant;
 

@@ -6,7 +6,7 @@ use pyo3::prelude::*;
 use super::convert::{same_length, slice};
 use super::errors::guarded;
 use super::params::params_from;
-use crate::disc::FourierBtv;
+use crate::judder::disc::FourierBtv;
 use crate::error::{EmbError, Result};
 use crate::plant::{friction, stiffness};
 

@@ -8,11 +8,11 @@ use pyo3::types::PyDict;
 use super::control::PyController;
 use super::errors::{guarded, InputError};
 use super::params::params_from;
-use crate::control::Controller;
+use crate::control::controller::Controller;
 use crate::error::{check_finite, Result};
-use crate::mpc::nmpc::{Nmpc, NmpcController, NmpcSolution};
-use crate::mpc::prediction::MpcState;
-use crate::mpc::{state_angle, MpcSettings, MAX_CONTROL_HORIZON};
+use crate::control::mpc::nmpc::{Nmpc, NmpcController, NmpcSolution};
+use crate::control::mpc::prediction::MpcState;
+use crate::control::mpc::{state_angle, MpcSettings, MAX_CONTROL_HORIZON};
 use crate::params::EmbParams;
 
 /// Read an `embcore.control.MpcSettings` (any object with its attribute names).

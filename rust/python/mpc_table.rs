@@ -1,4 +1,4 @@
-//! The explicit-MPC table (`crate::mpc`): axes, layouts, tables (build from values, file I/O,
+//! The explicit-MPC table (`crate::control::mpc`): axes, layouts, tables (build from values, file I/O,
 //! lookup, C export) and the lookup controller.
 
 use std::collections::BTreeMap;
@@ -10,15 +10,15 @@ use pyo3::types::{PyBool, PyDict, PyString};
 
 use super::control::PyController;
 use super::errors::{guarded, InputError};
-use crate::control::Controller;
+use crate::control::controller::Controller;
 use crate::error::check_finite;
 use super::mpc::settings_from as mpc_settings_from;
 use super::params::params_from;
-use crate::mpc::analytic::ProportionalLaw;
-use crate::mpc::nmpc_law::NmpcLaw;
-use crate::mpc::export_c::write_c;
-use crate::mpc::lookup::{Interpolation, LookupController};
-use crate::mpc::table::{Axis, LayoutKind, Setting, Storage, Table, TableInfo, TableLayout, INPUTS};
+use crate::control::mpc::analytic::ProportionalLaw;
+use crate::control::mpc::nmpc_law::NmpcLaw;
+use crate::control::mpc::export_c::write_c;
+use crate::control::mpc::lookup::{Interpolation, LookupController};
+use crate::control::mpc::table::{Axis, LayoutKind, Setting, Storage, Table, TableInfo, TableLayout, INPUTS};
 
 /// One table axis: strictly increasing knots.
 #[pyclass(module = "embcore._core", name = "TableAxis", frozen)]
@@ -456,7 +456,7 @@ impl PyMpcTable {
 
     #[getter]
     fn format_version(&self) -> u32 {
-        crate::mpc::table::FORMAT_VERSION
+        crate::control::mpc::table::FORMAT_VERSION
     }
 }
 

@@ -11,12 +11,12 @@ use super::convert::{columns_dict, sensor_config, LogArguments};
 use super::errors::{guarded, guarded_polled, Interrupted};
 use super::params::params_from;
 use super::simulate::model_kind;
-use crate::log::mcap::LogWriter;
-use crate::log::read::read_log as read_mcap;
-use crate::log::recover::recover_log as recover;
-use crate::log::schema::CLOSED_LOOP;
+use crate::io::mcap::LogWriter;
+use crate::io::read::read_log as read_mcap;
+use crate::io::recover::recover_log as recover;
+use crate::io::schema::CLOSED_LOOP;
 use crate::plant::open_loop::Plant;
-use crate::sim::{ClosedLoop, ClosedLoopColumns, LoopTiming};
+use crate::sim::closed_loop::{ClosedLoop, ClosedLoopColumns, LoopTiming};
 
 /// A closed loop advanced chunk by chunk; each chunk's rows are returned and, with a log path,
 /// appended to the MCAP log as the run goes.

@@ -1,4 +1,4 @@
-//! The braked quarter vehicle with production-car sensing (`crate::btv::vehicle`), as one function.
+//! The braked quarter vehicle with production-car sensing (`crate::judder::quarter_vehicle`), as one function.
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -7,9 +7,9 @@ use super::convert::columns_dict;
 use super::errors::{guarded_polled, InputError};
 use super::judder::compensator_from;
 use super::params::params_from;
-use crate::btv::harness::LinearEmb;
-use crate::btv::vehicle::{AngleSensing, Brake, QuarterVehicle, Sensing, SpeedSensing, TorqueSensing, VehicleJudder};
-use crate::disc::FourierBtv;
+use crate::judder::rig::LinearEmb;
+use crate::judder::quarter_vehicle::{AngleSensing, Brake, QuarterVehicle, Sensing, SpeedSensing, TorqueSensing, VehicleJudder};
+use crate::judder::disc::FourierBtv;
 use crate::error::EmbError;
 
 /// Simulate `duration` [s] of the braked quarter vehicle; the columns as float64 arrays.

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use super::table::{Axis, Table, Values, INPUTS};
 use crate::control::{ClampForceController, Measurement};
 use crate::error::{EmbError, Result};
-use crate::reference::ForceReference;
+use crate::control::reference::ForceReference;
 
 /// How values between knots are obtained.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -261,7 +261,7 @@ impl ClampForceController for LookupController {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::mpc::table::{LayoutKind, Storage, TableInfo, TableLayout};
+    use crate::control::mpc::table::{LayoutKind, Storage, TableInfo, TableLayout};
     use proptest::prelude::*;
 
     fn layout(kind: LayoutKind) -> TableLayout {
@@ -458,7 +458,7 @@ mod tests {
 #[cfg(test)]
 mod timing {
     use super::*;
-    use crate::mpc::table::{TableInfo, TableLayout};
+    use crate::control::mpc::table::{TableInfo, TableLayout};
     use rand::{Rng, SeedableRng};
 
     /// `cargo test --release -- --ignored --nocapture lookup_cost`: ns per query, random queries.

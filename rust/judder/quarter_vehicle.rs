@@ -34,12 +34,12 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::harness::LinearEmb;
+use super::rig::LinearEmb;
 use super::{BtvCompensator, Compensator, DiscMeasurement};
-use crate::disc::FourierBtv;
+use crate::judder::disc::FourierBtv;
 use crate::error::{EmbError, Result};
-use crate::resources::{check_rows, never, Poll, POLL_EVERY};
-use crate::sensors::gaussian;
+use crate::sim::resources::{check_rows, never, Poll, POLL_EVERY};
+use crate::sim::sensors::gaussian;
 
 /// Quarter-vehicle data (SI units).
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -457,8 +457,8 @@ impl VehicleJudder {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::btv::afc::AfcCompensator;
-    use crate::btv::corner::{closed_loop_gains, BrakeCorner};
+    use crate::judder::afc::AfcCompensator;
+    use crate::judder::corner::{closed_loop_gains, BrakeCorner};
     use crate::params::EmbParams;
 
     fn sensing(torque: TorqueSensing, speed: SpeedSensing) -> Sensing {

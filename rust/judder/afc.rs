@@ -324,9 +324,9 @@ mod tests {
     fn cancels_the_compensated_harmonics_on_the_linear_rig() {
         // 7 Hz, order 2 at 250 Hz on the design model with μ̂ = 0.9·μ: harmonics 1–2 and the offset
         // vanish at the samples, harmonic 3 passes (|S(3ω)| ≈ 1).
-        use super::super::harness::{simulate_rig, EmbModel, JudderRig, LinearEmb, RigTiming};
+        use super::super::rig::{simulate_rig, EmbModel, JudderRig, LinearEmb, RigTiming};
         use super::super::Compensator;
-        use crate::disc::{BtvScaling, Dynamometer, FourierBtv, WheelSpeedProfile};
+        use crate::judder::disc::{BtvScaling, Dynamometer, FourierBtv, WheelSpeedProfile};
         let p = EmbParams::optimised();
         let c = corner();
         let ts = 4e-3;

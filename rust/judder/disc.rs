@@ -20,7 +20,7 @@ use rand_chacha::ChaCha8Rng;
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::stiffness::{clamp_force_slope, motor_angle_near};
-use crate::sensors::gaussian;
+use crate::sim::sensors::gaussian;
 
 /// A BTV as a Fourier series in disc angle: Tbtv(θd) = a_0 + Σ_k a_k·cos(k·θd + φ_k) (3.29).
 ///

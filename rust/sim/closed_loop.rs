@@ -6,12 +6,13 @@
 //! A [`ClosedLoop`] can be advanced in chunks (`run` appends to caller-owned columns), so long
 //! runs stream to a sink with bounded memory.
 
-use crate::control::{ClampForceController, Controller, Measurement};
+use crate::control::controller::Controller;
+use crate::control::{ClampForceController, Measurement};
 use crate::error::{EmbError, Result};
 use crate::plant::open_loop::Plant;
-use crate::reference::{ForceReference, ReferenceProfile};
-use crate::resources::{check_rows, never, Poll, POLL_EVERY};
-use crate::sensors::{SensorConfig, Sensors};
+use crate::control::reference::{ForceReference, ReferenceProfile};
+use crate::sim::resources::{check_rows, never, Poll, POLL_EVERY};
+use crate::sim::sensors::{SensorConfig, Sensors};
 
 /// Loop rates as integer multiples of the current-loop period.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -80,7 +81,7 @@ impl ClosedLoopColumns {
         self.time.len()
     }
 
-    /// The columns by name, in the order of [`crate::log::schema::CHANNELS`].
+    /// The columns by name, in the order of [`crate::io::schema::CHANNELS`].
     pub fn channels(&self) -> [(&'static str, &Vec<f64>); 11] {
         [
             ("time", &self.time),

@@ -17,7 +17,7 @@ use prost::Message;
 
 use super::schema::{descriptor_set, encode_sample, Column, ColumnBlock, LogLayout, CLOSED_LOOP, LAYOUTS};
 use crate::error::{EmbError, Result};
-use crate::sim::ClosedLoopColumns;
+use crate::sim::closed_loop::ClosedLoopColumns;
 
 pub const BLOCK_TOPIC: &str = "/embcore/blocks";
 pub const PREVIEW_TOPIC: &str = "/embcore/preview";

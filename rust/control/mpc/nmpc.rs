@@ -42,7 +42,7 @@ use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::friction::static_friction;
 use crate::plant::stiffness::clamp_force;
-use crate::reference::ForceReference;
+use crate::control::reference::ForceReference;
 
 const MAX_STARTS: usize = 9;
 /// Break-away seeds lie this far past the edge of the stick band [N·m].

@@ -16,15 +16,16 @@
 use nalgebra::{Matrix2, Matrix3, Vector2};
 
 use super::{BtvCompensator, Compensator, DiscMeasurement};
-use crate::control::{ClampForceController, Controller, Measurement};
-use crate::disc::{Dynamometer, DynamometerSample};
+use crate::control::controller::Controller;
+use crate::control::{ClampForceController, Measurement};
+use crate::judder::disc::{Dynamometer, DynamometerSample};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::friction::smooth_friction;
 use crate::plant::open_loop::Plant;
-use crate::reference::ForceReference;
-use crate::resources::{check_rows, never, Poll, POLL_EVERY};
-use crate::sensors::{SensorConfig, Sensors};
+use crate::control::reference::ForceReference;
+use crate::sim::resources::{check_rows, never, Poll, POLL_EVERY};
+use crate::sim::sensors::{SensorConfig, Sensors};
 
 /// The closed-loop model (6.1)–(6.3), exact ZOH over `period`.
 #[derive(Debug, Clone, PartialEq)]
@@ -534,7 +535,7 @@ mod tests {
     use super::super::corner::{closed_loop_gains, BrakeCorner};
     use super::super::lpv::{Discretisation, LpvCompensator, LpvGains};
     use super::*;
-    use crate::disc::{BtvScaling, FourierBtv, WheelSpeedProfile};
+    use crate::judder::disc::{BtvScaling, FourierBtv, WheelSpeedProfile};
 
     const MU: f64 = 0.607;
     const RD: f64 = 0.127;

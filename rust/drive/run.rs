@@ -16,17 +16,18 @@
 //! wheel speed is at least `gate.min_wheel_speed`; it restarts from a reset state at each such
 //! braking phase (its design assumes a turning disc and a clamped brake).
 
-use crate::btv::{BtvCompensator, Compensator, DiscMeasurement};
-use crate::control::{ClampForceController, Controller, Measurement};
-use crate::disc::{DiscState, Dynamometer};
-use crate::driver::{DriveCycle, Driver, DriverCommand};
+use crate::judder::{BtvCompensator, Compensator, DiscMeasurement};
+use crate::control::controller::Controller;
+use crate::control::{ClampForceController, Measurement};
+use crate::judder::disc::{DiscState, Dynamometer};
+use crate::drive::driver::{DriveCycle, Driver, DriverCommand};
 use crate::error::{EmbError, Result};
-use crate::log::schema::DRIVE_CHANNELS;
+use crate::io::schema::DRIVE_CHANNELS;
 use crate::plant::open_loop::Plant;
-use crate::reference::ForceReference;
-use crate::resources::{check_rows, never, Poll, POLL_EVERY};
-use crate::sensors::Sensors;
-use crate::vehicle::{EnergyLedger, VehicleCorner};
+use crate::control::reference::ForceReference;
+use crate::sim::resources::{check_rows, never, Poll, POLL_EVERY};
+use crate::sim::sensors::Sensors;
+use crate::drive::vehicle_corner::{EnergyLedger, VehicleCorner};
 
 /// Periods [s] of the loops; each a whole multiple of the current-loop period.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -364,13 +365,13 @@ mod tests {
     use crate::control::ntoc::{BoundaryLayer, Ntoc, NtocGains, NtocLaw};
     use crate::control::switching::SwitchingPolynomial;
     use crate::control::ControlModel;
-    use crate::disc::{BtvScaling, FourierBtv, WheelSpeedProfile};
-    use crate::driver::DriverGains;
+    use crate::judder::disc::{BtvScaling, FourierBtv, WheelSpeedProfile};
+    use crate::drive::driver::DriverGains;
     use crate::params::EmbParams;
     use crate::plant::full::{FrictionModel, SlipScheme};
     use crate::plant::open_loop::ModelKind;
-    use crate::sensors::SensorConfig;
-    use crate::vehicle::VehicleParams;
+    use crate::sim::sensors::SensorConfig;
+    use crate::drive::vehicle_corner::VehicleParams;
 
     fn run(speeds: &[f64], initial_speed: f64) -> DriveRun {
         let p = EmbParams::optimised();

@@ -340,9 +340,9 @@ pub fn write_c(table: &Table, directory: &str, name: &str, torque_limit: f64, de
 mod tests {
     use super::*;
     use crate::control::{ClampForceController, Measurement};
-    use crate::mpc::lookup::LookupController;
-    use crate::mpc::table::{Axis, Storage, TableInfo, TableLayout};
-    use crate::reference::ForceReference;
+    use crate::control::mpc::lookup::LookupController;
+    use crate::control::mpc::table::{Axis, Storage, TableInfo, TableLayout};
+    use crate::control::reference::ForceReference;
     use rand::{Rng, SeedableRng};
     use std::process::Command;
     use std::sync::Arc;
@@ -363,7 +363,7 @@ mod tests {
             }
         };
         let mut info = TableInfo::now(42, Default::default());
-        info.settings.insert("note".into(), crate::mpc::table::Setting::Text("a */ tricky \"comment\"".into()));
+        info.settings.insert("note".into(), crate::control::mpc::table::Setting::Text("a */ tricky \"comment\"".into()));
         Table::build(layout, info, law, 64, |_, _| ()).unwrap()
     }
 

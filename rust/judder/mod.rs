@@ -4,9 +4,10 @@
 
 pub mod afc;
 pub mod corner;
-pub mod harness;
+pub mod disc;
 pub mod lpv;
-pub mod vehicle;
+pub mod quarter_vehicle;
+pub mod rig;
 
 use crate::error::{EmbError, Result};
 

@@ -45,7 +45,7 @@ pub const CHANNELS: [&str; 11] = [
     "voltage",
 ];
 
-/// The channels of a drive-cycle log (`crate::drive::DriveColumns`), in column order (SI units).
+/// The channels of a drive-cycle log (`crate::drive::run::DriveColumns`), in column order (SI units).
 pub const DRIVE_CHANNELS: [&str; 22] = [
     "time",
     "cycle_speed",
@@ -80,7 +80,7 @@ pub struct LogLayout {
     pub channels: &'static [&'static str],
 }
 
-/// Closed-loop runs (`crate::sim`).
+/// Closed-loop runs (`crate::sim::closed_loop`).
 pub const CLOSED_LOOP: LogLayout = LogLayout { sample_message: "Sample", channels: &CHANNELS };
 /// Drive-cycle runs (`crate::drive`).
 pub const DRIVE: LogLayout = LogLayout { sample_message: "DriveSample", channels: &DRIVE_CHANNELS };

@@ -12,7 +12,7 @@
 //! `hold_torque` and forgets its integral. The integral stops while the request saturates.
 
 use crate::error::{check_finite, EmbError, Result};
-use crate::vehicle::VehicleParams;
+use crate::drive::vehicle_corner::VehicleParams;
 
 /// A speed table sampled every `dt`, linearly interpolated, 0 after its end.
 #[derive(Debug, Clone, PartialEq)]
@@ -165,7 +165,7 @@ impl Driver {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::vehicle::VehicleCorner;
+    use crate::drive::vehicle_corner::VehicleCorner;
 
     #[test]
     fn cycle_interpolates_and_ends_at_its_last_speed() {
