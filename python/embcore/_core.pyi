@@ -1,12 +1,64 @@
 """Type stubs for the Rust extension ``embcore._core`` (hand-written; checked by stubtest)."""
 
 from collections.abc import Callable
-from typing import Any, final
+from typing import Any, Literal, Protocol, final
 
 import numpy as np
 from numpy.typing import NDArray
 
 _F64 = NDArray[np.float64]
+
+_Model = Literal["full", "reduced"]
+_Friction = Literal["karnopp", "smooth"]
+
+class _Sensors(Protocol):
+    """``embcore.control.Sensors`` (read by attribute)."""
+
+    force_noise_std: float
+    force_quantum: float
+    counts_per_revolution: float | None
+    speed_noise_std: float
+    seed: int
+
+class _Corner(Protocol):
+    """``embcore.judder.BrakeCorner`` (read by attribute)."""
+
+    kp: float
+    kd: float
+    k_bar: float
+    torque_reference: float
+    mu_hat: float
+
+class _QuarterVehicle(Protocol):
+    """``embcore.judder.QuarterVehicle`` (read by attribute)."""
+
+    mass: float
+    wheel_radius: float
+    wheel_inertia: float
+
+class _ProductionSensing(Protocol):
+    """``embcore.judder.ProductionSensing`` (read by attribute)."""
+
+    torque: Literal["sensor", "deceleration"]
+    torque_noise_std: float
+    accelerometer_noise_std: float
+    accelerometer_bias: float
+    accelerometer_bandwidth: float
+    speed: Literal["ideal", "tone-wheel"]
+    speed_noise_std: float
+    teeth: int
+    pitch_error: float
+    speed_bias: float
+    angle: Literal["encoder", "integrated"]
+    seed: int
+
+class _BtvProfile(Protocol):
+    """``embcore.judder.BtvProfile`` (read by attribute)."""
+
+    @property
+    def amplitudes(self) -> tuple[float, ...]: ...
+    @property
+    def phases(self) -> tuple[float, ...]: ...
 #: (first_move, levels, cost, iterations, evaluations, status, force_excess, speed_excess)
 _NmpcTuple = tuple[float, list[float], float, int, int, str, float, float]
 
@@ -199,19 +251,16 @@ class ClosedLoopRun:
         params: Any,
         controller: Controller,
         reference: dict[str, object],
-        model: str = "full",
-        friction: str = "karnopp",
+        sensors: _Sensors,
+        *,
+        model: _Model = "full",
+        friction: _Friction = "karnopp",
         substeps: int = 1,
-        integrator: str = "auto",
+        integrator: Literal["auto", "sdirk3"] = "auto",
         x0: list[float] | None = None,
         control_period: float = 1e-3,
         reference_period: float = 1e-3,
         record_period: float = 1e-3,
-        force_noise_std: float = 0.0,
-        force_quantum: float = 0.0,
-        counts_per_revolution: float | None = None,
-        speed_noise_std: float = 0.0,
-        seed: int = 0,
         log_path: str | None = None,
         scenario: str = "",
         metadata: dict[str, str] | None = None,
@@ -238,25 +287,21 @@ class DriveRun:
         cycle_speeds: list[float],
         vehicle: dict[str, float],
         driver: dict[str, float],
+        sensors: _Sensors,
         *,
         compensator: LpvCompensator | None = None,
         initial_speed: float = 0.0,
         mu_hat: float = 0.607,
         gate_min_torque: float = 10.0,
         gate_min_wheel_speed: float = ...,
-        model: str = "full",
-        friction: str = "karnopp",
+        model: _Model = "full",
+        friction: _Friction = "karnopp",
         substeps: int = 1,
         control_period: float = 1e-3,
         compensator_period: float = 1e-3,
         vehicle_period: float = 1e-3,
         driver_period: float = 1e-2,
         record_period: float = 2e-3,
-        force_noise_std: float = 0.0,
-        force_quantum: float = 0.0,
-        counts_per_revolution: float | None = None,
-        speed_noise_std: float = 0.0,
-        seed: int = 0,
         log_path: str | None = None,
         scenario: str = "",
         metadata: dict[str, str] | None = None,
@@ -459,36 +504,19 @@ class Dynamometer:
 def closed_loop_gains(params: Any, ks: float, s_sat: float, omega_sat: float, xi0: float) -> tuple[float, float]: ...
 def simulate_vehicle_judder(
     params: Any,
-    amplitudes: list[float],
-    phases: list[float],
+    corner: _Corner,
+    vehicle: _QuarterVehicle,
+    sensing: _ProductionSensing,
+    profile: _BtvProfile,
+    *,
+    compensator: LpvCompensator | AfcCompensator | None,
+    duration: float,
+    grade_torque: float,
+    initial_speed: float,
     mu: float,
     disc_radius: float,
-    mass: float,
-    wheel_radius: float,
-    wheel_inertia: float,
-    grade_torque: float,
-    kp: float,
-    kd: float,
-    k_bar: float,
-    torque_reference: float,
-    mu_hat: float,
     sample_time: float,
-    duration: float,
-    initial_speed: float,
-    compensator: LpvCompensator | AfcCompensator | None = None,
-    compensate_from: float = 0.0,
-    torque_sensing: str = "sensor",
-    torque_noise_std: float = 0.0,
-    accelerometer_noise_std: float = 0.0,
-    accelerometer_bias: float = 0.0,
-    accelerometer_bandwidth: float = 50.0,
-    speed_sensing: str = "ideal",
-    speed_noise_std: float = 0.0,
-    teeth: int = 48,
-    pitch_error: float = 0.0,
-    speed_bias: float = 0.0,
-    angle_sensing: str = "encoder",
-    seed: int = 0,
+    compensate_from: float,
 ) -> dict[str, _F64]: ...
 @final
 class BrakeCorner:
@@ -577,25 +605,23 @@ class JudderRun:
         dynamometer: Dynamometer,
         torque_reference: float,
         mu_hat: float,
+        sensors: _Sensors,
+        *,
         compensator: LpvCompensator | AfcCompensator | None = None,
         compensating: bool = True,
-        model: str = "linear",
-        kp: float = 0.0,
-        kd: float = 0.0,
-        k_bar: float = 0.0,
+        model: Literal["linear", "full", "reduced"] = "linear",
+        corner: _Corner | None = None,
         controller: Controller | None = None,
-        friction: str = "karnopp",
+        friction: _Friction = "karnopp",
         substeps: int = 1,
         control_period: float = 1e-3,
         compensator_period: float = 1e-3,
         record_period: float = 1e-3,
-        force_noise_std: float = 0.0,
-        force_quantum: float = 0.0,
-        counts_per_revolution: float | None = None,
-        speed_noise_std: float = 0.0,
-        seed: int = 0,
     ) -> JudderRun: ...
     def advance(self, duration: float, final_row: bool = False) -> dict[str, _F64]: ...
+    def finish(self) -> None: ...
+    @property
+    def logged_rows(self) -> int: ...
     def set_torque_reference(self, torque_reference: float) -> None: ...
     def set_compensating(self, on: bool) -> None: ...
     def set_compensator_order(self, active_order: int) -> None: ...

@@ -1,4 +1,7 @@
-"""Runs: the built-in closed-loop demo and scenario runs with logging (``embcore run``).
+"""The one runner (``embcore run``): any Rust run advanced in chunks with its MCAP log, rerun
+stream, progress bar and clean Ctrl-C (:func:`start`, :func:`advance_in_chunks`), and on it the
+built-in closed-loop demo and scenario runs (:func:`run_scenario`; drive cycles in
+:mod:`embcore.drive.run`).
 
 Three manoeuvres on Table 4.3 with the simplified NTOC (5.31) at 1 kHz (current loop 5 kHz):
 a 0.4 → 2 kN step, a 0.4 → 20 kN step, and a 1 Hz sine of 10 ± 5 kN tracked by the general
@@ -13,7 +16,7 @@ import subprocess
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
-from datetime import UTC, datetime
+from datetime import datetime, timezone
 from pathlib import Path
 from typing import Protocol, TypeVar
 
@@ -48,7 +51,19 @@ from embcore.scenario import Scenario, ScenarioError
 
 R = TypeVar("R")
 
-__all__ = ["ScenarioRun", "demo_scenarios", "run_scenario"]
+__all__ = [
+    "ChunkedRun",
+    "ScenarioRun",
+    "advance_in_chunks",
+    "check_duration",
+    "default_log_path",
+    "demo_scenarios",
+    "log_metadata",
+    "run_scenario",
+    "start",
+    "status_lines",
+]
+
 
 def demo_scenarios() -> list[Scenario]:
     """The built-in demo (``embcore run`` without a scenario): on the full-order plant, the
@@ -82,12 +97,12 @@ class ScenarioRun:
     figures: dict[str, float]
 
     def lines(self) -> list[str]:
-        out = _status_lines(self.scenario.name, self.interrupted, self.simulated, self.wall_time, self.log_path)
+        out = status_lines(self.scenario.name, self.interrupted, self.simulated, self.wall_time, self.log_path)
         out += [f"  {k}: {v:.6g}" for k, v in self.figures.items()]
         return out
 
 
-def _status_lines(name: str, interrupted: bool, simulated: float, wall_time: float, log_path: Path | None) -> list[str]:
+def status_lines(name: str, interrupted: bool, simulated: float, wall_time: float, log_path: Path | None) -> list[str]:
     """The first lines of a run's summary: how it ended, its speed and its log."""
     status = "INTERRUPTED (log is complete up to here)" if interrupted else "done"
     out = [f"{name}: {status}, simulated {simulated:g} s in {wall_time:.2f} s ({simulated / max(wall_time, 1e-9):.0f}x real time)"]
@@ -162,7 +177,7 @@ def _git_hash() -> str:
     return done.stdout.strip() if done.returncode == 0 else "unknown"
 
 
-def _log_metadata(name: str, params: Params) -> dict[str, str]:
+def log_metadata(name: str, params: Params) -> dict[str, str]:
     """The MCAP metadata record of a run: embcore version, git hash, scenario name, parameters."""
     return {
         "embcore_version": __version__,
@@ -172,37 +187,53 @@ def _log_metadata(name: str, params: Params) -> dict[str, str]:
     }
 
 
-def _check_duration(total: float) -> None:
+def check_duration(total: float) -> None:
     if not (math.isfinite(total) and total > 0):
         raise ScenarioError(f"scenario key `duration` = {total}; allowed > 0 s")
 
 
 #: Default log names tried per run before giving up (another run took each one meanwhile).
-_NAME_ATTEMPTS = 100
+NAME_ATTEMPTS = 100
 
 
-def _start_logged(name: str, log_path: Path | None, log: bool, start: Callable[[str | None], R]) -> tuple[R, Path | None]:
-    """``start(path)`` with the run's log created exclusively (never overwriting a file): at
-    ``log_path``, else at :func:`default_log_path` now, with the next counter while the name is
-    taken (runs started in the same microsecond); ``start(None)`` without a log. Creates the
-    log's folder. Returns the run and the log's path."""
+def start(name: str, log_path: Path | None, log: bool, build: Callable[[str | None], R]) -> tuple[R, Path | None]:
+    """Start a run with its log created exclusively (never overwriting a file).
+
+    Parameters
+    ----------
+    name : str
+        The run's name, for the default log name.
+    log_path : Path, optional
+        The log; default :func:`default_log_path` now, with the next counter while the name is
+        taken (runs started in the same microsecond). Its folder is created.
+    log : bool
+        Whether to log at all (``build(None)`` otherwise).
+    build : callable
+        Makes the Rust run (``_core.ClosedLoopRun``, ``_core.JudderRun``, ``_core.DriveRun``)
+        logging to the path it is given, or not at all for None.
+
+    Returns
+    -------
+    (run, Path or None)
+        The run and its log's path.
+    """
     if not log:
-        return start(None), None
+        return build(None), None
     if log_path is not None:
         log_path.parent.mkdir(parents=True, exist_ok=True)
-        return start(str(log_path)), log_path
-    stamp = datetime.now(UTC)
-    for counter in range(_NAME_ATTEMPTS):
+        return build(str(log_path)), log_path
+    stamp = datetime.now(timezone.utc)
+    for counter in range(NAME_ATTEMPTS):
         path = default_log_path(name, stamp, counter)
         path.parent.mkdir(parents=True, exist_ok=True)
         try:
-            return start(str(path)), path
+            return build(str(path)), path
         except LogExistsError:
             continue
-    raise LogExistsError(f"log file `{default_log_path(name, stamp)}`: it and {_NAME_ATTEMPTS - 1} numbered variants exist already")
+    raise LogExistsError(f"log file `{default_log_path(name, stamp)}`: it and {NAME_ATTEMPTS - 1} numbered variants exist already")
 
 
-class _ChunkedRun(Protocol):
+class ChunkedRun(Protocol):
     """A Rust run advanced chunk by chunk (``_core.ClosedLoopRun``, ``_core.DriveRun``)."""
 
     def advance(self, duration: float, final_row: bool = False) -> dict[str, NDArray[np.float64]]: ...
@@ -210,8 +241,8 @@ class _ChunkedRun(Protocol):
     def finish(self) -> None: ...
 
 
-def _advance_in_chunks(
-    run: _ChunkedRun,
+def advance_in_chunks(
+    run: ChunkedRun,
     total: float,
     period: float,
     chunk_seconds: float,
@@ -268,13 +299,13 @@ def run_scenario(
     """
     params = scenario.plant.params()
     total = duration if duration is not None else scenario.duration
-    _check_duration(total)
-    metadata = _log_metadata(scenario.name, params)
+    check_duration(total)
+    metadata = log_metadata(scenario.name, params)
     s = scenario.sensors
     x0 = None
     if scenario.plant.initial_force > 0:
         x0 = (float(params.motor_angle(scenario.plant.initial_force)), 0.0)
-    run, path = _start_logged(scenario.name, log_path, log, lambda path: start_run(
+    run, path = start(scenario.name, log_path, log, lambda path: start_run(
         params, controller_for(scenario, params), reference_for(scenario), x0=x0,
         model=scenario.plant.model, friction=scenario.plant.friction, integrator=scenario.plant.integrator,
         control_rate=scenario.rates.control, reference_rate=scenario.rates.reference, record_rate=scenario.log.rate,
@@ -290,9 +321,9 @@ def run_scenario(
         if len(collected) * CHUNK_SECONDS < 60.0:
             collected.append(columns)  # metrics from the first minute; memory stays bounded
 
-    start = time.perf_counter()
-    done, interrupted = _advance_in_chunks(run, total, period, CHUNK_SECONDS, collect, rerun=rerun, progress=progress)
-    wall = time.perf_counter() - start
+    started = time.perf_counter()
+    done, interrupted = advance_in_chunks(run, total, period, CHUNK_SECONDS, collect, rerun=rerun, progress=progress)
+    wall = time.perf_counter() - started
     figures = _figures(scenario, collected) if collected else {}
     return ScenarioRun(scenario, path, done * period, wall, interrupted, figures)
 

@@ -17,7 +17,6 @@ use prost::Message;
 
 use super::schema::{descriptor_set, encode_sample, Column, ColumnBlock, LogLayout, CLOSED_LOOP, LAYOUTS};
 use crate::error::{EmbError, Result};
-use crate::sim::closed_loop::ClosedLoopColumns;
 
 pub const BLOCK_TOPIC: &str = "/embcore/blocks";
 pub const PREVIEW_TOPIC: &str = "/embcore/preview";
@@ -181,12 +180,6 @@ impl LogWriter {
         self.sequence
     }
 
-    /// Append closed-loop rows (a log created by [`Self::create`]).
-    pub fn append(&mut self, rows: &ClosedLoopColumns) -> Result<()> {
-        let columns = rows.channels().map(|(_, c)| c.as_slice());
-        self.append_columns(&columns)
-    }
-
     /// Append rows given as one slice per layout channel, in layout order (all of equal length);
     /// writes full blocks and preview samples, and flushes once per flush period.
     pub fn append_columns(&mut self, columns: &[&[f64]]) -> Result<()> {
@@ -286,92 +279,5 @@ impl LogWriter {
 
     pub fn rows(&self) -> u64 {
         self.rows + self.pending_rows() as u64
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::super::read::read_log;
-    use super::*;
-
-    fn columns(rows: usize, offset: usize) -> ClosedLoopColumns {
-        let mut c = ClosedLoopColumns::default();
-        for (k, (_, values)) in c.channels_mut().into_iter().enumerate() {
-            values.extend((0..rows).map(|r| (offset + r) as f64 * 1e-3 + k as f64 * 1e3 + 1.0 / 3.0));
-        }
-        c.time = (0..rows).map(|r| (offset + r) as f64 * 1e-3).collect();
-        c
-    }
-
-    fn temp(name: &str) -> String {
-        let path = std::env::temp_dir().join(format!("embcore-{}-{name}.mcap", std::process::id()));
-        std::fs::remove_file(&path).ok();
-        path.to_string_lossy().into()
-    }
-
-    #[test]
-    fn round_trip_is_bitwise() {
-        let path = temp("roundtrip");
-        let mut writer = LogWriter::create(&path, "duration = 1.0", &BTreeMap::new(), LogOptions::default()).unwrap();
-        let mut all = ClosedLoopColumns::default();
-        for chunk in 0..7 {
-            let c = columns(333, chunk * 333);
-            for (t, s) in all.channels_mut().into_iter().zip(c.channels()) {
-                t.1.extend_from_slice(s.1);
-            }
-            writer.append(&c).unwrap();
-        }
-        writer.finish().unwrap();
-        let read = read_log(&path, None, None, None).unwrap();
-        assert!(read.warning.is_none());
-        assert_eq!(read.scenario.as_deref(), Some("duration = 1.0"));
-        for ((name, values), (expected_name, expected)) in read.columns.iter().zip(all.channels()) {
-            assert_eq!(name, expected_name);
-            assert!(values.iter().zip(expected.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
-            assert_eq!(values.len(), expected.len());
-        }
-        let window = read_log(&path, Some(&["clamp_force".into()]), Some(0.5), Some(1.0)).unwrap();
-        assert_eq!(window.columns.len(), 2);
-        assert_eq!(window.columns[0].1.len(), 501);
-        std::fs::remove_file(&path).ok();
-    }
-
-    #[test]
-    fn a_channel_subset_is_logged_and_read_back() {
-        let path = temp("subset");
-        let options = LogOptions::default().with_channels(&["clamp_force".into(), "voltage".into()]).unwrap();
-        let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), options).unwrap();
-        writer.append(&columns(1200, 0)).unwrap();
-        writer.finish().unwrap();
-        let read = read_log(&path, None, None, None).unwrap();
-        let names: Vec<&str> = read.columns.iter().map(|(n, _)| n.as_str()).collect();
-        assert_eq!(names, ["time", "clamp_force", "voltage"]);
-        let missing = read_log(&path, Some(&["current".into()]), None, None).unwrap_err();
-        assert!(missing.to_string().contains("not in this log"));
-        assert!(LogOptions::default().with_channels(&["torque".into()]).is_err());
-        std::fs::remove_file(&path).ok();
-    }
-
-    #[test]
-    fn foreign_and_truncated_files() {
-        let path = temp("foreign");
-        std::fs::write(&path, b"hello, not mcap").unwrap();
-        assert!(read_log(&path, None, None, None).unwrap_err().to_string().contains("not an MCAP file"));
-        let path = temp("truncated");
-        let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), LogOptions { flush_period: 0.2, ..Default::default() }).unwrap();
-        writer.append(&columns(3000, 0)).unwrap();
-        writer.finish().unwrap();
-        let bytes = std::fs::read(&path).unwrap();
-        for cut in [bytes.len() / 3, bytes.len() / 2, bytes.len() - 7] {
-            std::fs::write(&path, &bytes[..cut]).unwrap();
-            match read_log(&path, None, None, None) {
-                Ok(read) => {
-                    assert!(read.columns[0].1.len() <= 3000);
-                    assert!(read.warning.is_some() || read.columns[0].1.len() == 3000);
-                }
-                Err(e) => assert!(e.to_string().contains("log file")),
-            }
-        }
-        std::fs::remove_file(&path).ok();
     }
 }

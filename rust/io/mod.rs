@@ -5,3 +5,6 @@ pub mod read;
 pub mod reader;
 pub mod recover;
 pub mod schema;
+
+#[cfg(test)]
+mod tests;

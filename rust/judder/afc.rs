@@ -324,7 +324,8 @@ mod tests {
     fn cancels_the_compensated_harmonics_on_the_linear_rig() {
         // 7 Hz, order 2 at 250 Hz on the design model with μ̂ = 0.9·μ: harmonics 1–2 and the offset
         // vanish at the samples, harmonic 3 passes (|S(3ω)| ≈ 1).
-        use super::super::rig::{simulate_rig, EmbModel, JudderRig, LinearEmb, RigTiming};
+        use super::super::linear_emb::LinearEmb;
+        use super::super::rig::{simulate_rig, EmbModel, JudderRig, RigTiming};
         use super::super::Compensator;
         use crate::judder::disc::{BtvScaling, Dynamometer, FourierBtv, WheelSpeedProfile};
         let p = EmbParams::optimised();
@@ -336,9 +337,9 @@ mod tests {
         let emb = EmbModel::Linear(LinearEmb::new(p, c.kp, c.kd, c.k_bar, ts, c.feed_forward(150.0)).unwrap());
         let afc = Compensator::Afc(AfcCompensator::new(c, 2, &[3.0], ts, 10.0, p.fcl_max).unwrap());
         let timing = RigTiming { compensator_period: ts, record_period: ts };
-        let mut rig = JudderRig::new(emb, dyno, Some(afc), 150.0, 0.9 * 0.607, timing, true).unwrap();
-        let out = simulate_rig(&mut rig, 12.0).unwrap();
-        let (tail, angle) = (&out.brake_torque_error[2000..3000], &out.disc_angle[2000..3000]);
+        let rig = JudderRig::new(emb, dyno, Some(afc), 150.0, 0.9 * 0.607, timing, true).unwrap();
+        let out = simulate_rig(rig, 12.0).unwrap();
+        let (tail, angle) = (&out.column("brake_torque_error").unwrap()[2000..3000], &out.column("disc_angle").unwrap()[2000..3000]);
         let fit = |k: f64, f: fn(f64) -> f64| 2.0 * tail.iter().zip(angle).map(|(e, a)| e * f(k * a)).sum::<f64>() / tail.len() as f64;
         let amplitude = |k: f64| fit(k, f64::cos).hypot(fit(k, f64::sin));
         let mean = tail.iter().sum::<f64>() / tail.len() as f64;

@@ -3,8 +3,10 @@
 //! judder rig that runs a compensator against the disc/dynamometer on a model of the EMB.
 
 pub mod afc;
+pub mod compensation;
 pub mod corner;
 pub mod disc;
+pub mod linear_emb;
 pub mod lpv;
 pub mod quarter_vehicle;
 pub mod rig;

@@ -34,11 +34,14 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-use super::rig::LinearEmb;
-use super::{BtvCompensator, Compensator, DiscMeasurement};
-use crate::judder::disc::FourierBtv;
+use super::compensation::Compensation;
+use super::disc::FourierBtv;
+use super::linear_emb::LinearEmb;
+use super::{Compensator, DiscMeasurement};
 use crate::error::{EmbError, Result};
-use crate::sim::resources::{check_rows, never, Poll, POLL_EVERY};
+use crate::sim::columns::Columns;
+use crate::sim::resources::Poll;
+use crate::sim::schedule::{Scheduler, System};
 use crate::sim::sensors::gaussian;
 
 /// Quarter-vehicle data (SI units).
@@ -165,76 +168,23 @@ impl ToneWheel {
     }
 }
 
-/// Recorded columns, one row per sample (SI units).
-#[derive(Debug, Clone, Default, PartialEq)]
-pub struct VehicleColumns {
-    pub time: Vec<f64>,
-    pub disc_angle: Vec<f64>,
-    /// ∫ measured wheel speed dt from the true initial angle [rad].
-    pub integrated_disc_angle: Vec<f64>,
-    pub wheel_speed: Vec<f64>,
-    pub measured_wheel_speed: Vec<f64>,
-    pub brake_torque: Vec<f64>,
-    /// The torque the compensator saw (sensor or estimate) [N·m].
-    pub measured_brake_torque: Vec<f64>,
-    /// e_b = Tb − Tb_r, true torque (6.12).
-    pub brake_torque_error: Vec<f64>,
-    pub clamp_force: Vec<f64>,
-    pub clamp_force_reference: Vec<f64>,
-    pub compensating: Vec<f64>,
-}
-
-impl VehicleColumns {
-    /// Empty columns with room for `rows` rows each.
-    pub fn with_capacity(rows: usize) -> Self {
-        let column = || Vec::with_capacity(rows);
-        Self {
-            time: column(),
-            disc_angle: column(),
-            integrated_disc_angle: column(),
-            wheel_speed: column(),
-            measured_wheel_speed: column(),
-            brake_torque: column(),
-            measured_brake_torque: column(),
-            brake_torque_error: column(),
-            clamp_force: column(),
-            clamp_force_reference: column(),
-            compensating: column(),
-        }
-    }
-
-    pub const NAMES: [&'static str; 11] = [
-        "time",
-        "disc_angle",
-        "integrated_disc_angle",
-        "wheel_speed",
-        "measured_wheel_speed",
-        "brake_torque",
-        "measured_brake_torque",
-        "brake_torque_error",
-        "clamp_force",
-        "clamp_force_reference",
-        "compensating",
-    ];
-
-    /// The columns by name, in the order of [`Self::NAMES`].
-    pub fn into_named(self) -> [(&'static str, Vec<f64>); 11] {
-        let n = Self::NAMES;
-        [
-            (n[0], self.time),
-            (n[1], self.disc_angle),
-            (n[2], self.integrated_disc_angle),
-            (n[3], self.wheel_speed),
-            (n[4], self.measured_wheel_speed),
-            (n[5], self.brake_torque),
-            (n[6], self.measured_brake_torque),
-            (n[7], self.brake_torque_error),
-            (n[8], self.clamp_force),
-            (n[9], self.clamp_force_reference),
-            (n[10], self.compensating),
-        ]
-    }
-}
+/// The recorded columns (SI units), one row per sample. `integrated_disc_angle` is ∫ measured
+/// wheel speed dt from the true initial angle [rad]; `measured_brake_torque` the torque the
+/// compensator saw (sensor or estimate) [N·m]; `brake_torque_error` e_b = Tb − Tb_r with the true
+/// torque (6.12).
+pub const COLUMNS: [&str; 11] = [
+    "time",
+    "disc_angle",
+    "integrated_disc_angle",
+    "wheel_speed",
+    "measured_wheel_speed",
+    "brake_torque",
+    "measured_brake_torque",
+    "brake_torque_error",
+    "clamp_force",
+    "clamp_force_reference",
+    "compensating",
+];
 
 /// Pad and disc: the BTV, true μ, rd [m].
 #[derive(Debug, Clone, PartialEq)]
@@ -250,7 +200,8 @@ pub struct VehicleJudder {
     vehicle: QuarterVehicle,
     brake: Brake,
     emb: LinearEmb,
-    compensator: Option<Compensator>,
+    compensation: Compensation,
+    compensate_from: u64,
     torque: TorqueSensing,
     /// Ideal-sensor speed noise std [rad/s] (unused with a tone wheel).
     speed_noise_std: f64,
@@ -260,14 +211,25 @@ pub struct VehicleJudder {
     rng: ChaCha8Rng,
     ts: f64,
     torque_reference: f64,
-    feed_forward_gain: f64,
-    fcl_max: f64,
     time: f64,
     angle: f64,
     wheel_speed: f64,
     integrated_angle: f64,
     filtered_force: f64,
+    held: Held,
 }
+
+/// What a sample sets and the vehicle step holds over the sample.
+#[derive(Debug, Clone, Copy, Default)]
+struct Held {
+    brake_torque: f64,
+    force_reference: f64,
+    measured_speed: f64,
+}
+
+/// The quarter vehicle's one task: every sample, measure, compensate and record.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Sample;
 
 impl VehicleJudder {
     /// At `initial_speed` [rad/s], disc angle 0, the EMB at rest at Fcl_ff = Tb_r/(2·μ̂·rd) (6.17).
@@ -321,25 +283,8 @@ impl VehicleJudder {
         if !(initial_speed.is_finite() && initial_speed > 0.0) {
             return Err(EmbError::InvalidParameter { name: "initial_speed", value: initial_speed, allowed: "finite and > 0 [rad/s]".into() });
         }
-        if !(mu_hat.is_finite() && mu_hat > 0.0) {
-            return Err(EmbError::InvalidParameter { name: "mu_hat", value: mu_hat, allowed: "finite and > 0 [-]".into() });
-        }
-        let feed_forward_gain = 2.0 * mu_hat * brake.disc_radius;
-        if !(torque_reference.is_finite() && torque_reference > 0.0 && torque_reference <= feed_forward_gain * fcl_max) {
-            return Err(EmbError::InvalidParameter {
-                name: "torque_reference",
-                value: torque_reference,
-                allowed: format!("finite, > 0 and ≤ 2·mu_hat·rd·Fcl_max = {:.1} [N·m]", feed_forward_gain * fcl_max),
-            });
-        }
-        if let Some(c) = &compensator {
-            if (c.sample_time() - sample_time).abs() > 1e-9 * sample_time {
-                return Err(EmbError::InvalidInput {
-                    name: "compensator",
-                    reason: format!("its sample time {} s differs from the vehicle's {sample_time} s", c.sample_time()),
-                });
-            }
-        }
+        let compensation = Compensation::new(compensator, mu_hat, brake.disc_radius, fcl_max, sample_time)?;
+        compensation.check_torque_reference(torque_reference)?;
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let (tone_wheel, speed_noise_std) = match speed {
             SpeedSensing::ToneWheel { teeth, pitch_error } => (Some(ToneWheel::new(teeth, pitch_error, &mut rng, 0.0, initial_speed)), 0.0),
@@ -351,7 +296,8 @@ impl VehicleJudder {
             vehicle,
             brake,
             emb,
-            compensator,
+            compensation,
+            compensate_from: 0,
             torque,
             speed_noise_std,
             speed_bias,
@@ -360,13 +306,12 @@ impl VehicleJudder {
             rng,
             ts: sample_time,
             torque_reference,
-            feed_forward_gain,
-            fcl_max,
             time: 0.0,
             angle: 0.0,
             wheel_speed: initial_speed,
             integrated_angle: 0.0,
             filtered_force: 0.0,
+            held: Held::default(),
         };
         sim.filtered_force = sim.specific_force(tb) + match torque {
             TorqueSensing::Deceleration { bias, .. } => bias,
@@ -383,60 +328,81 @@ impl VehicleJudder {
         -(brake_torque + v.wheel_inertia * acceleration) / (v.mass * v.wheel_radius)
     }
 
-    /// Simulate `steps` samples, compensating from sample `compensate_from` on (reset state).
-    pub fn run(&mut self, steps: usize, compensate_from: usize) -> Result<VehicleColumns> {
-        self.run_polled(steps, compensate_from, &mut never())
+    /// Compensate from sample `sample` on (from the compensator's reset state); 0 by default.
+    pub fn set_compensate_from(&mut self, sample: u64) {
+        self.compensate_from = sample;
     }
 
-    /// [`Self::run`], calling `poll` every [`POLL_EVERY`] samples; the rows are checked against
-    /// the memory available first.
-    pub fn run_polled(&mut self, steps: usize, compensate_from: usize, poll: &mut Poll<'_>) -> Result<VehicleColumns> {
-        let mut out = VehicleColumns::with_capacity(check_rows("duration", steps as u64, 8 * 11)?);
-        for k in 0..steps {
-            if (k as u64 + 1) % POLL_EVERY == 0 {
-                poll()?;
+    /// Simulate `steps` samples, compensating from sample `compensate_from` on (reset state).
+    pub fn simulate(mut self, steps: u64, compensate_from: u64, poll: &mut Poll<'_>) -> Result<Columns> {
+        self.set_compensate_from(compensate_from);
+        let mut run = Scheduler::new(self);
+        let mut out = Columns::new(&COLUMNS, run.rows_for(steps)?);
+        run.run(steps, &mut out, poll)?;
+        Ok(out)
+    }
+}
+
+impl System for VehicleJudder {
+    type Task = Sample;
+
+    fn base_period(&self) -> f64 {
+        self.ts
+    }
+
+    fn tasks(&self) -> Vec<(Sample, u64)> {
+        vec![(Sample, 1)]
+    }
+
+    fn column_names(&self) -> &'static [&'static str] {
+        &COLUMNS
+    }
+
+    fn rows_in(&self, periods: u64) -> u64 {
+        periods
+    }
+
+    fn run_task(&mut self, _task: Sample, k: u64, _time: f64, out: &mut Columns) -> Result<()> {
+        let force = self.emb.clamp_force();
+        let tb = 2.0 * self.brake.mu * self.brake.disc_radius * force + self.brake.btv.torque_variation(self.angle); // (3.27)
+        let measured_torque = match self.torque {
+            TorqueSensing::Sensor { noise_std } => tb + gaussian(&mut self.rng, noise_std),
+            TorqueSensing::Deceleration { noise_std, bias, bandwidth } => {
+                let f = self.specific_force(tb) + bias + gaussian(&mut self.rng, noise_std);
+                let a = 1.0 - (-std::f64::consts::TAU * bandwidth * self.ts).exp();
+                self.filtered_force += a * (f - self.filtered_force);
+                -self.vehicle.mass * self.vehicle.wheel_radius * self.filtered_force
             }
-            let force = self.emb.clamp_force();
-            let tb = 2.0 * self.brake.mu * self.brake.disc_radius * force + self.brake.btv.torque_variation(self.angle); // (3.27)
-            let measured_torque = match self.torque {
-                TorqueSensing::Sensor { noise_std } => tb + gaussian(&mut self.rng, noise_std),
-                TorqueSensing::Deceleration { noise_std, bias, bandwidth } => {
-                    let f = self.specific_force(tb) + bias + gaussian(&mut self.rng, noise_std);
-                    let a = 1.0 - (-std::f64::consts::TAU * bandwidth * self.ts).exp();
-                    self.filtered_force += a * (f - self.filtered_force);
-                    -self.vehicle.mass * self.vehicle.wheel_radius * self.filtered_force
-                }
-            };
-            let noise = if self.tone_wheel.is_none() { gaussian(&mut self.rng, self.speed_noise_std) } else { 0.0 };
-            let measured_speed = self.tone_wheel.as_ref().map_or(self.wheel_speed + noise, |w| w.speed) + self.speed_bias;
-            let on = k >= compensate_from && self.compensator.is_some();
-            if k == compensate_from {
-                if let Some(c) = self.compensator.as_mut() {
-                    c.reset();
-                }
-            }
-            let reference = match (&mut self.compensator, on) {
-                (Some(c), true) => {
-                    let angle = match self.angle_sensing {
-                        AngleSensing::Encoder => self.angle,
-                        AngleSensing::Integrated => self.integrated_angle,
-                    };
-                    let disc = DiscMeasurement { angle, speed: measured_speed };
-                    c.step(measured_torque, self.torque_reference, &disc)
-                }
-                _ => (self.torque_reference / self.feed_forward_gain).clamp(0.0, self.fcl_max), // (6.17)
-            };
-            out.time.push(self.time);
-            out.disc_angle.push(self.angle);
-            out.integrated_disc_angle.push(self.integrated_angle);
-            out.wheel_speed.push(self.wheel_speed);
-            out.measured_wheel_speed.push(measured_speed);
-            out.brake_torque.push(tb);
-            out.measured_brake_torque.push(measured_torque);
-            out.brake_torque_error.push(tb - self.torque_reference);
-            out.clamp_force.push(force);
-            out.clamp_force_reference.push(reference);
-            out.compensating.push(if on { 1.0 } else { 0.0 });
+        };
+        let noise = if self.tone_wheel.is_none() { gaussian(&mut self.rng, self.speed_noise_std) } else { 0.0 };
+        let measured_speed = self.tone_wheel.as_ref().map_or(self.wheel_speed + noise, |w| w.speed) + self.speed_bias;
+        let on = k >= self.compensate_from && self.compensation.compensator().is_some();
+        let angle = match self.angle_sensing {
+            AngleSensing::Encoder => self.angle,
+            AngleSensing::Integrated => self.integrated_angle,
+        };
+        let disc = DiscMeasurement { angle, speed: measured_speed };
+        let reference = self.compensation.force_reference(on, measured_torque, self.torque_reference, &disc);
+        out.push(&[
+            self.time,
+            self.angle,
+            self.integrated_angle,
+            self.wheel_speed,
+            measured_speed,
+            tb,
+            measured_torque,
+            tb - self.torque_reference,
+            force,
+            reference,
+            if on { 1.0 } else { 0.0 },
+        ]);
+        self.held = Held { brake_torque: tb, force_reference: reference, measured_speed };
+        Ok(())
+    }
+
+    fn advance(&mut self, periods: u64, _poll: &mut Poll<'_>) -> Result<()> {
+        let Held { brake_torque: tb, force_reference, measured_speed } = self.held;
+        for _ in 0..periods {
             // Tb held over the sample; rolling without slip, stopping at ω_d = 0.
             let acceleration = (self.vehicle.grade_torque - tb) / self.vehicle.equivalent_inertia();
             let speed = (self.wheel_speed + self.ts * acceleration).max(0.0);
@@ -447,16 +413,25 @@ impl VehicleJudder {
             }
             self.integrated_angle += self.ts * measured_speed;
             self.wheel_speed = speed;
-            self.emb.advance(reference);
+            self.emb.advance(force_reference);
             self.time += self.ts;
         }
-        Ok(out)
+        Ok(())
+    }
+
+    fn record(&mut self, _time: f64, _out: &mut Columns) -> Result<()> {
+        Err(EmbError::InvalidInput { name: "final_row", reason: "the quarter vehicle records each sample as it takes it".into() })
+    }
+
+    fn records_at(&self, _step: u64) -> bool {
+        false
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::sim::resources::never;
     use crate::judder::afc::AfcCompensator;
     use crate::judder::corner::{closed_loop_gains, BrakeCorner};
     use crate::params::EmbParams;
@@ -496,30 +471,30 @@ mod tests {
 
     #[test]
     fn balanced_grade_holds_the_mean_speed_and_the_estimate_has_the_inertia_gain_error() {
-        let mut sim = vehicle(TorqueSensing::Deceleration { noise_std: 0.0, bias: 0.0, bandwidth: 1e6 }, SpeedSensing::Ideal { noise_std: 0.0 }, 100.0);
-        let out = sim.run(10_000, usize::MAX).unwrap();
-        let last = *out.wheel_speed.last().unwrap();
+        let sim = vehicle(TorqueSensing::Deceleration { noise_std: 0.0, bias: 0.0, bandwidth: 1e6 }, SpeedSensing::Ideal { noise_std: 0.0 }, 100.0);
+        let out = sim.simulate(10_000, u64::MAX, &mut never()).unwrap();
+        let last = *out.column("wheel_speed").unwrap().last().unwrap();
         assert!((last - 31.4).abs() < 0.01, "{last}");
         // T̂b − T_g = (1 − J_w/J_eq)·(Tb − T_g): the BTV seen scaled by 36/37.
         let gain = 1.0 - 1.0 / 37.0;
         for k in (1000..10_000).step_by(997) {
-            let expected = 100.0 + gain * (out.brake_torque[k] - 100.0);
-            assert!((out.measured_brake_torque[k] - expected).abs() < 1e-9, "{k}");
+            let expected = 100.0 + gain * (out.column("brake_torque").unwrap()[k] - 100.0);
+            assert!((out.column("measured_brake_torque").unwrap()[k] - expected).abs() < 1e-9, "{k}");
         }
     }
 
     #[test]
     fn tone_wheel_speed_is_exact_without_pitch_error_and_lags_half_a_pitch() {
-        let mut sim = vehicle(TorqueSensing::Sensor { noise_std: 0.0 }, SpeedSensing::ToneWheel { teeth: 48, pitch_error: 0.0 }, 0.0);
-        let out = sim.run(3000, usize::MAX).unwrap();
+        let sim = vehicle(TorqueSensing::Sensor { noise_std: 0.0 }, SpeedSensing::ToneWheel { teeth: 48, pitch_error: 0.0 }, 0.0);
+        let out = sim.simulate(3000, u64::MAX, &mut never()).unwrap();
         // Decelerating at 100/37 rad/s²: the mean speed over the last pitch, which ended 0–1 pitch
         // (plus ≤ 1 sample) ago, exceeds the present speed by 0.5–1.5 pitch times of deceleration.
         let k = 2500;
-        let pitch_time = (std::f64::consts::TAU / 48.0) / out.wheel_speed[k];
-        let excess = (out.measured_wheel_speed[k] - out.wheel_speed[k]) / (pitch_time * 100.0 / 37.0);
+        let pitch_time = (std::f64::consts::TAU / 48.0) / out.column("wheel_speed").unwrap()[k];
+        let excess = (out.column("measured_wheel_speed").unwrap()[k] - out.column("wheel_speed").unwrap()[k]) / (pitch_time * 100.0 / 37.0);
         assert!((0.45..1.8).contains(&excess), "{excess}");
         // The integrated angle drifts by less than a pitch.
-        let drift = (out.integrated_disc_angle[k] - out.disc_angle[k]).abs();
+        let drift = (out.column("integrated_disc_angle").unwrap()[k] - out.column("disc_angle").unwrap()[k]).abs();
         assert!(drift < std::f64::consts::TAU / 48.0, "{drift}");
     }
 
@@ -527,7 +502,7 @@ mod tests {
     fn speed_bias_drifts_the_integrated_angle_by_bias_times_time() {
         let mut s = sensing(TorqueSensing::Sensor { noise_std: 0.0 }, SpeedSensing::Ideal { noise_std: 0.0 });
         s.speed_bias = 0.05;
-        let mut sim = VehicleJudder::new(
+        let sim = VehicleJudder::new(
             QuarterVehicle { mass: 400.0, wheel_radius: 0.3, wheel_inertia: 1.0, grade_torque: 100.0 },
             Brake { btv: FourierBtv::new(&[15.0], &[0.4]).unwrap(), mu: 0.607, disc_radius: 0.127 },
             LinearEmb::new(EmbParams::optimised(), 5155.0, 241.6, 400.0, 1e-3, 100.0 / (2.0 * 0.607 * 0.127)).unwrap(),
@@ -541,25 +516,25 @@ mod tests {
             1,
         )
         .unwrap();
-        let out = sim.run(5000, usize::MAX).unwrap();
+        let out = sim.simulate(5000, u64::MAX, &mut never()).unwrap();
         let k = 4999;
-        let drift = out.integrated_disc_angle[k] - out.disc_angle[k];
+        let drift = out.column("integrated_disc_angle").unwrap()[k] - out.column("disc_angle").unwrap()[k];
         // Euler against the trapezoid adds ≤ ts·max|Δω| (a 15 N·m BTV moves ω by < 0.01 rad/s).
-        assert!((drift - 0.05 * out.time[k]).abs() < 1e-4, "{drift}");
-        assert!((out.measured_wheel_speed[k] - out.wheel_speed[k] - 0.05).abs() < 1e-12);
+        assert!((drift - 0.05 * out.column("time").unwrap()[k]).abs() < 1e-4, "{drift}");
+        assert!((out.column("measured_wheel_speed").unwrap()[k] - out.column("wheel_speed").unwrap()[k] - 0.05).abs() < 1e-12);
     }
 
     #[test]
     fn afc_on_an_angle_integrated_from_an_exact_tone_wheel_matches_the_encoder() {
         let tone = SpeedSensing::ToneWheel { teeth: 48, pitch_error: 0.0 };
         let torque = TorqueSensing::Sensor { noise_std: 0.0 };
-        let encoder = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Encoder }).run(3000, 0).unwrap();
-        let integrated = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Integrated }).run(3000, 0).unwrap();
-        let (a, b) = (&encoder.brake_torque_error[2000..], &integrated.brake_torque_error[2000..]);
+        let encoder = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Encoder }).simulate(3000, 0, &mut never()).unwrap();
+        let integrated = afc_vehicle(Sensing { torque, speed: tone, speed_bias: 0.0, angle: AngleSensing::Integrated }).simulate(3000, 0, &mut never()).unwrap();
+        let (a, b) = (&encoder.column("brake_torque_error").unwrap()[2000..], &integrated.column("brake_torque_error").unwrap()[2000..]);
         // Order 2 of 15/5/2 N·m: harmonic 3 remains, RMS 2/√2 N·m.
         assert!((rms(a) - std::f64::consts::SQRT_2).abs() < 0.1, "{}", rms(a));
         assert!((rms(b) - rms(a)).abs() < 0.01 * rms(a), "{} vs {}", rms(b), rms(a));
-        let drift = integrated.integrated_disc_angle[2999] - integrated.disc_angle[2999];
+        let drift = integrated.column("integrated_disc_angle").unwrap()[2999] - integrated.column("disc_angle").unwrap()[2999];
         assert!(drift.abs() < std::f64::consts::TAU / 48.0, "{drift}");
     }
 
@@ -568,8 +543,8 @@ mod tests {
         let torque = TorqueSensing::Sensor { noise_std: 0.0 };
         let speed = SpeedSensing::Ideal { noise_std: 0.0 };
         let run = |speed_bias: f64| {
-            let out = afc_vehicle(Sensing { torque, speed, speed_bias, angle: AngleSensing::Integrated }).run(3000, 0).unwrap();
-            rms(&out.brake_torque_error[2000..])
+            let out = afc_vehicle(Sensing { torque, speed, speed_bias, angle: AngleSensing::Integrated }).simulate(3000, 0, &mut never()).unwrap();
+            rms(&out.column("brake_torque_error").unwrap()[2000..])
         };
         let (exact, drifting) = (run(0.0), run(0.2));
         assert!(drifting > exact + 0.1, "{drifting} vs {exact}");

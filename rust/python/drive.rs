@@ -7,19 +7,20 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
 use super::control::PyController;
-use super::convert::{columns_dict, sensor_config, LogArguments};
-use super::errors::{guarded, guarded_polled, Interrupted};
-use super::judder::{PyDynamometer, PyLpvCompensator};
+use super::io::LogArguments;
+use super::sim::{chunked_run_methods, Chunked, SensorsArg};
+use super::errors::guarded;
+use super::judder::disc::PyDynamometer;
+use super::judder::lpv::PyLpvCompensator;
 use super::params::params_from;
 use super::simulate::model_kind;
 use crate::judder::Compensator;
-use crate::drive::run::{CompensationGate, DriveColumns, DrivePeriods, DriveRun, Emb};
+use crate::drive::run::{CompensationGate, DrivePeriods, DriveRun};
 use crate::drive::driver::{DriveCycle, Driver, DriverGains};
 use crate::error::{EmbError, Result};
-use crate::io::mcap::LogWriter;
 use crate::io::schema::DRIVE;
 use crate::plant::open_loop::Plant;
-use crate::sim::sensors::Sensors;
+use crate::sim::emb::Emb;
 use crate::drive::vehicle_corner::{Tyre, VehicleCorner, VehicleParams};
 
 /// `table[key]`, or an error naming `group.key`.
@@ -56,19 +57,16 @@ fn driver_from(t: &HashMap<String, f64>) -> Result<DriverGains> {
 /// A drive cycle advanced chunk by chunk; with a log path, each chunk is appended to the MCAP log.
 #[pyclass(module = "embcore._core", name = "DriveRun")]
 pub struct PyDriveRun {
-    run: DriveRun,
-    log: Option<LogWriter>,
-    interrupted: Interrupted,
+    chunked: Chunked<DriveRun>,
 }
 
 #[pymethods]
 impl PyDriveRun {
     #[new]
-    #[pyo3(signature = (params, controller, disc, cycle_dt, cycle_speeds, vehicle, driver, *, compensator=None,
+    #[pyo3(signature = (params, controller, disc, cycle_dt, cycle_speeds, vehicle, driver, sensors, *, compensator=None,
         initial_speed=0.0, mu_hat=0.607, gate_min_torque=10.0, gate_min_wheel_speed=std::f64::consts::PI,
         model="full", friction="karnopp", substeps=1, control_period=1e-3, compensator_period=1e-3,
-        vehicle_period=1e-3, driver_period=1e-2, record_period=2e-3, force_noise_std=0.0, force_quantum=0.0,
-        counts_per_revolution=None, speed_noise_std=0.0, seed=0, log_path=None, scenario="", metadata=None,
+        vehicle_period=1e-3, driver_period=1e-2, record_period=2e-3, log_path=None, scenario="", metadata=None,
         rows_per_block=500, preview_every=25, flush_period=1.0, channels=None))]
     #[allow(clippy::too_many_arguments)]
     fn new(
@@ -79,6 +77,7 @@ impl PyDriveRun {
         cycle_speeds: Vec<f64>,
         vehicle: HashMap<String, f64>,
         driver: HashMap<String, f64>,
+        sensors: SensorsArg,
         compensator: Option<&PyLpvCompensator>,
         initial_speed: f64,
         mu_hat: f64,
@@ -92,11 +91,6 @@ impl PyDriveRun {
         vehicle_period: f64,
         driver_period: f64,
         record_period: f64,
-        force_noise_std: f64,
-        force_quantum: f64,
-        counts_per_revolution: Option<f64>,
-        speed_noise_std: f64,
-        seed: u64,
         log_path: Option<String>,
         scenario: &str,
         metadata: Option<BTreeMap<String, String>>,
@@ -107,7 +101,7 @@ impl PyDriveRun {
     ) -> PyResult<Self> {
         let p = params_from(params)?;
         let kind = model_kind(model, friction, "euler", substeps, "auto")?;
-        let sensors = sensor_config(force_noise_std, force_quantum, counts_per_revolution, speed_noise_std, seed);
+        let sensors = sensors.config();
         let controller = controller.inner.clone();
         let compensator = compensator.map(|c| Compensator::Lpv(c.inner.clone()));
         let disc = disc.inner.clone();
@@ -116,7 +110,7 @@ impl PyDriveRun {
             let corner = VehicleCorner::new(vehicle_params, initial_speed)?;
             let driver = Driver::new(driver_from(&driver)?, vehicle_params)?;
             let cycle = DriveCycle::new(cycle_dt, &cycle_speeds)?;
-            let emb = Emb { plant: Plant::new(p, kind, &[0.0, 0.0])?, controller, sensors: Sensors::new(sensors, control_period)? };
+            let emb = Emb::new(Plant::new(p, kind, &[0.0, 0.0])?, controller, sensors, control_period)?;
             let gate = CompensationGate { min_torque: gate_min_torque, min_wheel_speed: gate_min_wheel_speed };
             let periods = DrivePeriods {
                 control: control_period,
@@ -128,68 +122,27 @@ impl PyDriveRun {
             let run = DriveRun::new(corner, driver, cycle, emb, disc, compensator, gate, mu_hat, periods)?;
             let log = LogArguments { path: log_path, scenario, metadata, rows_per_block, preview_every, flush_period, channels }
                 .open(DRIVE)?;
-            Ok(Self { run, log, interrupted: Interrupted::default() })
+            Ok(Self { chunked: Chunked::new(run, log) })
         })
-    }
-
-    /// Advance `duration` [s]; this chunk's rows as float64 columns (with `final_row`, also the
-    /// state at the end, not logged).
-    #[pyo3(signature = (duration, final_row=false))]
-    fn advance<'py>(&mut self, py: Python<'py>, duration: f64, final_row: bool) -> PyResult<Bound<'py, PyDict>> {
-        self.interrupted.check()?;
-        let interrupted = &mut self.interrupted;
-        let run = &mut self.run;
-        let log = &mut self.log;
-        let columns = interrupted.note(py, guarded_polled(py, |poll| {
-            let periods = run.periods_in(duration)?;
-            let mut out = DriveColumns::with_capacity(run.rows_for(periods)?);
-            run.run_polled(periods, &mut out, poll)?;
-            if let Some(log) = log.as_mut() {
-                let slices: Vec<&[f64]> = out.columns.iter().map(|c| c.as_slice()).collect();
-                log.append_columns(&slices)?;
-            }
-            if final_row {
-                let t = run.time();
-                run.record(t, &mut out);
-            }
-            Ok(out)
-        }))?;
-        columns_dict(py, columns.into_named())
-    }
-
-    /// Complete the log (remaining rows, summary); idempotent.
-    fn finish(&mut self, py: Python<'_>) -> PyResult<()> {
-        let log = &mut self.log;
-        py.detach(|| guarded(|| log.as_mut().map_or(Ok(()), |l| l.finish())))
-    }
-
-    /// Simulated time so far [s].
-    #[getter]
-    fn time(&self) -> f64 {
-        self.run.time()
     }
 
     /// The cycle table's length [s].
     #[getter]
     fn cycle_duration(&self) -> f64 {
-        self.run.cycle_duration()
-    }
-
-    /// Rows handed to the log so far.
-    #[getter]
-    fn logged_rows(&self) -> u64 {
-        self.log.as_ref().map_or(0, |l| l.rows())
+        self.chunked.run.system().cycle_duration()
     }
 
     /// The corner's energy ledger and kinetic energy [J].
     fn energy(&self) -> BTreeMap<&'static str, f64> {
-        let e = self.run.energy();
+        let e = self.chunked.run.system().energy();
         BTreeMap::from([
             ("drive", e.drive),
             ("brake", e.brake),
             ("resistance", e.resistance),
             ("tyre_slip", e.tyre_slip),
-            ("kinetic", self.run.vehicle().kinetic_energy()),
+            ("kinetic", self.chunked.run.system().vehicle().kinetic_energy()),
         ])
     }
 }
+
+chunked_run_methods!(PyDriveRun);

@@ -5,16 +5,16 @@ mod convert;
 mod drive;
 mod errors;
 mod ident;
+mod io;
 mod judder;
 mod model;
 mod mpc_table;
 mod mpc;
 mod params;
-mod run;
+mod sim;
 mod simulate;
 mod time_optimal;
 mod timing;
-mod vehicle;
 
 use pyo3::prelude::*;
 
@@ -42,9 +42,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(mpc::nmpc_solve, m)?)?;
     m.add_function(wrap_pyfunction!(mpc::nmpc_cost, m)?)?;
     m.add_function(wrap_pyfunction!(mpc::nmpc_solve_batch, m)?)?;
-    m.add_class::<run::PyClosedLoopRun>()?;
-    m.add_function(wrap_pyfunction!(run::read_log, m)?)?;
-    m.add_function(wrap_pyfunction!(run::recover_log, m)?)?;
+    m.add_class::<sim::PyClosedLoopRun>()?;
+    m.add_function(wrap_pyfunction!(io::read_log, m)?)?;
+    m.add_function(wrap_pyfunction!(io::recover_log, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_sensitivities, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_design, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_ekf, m)?)?;
@@ -55,13 +55,13 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<mpc_table::PyTableLayout>()?;
     m.add_class::<mpc_table::PyMpcTable>()?;
     m.add_function(wrap_pyfunction!(mpc_table::explicit_mpc_controller, m)?)?;
-    m.add_class::<judder::PyDynamometer>()?;
-    m.add_class::<judder::PyBrakeCorner>()?;
-    m.add_class::<judder::PyLpvCompensator>()?;
-    m.add_class::<judder::PyAfcCompensator>()?;
-    m.add_class::<judder::PyJudderRun>()?;
-    m.add_function(wrap_pyfunction!(judder::closed_loop_gains, m)?)?;
-    m.add_function(wrap_pyfunction!(vehicle::simulate_vehicle_judder, m)?)?;
+    m.add_class::<judder::disc::PyDynamometer>()?;
+    m.add_class::<judder::corner::PyBrakeCorner>()?;
+    m.add_class::<judder::lpv::PyLpvCompensator>()?;
+    m.add_class::<judder::afc::PyAfcCompensator>()?;
+    m.add_class::<judder::rig::PyJudderRun>()?;
+    m.add_function(wrap_pyfunction!(judder::corner::closed_loop_gains, m)?)?;
+    m.add_function(wrap_pyfunction!(judder::quarter_vehicle::simulate_vehicle_judder, m)?)?;
     m.add_class::<drive::PyDriveRun>()?;
     Ok(())
 }

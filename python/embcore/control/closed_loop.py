@@ -124,11 +124,11 @@ def start_run(
             f"input `control_rate` = {control_rate} Hz is invalid: this controller's model is "
             f"discretised for {float(designed):g} Hz (pass control_rate={float(designed):g})"
         )
-    s = sensors if sensors is not None else Sensors()
     return _core.ClosedLoopRun(
         params,
         controller.rust,
         reference.to_dict(),
+        sensors if sensors is not None else Sensors(),
         model=model,
         friction=friction,
         substeps=substeps,
@@ -137,11 +137,6 @@ def start_run(
         control_period=control_period,
         reference_period=_period("reference_rate", reference_rate, control_period),
         record_period=_period("record_rate", record_rate, control_period),
-        force_noise_std=s.force_noise_std,
-        force_quantum=s.force_quantum,
-        counts_per_revolution=s.counts_per_revolution,
-        speed_noise_std=s.speed_noise_std,
-        seed=s.seed,
         log_path=log_path,
         scenario=scenario,
         metadata=metadata,

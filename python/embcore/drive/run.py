@@ -21,13 +21,14 @@ from numpy.typing import NDArray
 from embcore import _core
 from embcore.io.rerun import RerunSink
 from embcore.judder import BrakeCorner, BtvProfile, Dynamometer, LpvCompensator, design_lpv
+from embcore.control import Sensors
 from embcore.params import Params
 from embcore.run import (
-    _advance_in_chunks,
-    _check_duration,
-    _log_metadata,
-    _start_logged,
-    _status_lines,
+    advance_in_chunks,
+    check_duration,
+    log_metadata,
+    start,
+    status_lines,
     controller_for,
 )
 from embcore.scenario import RatesSpec, Scenario
@@ -107,18 +108,18 @@ def start_drive(
     emb = Scenario(controller=scenario.controller, rates=RatesSpec(control=scenario.rates.control), sensors=s)
     cycle = scenario.cycle.cycle()
     comp = compensator if compensator is not None else compensator_for(scenario, params)
-    metadata = {**_log_metadata(scenario.name, params), "cycle": cycle.name}
+    metadata = {**log_metadata(scenario.name, params), "cycle": cycle.name}
     r = scenario.rates
     return _core.DriveRun(
         params, controller_for(emb, params).rust, _disc(scenario, params).rust, cycle.dt, cycle.speeds.tolist(),
         scenario.vehicle.to_rust(), scenario.driver.to_rust(),
+        Sensors(s.force_noise_std, s.force_quantum, s.counts_per_revolution, s.speed_noise_std, scenario.seed),
         compensator=comp.rust if comp is not None else None, initial_speed=scenario.vehicle.initial_speed,
         mu_hat=scenario.compensator.mu_hat, gate_min_torque=scenario.compensator.min_torque,
         gate_min_wheel_speed=scenario.compensator.min_wheel_speed, model=scenario.plant.model,
         friction=scenario.plant.friction, control_period=1.0 / r.control, compensator_period=1.0 / r.compensator,
         vehicle_period=1.0 / r.vehicle, driver_period=1.0 / r.driver, record_period=1.0 / scenario.log.rate,
-        force_noise_std=s.force_noise_std, force_quantum=s.force_quantum, counts_per_revolution=s.counts_per_revolution,
-        speed_noise_std=s.speed_noise_std, seed=scenario.seed, log_path=None if log_path is None else os.fspath(log_path),
+        log_path=None if log_path is None else os.fspath(log_path),
         scenario=scenario.to_toml(), metadata=metadata,
         preview_every=max(1, round(scenario.log.rate / scenario.log.preview_rate)),
         channels=[c for c in scenario.log.channels if c != "time"],
@@ -141,7 +142,7 @@ class DriveResult:
     rms_speed_error: float
 
     def lines(self) -> list[str]:
-        out = _status_lines(self.scenario.name, self.interrupted, self.simulated, self.wall_time, self.log_path)
+        out = status_lines(self.scenario.name, self.interrupted, self.simulated, self.wall_time, self.log_path)
         out.append(f"  speed error: max {self.max_speed_error:.3f} m/s, rms {self.rms_speed_error:.3f} m/s")
         out.append("  energy [kJ]: " + ", ".join(f"{k} {v / 1e3:.1f}" for k, v in self.energy.items()))
         ev = self.events
@@ -184,8 +185,8 @@ def run_drive(
         Overrides the scenario's compensator.
     """
     total = duration if duration is not None else scenario.total_duration
-    _check_duration(total)
-    run, path = _start_logged(scenario.name, log_path, log, lambda path: start_drive(scenario, log_path=path, compensator=compensator))
+    check_duration(total)
+    run, path = start(scenario.name, log_path, log, lambda path: start_drive(scenario, log_path=path, compensator=compensator))
     period = scenario.plant.params().current_loop_period
     events = BrakingEvents(scenario.events)
     worst, square, rows = 0.0, 0.0, 0
@@ -199,9 +200,9 @@ def run_drive(
             square += float(np.sum(error**2))
             rows += error.size
 
-    start = time.perf_counter()
-    done, interrupted = _advance_in_chunks(run, total, period, CHUNK_SECONDS, tabulate, rerun=rerun, progress=progress)
+    started = time.perf_counter()
+    done, interrupted = advance_in_chunks(run, total, period, CHUNK_SECONDS, tabulate, rerun=rerun, progress=progress)
     events.close()
-    wall = time.perf_counter() - start
+    wall = time.perf_counter() - started
     rms = math.sqrt(square / rows) if rows else float("nan")
     return DriveResult(scenario, path, done * period, wall, interrupted, events.table(), run.energy(), worst, rms)

@@ -164,24 +164,20 @@ def start_judder(
     record_period = _rate("record_rate", record_rate, comp_period)
     control_period = _rate("control_rate", control_rate, 1e-3)
     if model == "linear":
-        c = corner if corner is not None else (compensator.corner if compensator is not None else BrakeCorner.from_ntoc(params, torque_reference, mu_hat=mu))
-        kp, kd, k_bar = c.kp, c.kd, c.k_bar
+        linear = corner if corner is not None else (compensator.corner if compensator is not None else BrakeCorner.from_ntoc(params, torque_reference, mu_hat=mu))
         rust_controller = None
     elif model in ("full", "reduced"):
-        kp = kd = k_bar = 0.0
+        linear = None
         ctrl = controller if controller is not None else Ntoc(params)
         rust_controller = ctrl.rust
     else:
         raise InputError(f"input `model` = {model!r} is invalid: allowed \"linear\", \"full\" or \"reduced\"")
-    s = sensors if sensors is not None else Sensors()
     rust = _core.JudderRun(
-        params, dynamometer.rust, float(torque_reference), mu,
+        params, dynamometer.rust, float(torque_reference), mu, sensors if sensors is not None else Sensors(),
         compensator=compensator.rust if compensator is not None else None,
         compensating=bool(compensating and compensator is not None),
-        model=model, kp=kp, kd=kd, k_bar=k_bar, controller=rust_controller, friction=friction, substeps=substeps,
+        model=model, corner=linear, controller=rust_controller, friction=friction, substeps=substeps,
         control_period=control_period, compensator_period=comp_period, record_period=record_period,
-        force_noise_std=s.force_noise_std, force_quantum=s.force_quantum, counts_per_revolution=s.counts_per_revolution,
-        speed_noise_std=s.speed_noise_std, seed=s.seed,
     )
     return JudderRun(rust)
 

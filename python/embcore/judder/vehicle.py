@@ -219,12 +219,8 @@ def simulate_vehicle_judder(
     tb_r = corner.torque_reference
     grade_torque = v.grade_torque if v.grade_torque is not None else tb_r
     columns = _core.simulate_vehicle_judder(
-        params, list(btv.amplitudes), list(btv.phases), float(mu), DISC_RADIUS, v.mass, v.wheel_radius, v.wheel_inertia,
-        float(grade_torque), corner.kp, corner.kd, corner.k_bar, tb_r, corner.mu_hat, float(ts), float(duration),
-        float(initial_speed), compensator.rust if compensator is not None else None, float(compensate_from),
-        torque_sensing=s.torque, torque_noise_std=float(s.torque_noise_std), accelerometer_noise_std=float(s.accelerometer_noise_std),
-        accelerometer_bias=float(s.accelerometer_bias), accelerometer_bandwidth=float(s.accelerometer_bandwidth),
-        speed_sensing=s.speed, speed_noise_std=float(s.speed_noise_std), teeth=int(s.teeth), pitch_error=float(s.pitch_error),
-        speed_bias=float(s.speed_bias), angle_sensing=s.angle, seed=int(s.seed),
+        params, corner, v, s, btv, compensator=compensator.rust if compensator is not None else None,
+        duration=float(duration), grade_torque=float(grade_torque), initial_speed=float(initial_speed), mu=float(mu),
+        disc_radius=DISC_RADIUS, sample_time=float(ts), compensate_from=float(compensate_from),
     )
     return VehicleResult(**columns)

@@ -1,0 +1,95 @@
+//! Logs written and read back bit for bit.
+
+use std::collections::BTreeMap;
+
+use super::super::mcap::*;
+use super::super::read::read_log;
+use super::super::schema::CHANNELS;
+use crate::error::Result;
+
+/// Closed-loop rows: one column per channel of [`CHANNELS`], time first.
+fn columns(rows: usize, offset: usize) -> Vec<Vec<f64>> {
+    let mut c: Vec<Vec<f64>> = (0..CHANNELS.len())
+        .map(|k| (0..rows).map(|r| (offset + r) as f64 * 1e-3 + k as f64 * 1e3 + 1.0 / 3.0).collect())
+        .collect();
+    c[0] = (0..rows).map(|r| (offset + r) as f64 * 1e-3).collect();
+    c
+}
+
+fn append(writer: &mut LogWriter, columns: &[Vec<f64>]) -> Result<()> {
+    let slices: Vec<&[f64]> = columns.iter().map(Vec::as_slice).collect();
+    writer.append_columns(&slices)
+}
+
+fn temp(name: &str) -> String {
+    let path = std::env::temp_dir().join(format!("embcore-{}-{name}.mcap", std::process::id()));
+    std::fs::remove_file(&path).ok();
+    path.to_string_lossy().into()
+}
+
+#[test]
+fn round_trip_is_bitwise() {
+    let path = temp("roundtrip");
+    let mut writer = LogWriter::create(&path, "duration = 1.0", &BTreeMap::new(), LogOptions::default()).unwrap();
+    let mut all = vec![Vec::new(); CHANNELS.len()];
+    for chunk in 0..7 {
+        let c = columns(333, chunk * 333);
+        for (t, s) in all.iter_mut().zip(&c) {
+            t.extend_from_slice(s);
+        }
+        append(&mut writer, &c).unwrap();
+    }
+    writer.finish().unwrap();
+    let read = read_log(&path, None, None, None).unwrap();
+    assert!(read.warning.is_none());
+    assert_eq!(read.scenario.as_deref(), Some("duration = 1.0"));
+    for ((name, values), (expected_name, expected)) in read.columns.iter().zip(CHANNELS.iter().zip(&all)) {
+        assert_eq!(name, expected_name);
+        assert!(values.iter().zip(expected.iter()).all(|(a, b)| a.to_bits() == b.to_bits()));
+        assert_eq!(values.len(), expected.len());
+    }
+    let window = read_log(&path, Some(&["clamp_force".into()]), Some(0.5), Some(1.0)).unwrap();
+    assert_eq!(window.columns.len(), 2);
+    assert_eq!(window.columns[0].1.len(), 501);
+    std::fs::remove_file(&path).ok();
+}
+
+#[test]
+fn a_channel_subset_is_logged_and_read_back() {
+    let path = temp("subset");
+    let options = LogOptions::default().with_channels(&["clamp_force".into(), "voltage".into()]).unwrap();
+    let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), options).unwrap();
+    append(&mut writer, &columns(1200, 0)).unwrap();
+    writer.finish().unwrap();
+    let read = read_log(&path, None, None, None).unwrap();
+    let names: Vec<&str> = read.columns.iter().map(|(n, _)| n.as_str()).collect();
+    assert_eq!(names, ["time", "clamp_force", "voltage"]);
+    let missing = read_log(&path, Some(&["current".into()]), None, None).unwrap_err();
+    assert!(missing.to_string().contains("not in this log"));
+    assert!(LogOptions::default().with_channels(&["torque".into()]).is_err());
+    std::fs::remove_file(&path).ok();
+}
+
+#[test]
+fn foreign_and_truncated_files() {
+    let path = temp("foreign");
+    std::fs::write(&path, b"hello, not mcap").unwrap();
+    assert!(read_log(&path, None, None, None).unwrap_err().to_string().contains("not an MCAP file"));
+    let path = temp("truncated");
+    let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), LogOptions { flush_period: 0.2, ..Default::default() }).unwrap();
+    append(&mut writer, &columns(3000, 0)).unwrap();
+    writer.finish().unwrap();
+    let bytes = std::fs::read(&path).unwrap();
+    for cut in [bytes.len() / 3, bytes.len() / 2, bytes.len() - 7] {
+        std::fs::write(&path, &bytes[..cut]).unwrap();
+        match read_log(&path, None, None, None) {
+            Ok(read) => {
+                assert!(read.columns[0].1.len() <= 3000);
+                assert!(read.warning.is_some() || read.columns[0].1.len() == 3000);
+            }
+            Err(e) => assert!(e.to_string().contains("log file")),
+        }
+    }
+    std::fs::remove_file(&path).ok();
+}
+
