@@ -1,7 +1,9 @@
 """Vectorised EMB model pieces (Ch. 3): stiffness, friction and brake torque.
 
 Each function takes scalars or arrays of any shape (broadcast together), evaluates in the Rust
-core, and returns a float for scalar input or an array of the broadcast shape.
+core, and returns a float for scalar input or an array of the broadcast shape. The stiffness
+curve and its inverse, :func:`clamp_force` and :func:`motor_angle`, are defined in
+:mod:`embcore.params` (the :class:`~embcore.params.Params` methods of the same names call them).
 """
 
 from __future__ import annotations
@@ -14,7 +16,7 @@ from numpy.typing import ArrayLike
 from embcore import _core
 from embcore._arrays import as_float_array, as_vector, restore, vectorised
 from embcore.errors import InputError
-from embcore.params import Params
+from embcore.params import Params, clamp_force, motor_angle
 
 __all__ = [
     "clamp_force",
@@ -38,35 +40,10 @@ def _broadcast(**arrays: ArrayLike) -> tuple[list[Any], tuple[int, ...]]:
     return [np.ascontiguousarray(p).reshape(-1) for p in parts], shape
 
 
-def clamp_force(params: Params, motor_angle: ArrayLike) -> Any:
-    """Clamp force ``Fcl = k1·θ³ + k2·θ²`` for θ ≥ 0, else 0 (3.8) [N].
-
-    Parameters
-    ----------
-    params : Params
-    motor_angle : array_like
-        Motor angle θ [rad]; 0 where the pads touch the disc.
-    """
-    flat, shape = vectorised("motor_angle", motor_angle)
-    return restore(_core.clamp_force(params, flat), shape)
-
-
 def clamp_force_slope(params: Params, motor_angle: ArrayLike) -> Any:
     """Stiffness slope ``dFcl/dθ = 3·k1·θ² + 2·k2·θ`` for θ ≥ 0, else 0 [N/rad]."""
     flat, shape = vectorised("motor_angle", motor_angle)
     return restore(_core.clamp_force_slope(params, flat), shape)
-
-
-def motor_angle(params: Params, clamp_force: ArrayLike) -> Any:
-    """Inverse stiffness: the motor angle θ ≥ 0 [rad] giving ``clamp_force`` [N].
-
-    Raises
-    ------
-    OutOfRangeError
-        If any force is outside [0, Fcl_max].
-    """
-    flat, shape = vectorised("clamp_force", clamp_force)
-    return restore(_core.motor_angle(params, flat), shape)
 
 
 def static_friction(params: Params, motor_angle: ArrayLike) -> Any:

@@ -14,9 +14,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from embcore import _core
+from embcore._arrays import restore, vectorised
 from embcore.errors import ParameterError
 
-__all__ = ["Params"]
+__all__ = ["Params", "clamp_force", "motor_angle"]
 
 
 @dataclass(frozen=True)
@@ -155,8 +156,6 @@ class Params:
 
     def clamp_force(self, motor_angle: ArrayLike) -> Any:
         """Clamp force ``Fcl(θ)`` (3.8) [N]; 0 in the air gap θ < 0. Vectorised."""
-        from embcore.model import clamp_force
-
         return clamp_force(self, motor_angle)
 
     def motor_angle(self, clamp_force: ArrayLike) -> Any:
@@ -167,8 +166,6 @@ class Params:
         OutOfRangeError
             For a force outside [0, Fcl_max].
         """
-        from embcore.model import motor_angle
-
         return motor_angle(self, clamp_force)
 
     @property
@@ -182,3 +179,26 @@ class Params:
         return self.Lm / self.Rm
 
 
+def clamp_force(params: Params, motor_angle: ArrayLike) -> Any:
+    """Clamp force ``Fcl = k1·θ³ + k2·θ²`` for θ ≥ 0, else 0 (3.8) [N].
+
+    Parameters
+    ----------
+    params : Params
+    motor_angle : array_like
+        Motor angle θ [rad]; 0 where the pads touch the disc.
+    """
+    flat, shape = vectorised("motor_angle", motor_angle)
+    return restore(_core.clamp_force(params, flat), shape)
+
+
+def motor_angle(params: Params, clamp_force: ArrayLike) -> Any:
+    """Inverse stiffness: the motor angle θ ≥ 0 [rad] giving ``clamp_force`` [N].
+
+    Raises
+    ------
+    OutOfRangeError
+        If any force is outside [0, Fcl_max].
+    """
+    flat, shape = vectorised("clamp_force", clamp_force)
+    return restore(_core.motor_angle(params, flat), shape)
