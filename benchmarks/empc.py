@@ -7,7 +7,7 @@ What it measures (each against a baseline run here, in the same process)
   (122,500 points) from the NMPC (``build_nmpc_table``: a cold solve of Problem 5.3 per point)
   on all cores; goal < 2 min for the thesis grid on 2 cores.
 * **Per-point cost** [µs]: build wall time × threads / points, beside the scipy SLSQP reference
-  (``embcore.control.mpc_reference.reference_solve``) on 50 random states of the same problem.
+  (``embcore.validation.reference_solve``) on 50 random states of the same problem.
 * **Lookup** [ns/query]: single and batched, multilinear, 100,000 random queries, thesis f64 and
   compact i16 tables; baseline scipy ``RegularGridInterpolator`` on the same queries (goal < 200 ns).
 * **Online NMPC** [µs/solve]: 1,000 random states, cold (median, p99, max; goal median ≤ 50 µs),
@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import os
 
-os.environ["OPENBLAS_NUM_THREADS"] = "1"  # scipy on tiny problems: see mpc_reference
+os.environ["OPENBLAS_NUM_THREADS"] = "1"  # scipy on tiny problems: see embcore.validation.nmpc
 
 import argparse  # noqa: E402
 import json  # noqa: E402
@@ -39,7 +39,7 @@ import embcore  # noqa: E402
 from embcore import _core  # noqa: E402
 from embcore.control import MpcSettings, Nmpc, build_nmpc_table, nmpc_solve_batch  # noqa: E402
 from embcore.control.explicit_mpc import Table, error_layout, thesis_layout  # noqa: E402
-from embcore.control.mpc_reference import reference_solve  # noqa: E402
+from embcore.validation import reference_solve  # noqa: E402
 
 P = embcore.Params.optimised()
 S = MpcSettings()

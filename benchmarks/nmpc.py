@@ -23,7 +23,7 @@ import os
 import time
 from typing import Any
 
-os.environ["OPENBLAS_NUM_THREADS"] = "1"  # scipy on tiny problems: see mpc_reference
+os.environ["OPENBLAS_NUM_THREADS"] = "1"  # scipy on tiny problems: see embcore.validation.nmpc
 os.environ["OMP_NUM_THREADS"] = "1"
 
 import numpy as np  # noqa: E402
@@ -31,7 +31,7 @@ import numpy as np  # noqa: E402
 import embcore  # noqa: E402
 from embcore import _core, metrics  # noqa: E402
 from embcore.control import MpcSettings, Nmpc, Step, nmpc_solve_batch, simulate_closed_loop  # noqa: E402
-from embcore.control.mpc_reference import reference_solve  # noqa: E402
+from embcore.validation import reference_solve  # noqa: E402
 
 P = embcore.Params.optimised()
 S = MpcSettings()

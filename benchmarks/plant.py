@@ -7,7 +7,7 @@ For torque profiles sampled every ``dt = 1 ms`` (see ``benchmarks/profiles.py``)
 * the wall time of ``embcore.simulate_open_loop(..., model="full", friction="karnopp")``
   (integrator="auto": explicit RK4 on the non-stiff Karnopp slip phases, L-stable SDIRK3 elsewhere,
   one step per 200 µs current-loop period), best of ``--repeats`` runs;
-* the wall time of ``embcore.reference.simulate_full_order_scipy`` on the same equations
+* the wall time of ``embcore.validation.simulate_full_order_scipy`` on the same equations
   (``solve_ivp(method="Radau")``, one call per period, Karnopp stick/slip by terminal events)
   at a tolerance whose accuracy is comparable to ours;
 * their ratio (scipy / ours) and our real-time factor (simulated s / wall s).
@@ -56,7 +56,7 @@ import numpy as np  # noqa: E402
 from numpy.typing import NDArray  # noqa: E402
 
 import embcore  # noqa: E402
-from embcore.reference import simulate_full_order_scipy  # noqa: E402
+from embcore.validation import simulate_full_order_scipy  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from profiles import clamp_hold_cycle, clamp_release_cycle  # noqa: E402

@@ -11,7 +11,7 @@ from scipy.integrate import solve_ivp
 
 import embcore
 from embcore import Params, Plant, simulate_open_loop
-from embcore.reference import simulate_full_order_scipy
+from embcore.validation import simulate_full_order_scipy
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
 from profiles import clamp_release_cycle  # noqa: E402

@@ -17,7 +17,7 @@ from embcore.control import (
     nmpc_solve_batch,
     simulate_closed_loop,
 )
-from embcore.control.mpc_reference import reference_cost, reference_solve
+from embcore.validation import reference_cost, reference_solve
 from embcore.errors import InputError, OutOfRangeError, ParameterError
 
 P = embcore.Params.optimised()

@@ -1,6 +1,6 @@
 """Independent Python reference for Problem 5.3 (5.42), for validating the Rust NMPC only.
 
-Written from the equations, sharing no code with ``rust/mpc``: its own model step, its own
+Written from the equations, sharing no code with ``rust/control/mpc``: its own model step, its own
 root finder for the implicit friction, its own forward sensitivities, and a general solver
 (scipy's SLSQP, or L-BFGS-B, on the torque levels with bounds, multi-started from a grid).
 
@@ -34,9 +34,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy.optimize import minimize  # type: ignore[import-untyped]
 
+from embcore.control import MpcSettings
 from embcore.params import Params
-
-from .mpc import MpcSettings
 
 __all__ = ["ReferenceSolution", "reference_cost", "reference_solve"]
 
