@@ -17,7 +17,7 @@ from embcore.ident.model import IDENTIFIED
 from embcore.params import Params
 
 from . import Reproduction, register
-from .ch5 import _figure
+from .figure import figure
 
 # Within what an estimate of the steady-state method must land (relative): the stiffness points
 # are static and exact; the friction parameters carry the torque-increment quantisation and the
@@ -64,7 +64,7 @@ def proc3_1(folder: Path, quick: bool) -> Reproduction:
 
 def _plot(folder: Path, rep: Reproduction, r: ClassicResult, truth: Params) -> None:
     est = r.params
-    with _figure(folder, "proc3.1.png", rep) as fig:
+    with figure(folder, "proc3.1.png", rep) as fig:
         (a, b), (c, d) = fig.subplots(2, 2)
         s = r.stiffness
         theta = np.linspace(0.0, float(s.motor_angle.max()), 200)

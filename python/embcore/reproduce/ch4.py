@@ -18,7 +18,7 @@ from embcore.ident.study import Identifiability, Study, identifiability, normali
 from embcore.params import Params
 
 from . import Reproduction, register
-from .ch5 import _figure
+from .figure import figure
 
 NOMINAL, TRUTH = Params.nominal(), Params.optimised()
 P_TRUE = normalised(TRUTH)
@@ -115,7 +115,7 @@ def _tiers(rep: Reproduction, study: Study, label: str) -> None:
 def fig4_1(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig4.1", "D-optimal trajectories for experiment lengths 0.1–0.4 s (Problem 4.1)")
     study = _design_study(quick)
-    with _figure(folder, "fig4.1.png", rep) as fig:
+    with figure(folder, "fig4.1.png", rep) as fig:
         axes = fig.subplots(3, 1, sharex=True)
         for length, d in zip(study.lengths, study.designs["D"]):
             run = simulate_identification_model(NOMINAL, d.torque)
@@ -140,7 +140,7 @@ def fig4_1(folder: Path, quick: bool) -> Reproduction:
 def fig4_2(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig4.2", "D- and A-criteria of the optimal designs against experiment length")
     study = _design_study(quick)
-    with _figure(folder, "fig4.2.png", rep) as fig:
+    with figure(folder, "fig4.2.png", rep) as fig:
         left = fig.subplots()
         left.plot(study.lengths, study.values("D"), "o-", label="D: −log det M")
         left.set_xlabel("experiment length [s]")
@@ -213,7 +213,7 @@ def _validate(rep: Reproduction, folder: Path, quick: bool, which: str) -> dict[
     sets = {"Table 3.1": NOMINAL, "estimated (OEM mean)": _mean_params(c.optimal), "estimated (PEM mean)": _mean_params(c.pem), "Table 4.3 (truth)": TRUTH}
     x0 = (float(TRUTH.motor_angle(max(experiment.measurements[0, 0], 0.0))), float(experiment.measurements[0, 1]))
     rmse: dict[str, float] = {}
-    with _figure(folder, f"{rep.id}.png", rep) as fig:
+    with figure(folder, f"{rep.id}.png", rep) as fig:
         axes = fig.subplots(2, 1, sharex=True)
         axes[0].plot(experiment.time, experiment.measurements[:, 0] / 1e3, color="0.6", label="measured")
         axes[1].plot(experiment.time, experiment.measurements[:, 1], color="0.6")
@@ -281,7 +281,7 @@ def _against_classic(rep: Reproduction, c: Campaign, quick: bool) -> None:
 def fig4_9(folder: Path, quick: bool) -> Reproduction:
     c = _campaign(quick)
     rep = Reproduction("fig4.9", "Normalised estimates from the non-optimal (10 kN step) experiments beside the optimal ones")
-    with _figure(folder, "fig4.9.png", rep) as fig:
+    with figure(folder, "fig4.9.png", rep) as fig:
         ax = fig.subplots()
         for k, (study, colour) in enumerate(((c.optimal, "C0"), (c.step, "C3"))):
             for i in range(7):

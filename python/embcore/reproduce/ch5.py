@@ -27,37 +27,20 @@ from embcore.errors import ParameterError
 from embcore.params import Params
 
 from . import Reproduction, register
+from .figure import figure
 
 P = Params.optimised()
 START = 400.0
 
 
-def _figure(folder: Path, name: str, rep: Reproduction):  # type: ignore[no-untyped-def]
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    class Saver:
-        def __enter__(self):  # type: ignore[no-untyped-def]
-            self.fig = plt.figure(figsize=(8, 5))
-            return self.fig
-
-        def __exit__(self, *exc: object) -> None:
-            self.fig.tight_layout()
-            self.fig.savefig(folder / name, dpi=110)
-            plt.close(self.fig)
-            rep.files.append(name)
-
-    return Saver()
-
-
-def _step(controller: ClampForceController, target: float, rate: float = 1000.0, params: Params = P, start: float = START):  # type: ignore[no-untyped-def]
+def closed_loop_step(controller: ClampForceController, target: float, rate: float = 1000.0, params: Params = P, start: float = START):  # type: ignore[no-untyped-def]
+    """A 0.4 s closed-loop step from ``start`` to ``target`` [N] (at rest) at ``rate`` [Hz]."""
     x0 = (float(params.motor_angle(start)), 0.0) if start > 0 else (0.0, 0.0)
     return simulate_closed_loop(params, controller, Step(target, initial=start), 0.4, x0=x0, control_rate=rate)
 
 
-def _metrics(r, start: float, target: float) -> metrics.StepMetrics:  # type: ignore[no-untyped-def]
+def step_metrics(r, start: float, target: float) -> metrics.StepMetrics:  # type: ignore[no-untyped-def]
+    """The step metrics of a :func:`closed_loop_step` run, held from 0.3 s."""
     return metrics.step_metrics(
         r.time, r.clamp_force, start, target, voltage=r.voltage, current=r.current,
         motor_speed=r.motor_speed, torque=r.torque_reference, hold_from=0.3,
@@ -92,7 +75,7 @@ def fig5_10(folder: Path, quick: bool) -> Reproduction:
     rep.add("max |fit − exact| over 700 rad/s [rad]", None, fit.max_fit_error, "reported", None)
     omega, theta = exact_switching_curve(P, 0.0, 700.0)
     grid = np.linspace(-650, 650, 1301)
-    with _figure(folder, "fig5.10.png", rep) as fig:
+    with figure(folder, "fig5.10.png", rep) as fig:
         a, b = fig.subplots(2, 1, sharex=True)
         a.plot(omega, theta, label="exact (backward integration)")
         a.plot(omega, fit(omega), "--", label="5th-order fit")
@@ -108,13 +91,13 @@ def fig5_10(folder: Path, quick: bool) -> Reproduction:
 @register("fig5.5")
 def fig5_5(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig5.5", "Time-optimal feedback (5.18) chatters at the set-point; NTOC does not")
-    toc, ntoc = _step(TimeOptimalFeedback(P), 20e3), _step(Ntoc(P), 20e3)
-    mt, mn = _metrics(toc, START, 20e3), _metrics(ntoc, START, 20e3)
+    toc, ntoc = closed_loop_step(TimeOptimalFeedback(P), 20e3), closed_loop_step(Ntoc(P), 20e3)
+    mt, mn = step_metrics(toc, START, 20e3), step_metrics(ntoc, START, 20e3)
     rep.add("TOC hold chatter [sign changes/s]", "chatters", mt.hold_chatter_rate, "> 100", mt.hold_chatter_rate > 100)
     rep.add("NTOC hold chatter [sign changes/s]", "none", mn.hold_chatter_rate, "= 0", mn.hold_chatter_rate == 0)
     rep.add("TOC hold torque total variation [N·m/s]", None,
             metrics.torque_total_variation(toc.time[toc.time > 0.3], toc.torque_reference[toc.time > 0.3]), "reported", None)
-    with _figure(folder, "fig5.5.png", rep) as fig:
+    with figure(folder, "fig5.5.png", rep) as fig:
         a, b = fig.subplots(2, 1, sharex=True)
         for r, label in ((toc, "TOC (5.18)"), (ntoc, "simplified NTOC")):
             a.plot(r.time, r.clamp_force / 1e3, label=label)
@@ -220,7 +203,7 @@ def fig5_17(folder: Path, quick: bool) -> Reproduction:
         "(the nominal force→angle map makes the feedback angle move faster than the controller expects); "
         "the brake's self-locking then holds most of an overshoot as steady-state error."
     )
-    with _figure(folder, "fig5.17.png", rep) as fig:
+    with figure(folder, "fig5.17.png", rep) as fig:
         ax = fig.subplots()
         data = np.array(rows["NTOC"])
         ax.scatter(stiffness, 100 * data[:, 0], s=6, label="overshoot")

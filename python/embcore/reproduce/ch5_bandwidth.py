@@ -10,7 +10,8 @@ import numpy as np
 from embcore.control import CascadedPi, ClampForceController, Ntoc, Sine, simulate_closed_loop, tune_baseline_pi
 
 from . import Reproduction, register
-from .ch5 import P, _figure
+from .ch5 import P
+from .figure import figure
 
 LEVELS = [1e3, 5e3, 10e3, 20e3, 30e3]
 
@@ -59,7 +60,7 @@ def _sweep(make: Callable[[], ClampForceController], freqs: np.ndarray) -> dict[
 
 
 def _plot(folder: Path, name: str, rep: Reproduction, freqs: np.ndarray, gains: dict[float, np.ndarray]) -> None:
-    with _figure(folder, name, rep) as fig:
+    with figure(folder, name, rep) as fig:
         ax = fig.subplots()
         for level in LEVELS:
             ax.semilogx(freqs, gains[level], "o-", label=f"{level / 1e3:.0f} kN")

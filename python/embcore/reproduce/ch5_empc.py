@@ -20,8 +20,9 @@ from embcore.validation import reference_solve
 from embcore.errors import TableFileError
 
 from . import Reproduction, register
-from .ch5 import START, P, _figure
+from .ch5 import START, P
 from .ch5_mpc import MPC_RATE, mpc_step, rise_and_overshoot
+from .figure import figure
 
 #: The error-axis layout with the thesis grid's 630,292 points.
 SAME_SIZE_TORQUE_KNOTS = (-3, -2.5, -2, -1.5, -1, -0.75, -0.5, -0.3, -0.15, -0.05, 0, 0.05, 0.1, 0.15, 0.2, 0.3, 0.4, 0.5, 0.6, 0.75, 0.9, 1.1, 1.5, 2, 2.5, 3)
@@ -220,7 +221,7 @@ def empc_memory(folder: Path, quick: bool) -> Reproduction:
     rows = dict(points)
     same = all(abs(rows["compact i16"][k] - rows["compact f64"][k]) < 0.005 for k in (1, 4))
     rep.add("compact table: i16 storage changes the rise time by < 0.5 % (against f64)", None, "yes" if same else "no", "< 0.5 %", same)
-    with _figure(folder, "empc.memory.png", rep) as fig:
+    with figure(folder, "empc.memory.png", rep) as fig:
         a, b = fig.subplots(1, 2, sharex=True)
         for label, (kib, r2, _, _, r20, *_) in points:
             a.semilogx(kib, 100 * r2, "o")

@@ -23,8 +23,9 @@ from embcore.control import (
 from embcore.control.closed_loop import ClosedLoopResult
 
 from . import Reproduction, register
-from .ch5 import START, P, _figure
+from .ch5 import START, P
 from .ch5_time_optimal import time_optimal_rise_time
+from .figure import figure
 
 MPC_RATE = 250.0
 RECORD_RATE = 5000.0  # 0.2 ms resolution of the rise time
@@ -69,7 +70,7 @@ def fig5_24(folder: Path, quick: bool) -> Reproduction:
     pushes = bool(np.all(at_rest[below] > 0) and np.all(at_rest[above] < 0))
     rep.add("at rest, holding torque: ΔTm > 0 below 12 kN and < 0 above 14 kN", "yes", "yes" if pushes else "no", "sign structure", pushes)
     rep.add("range of ΔTm over the map [N·m]", None, f"{min(m.min() for m in maps.values()):.2f} … {max(m.max() for m in maps.values()):.2f}", "reported", None)
-    with _figure(folder, "fig5.24.png", rep) as fig:
+    with figure(folder, "fig5.24.png", rep) as fig:
         axes = fig.subplots(2, 2, sharex=True, sharey=True)
         for ax, tm in zip(axes.ravel(), torques):
             im = ax.pcolormesh(force / 1e3, speed, maps[tm].T, shading="nearest", cmap="RdBu_r", vmin=-6, vmax=6)
@@ -109,7 +110,7 @@ def fig5_25(folder: Path, quick: bool) -> Reproduction:
         rep.add(f"{label}: Hu = 1 rise / Hu = 2 rise at Hp = 20", None, slow_hu1, "≥ 1.5" if gated else "reported", slow_hu1 >= 1.5 if gated else None)
         rep.add(f"{label}: Hu = 1 rise at Hp = 20 / at Hp = 10", None, grows, "≥ 1.2", grows >= 1.2)
     rep.notes.append("Force error scaled by 100 N in the cost (SPEC §6); rise time 0–95 % at 0.2 ms resolution.")
-    with _figure(folder, "fig5.25.png", rep) as fig:
+    with figure(folder, "fig5.25.png", rep) as fig:
         axes = fig.subplots(2, 2, sharex=True)
         for col, target in enumerate((2e3, 20e3)):
             for hu in (1, 2, 3):
@@ -154,7 +155,7 @@ def fig5_26(folder: Path, quick: bool) -> Reproduction:
     rep.add("W_R/W_Q ≥ 10: larger W_Q rises faster (mean)", "yes", f"{np.mean(r100[heavy]):.4f} vs {np.mean(r1[heavy]):.4f} s", "faster", faster)
     rep.add("W_R/W_Q ≥ 10: larger W_Q uses more energy (mean)", "yes", f"{np.mean(e100[heavy]):.2f} vs {np.mean(e1[heavy]):.2f} J", "more", costlier)
     rep.notes.append("Energy: ∫ max(vq·iq, 0) dt over the first 0.15 s (as fig5.14); W_P = 50, Hp = 10, Hu = 2, 250 Hz.")
-    with _figure(folder, "fig5.26.png", rep) as fig:
+    with figure(folder, "fig5.26.png", rep) as fig:
         a, b = fig.subplots(2, 1, sharex=True)
         for w_q, (rises, energies) in sweeps.items():
             a.semilogx(ratios, rises, "o-", label=f"W_Q = {w_q:g}")
@@ -223,7 +224,7 @@ def fig5_27(folder: Path, quick: bool) -> Reproduction:
         "power the amplifier delivers (regeneration not credited); the thesis does not define its energy. NTOC at 1 kHz "
         "(ρ = 1–10e-8), MPC at 250 Hz (Hp 10, Hu 2, W_P = 50, W_R/W_Q = 1–1e4); tunings that never reach 95 % are left out."
     )
-    with _figure(folder, "fig5.27.png", rep) as fig:
+    with figure(folder, "fig5.27.png", rep) as fig:
         ax = fig.subplots()
         for name, (t, e) in fronts.items():
             finite = np.isfinite(t)
@@ -259,7 +260,7 @@ def fig5_28(folder: Path, quick: bool) -> Reproduction:
         chatter = figures["time-optimal"].hold_chatter_rate
         calm = chatter > 0 and max(figures["NTOC"].hold_chatter_rate, figures["MPC"].hold_chatter_rate) < 0.1 * chatter
         rep.add(f"{label}: time-optimal chatters at the set-point, NTOC and MPC do not", "yes", "yes" if calm else "no", "< 10 % of its rate", calm)
-    with _figure(folder, "fig5.28.png", rep) as fig:
+    with figure(folder, "fig5.28.png", rep) as fig:
         axes = fig.subplots(3, 2, sharex="col")
         for col, target in enumerate((2e3, 20e3)):
             for name in controllers:

@@ -13,7 +13,8 @@ from embcore.errors import ParameterError
 from embcore.control.time_optimal import AngleRamp, time_optimal
 
 from . import Reproduction, register
-from .ch5 import START, P, _figure, _metrics, _step
+from .ch5 import START, P, closed_loop_step, step_metrics
+from .figure import figure
 
 
 def time_optimal_rise_time(start: float, target: float) -> float:
@@ -32,7 +33,7 @@ def fig5_1(folder: Path, quick: bool) -> Reproduction:
     rep.add("final time [s]", 0.0436, r.final_time, "±1 %", abs(r.final_time / 0.0436 - 1) <= 0.01)
     rep.add("number of switches", 1.0, float(len(r.switch_times)), "= 1", len(r.switch_times) == 1)
     rep.add("Pontryagin conditions", "hold", "hold" if r.pontryagin.satisfied(1e-4) else "violated", "residual ≤ 1e-4", r.pontryagin.satisfied(1e-4))
-    with _figure(folder, "fig5.1.png", rep) as fig:
+    with figure(folder, "fig5.1.png", rep) as fig:
         a, b, c = fig.subplots(3, 1, sharex=True)
         a.plot(r.time, r.motor_angle)
         a.set_ylabel("θ [rad]")
@@ -55,7 +56,7 @@ def fig5_2(folder: Path, quick: bool) -> Reproduction:
     on_arc = (r.time > entry) & (r.time < leave)
     tm = r.motor_torque[on_arc]
     rep.add("Tm_cv on the arc [N·m]", "0.48–0.55", f"{tm.min():.3f}–{tm.max():.3f}", "within 0.46–0.57", bool(tm.size and tm.min() >= 0.46 and tm.max() <= 0.57))
-    with _figure(folder, "fig5.2.png", rep) as fig:
+    with figure(folder, "fig5.2.png", rep) as fig:
         a, b = fig.subplots(2, 1, sharex=True)
         a.plot(r.time, r.motor_angle, label="θ")
         a.plot(r.time, r.reference_angle, "--", label="θ_r")
@@ -78,7 +79,7 @@ def _gain_set(rho: float, gamma: float) -> NtocGains | None:
 def fig5_13(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig5.13", "2 kN set-point responses of the simplified NTOC for LQR-tuned gains (from contact)")
     sweeps = [("rho", [0.1e-8, 2.5e-8, 5e-8, 10e-8], 0.05), ("gamma", [0.001, 0.02, 0.03, 0.05], 5e-8)]
-    with _figure(folder, "fig5.13.png", rep) as fig:
+    with figure(folder, "fig5.13.png", rep) as fig:
         axes = fig.subplots(1, 2, sharey=True)
         for ax, (kind, values, fixed) in zip(axes, sweeps):
             rises = []
@@ -88,8 +89,8 @@ def fig5_13(folder: Path, quick: bool) -> Reproduction:
                 if g is None:
                     rep.add(f"rho={rho:.2g}, gamma={gamma:g}: gains", "invalid (oscillates)", "rejected (omega_sat < 0)", "must be rejected", True)
                     continue
-                r = _step(Ntoc(P, g), 2e3, start=0.0)
-                m = _metrics(r, 0.0, 2e3)
+                r = closed_loop_step(Ntoc(P, g), 2e3, start=0.0)
+                m = step_metrics(r, 0.0, 2e3)
                 rises.append((v, m.rise_time))
                 label = f"rho={rho:.2g}, gamma={gamma:g} (s_sat {g.s_sat:.2f}, omega_sat {g.omega_sat:.0f})"
                 rep.add(f"{label}: rise [s] / overshoot", None, f"{m.rise_time:.4f} / {m.overshoot:.4f}", "reported", None)
@@ -113,7 +114,7 @@ def _energy_window(r, start: float = 0.0, end: float = 0.15) -> float:  # type: 
 def fig5_14(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig5.14", "Rise time and energy of a 2 kN step (from contact): time-optimal vs NTOC over rho")
     rhos = np.linspace(1e-8, 10e-8, 4 if quick else 10)
-    toc = _step(TimeOptimalFeedback(P), 2e3, start=0.0)
+    toc = closed_loop_step(TimeOptimalFeedback(P), 2e3, start=0.0)
     optimal_rise = metrics.rise_time(*_time_optimal_2kn())
     rep.add("time-optimal rise time [s] (shooting)", None, optimal_rise, "reported", None)
     rep.add("time-optimal feedback energy, first 0.15 s [J]", None, _energy_window(toc), "reported", None)
@@ -123,8 +124,8 @@ def fig5_14(folder: Path, quick: bool) -> Reproduction:
         for rho in rhos:
             g = _gain_set(float(rho), gamma)
             assert g is not None
-            r = _step(Ntoc(P, g), 2e3, start=0.0)
-            rises.append(_metrics(r, 0.0, 2e3).rise_time)
+            r = closed_loop_step(Ntoc(P, g), 2e3, start=0.0)
+            rises.append(step_metrics(r, 0.0, 2e3).rise_time)
             energies.append(_energy_window(r))
         curves[gamma] = (np.array(rises), np.array(energies))
         rep.add(f"gamma={gamma}: rise time over rho [s]", "0.045–0.075", f"{min(rises):.4f}–{max(rises):.4f}", "reported", None)
@@ -134,7 +135,7 @@ def fig5_14(folder: Path, quick: bool) -> Reproduction:
         trade = bool(rises[-1] > rises[0] and energies[-1] < energies[0])
         rep.add(f"gamma={gamma}: larger rho is slower and uses less energy", "yes", "yes" if trade else "no", "trend of Fig. 5.14", trade)
     rep.notes.append("Energy: ∫ max(vq·iq, 0) dt over the first 0.15 s of the step (embcore.metrics); the thesis does not define its energy.")
-    with _figure(folder, "fig5.14.png", rep) as fig:
+    with figure(folder, "fig5.14.png", rep) as fig:
         a, b = fig.subplots(2, 1, sharex=True)
         for gamma, (rise_curve, energy_curve) in curves.items():
             a.plot(rhos, rise_curve, "o-", label=f"NTOC gamma = {gamma}")
@@ -164,7 +165,7 @@ def fig5_20(folder: Path, quick: bool) -> Reproduction:
         curves["time-optimal"].append(optimal)
         label = f"{START / 1e3:.1f}→{target / 1e3:.0f} kN"
         for rate in (1000.0, 250.0):
-            m = _metrics(_step(thesis_ntoc, target, rate=rate), START, target)
+            m = step_metrics(closed_loop_step(thesis_ntoc, target, rate=rate), START, target)
             curves[f"NTOC {rate:.0f} Hz"].append(m.rise_time)
             ratio = m.rise_time / optimal
             name = f"{rate:.0f} Hz {label}"
@@ -176,9 +177,9 @@ def fig5_20(folder: Path, quick: bool) -> Reproduction:
             rep.add(f"{name} NTOC overshoot", None, m.overshoot, "< 0.03" if rate == 1000.0 else "reported", m.overshoot < 0.03 if rate == 1000.0 else None)
             rep.add(f"{name} NTOC hold chatter [1/s]", 0.0, m.hold_chatter_rate, "= 0", m.hold_chatter_rate == 0)
             rep.add(f"{name} NTOC peak speed [rad/s]", 300.0, m.peak_speed, "reported", None)
-        curves["baseline PI"].append(_metrics(_step(pi, target), START, target).rise_time)
-        rs = _step(scheduled, target)
-        ms = _metrics(rs, START, target)
+        curves["baseline PI"].append(step_metrics(closed_loop_step(pi, target), START, target).rise_time)
+        rs = closed_loop_step(scheduled, target)
+        ms = step_metrics(rs, START, target)
         curves["scheduled NTOC"].append(ms.rise_time)
         if target < 5e3:
             ratio = ms.rise_time / optimal
@@ -188,11 +189,11 @@ def fig5_20(folder: Path, quick: bool) -> Reproduction:
             saturated = bool(np.any(np.abs(hold) >= P.Tm_max - 1e-9))
             rep.add(f"{label} scheduled NTOC hold torque reaches ±Tm_max", "no", "yes" if saturated else "no", "no", not saturated)
         else:
-            mt = _metrics(_step(thesis_ntoc, target), START, target)
+            mt = step_metrics(closed_loop_step(thesis_ntoc, target), START, target)
             same = abs(ms.rise_time - mt.rise_time) < 1e-9 and abs(ms.overshoot - mt.overshoot) < 1e-9
             rep.add(f"{label} scheduled NTOC identical to the thesis NTOC", "yes", "yes" if same else "no", "identical", same)
     rep.notes.append("'thesis' column for ratios: SPEC §6's independent implementation (5.5 / 2.9 / 1.05 / 0.98–1.00; scheduled 1.12 / 1.17).")
-    with _figure(folder, "fig5.20.png", rep) as fig:
+    with figure(folder, "fig5.20.png", rep) as fig:
         ax = fig.subplots()
         for name, values in curves.items():
             ax.plot(np.array(targets) / 1e3, values, "o-", label=name)

@@ -21,7 +21,8 @@ from embcore import judder
 from embcore.judder import BrakeCorner, JudderResult, LpvDesign
 
 from . import Reproduction, register
-from .ch5 import P, _figure
+from .ch5 import P
+from .figure import figure
 
 TWO_PI = 2.0 * math.pi
 TORQUE_REFERENCE = 100.0
@@ -128,7 +129,7 @@ def _orders(folder: Path, quick: bool, identifier: str) -> Reproduction:
         "(5 kHz current loop, NTOC at 1 kHz). The thesis does not define its power, nor its BTV; its watts are beside ours.",
         "Order 3 is gated on the prewarped Tustin; the literal (6.41) value is reported with its reason.",
     ]
-    with _figure(folder, f"{identifier}.png", rep) as fig:
+    with figure(folder, f"{identifier}.png", rep) as fig:
         axes = fig.subplots(3, 1)
         for label, r in (("uncomp.", full_base), *((f"order {n}", full[n]) for n in ds)):
             head = r.window(0.0, 4.0)
@@ -155,7 +156,7 @@ def table6_1(folder: Path, quick: bool) -> Reproduction:
 
 
 def _tuning_figure(folder: Path, name: str, rep: Reproduction, runs: dict[str, JudderResult]) -> None:
-    with _figure(folder, name, rep) as fig:
+    with figure(folder, name, rep) as fig:
         a, b = fig.subplots(2, 1, sharex=True)
         for label, r in runs.items():
             head = r.window(0.0, 4.0)
@@ -283,7 +284,7 @@ def _discretisation(folder: Path, quick: bool, order: int) -> Reproduction:
         "discrete compensator at fixed ω_d) and confirmed by 30 s simulations. Forward Euler moves each compensated "
         "mode −σ ± jW to growth ≈ ts·W²/2 − σ; Tustin keeps the internal model on the unit circle."
     )
-    with _figure(folder, f"{identifier}.png", rep) as fig:
+    with figure(folder, f"{identifier}.png", rep) as fig:
         axes = fig.subplots(2, 2)
         for i, ts in enumerate((1e-4, 1e-3)):
             for j, (hz, span) in enumerate(((3.0, 6.0), (10.0, 2.0))):

@@ -14,8 +14,9 @@ from embcore import judder
 from embcore.judder import JudderResult, ProductionSensing, QuarterVehicle, VehicleResult
 
 from . import Reproduction, register
-from .ch5 import P, _figure
+from .ch5 import P
 from .ch6 import PROFILE, WINDOW, corner, designs, force_bounds_item, run
+from .figure import figure
 
 #: The issue's goal for the online Tustin step, order 2 [ns].
 GOAL_NS = 2000.0
@@ -57,7 +58,7 @@ def lpv_online(folder: Path, quick: bool) -> Reproduction:
         "rebuilt from (ω_d, α̂_d), the Tustin solve of (6.41), output limits) on a decelerating 5 Hz wheel, best of 3; "
         "machine shared with other jobs. benchmarks/judder.py gives the same figures with a numpy baseline."
     )
-    with _figure(folder, "lpv.online.png", rep) as fig:
+    with figure(folder, "lpv.online.png", rep) as fig:
         ax = fig.subplots()
         for method, values in costs.items():
             ax.plot(list(ds), values, "o-", label=method)
@@ -106,7 +107,7 @@ def lpv_switching(folder: Path, quick: bool) -> Reproduction:
         "Dd·e_b); switching off returns Fcl_r to Fcl_ff = Tb_r/(2·μ̂·rd), a step of the compensating force present at "
         "that instant. Motor torque recorded at 5 kHz (the current-loop rate)."
     )
-    with _figure(folder, "lpv.switching.png", rep) as fig:
+    with figure(folder, "lpv.switching.png", rep) as fig:
         axes = fig.subplots(2, 2)
         for j, at in enumerate((on, off)):
             for n, r in runs.items():
@@ -188,7 +189,7 @@ def lpv_sensing(folder: Path, quick: bool) -> Reproduction:
         "no disc angle; the integrated-angle drift is reported here, its cost to the AFC of Ch. 7 in afc.sensing.",
         "Penalty = normalised RMSE with production sensing − with ideal sensors, same seed (0), 16–20 s of 20 s.",
     ]
-    with _figure(folder, "lpv.sensing.png", rep) as fig:
+    with figure(folder, "lpv.sensing.png", rep) as fig:
         a, b = fig.subplots(2, 1, sharex=True)
         for label, r in results.items():
             if label.startswith(("ideal", "deceleration torque and")):

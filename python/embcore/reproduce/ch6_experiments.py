@@ -21,8 +21,9 @@ from embcore import analysis, judder
 from embcore.judder import JudderResult
 
 from . import Reproduction, register
-from .ch5 import P, _figure
+from .ch5 import P
 from .ch6 import PLANT_GAIN, PROFILE, TWO_PI, corner, designs, force_bounds_item, run
+from .figure import figure
 
 #: Table 6.2: normalised RMSE of the Euler first-order compensator by wheel speed [Hz].
 TABLE_6_2 = {1.0: 0.549, 3.0: 0.689, 5.0: 0.707, 7.0: 0.949}
@@ -86,7 +87,7 @@ def _fixed_speeds(folder: Path, quick: bool, identifier: str) -> Reproduction:
             "speed and the loop goes unstable near 5 Hz for σ = 0.5 s⁻¹ — the thesis' 'low frequency noise with growing "
             "amplitudes' and its 94.9 % at 7 Hz."
         )
-        with _figure(folder, "table6.2.png", rep) as fig:
+        with figure(folder, "table6.2.png", rep) as fig:
             ax = fig.subplots()
             ax.plot(speeds, [100 * TABLE_6_2[h] for h in speeds], "s-", label="thesis (hardware)")
             ax.semilogy(speeds, [100 * euler[h] for h in speeds], "o-", label="ours, order 1 Euler 1 ms")
@@ -95,7 +96,7 @@ def _fixed_speeds(folder: Path, quick: bool, identifier: str) -> Reproduction:
             ax.set_ylabel("normalised RMSE [%]")
             ax.legend()
         return rep
-    with _figure(folder, "fig6.10.png", rep) as fig:
+    with figure(folder, "fig6.10.png", rep) as fig:
         axes = fig.subplots(len(spectra), 1)
         for ax, (hz, ((f0, a0), (f1, a1))) in zip(axes, spectra.items()):
             ax.plot(f0, a0, color="0.6", lw=0.8, label="uncompensated")
@@ -182,7 +183,7 @@ def _varying(folder: Path, quick: bool, identifier: str) -> Reproduction:
         "design point (Tb_r = 100 N·m). Fig. 6.12's ramp rates are read off the plot (speed 3 → 5 Hz over 9.5–14.5 s, "
         "Tb_r 20 → 100 N·m over 12.5–17.5 s)."
     )
-    with _figure(folder, f"{identifier}.png", rep) as fig:
+    with figure(folder, f"{identifier}.png", rep) as fig:
         a, b, c = fig.subplots(3, 1, sharex=True)
         a.plot(base.time, base.brake_torque, color="0.6", lw=0.6, label="uncomp.")
         for label, r in runs.items():

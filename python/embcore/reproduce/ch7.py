@@ -36,7 +36,7 @@ from embcore.judder import (
 from embcore.params import Params
 
 from . import Reproduction, register
-from .ch5 import _figure
+from .figure import figure
 
 P = Params.optimised()
 TWO_PI = 2.0 * math.pi
@@ -104,7 +104,7 @@ def fig7_2(folder: Path, quick: bool) -> Reproduction:
     rep.add("SDP solves / total solve time [s]", None, f"{sum(b.solves for b in bounds)} / {sum(b.solve_time for b in bounds):.2f}", "reported", None)
     if not quick:
         _fig7_2_extras(rep, corner, float(gains[best]))
-    with _figure(folder, "fig7.2.png", rep) as fig:
+    with figure(folder, "fig7.2.png", rep) as fig:
         ax = fig.subplots()
         ax.plot(gains, alpha, "o-", ms=3, label="α of (7.14), 4 vertices")
         ax.set_xlabel("compensator gain g [1/s]")
@@ -169,7 +169,7 @@ def fig7_3(folder: Path, quick: bool) -> Reproduction:
 
 
 def _response_figure(folder: Path, name: str, rep: Reproduction, base: JudderResult, runs: dict[str, JudderResult]) -> None:
-    with _figure(folder, name, rep) as fig:
+    with figure(folder, name, rep) as fig:
         a, b = fig.subplots(2, 1, sharex=True)
         for label, r in {"uncomp.": base, **runs}.items():
             a.plot(r.time, r.brake_torque, lw=0.8, label=label)
@@ -225,7 +225,7 @@ def fig7_5(folder: Path, quick: bool) -> Reproduction:
             diff = float(np.sqrt(np.mean((fine.brake_torque - coarse.brake_torque) ** 2))) / spread
             rep.add(f"{hz:g} Hz, order {n}: RMS(Tb_5kHz − Tb_250Hz) / uncompensated RMS", "responses match", diff, "≤ 0.1", diff <= 0.1)
             panels.append((f"{hz:g} Hz, order {n}", fine, coarse))
-    with _figure(folder, "fig7.5.png", rep) as fig:
+    with figure(folder, "fig7.5.png", rep) as fig:
         axes = fig.subplots(2, 2, sharey=True).T.ravel()
         for ax, (title, fine, coarse) in zip(axes, panels):
             ax.plot(fine.time, fine.brake_torque, lw=0.8, label="Euler 5 kHz")

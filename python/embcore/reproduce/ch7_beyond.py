@@ -39,8 +39,8 @@ from embcore.judder import (
 )
 
 from . import Reproduction, register
-from .ch5 import _figure
 from .ch7 import AFC_PERIOD, MU_HAT_RATIO, TWO_PI, P
+from .figure import figure
 
 TB_R = 150.0
 SPEED = TWO_PI * 7.0
@@ -202,7 +202,7 @@ def afc_sensing(folder: Path, quick: bool) -> Reproduction:
         "drift; it is not modelled.",
         f"Pitch-error pattern seeded ({'seed 0' if quick else 'seeds 0–9, mean'}); accelerometer noise seed 0.",
     ]
-    with _figure(folder, "afc.sensing.png", rep) as fig:
+    with figure(folder, "afc.sensing.png", rep) as fig:
         a, b = fig.subplots(1, 2)
         for label, r in drift_runs.items():
             a.plot(r.time, r.integrated_disc_angle - r.disc_angle, lw=0.8, label=label)

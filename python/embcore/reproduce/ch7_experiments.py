@@ -32,8 +32,8 @@ from embcore.judder import (
 )
 
 from . import Reproduction, register
-from .ch5 import _figure
 from .ch7 import AFC_PERIOD, P, at_samples, input_power, run_afc
+from .figure import figure
 
 TB_R = 150.0
 SWITCHES = (4.0, 8.0, 12.0)
@@ -122,7 +122,7 @@ def table7_1(folder: Path, quick: bool) -> Reproduction:
         "(34 %) comes from harmonics and noise the simulation does not have; the trend (each order lowers the error, "
         "the DC offset is removed) is what is checked."
     )
-    with _figure(folder, "table7.1.png", rep) as fig:
+    with figure(folder, "table7.1.png", rep) as fig:
         axes = fig.subplots(2, 1, sharex=True)
         for ax, (hz, run) in zip(axes, runs.items()):
             s = at_samples(run)
@@ -158,7 +158,7 @@ def fig7_7(folder: Path, quick: bool) -> Reproduction:
         "(−Re λ(A_e) = 1.16 s⁻¹ for order 1, g = 3), so a few percent of a newly compensated harmonic is still "
         "decaying there; in steady state (fig7.4, the acceptance runs) every compensated harmonic is ≥ 99 % removed."
     )
-    with _figure(folder, "fig7.7.png", rep) as fig:
+    with figure(folder, "fig7.7.png", rep) as fig:
         axes = fig.subplots(2, 1)
         for ax, hz in zip(axes, (1.0, 7.0)):
             for order in (0, 1, 2, 3):
@@ -191,7 +191,7 @@ def fig7_8(folder: Path, quick: bool) -> Reproduction:
     estimate = at_samples(runs[2]).window(*window).estimated_wheel_acceleration
     worst = float(np.max(np.abs(estimate + 2.0)))
     rep.add("order 2: max |α̂_d + 2| over 8–12 s [rad/s²]", None, worst, "≤ 0.05", worst <= 0.05)
-    with _figure(folder, "fig7.8.png", rep) as fig:
+    with figure(folder, "fig7.8.png", rep) as fig:
         a, b = fig.subplots(2, 1, sharex=True)
         for label, r in (("uncomp.", base), ("order 2", runs[2])):
             s = at_samples(r)
