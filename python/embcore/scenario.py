@@ -50,7 +50,8 @@ class ScenarioError(InputError):
     """A scenario key is unknown, of the wrong type, or out of range (the message names it)."""
 
 
-def _range(lo: float | None = None, hi: float | None = None, unit: str = "", *, open_lo: bool = False) -> dict[str, Any]:
+def allowed_range(lo: float | None = None, hi: float | None = None, unit: str = "", *, open_lo: bool = False) -> dict[str, Any]:
+    """Field metadata: the key must lie in [lo, hi] (``open_lo``: above lo) in ``unit``; None is unbounded."""
     return {"range": (lo, hi, unit, open_lo)}
 
 
@@ -63,7 +64,7 @@ class PlantSpec:
     model: Literal["full", "reduced"] = "full"
     friction: Literal["karnopp", "smooth"] = "karnopp"
     integrator: Literal["auto", "sdirk3"] = "auto"
-    initial_force: float = field(default=0.0, metadata=_range(0.0, 30e3, "N"))
+    initial_force: float = field(default=0.0, metadata=allowed_range(0.0, 30e3, "N"))
     overrides: dict[str, float] = field(default_factory=dict)
 
     def params(self) -> Params:
@@ -78,12 +79,12 @@ class PlantSpec:
 class GainsSpec:
     """``[controller.gains]``: NTOC gains (Sec. 5.2.4) or the PI force gain."""
 
-    ks: float = field(default=2.0, metadata=_range(0.0, None, "-", open_lo=True))
-    s_sat: float = field(default=4.0, metadata=_range(0.0, None, "rad", open_lo=True))
-    omega_sat: float = field(default=50.0, metadata=_range(0.0, None, "rad/s", open_lo=True))
-    kc: float = field(default=100.0, metadata=_range(0.0, None, "1/s", open_lo=True))
-    velocity_band: float = field(default=20.0, metadata=_range(0.0, 300.0, "rad/s", open_lo=True))
-    force_gain: float | None = field(default=None, metadata=_range(0.0, 1.0, "rad/s per N", open_lo=True))
+    ks: float = field(default=2.0, metadata=allowed_range(0.0, None, "-", open_lo=True))
+    s_sat: float = field(default=4.0, metadata=allowed_range(0.0, None, "rad", open_lo=True))
+    omega_sat: float = field(default=50.0, metadata=allowed_range(0.0, None, "rad/s", open_lo=True))
+    kc: float = field(default=100.0, metadata=allowed_range(0.0, None, "1/s", open_lo=True))
+    velocity_band: float = field(default=20.0, metadata=allowed_range(0.0, 300.0, "rad/s", open_lo=True))
+    force_gain: float | None = field(default=None, metadata=allowed_range(0.0, 1.0, "rad/s per N", open_lo=True))
 
 
 @dataclass(frozen=True)
@@ -93,7 +94,7 @@ class ControllerSpec:
     kind: Literal["ntoc", "pi", "toc"] = "ntoc"
     law: Literal["simplified", "general"] = "simplified"
     boundary_layer: Literal["fixed", "scheduled"] = "fixed"
-    friction_eps: float | None = field(default=None, metadata=_range(0.0, 1e4, "s/rad"))
+    friction_eps: float | None = field(default=None, metadata=allowed_range(0.0, 1e4, "s/rad"))
     gains: GainsSpec = field(default_factory=GainsSpec)
 
 
@@ -101,8 +102,8 @@ class ControllerSpec:
 class RatesSpec:
     """``[rates]``: loop rates [Hz]; periods must be whole multiples of the 200 µs current loop."""
 
-    control: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
-    reference: float | None = field(default=None, metadata=_range(1.0, 5000.0, "Hz"))
+    control: float = field(default=1000.0, metadata=allowed_range(1.0, 5000.0, "Hz"))
+    reference: float | None = field(default=None, metadata=allowed_range(1.0, 5000.0, "Hz"))
 
 
 @dataclass(frozen=True)
@@ -115,31 +116,31 @@ class ReferenceSpec:
     """
 
     kind: Literal["step", "ramp", "triangle", "sine", "piecewise", "file"] = "step"
-    target: float = field(default=20e3, metadata=_range(0.0, 30e3, "N"))
-    initial: float = field(default=0.0, metadata=_range(0.0, 30e3, "N"))
-    at: float = field(default=0.0, metadata=_range(0.0, None, "s"))
-    slope: float = field(default=1e5, metadata=_range(0.0, None, "N/s", open_lo=True))
-    low: float = field(default=0.0, metadata=_range(0.0, 30e3, "N"))
-    high: float = field(default=20e3, metadata=_range(0.0, 30e3, "N"))
-    mean: float = field(default=10e3, metadata=_range(0.0, 30e3, "N"))
-    amplitude: float = field(default=5e3, metadata=_range(0.0, 15e3, "N"))
-    frequency: float = field(default=1.0, metadata=_range(0.0, 1000.0, "Hz", open_lo=True))
+    target: float = field(default=20e3, metadata=allowed_range(0.0, 30e3, "N"))
+    initial: float = field(default=0.0, metadata=allowed_range(0.0, 30e3, "N"))
+    at: float = field(default=0.0, metadata=allowed_range(0.0, None, "s"))
+    slope: float = field(default=1e5, metadata=allowed_range(0.0, None, "N/s", open_lo=True))
+    low: float = field(default=0.0, metadata=allowed_range(0.0, 30e3, "N"))
+    high: float = field(default=20e3, metadata=allowed_range(0.0, 30e3, "N"))
+    mean: float = field(default=10e3, metadata=allowed_range(0.0, 30e3, "N"))
+    amplitude: float = field(default=5e3, metadata=allowed_range(0.0, 15e3, "N"))
+    frequency: float = field(default=1.0, metadata=allowed_range(0.0, 1000.0, "Hz", open_lo=True))
     phase: float = 0.0
     times: list[float] = field(default_factory=list)
     values: list[float] = field(default_factory=list)
     path: str = ""
     column: str = ""
-    dt: float = field(default=1e-3, metadata=_range(0.0, None, "s", open_lo=True))
+    dt: float = field(default=1e-3, metadata=allowed_range(0.0, None, "s", open_lo=True))
 
 
 @dataclass(frozen=True)
 class SensorSpec:
     """``[sensors]``: load cell and speed measurement."""
 
-    force_noise_std: float = field(default=0.0, metadata=_range(0.0, 1e4, "N"))
-    force_quantum: float = field(default=0.0, metadata=_range(0.0, 1e3, "N"))
-    counts_per_revolution: float | None = field(default=None, metadata=_range(1.0, 2.0**32, "counts"))
-    speed_noise_std: float = field(default=0.0, metadata=_range(0.0, 100.0, "rad/s"))
+    force_noise_std: float = field(default=0.0, metadata=allowed_range(0.0, 1e4, "N"))
+    force_quantum: float = field(default=0.0, metadata=allowed_range(0.0, 1e3, "N"))
+    counts_per_revolution: float | None = field(default=None, metadata=allowed_range(1.0, 2.0**32, "counts"))
+    speed_noise_std: float = field(default=0.0, metadata=allowed_range(0.0, 100.0, "rad/s"))
 
 
 @dataclass(frozen=True)
@@ -149,8 +150,8 @@ class DiscSpec:
     kind: Literal["none", "fourier"] = "none"
     amplitudes: list[float] = field(default_factory=list)
     phases: list[float] = field(default_factory=list)
-    mu: float = field(default=0.607, metadata=_range(0.0, 2.0, "-", open_lo=True))
-    radius: float = field(default=0.127, metadata=_range(0.0, 1.0, "m", open_lo=True))
+    mu: float = field(default=0.607, metadata=allowed_range(0.0, 2.0, "-", open_lo=True))
+    radius: float = field(default=0.127, metadata=allowed_range(0.0, 1.0, "m", open_lo=True))
 
 
 @dataclass(frozen=True)
@@ -158,8 +159,8 @@ class WheelSpec:
     """``[wheel]``: wheel (disc) speed profile: constant, or a ramp from ``speed``."""
 
     kind: Literal["none", "constant", "ramp"] = "none"
-    speed: float = field(default=0.0, metadata=_range(0.0, 500.0, "rad/s"))
-    acceleration: float = field(default=0.0, metadata=_range(-1000.0, 1000.0, "rad/s²"))
+    speed: float = field(default=0.0, metadata=allowed_range(0.0, 500.0, "rad/s"))
+    acceleration: float = field(default=0.0, metadata=allowed_range(-1000.0, 1000.0, "rad/s²"))
 
 
 CHANNELS = (
@@ -173,12 +174,12 @@ class LogSpec:
     """``[log]``: logged rate [Hz] (a multiple of the current-loop period), preview rate, and
     the channels of the full-rate blocks (all by default; ``time`` always)."""
 
-    rate: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
-    preview_rate: float = field(default=50.0, metadata=_range(1.0, 5000.0, "Hz"))
+    rate: float = field(default=1000.0, metadata=allowed_range(1.0, 5000.0, "Hz"))
+    preview_rate: float = field(default=50.0, metadata=allowed_range(1.0, 5000.0, "Hz"))
     channels: list[str] = field(default_factory=lambda: list(CHANNELS))
 
 
-class _TomlScenario:
+class TomlScenario:
     """Reading and writing a scenario dataclass as TOML; ``source`` keeps the text it was read from."""
 
     source: str
@@ -205,12 +206,12 @@ class _TomlScenario:
 
 
 @dataclass(frozen=True)
-class Scenario(_TomlScenario):
+class Scenario(TomlScenario):
     """A whole run. ``Scenario.from_dict(tomllib.load(...))`` validates; so does the constructor."""
 
     name: str = "scenario"
-    duration: float = field(default=1.0, metadata=_range(0.0, 1e6, "s", open_lo=True))
-    seed: int = field(default=0, metadata=_range(0, 2**63 - 1, ""))
+    duration: float = field(default=1.0, metadata=allowed_range(0.0, 1e6, "s", open_lo=True))
+    seed: int = field(default=0, metadata=allowed_range(0, 2**63 - 1, ""))
     plant: PlantSpec = field(default_factory=PlantSpec)
     controller: ControllerSpec = field(default_factory=ControllerSpec)
     rates: RatesSpec = field(default_factory=RatesSpec)
@@ -222,8 +223,8 @@ class Scenario(_TomlScenario):
     source: str = field(default="", repr=False, compare=False, metadata={"internal": True})
 
     def __post_init__(self) -> None:
-        _check_name(self.name)
-        _check_dataclass(self, "")
+        check_name(self.name)
+        check_dataclass(self, "")
         _check_cross(self)
 
 
@@ -231,7 +232,7 @@ class Scenario(_TomlScenario):
 _NAME = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,63}")
 
 
-def _check_name(name: object) -> None:
+def check_name(name: object) -> None:
     """Reject a scenario ``name`` that is not a safe file-name stem (no folders, never empty)."""
     if not isinstance(name, str) or not _NAME.fullmatch(name):
         raise ScenarioError(
@@ -295,12 +296,14 @@ def _coerce(hint: Any, value: Any, key: str) -> Any:
     raise ScenarioError(f"scenario key `{key}` has an unsupported type")  # pragma: no cover
 
 
-def _check_dataclass(obj: Any, path: str) -> None:
+def check_dataclass(obj: Any, path: str) -> None:
+    """Every number of a spec dataclass (nested ones under ``path``) finite and within its
+    :func:`allowed_range`."""
     for f in fields(obj):
         key = f"{path}.{f.name}" if path else f.name
         value = getattr(obj, f.name)
         if is_dataclass(value):
-            _check_dataclass(value, key)
+            check_dataclass(value, key)
             continue
         values = value if isinstance(value, list) else list(value.values()) if isinstance(value, dict) else [value]
         for v in values:
@@ -318,13 +321,14 @@ def _check_dataclass(obj: Any, path: str) -> None:
             raise ScenarioError(f"scenario key `{key}` = {value!r}; allowed {allowed} {unit}".rstrip())
 
 
-def _multiple(key: str, rate: float) -> None:
+def check_rate(key: str, rate: float) -> None:
+    """A loop rate [Hz] whose period is a whole number of 200 µs current-loop periods."""
     periods = 1.0 / (rate * 2e-4)
     if abs(periods - round(periods)) > 1e-9 * periods:
         raise ScenarioError(f"scenario key `{key}` = {rate:g} Hz; allowed rates whose period is a whole number of 200 µs current-loop periods (5000, 2500, 1000, 500, 250, 125, … Hz)")
 
 
-def _check_log(channels: list[str], allowed: tuple[str, ...], rate: float, preview_rate: float) -> None:
+def check_log(channels: list[str], allowed: tuple[str, ...], rate: float, preview_rate: float) -> None:
     """``[log]``: ``channels`` among ``allowed`` (or ``time``), preview no faster than the log."""
     unknown = [c for c in channels if c not in allowed and c != "time"]
     if unknown:
@@ -334,11 +338,11 @@ def _check_log(channels: list[str], allowed: tuple[str, ...], rate: float, previ
 
 
 def _check_cross(s: Scenario) -> None:
-    _multiple("rates.control", s.rates.control)
+    check_rate("rates.control", s.rates.control)
     if s.rates.reference is not None:
-        _multiple("rates.reference", s.rates.reference)
-    _multiple("log.rate", s.log.rate)
-    _check_log(s.log.channels, CHANNELS, s.log.rate, s.log.preview_rate)
+        check_rate("rates.reference", s.rates.reference)
+    check_rate("log.rate", s.log.rate)
+    check_log(s.log.channels, CHANNELS, s.log.rate, s.log.preview_rate)
     r = s.reference
     if r.kind in ("step", "ramp") and r.at >= s.duration:
         raise ScenarioError(f"scenario key `reference.at` = {r.at:g}; allowed < duration = {s.duration:g} s (the step must happen in the run)")
@@ -389,7 +393,8 @@ def _toml_value(v: Any) -> str:
     return repr(v)
 
 
-def _read_scenario_file(path: Path) -> str:
+def read_scenario_file(path: Path) -> str:
+    """The text of a scenario file, or a :class:`ScenarioError` saying why it cannot be read."""
     try:
         return path.read_text(encoding="utf-8")
     except OSError as error:
@@ -403,7 +408,7 @@ def _read_scenario_file(path: Path) -> str:
 def load_scenario(path: str | Path) -> Scenario:
     """Read and validate a scenario TOML file."""
     p = Path(path)
-    scenario = Scenario.from_toml(_read_scenario_file(p))
+    scenario = Scenario.from_toml(read_scenario_file(p))
     if scenario.reference.kind == "file" and not Path(scenario.reference.path).is_absolute():
         object.__setattr__(scenario.reference, "path", str(p.parent / scenario.reference.path))
     return scenario

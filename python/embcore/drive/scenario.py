@@ -29,13 +29,13 @@ from embcore.scenario import (
     PlantSpec,
     ScenarioError,
     SensorSpec,
-    _check_dataclass,
-    _check_log,
-    _check_name,
-    _multiple,
-    _range,
-    _read_scenario_file,
-    _TomlScenario,
+    TomlScenario,
+    allowed_range,
+    check_dataclass,
+    check_log,
+    check_name,
+    check_rate,
+    read_scenario_file,
 )
 
 from .cycle import DriveCycle, load_cycle
@@ -67,7 +67,7 @@ class CycleSpec:
     """``[cycle]``: which standard cycle (:data:`embcore.drive.CYCLES`) and how often in a row."""
 
     name: Literal["wltc3b", "udds", "hwfet", "us06"] = "wltc3b"
-    repeat: int = field(default=1, metadata=_range(1, 1000, ""))
+    repeat: int = field(default=1, metadata=allowed_range(1, 1000, ""))
 
     def cycle(self) -> DriveCycle:
         return load_cycle(self.name).repeat(self.repeat)
@@ -79,16 +79,16 @@ class VehicleParams:
     share of the drag area, rolling resistance, magic-formula tyre Fz·D·sin(C·atan(B·s)), and the
     speed at the start. Defaults: a quarter of a 1600 kg car on a dry road."""
 
-    mass: float = field(default=400.0, metadata=_range(0.0, 1e4, "kg", open_lo=True))
-    wheel_radius: float = field(default=0.31, metadata=_range(0.0, 2.0, "m", open_lo=True))
-    wheel_inertia: float = field(default=1.2, metadata=_range(0.0, 100.0, "kg·m²", open_lo=True))
-    drag_area: float = field(default=0.165, metadata=_range(0.0, 10.0, "m²"))
-    air_density: float = field(default=1.2, metadata=_range(0.0, 2.0, "kg/m³"))
-    rolling_resistance: float = field(default=0.01, metadata=_range(0.0, 0.2, "-"))
-    peak_friction: float = field(default=1.0, metadata=_range(0.0, 2.0, "-", open_lo=True))
-    stiffness_factor: float = field(default=10.0, metadata=_range(0.0, 100.0, "-", open_lo=True))
-    shape_factor: float = field(default=1.9, metadata=_range(0.0, 1.99, "-", open_lo=True))
-    initial_speed: float = field(default=0.0, metadata=_range(0.0, 100.0, "m/s"))
+    mass: float = field(default=400.0, metadata=allowed_range(0.0, 1e4, "kg", open_lo=True))
+    wheel_radius: float = field(default=0.31, metadata=allowed_range(0.0, 2.0, "m", open_lo=True))
+    wheel_inertia: float = field(default=1.2, metadata=allowed_range(0.0, 100.0, "kg·m²", open_lo=True))
+    drag_area: float = field(default=0.165, metadata=allowed_range(0.0, 10.0, "m²"))
+    air_density: float = field(default=1.2, metadata=allowed_range(0.0, 2.0, "kg/m³"))
+    rolling_resistance: float = field(default=0.01, metadata=allowed_range(0.0, 0.2, "-"))
+    peak_friction: float = field(default=1.0, metadata=allowed_range(0.0, 2.0, "-", open_lo=True))
+    stiffness_factor: float = field(default=10.0, metadata=allowed_range(0.0, 100.0, "-", open_lo=True))
+    shape_factor: float = field(default=1.9, metadata=allowed_range(0.0, 1.99, "-", open_lo=True))
+    initial_speed: float = field(default=0.0, metadata=allowed_range(0.0, 100.0, "m/s"))
 
     def to_rust(self) -> dict[str, float]:
         return {k: v for k, v in self.__dict__.items() if k != "initial_speed"}
@@ -98,13 +98,13 @@ class VehicleParams:
 class DriverGains:
     """``[driver]``: F = m_eff·(a_cycle(t + preview) + kp·e + ki·∫e) + Fres(v) (``rust/driver.rs``)."""
 
-    speed_gain: float = field(default=2.0, metadata=_range(0.0, 100.0, "1/s"))
-    integral_gain: float = field(default=0.5, metadata=_range(0.0, 100.0, "1/s²"))
-    preview: float = field(default=0.1, metadata=_range(0.0, 5.0, "s"))
-    max_drive_torque: float = field(default=1200.0, metadata=_range(0.0, 1e4, "N·m"))
-    max_brake_torque: float = field(default=2000.0, metadata=_range(0.0, 4000.0, "N·m"))
-    hold_torque: float = field(default=100.0, metadata=_range(0.0, 4000.0, "N·m"))
-    standstill_speed: float = field(default=0.1, metadata=_range(0.0, 5.0, "m/s"))
+    speed_gain: float = field(default=2.0, metadata=allowed_range(0.0, 100.0, "1/s"))
+    integral_gain: float = field(default=0.5, metadata=allowed_range(0.0, 100.0, "1/s²"))
+    preview: float = field(default=0.1, metadata=allowed_range(0.0, 5.0, "s"))
+    max_drive_torque: float = field(default=1200.0, metadata=allowed_range(0.0, 1e4, "N·m"))
+    max_brake_torque: float = field(default=2000.0, metadata=allowed_range(0.0, 4000.0, "N·m"))
+    hold_torque: float = field(default=100.0, metadata=allowed_range(0.0, 4000.0, "N·m"))
+    standstill_speed: float = field(default=0.1, metadata=allowed_range(0.0, 5.0, "m/s"))
 
     def to_rust(self) -> dict[str, float]:
         return dict(self.__dict__)
@@ -120,11 +120,11 @@ class DriveDiscSpec:
     amplitudes: list[float] = field(default_factory=list)
     phases: list[float] = field(default_factory=list)
     scaling: Literal["stiffness", "proportional", "fixed"] = "stiffness"
-    mu: float = field(default=MU, metadata=_range(0.0, 2.0, "-", open_lo=True))
-    radius: float = field(default=DISC_RADIUS, metadata=_range(0.0, 1.0, "m", open_lo=True))
+    mu: float = field(default=MU, metadata=allowed_range(0.0, 2.0, "-", open_lo=True))
+    radius: float = field(default=DISC_RADIUS, metadata=allowed_range(0.0, 1.0, "m", open_lo=True))
     initial_angle: float = 0.0
-    torque_noise_std: float = field(default=0.0, metadata=_range(0.0, 100.0, "N·m"))
-    wheel_speed_noise_std: float = field(default=0.0, metadata=_range(0.0, 10.0, "rad/s"))
+    torque_noise_std: float = field(default=0.0, metadata=allowed_range(0.0, 100.0, "N·m"))
+    wheel_speed_noise_std: float = field(default=0.0, metadata=allowed_range(0.0, 10.0, "rad/s"))
 
 
 @dataclass(frozen=True)
@@ -135,24 +135,24 @@ class CompensatorSpec:
     is the friction estimate of the force feed-forward, with or without compensation."""
 
     kind: Literal["none", "lpv"] = "none"
-    order: int = field(default=2, metadata=_range(1, 3, ""))
+    order: int = field(default=2, metadata=allowed_range(1, 3, ""))
     method: Literal["tustin-prewarped", "tustin", "euler"] = "tustin-prewarped"
-    design_torque: float = field(default=150.0, metadata=_range(0.0, 4000.0, "N·m", open_lo=True))
+    design_torque: float = field(default=150.0, metadata=allowed_range(0.0, 4000.0, "N·m", open_lo=True))
     wheel_speed_range: list[float] = field(default_factory=lambda: [0.5, 20.0])
-    acceleration_bandwidth: float = field(default=10.0, metadata=_range(0.0, None, "rad/s", open_lo=True))
-    mu_hat: float = field(default=DEFAULT_MU_HAT, metadata=_range(0.0, 2.0, "-", open_lo=True))
-    min_torque: float = field(default=10.0, metadata=_range(0.0, 4000.0, "N·m"))
-    min_wheel_speed: float = field(default=math.pi, metadata=_range(0.0, 1000.0, "rad/s"))
+    acceleration_bandwidth: float = field(default=10.0, metadata=allowed_range(0.0, None, "rad/s", open_lo=True))
+    mu_hat: float = field(default=DEFAULT_MU_HAT, metadata=allowed_range(0.0, 2.0, "-", open_lo=True))
+    min_torque: float = field(default=10.0, metadata=allowed_range(0.0, 4000.0, "N·m"))
+    min_wheel_speed: float = field(default=math.pi, metadata=allowed_range(0.0, 1000.0, "rad/s"))
 
 
 @dataclass(frozen=True)
 class DriveRatesSpec:
     """``[rates]``: clamp-force controller, compensator (and torque sensor), vehicle and driver [Hz]."""
 
-    control: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
-    compensator: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
-    vehicle: float = field(default=1000.0, metadata=_range(1.0, 5000.0, "Hz"))
-    driver: float = field(default=100.0, metadata=_range(1.0, 5000.0, "Hz"))
+    control: float = field(default=1000.0, metadata=allowed_range(1.0, 5000.0, "Hz"))
+    compensator: float = field(default=1000.0, metadata=allowed_range(1.0, 5000.0, "Hz"))
+    vehicle: float = field(default=1000.0, metadata=allowed_range(1.0, 5000.0, "Hz"))
+    driver: float = field(default=100.0, metadata=allowed_range(1.0, 5000.0, "Hz"))
 
 
 @dataclass(frozen=True)
@@ -160,8 +160,8 @@ class DriveLogSpec:
     """``[log]``: logged rate [Hz], the rate of the decimated preview (MCAP preview topic and the
     rerun viewer), and the channels of the full-rate blocks (all by default)."""
 
-    rate: float = field(default=500.0, metadata=_range(1.0, 5000.0, "Hz"))
-    preview_rate: float = field(default=20.0, metadata=_range(0.1, 5000.0, "Hz"))
+    rate: float = field(default=500.0, metadata=allowed_range(1.0, 5000.0, "Hz"))
+    preview_rate: float = field(default=20.0, metadata=allowed_range(0.1, 5000.0, "Hz"))
     channels: list[str] = field(default_factory=lambda: list(DRIVE_CHANNELS))
 
 
@@ -170,18 +170,18 @@ class EventRules:
     """``[events]``: a braking event is where the brake is asked for and the body moves faster
     than ``min_speed``; gaps shorter than ``merge_gap`` join events; shorter events are dropped."""
 
-    min_speed: float = field(default=0.5, metadata=_range(0.0, 100.0, "m/s"))
-    merge_gap: float = field(default=0.5, metadata=_range(0.0, 60.0, "s"))
-    min_duration: float = field(default=0.5, metadata=_range(0.0, 600.0, "s"))
+    min_speed: float = field(default=0.5, metadata=allowed_range(0.0, 100.0, "m/s"))
+    merge_gap: float = field(default=0.5, metadata=allowed_range(0.0, 60.0, "s"))
+    min_duration: float = field(default=0.5, metadata=allowed_range(0.0, 600.0, "s"))
 
 
 @dataclass(frozen=True)
-class DriveScenario(_TomlScenario):
+class DriveScenario(TomlScenario):
     """A whole drive-cycle run; ``duration`` defaults to the cycle's length."""
 
     name: str = "drive"
-    duration: float | None = field(default=None, metadata=_range(0.0, 1e6, "s", open_lo=True))
-    seed: int = field(default=0, metadata=_range(0, 2**63 - 1, ""))
+    duration: float | None = field(default=None, metadata=allowed_range(0.0, 1e6, "s", open_lo=True))
+    seed: int = field(default=0, metadata=allowed_range(0, 2**63 - 1, ""))
     cycle: CycleSpec = field(default_factory=CycleSpec)
     vehicle: VehicleParams = field(default_factory=VehicleParams)
     driver: DriverGains = field(default_factory=DriverGains)
@@ -196,8 +196,8 @@ class DriveScenario(_TomlScenario):
     source: str = field(default="", repr=False, compare=False, metadata={"internal": True})
 
     def __post_init__(self) -> None:
-        _check_name(self.name)
-        _check_dataclass(self, "")
+        check_name(self.name)
+        check_dataclass(self, "")
         _check_cross(self)
 
     @property
@@ -209,10 +209,10 @@ class DriveScenario(_TomlScenario):
 def _check_cross(s: DriveScenario) -> None:
     for key, rate in (("rates.control", s.rates.control), ("rates.compensator", s.rates.compensator),
                       ("rates.vehicle", s.rates.vehicle), ("rates.driver", s.rates.driver), ("log.rate", s.log.rate)):
-        _multiple(key, rate)  # fmt: skip
+        check_rate(key, rate)  # fmt: skip
     if s.plant.initial_force != 0.0:
         raise ScenarioError("scenario key `plant.initial_force`: a drive cycle starts with the brake open; allowed 0 N")
-    _check_log(s.log.channels, DRIVE_CHANNELS, s.log.rate, s.log.preview_rate)
+    check_log(s.log.channels, DRIVE_CHANNELS, s.log.rate, s.log.preview_rate)
     d = s.disc
     if d.profile == "custom" and (not d.amplitudes or len(d.amplitudes) != len(d.phases)):
         raise ScenarioError("scenario key `disc.phases`: a custom profile needs one phase per amplitude (≥ 1 harmonic)")
@@ -235,4 +235,4 @@ def is_drive_scenario(path: str | Path) -> bool:
 
 def load_drive_scenario(path: str | Path) -> DriveScenario:
     """Read and validate a drive-scenario TOML file."""
-    return DriveScenario.from_toml(_read_scenario_file(Path(path)))
+    return DriveScenario.from_toml(read_scenario_file(Path(path)))

@@ -55,7 +55,7 @@ from embcore._arrays import as_float_array
 from embcore.errors import EmbcoreError, InputError, ParameterError
 
 from .corner import BrakeCorner, check_order
-from .lpv import DEFAULT_WHEEL_SPEED_RANGE, _positive
+from .lpv import DEFAULT_WHEEL_SPEED_RANGE, check_positive
 
 __all__ = [
     "DEFAULT_WHEEL_ACCELERATION_RANGE",
@@ -276,7 +276,7 @@ class DecayRateLmi:
     def bound(self, gain: float | ArrayLike, *, tolerance: float = 1e-4) -> DecayBound:
         """The largest decay rate α of (7.14) for ``gain`` by bisection (Procedure 7.1, module docs)."""
         g = gain_vector(self.order, gain)
-        tol = _positive("tolerance", tolerance)
+        tol = check_positive("tolerance", tolerance)
         upper = min(-float(np.max(np.linalg.eigvals(a).real)) for a in self._scaled(g))
         p, total = self._feasible(g, 0.0)
         solves = 1
@@ -380,7 +380,7 @@ class AfcDesign:
 
     def _loop_parts(self, wheel_speed: float, sample_time: float) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
         """(Φp, Γp) of the exact ZOH model (6.1), R = e^{S·ts}, the Euler input ts·G·Dewᵀ, Γ."""
-        ts = _positive("sample_time", sample_time)
+        ts = check_positive("sample_time", sample_time)
         c, n = self.corner, self.order
         m = scipy.linalg.expm(np.block([[c.a, c.bu], [np.zeros((1, 3))]]) * ts)
         rotation = scipy.linalg.expm(c.exosystem(n, wheel_speed) * ts)
@@ -391,7 +391,7 @@ class AfcDesign:
         """The sampled closed loop on [x̄, ŵ] at constant ω_d (module docs); ``plant_gain`` scales
         the true output C·x̄ against the design's (μ/μ̂)."""
         phi, gam, rot, adapt, gamma = self._loop_parts(wheel_speed, sample_time)
-        cg = _positive("plant_gain", plant_gain) * self.corner.c
+        cg = check_positive("plant_gain", plant_gain) * self.corner.c
         return np.asarray(np.block([[phi, gam @ gamma], [rot @ adapt @ cg, rot]]), dtype=np.float64)
 
     def spectral_radius(self, wheel_speed: float, sample_time: float = 4e-3, *, plant_gain: float = 1.0) -> float:
@@ -409,7 +409,7 @@ class AfcDesign:
         _, _, rot, adapt, _ = self._loop_parts(wheel_speed, sample_time)
         a_cl = self.sampled_loop_matrix(wheel_speed, sample_time, plant_gain=plant_gain)
         b = np.vstack([np.zeros((2, 1)), rot @ adapt])
-        c = np.hstack([_positive("plant_gain", plant_gain) * self.corner.c, np.zeros((1, rot.shape[0]))])
+        c = np.hstack([check_positive("plant_gain", plant_gain) * self.corner.c, np.zeros((1, rot.shape[0]))])
         eye = np.eye(a_cl.shape[0])
         out = np.empty(f.size, dtype=np.complex128)
         for i, z in enumerate(np.exp(1j * f * float(sample_time))):

@@ -69,7 +69,7 @@ Method = Literal["euler", "tustin", "tustin-prewarped"]
 DEFAULT_WHEEL_SPEED_RANGE = (2.0 * math.pi * 0.5, 2.0 * math.pi * 10.0)
 
 
-def _positive(name: str, value: float) -> float:
+def check_positive(name: str, value: float) -> float:
     v = float(value)
     if not (math.isfinite(v) and v > 0):
         raise ParameterError(f"parameter `{name}` = {value} is invalid: allowed finite and > 0")
@@ -107,8 +107,8 @@ class ObserverNoise:
     def __post_init__(self) -> None:
         _non_negative("noise.motor_speed", self.motor_speed)
         _non_negative("noise.offset", self.offset)
-        _positive("noise.harmonic", self.harmonic)
-        _positive("noise.measurement", self.measurement)
+        check_positive("noise.harmonic", self.harmonic)
+        check_positive("noise.measurement", self.measurement)
 
     def bw(self, order: int) -> FloatArray:
         """Bw = [0, motor_speed, offset, 0, ν, …, 0, ν]ᵀ, shape (2n+3, 1)."""
@@ -124,12 +124,12 @@ def lqr_gain(corner: BrakeCorner, q: float | ArrayLike = 1.0, r: float = 1.0) ->
     """Kx = −R⁻¹·Buᵀ·P (6.37) for ū = Kx·x̂, P from the CARE; ``q`` a scalar (·I) or 2×2."""
     qm = np.asarray(q, dtype=float)
     if qm.ndim == 0:
-        qm = float(_positive("q", float(qm))) * np.eye(2)
+        qm = float(check_positive("q", float(qm))) * np.eye(2)
     if qm.shape != (2, 2) or not np.all(np.isfinite(qm)):
         raise InputError(f"input `q` is invalid: shape {qm.shape}; allowed a positive scalar or a finite 2×2 matrix")
     if np.min(np.linalg.eigvalsh(0.5 * (qm + qm.T))) < 0:
         raise InputError("input `q` is invalid: must be positive semi-definite")
-    rv = _positive("r", r)
+    rv = check_positive("r", r)
     p = scipy.linalg.solve_continuous_are(corner.a, corner.bu, qm, np.array([[rv]]))
     return np.asarray(-(corner.bu.T @ p) / rv, dtype=np.float64).reshape(2)
 
@@ -330,8 +330,8 @@ class LpvDesign:
         ``plant_gain`` scales the true output C·x̄ against the design's: μ/μ̂ for a friction
         mismatch (1/0.9 in the acceptance scenarios; 1: the design model).
         """
-        ts = _positive("sample_time", sample_time)
-        g = _positive("plant_gain", plant_gain)
+        ts = check_positive("sample_time", sample_time)
+        g = check_positive("plant_gain", plant_gain)
         comp = self.compensator(method, ts, acceleration_bandwidth=min(10.0, 0.5 / ts))
         ad, bd, cd, dd = comp.discrete_matrices(wheel_speed, 0.0)
         c = self.corner
@@ -362,14 +362,14 @@ class LpvDesign:
         as :meth:`sampled_closed_loop`.
         """
         f = as_float_array("frequencies", frequencies).reshape(-1)
-        g = _positive("plant_gain", plant_gain)
+        g = check_positive("plant_gain", plant_gain)
         c = self.corner
         if sample_time is None:
             ac, bc, cc = self.compensator_matrices(wheel_speed)
             a, bu, cp, d_k = c.a, c.bu, c.c, 0.0
             points = 1j * f
         else:
-            ts = _positive("sample_time", sample_time)
+            ts = check_positive("sample_time", sample_time)
             comp = self.compensator(method, ts, acceleration_bandwidth=min(10.0, 0.5 / ts))
             ac, bc, cc, d_k = comp.discrete_matrices(wheel_speed, 0.0)
             m = scipy.linalg.expm(np.block([[c.a, c.bu], [np.zeros((1, 3))]]) * ts)
