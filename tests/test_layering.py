@@ -130,7 +130,8 @@ def python_graph(root: Path = PYTHON, package: str = "embcore") -> Graph:
                     targets.add(_deepest(alias.name, modules))
             elif isinstance(node, ast.ImportFrom):
                 if node.level:
-                    base = here.split(".")[: len(here.split(".")) - node.level + 1]
+                    package_parts = here.split(".")
+                    base = package_parts[: len(package_parts) - node.level + 1]
                     source = ".".join([*base, node.module] if node.module else base)
                 else:
                     source = node.module or ""
