@@ -13,8 +13,8 @@ starts with ``crate::``, ``super::`` or ``self::`` counts: in ``use`` declaratio
 Paths inside ``#[cfg(test)] mod tests { … }`` count too: a test module compiles into the file it
 sits in, so its imports are that file's. A path maps to the file of the deepest module it names
 (``crate::a::b::Item`` → ``rust/a/b.rs`` or ``rust/a/b/mod.rs``, else ``rust/a.rs`` …, ``lib.rs``
-for the crate root); a file naming itself is no edge, and ``pub mod x;`` declares a module
-without importing it.
+for the crate root); a file naming itself is no edge, and neither ``pub mod x;`` (it declares
+a module) nor ``pub(in crate::a)`` (a visibility) imports anything.
 """
 
 from __future__ import annotations
@@ -36,8 +36,9 @@ Graph = dict[str, set[str]]
 
 
 def find_cycles(graph: Mapping[str, Iterable[str]]) -> list[list[str]]:
-    """One cycle per strongly connected component of more than one node (self-edges ignored),
-    each as ``[a, b, …, a]``, sorted."""
+    """The cycles of ``graph`` (self-edges ignored), each as ``[a, b, …, a]``, sorted: in every
+    strongly connected component of more than one node, the shortest cycle through its first
+    node, then through each node that no cycle listed so far passes."""
     nodes = sorted(set(graph) | {t for targets in graph.values() for t in targets})
     edges = {n: sorted(t for t in graph.get(n, ()) if t != n) for n in nodes}
     index: dict[str, int] = {}
@@ -70,12 +71,18 @@ def find_cycles(graph: Mapping[str, Iterable[str]]) -> list[list[str]]:
     for node in nodes:
         if node not in index:
             connect(node)
-    return sorted(_cycle_in(edges, set(c)) for c in components)
+    cycles = []
+    for component in components:
+        covered: set[str] = set()
+        for node in component:
+            if node not in covered:
+                cycles.append(_cycle_through(node, edges, set(component)))
+                covered.update(cycles[-1])
+    return sorted(cycles)
 
 
-def _cycle_in(edges: Mapping[str, list[str]], component: set[str]) -> list[str]:
-    """The shortest cycle through the component's first node (breadth-first)."""
-    start = min(component)
+def _cycle_through(start: str, edges: Mapping[str, list[str]], component: set[str]) -> list[str]:
+    """The shortest cycle through ``start`` inside its component (breadth-first)."""
     came_from: dict[str, str] = {}
     frontier = [start]
     while frontier:
@@ -91,7 +98,7 @@ def _cycle_in(edges: Mapping[str, list[str]], component: set[str]) -> list[str]:
                     came_from[target] = node
                     following.append(target)
         frontier = following
-    raise AssertionError(f"no cycle in the component {sorted(component)}")  # pragma: no cover
+    raise AssertionError(f"no cycle through {start} in {sorted(component)}")  # pragma: no cover
 
 
 def _report(cycles: list[list[str]]) -> str:
@@ -203,6 +210,8 @@ def rust_blank(source: str) -> str:
 
 
 _PATH_START = re.compile(r"(?<![\w:$])\$?(crate|super|self)\s*::")
+_PATH = re.compile(r"\$?\w+(\s*::\s*\w+)*")
+_VISIBILITY = re.compile(r"(?<![\w:])pub\s*\(\s*in\s[^)]*\)")
 _USE = re.compile(r"(?<![\w:])use\s+([^;]*);")
 _INLINE_MOD = re.compile(r"(?<![\w:])mod\s+(\w+)\s*\{")
 
@@ -210,7 +219,7 @@ _INLINE_MOD = re.compile(r"(?<![\w:])mod\s+(\w+)\s*\{")
 def use_paths(tree: str) -> list[list[str]]:
     """The paths of one ``use`` tree (``crate::{a::b, c::{self, d as e}}`` → ``crate::a::b``,
     ``crate::c``, ``crate::c::d``); ``*`` and renames end a path."""
-    tokens = re.findall(r"::|[{},*]|\w+|\S", tree)
+    tokens = [t for t in re.findall(r"::|[{},*]|\w+|\S", tree) if t != "$"]
     paths: list[list[str]] = []
 
     def parse(position: int, prefix: list[str]) -> int:
@@ -260,7 +269,7 @@ def rust_graph(root: Path = RUST) -> Graph:
     files = rust_files(root)
     graph: Graph = {}
     for module, path in files.items():
-        code = rust_blank(path.read_text(encoding="utf-8"))
+        code = _VISIBILITY.sub(lambda m: " " * len(m.group()), rust_blank(path.read_text(encoding="utf-8")))
         inline = []  # (start, end, name) of each `mod name { … }`
         for match in _INLINE_MOD.finditer(code):
             depth, j = 1, match.end()
@@ -277,7 +286,7 @@ def rust_graph(root: Path = RUST) -> Graph:
             found.extend((match.start(), p) for p in use_paths(match.group(1)))
         rest = _USE.sub(lambda m: " " * len(m.group()), code)
         for match in _PATH_START.finditer(rest):
-            tail = re.match(r"\$?\w+(\s*::\s*\w+)*", rest[match.start():])
+            tail = _PATH.match(rest, match.start())
             assert tail is not None
             found.append((match.start(), re.split(r"\s*::\s*", tail.group().lstrip("$"))))
 
@@ -317,6 +326,7 @@ def _rust_target(scope: tuple[str, ...], segments: list[str], files: Mapping[tup
 def test_cycles_are_found_and_printed() -> None:
     assert find_cycles({"a": {"b"}, "b": {"c"}, "c": {"a", "d"}, "d": {"d"}}) == [["a", "b", "c", "a"]]
     assert find_cycles({"a": {"a", "b"}, "b": set()}) == []
+    assert find_cycles({"a": {"b"}, "b": {"a", "c"}, "c": {"b"}}) == [["a", "b", "a"], ["c", "b", "c"]]
 
 
 def test_python_graph_follows_every_kind_of_import(tmp_path: Path) -> None:
@@ -348,17 +358,17 @@ def test_rust_graph_follows_uses_paths_and_test_modules(tmp_path: Path) -> None:
     for name, text in {
         "lib.rs": "pub mod a;\npub mod error;\n",
         "error.rs": "pub struct E;\n",
-        "a/mod.rs": "pub mod b;\npub mod c;\npub fn f() {}\n",
+        "a/mod.rs": "pub mod b;\npub mod c;\npub fn f() {}\nmacro_rules! e { () => { $crate::error::E } }\n",
         "a/b/mod.rs": "pub mod d;\nuse super::{c::{self, G as H}, f};\n// use crate::error::E;\n",
         "a/b/d.rs": 'fn g() { let s = "crate::error::E"; let c = \'"\'; super::super::f(); }\n'
         "#[cfg(test)]\nmod tests {\n    use super::*;\n    use crate::error::{E};\n}\n",
-        "a/c.rs": "use crate::a::b::d::Item;\nfn h<'a>(x: &'a str) -> &'a str { let _ = self::h; x }\n",
+        "a/c.rs": "use crate::a::b::d::Item;\npub(in crate::a) fn h<'a>(x: &'a str) -> &'a str { let _ = self::h; x }\n",
     }.items():
         (tmp_path / name).write_text(text)
     assert rust_graph(tmp_path) == {
         "lib.rs": set(),
         "error.rs": set(),
-        "a/mod.rs": set(),
+        "a/mod.rs": {"error.rs"},
         "a/b/mod.rs": {"a/c.rs", "a/mod.rs"},
         "a/b/d.rs": {"a/mod.rs", "error.rs"},
         "a/c.rs": {"a/b/d.rs"},
