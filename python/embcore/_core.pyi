@@ -68,20 +68,20 @@ __all__ = [
     "ClosedLoopRun",
     "Controller",
     "DriveRun",
-    "MpcTable",
-    "TableAxis",
-    "TableLayout",
     "Dynamometer",
     "JudderRun",
     "LpvCompensator",
+    "MpcTable",
     "Plant",
+    "TableAxis",
+    "TableLayout",
     "__version__",
     "brake_torque",
     "check_mpc_settings",
     "check_params",
     "clamp_force",
-    "closed_loop_gains",
     "clamp_force_slope",
+    "closed_loop_gains",
     "explicit_mpc_controller",
     "fit_switching_polynomial",
     "ident_design",
@@ -95,6 +95,7 @@ __all__ = [
     "nmpc_solve",
     "nmpc_solve_batch",
     "ntoc_controller",
+    "parameter_set",
     "pi_controller",
     "read_log",
     "recover_log",
@@ -104,12 +105,13 @@ __all__ = [
     "static_friction",
     "switching_curve",
     "time_controller_steps",
-    "toc_controller",
     "time_optimal_arc",
+    "toc_controller",
 ]
 
 __version__: str
 
+def parameter_set(name: Literal["nominal", "optimised"]) -> list[tuple[str, float]]: ...
 def check_params(params: Any) -> None: ...
 def clamp_force(params: Any, motor_angle: _F64) -> _F64: ...
 def clamp_force_slope(params: Any, motor_angle: _F64) -> _F64: ...

@@ -19,6 +19,11 @@ from embcore.errors import ParameterError
 
 __all__ = ["Params", "clamp_force", "motor_angle"]
 
+# The thesis' parameter sets, written once in the Rust core. ``i_max`` is left out: None (the
+# default) means Tm_max/Kt, which is what the tables give.
+_TABLE_3_1 = {name: value for name, value in _core.parameter_set("nominal") if name != "i_max"}
+_TABLE_4_3 = {name: value for name, value in _core.parameter_set("optimised") if name != "i_max"}
+
 
 @dataclass(frozen=True)
 class Params:
@@ -77,15 +82,15 @@ class Params:
     Tv: float
     mu_s: float
     omega_s: float
-    eps: float = 1000.0
-    eps_v: float = 1e-3
-    kcp: float = 0.3385
-    kci: float = 199.0
-    current_loop_period: float = 2e-4
-    Fcl_max: float = 30_000.0
-    Tm_max: float = 3.0
-    vq_max: float = 42.0
-    omega_max: float = 300.0
+    eps: float = _TABLE_3_1["eps"]
+    eps_v: float = _TABLE_3_1["eps_v"]
+    kcp: float = _TABLE_3_1["kcp"]
+    kci: float = _TABLE_3_1["kci"]
+    current_loop_period: float = _TABLE_3_1["current_loop_period"]
+    Fcl_max: float = _TABLE_3_1["Fcl_max"]
+    Tm_max: float = _TABLE_3_1["Tm_max"]
+    vq_max: float = _TABLE_3_1["vq_max"]
+    omega_max: float = _TABLE_3_1["omega_max"]
     i_max: float | None = None
 
     def __post_init__(self) -> None:
@@ -103,29 +108,12 @@ class Params:
     @classmethod
     def nominal(cls) -> Params:
         """Table 3.1: values from the manufacturer and the steady-state tests of Procedure 3.1."""
-        kt = 4.65e-2
-        return cls(
-            J=2.91e-4,
-            Kt=kt,
-            Kb=2.0 / 3.0 * kt,
-            Lm=5.64e-5,
-            N=2.63e-5,
-            Rm=5.00e-2,
-            k1=-3.54e-1,
-            k2=3.52e1,
-            TC=7.67e-2,
-            Ts0=4.68e-2,
-            Tv=4.46e-4,
-            mu_s=3.55e-5,
-            omega_s=2.89e1,
-        )
+        return cls(**_TABLE_3_1)
 
     @classmethod
     def optimised(cls) -> Params:
         """Table 4.3: the rapidly identified parameters, the simulation truth of Ch. 5–7."""
-        return cls.nominal().replace(
-            k1=-2.98e-1, k2=3.29e1, TC=1.28e-1, Ts0=4.31e-2, Tv=1.09e-3, mu_s=5.40e-5, omega_s=1.17e1
-        )
+        return cls(**_TABLE_4_3)
 
     def replace(self, **changes: float | None) -> Params:
         """A copy with some fields changed (validated again).

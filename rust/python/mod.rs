@@ -22,6 +22,7 @@ use pyo3::prelude::*;
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add_function(wrap_pyfunction!(params::check_params, m)?)?;
+    m.add_function(wrap_pyfunction!(params::parameter_set, m)?)?;
     m.add_function(wrap_pyfunction!(model::clamp_force, m)?)?;
     m.add_function(wrap_pyfunction!(model::clamp_force_slope, m)?)?;
     m.add_function(wrap_pyfunction!(model::motor_angle, m)?)?;

@@ -3,7 +3,7 @@
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
-use super::errors::guarded;
+use super::errors::{guarded, InputError};
 use crate::params::EmbParams;
 
 pub fn params_from(obj: &Bound<'_, PyAny>) -> PyResult<EmbParams> {
@@ -58,4 +58,16 @@ fn current_limit(obj: &Bound<'_, PyAny>) -> PyResult<f64> {
 #[pyfunction]
 pub fn check_params(params: &Bound<'_, PyAny>) -> PyResult<()> {
     params_from(params).map(|_| ())
+}
+
+/// A parameter set of the thesis by name — `"nominal"` (Table 3.1) or `"optimised"` (Table 4.3) —
+/// as (field, value) pairs in field order: the one place their values are written.
+#[pyfunction]
+pub fn parameter_set(name: &str) -> PyResult<Vec<(&'static str, f64)>> {
+    let p = match name {
+        "nominal" => EmbParams::nominal(),
+        "optimised" => EmbParams::optimised(),
+        other => return Err(InputError::new_err(format!("parameter set {other:?} is unknown; allowed \"nominal\" or \"optimised\""))),
+    };
+    Ok(p.fields().to_vec())
 }
