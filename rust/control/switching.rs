@@ -6,9 +6,12 @@
 //! speed as the independent variable: dθ/dω = J·ω / (Tm − N·Fcl(θ) − T̄f(θ, ω)) (from (5.1)),
 //! RK4 on a uniform speed grid. The tabulated θ(ω) is then a plain array lookup.
 
+use nalgebra::SVector;
+
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::friction::smooth_friction_with;
+use crate::plant::integrate::{Explicit, Rhs, Rk4};
 use crate::plant::stiffness::load_torque;
 
 /// Grid points per branch of a tabulated exact curve.
@@ -26,26 +29,33 @@ pub struct ExactSwitchingCurve {
     lower: [f64; CURVE_POINTS],
 }
 
-fn slope(p: &EmbParams, eps: f64, torque: f64, theta: f64, omega: f64) -> f64 {
-    p.j * omega / (torque - load_torque(p, theta) - smooth_friction_with(p, eps, theta, omega))
+/// dθ/dω along the curve with the torque held, the speed ω as the independent variable.
+struct CurveSlope<'a> {
+    p: &'a EmbParams,
+    eps: f64,
+    torque: f64,
+}
+
+impl Rhs<1> for CurveSlope<'_> {
+    #[inline]
+    fn rhs(&self, omega: f64, theta: &SVector<f64, 1>) -> SVector<f64, 1> {
+        let (p, theta) = (self.p, theta[0]);
+        SVector::<f64, 1>::new(p.j * omega / (self.torque - load_torque(p, theta) - smooth_friction_with(p, self.eps, theta, omega)))
+    }
 }
 
 /// Fill `out[k]` = θ at ω = sign·k·step, integrating dθ/dω from (θf, 0) with Tm = −sign·Tm_max.
 fn integrate_branch(p: &EmbParams, eps: f64, final_angle: f64, step: f64, sign: f64, out: &mut [f64]) {
-    let torque = -sign * p.tm_max;
+    let slope = CurveSlope { p, eps, torque: -sign * p.tm_max };
     let h = sign * step / RK4_SUBSTEPS as f64;
-    let (mut theta, mut omega) = (final_angle, 0.0);
-    out[0] = theta;
+    let (mut theta, mut omega) = (SVector::<f64, 1>::new(final_angle), 0.0);
+    out[0] = final_angle;
     for value in out.iter_mut().skip(1) {
         for _ in 0..RK4_SUBSTEPS {
-            let k1 = slope(p, eps, torque, theta, omega);
-            let k2 = slope(p, eps, torque, theta + 0.5 * h * k1, omega + 0.5 * h);
-            let k3 = slope(p, eps, torque, theta + 0.5 * h * k2, omega + 0.5 * h);
-            let k4 = slope(p, eps, torque, theta + h * k3, omega + h);
-            theta += h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4);
+            theta = Rk4.advance(&slope, omega, &theta, h);
             omega += h;
         }
-        *value = theta;
+        *value = theta[0];
     }
 }
 

@@ -15,6 +15,7 @@ use nalgebra::Vector4;
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::friction::{friction_partials, smooth_friction_with, static_friction};
+use crate::plant::integrate::{Explicit, Rhs, Rk4};
 use crate::plant::stiffness::{clamp_force_slope, load_torque};
 
 /// Longest arc, in steps, that one call integrates (guards against run-away durations).
@@ -159,12 +160,18 @@ pub fn state_costate_rhs(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64
     Vector4::new(omega, omega_dot, p1_dot, p2_dot)
 }
 
-fn rk4_step(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f64) -> Vector4<f64> {
-    let k1 = state_costate_rhs(p, eps, mode, z);
-    let k2 = state_costate_rhs(p, eps, mode, &(z + k1 * (0.5 * h)));
-    let k3 = state_costate_rhs(p, eps, mode, &(z + k2 * (0.5 * h)));
-    let k4 = state_costate_rhs(p, eps, mode, &(z + k3 * h));
-    z + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0)
+/// [`state_costate_rhs`] under one arc's mode, for the integrators.
+struct StateCostate<'a> {
+    p: &'a EmbParams,
+    eps: f64,
+    mode: ArcMode,
+}
+
+impl Rhs<4> for StateCostate<'_> {
+    #[inline]
+    fn rhs(&self, _: f64, z: &Vector4<f64>) -> Vector4<f64> {
+        state_costate_rhs(self.p, self.eps, self.mode, z)
+    }
 }
 
 /// One RK4 step of length `h`, split into substeps if it can reach the tanh band.
@@ -177,13 +184,14 @@ fn rk4_step(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f64) ->
 fn advance(p: &EmbParams, eps: f64, mode: ArcMode, z: &Vector4<f64>, h: f64) -> Vector4<f64> {
     let ts = static_friction(p, z[0]);
     let reach = 1.25 * h * (p.tm_max + load_torque(p, z[0]) + ts + p.tv * z[1].abs()) / p.j;
+    let arc = StateCostate { p, eps, mode }; // autonomous: the steps' time is immaterial
     if eps * (z[1].abs() - reach) >= BAND {
-        return rk4_step(p, eps, mode, z, h);
+        return Rk4.advance(&arc, 0.0, z, h);
     }
     let stiffness = h * eps * ts / p.j; // the friction slope at ω = 0 × step
     let substeps = (stiffness.max(eps * reach) / SUBSTEP).ceil().max(1.0);
     let hs = h / substeps;
-    (0..substeps as usize).fold(*z, |y, _| rk4_step(p, eps, mode, &y, hs))
+    (0..substeps as usize).fold(*z, |y, _| Rk4.advance(&arc, 0.0, &y, hs))
 }
 
 /// Equal steps covering `duration` with none longer than `settings.step`.

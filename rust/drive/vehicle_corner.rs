@@ -10,9 +10,9 @@
 //!
 //! Neither speed reverses (the brake holds a stopped wheel, resistance stops the body). The
 //! wheel/tyre pair is stiff (a time constant of Jw·v/(rw²·Fz·B·C·D), 0.2 ms near walking
-//! speed), so each step is linearly implicit Euler (Rosenbrock–Euler): (I − h·J)·Δx = h·f(x)
-//! with the Jacobian J of the tyre and resistance forces (the slip denominator frozen over the
-//! step). A wheel that would turn backwards within a step is stopped and held by the brake
+//! speed), so each step is linearly implicit Euler (Rosenbrock–Euler,
+//! [`crate::plant::integrate::linearly_implicit_euler`]): (I − h·J)·Δx = h·f(x) with the
+//! Jacobian J of the tyre and resistance forces (the slip denominator frozen over the step). A wheel that would turn backwards within a step is stopped and held by the brake
 //! (the step is redone with ω = 0) until the net torque on it exceeds the brake torque.
 //!
 //! **Energy ledger.** Each step's powers use the forces of the linearised step and the mean of
@@ -21,6 +21,7 @@
 //! kinetic energy to the brake.
 
 use crate::error::{EmbError, Result};
+use crate::plant::integrate::linearly_implicit_euler;
 
 /// g [m/s²].
 pub const GRAVITY: f64 = 9.80665;
@@ -243,13 +244,12 @@ impl VehicleCorner {
         let (fx, dfx) = self.tyre_at(v, w);
         let (fres, dfres) = p.resistance(v);
         let (dfx_dv, dfx_dw) = (-dfx / denominator, dfx * r / denominator);
-        // (I − h·J)·Δ = h·f
-        let f = [(fx - fres) / p.mass, (drive - brake - r * fx) / p.wheel_inertia];
-        let j = [[(dfx_dv - dfres) / p.mass, dfx_dw / p.mass], [-r * dfx_dv / p.wheel_inertia, -r * dfx_dw / p.wheel_inertia]];
-        let a = [[1.0 - h * j[0][0], -h * j[0][1]], [-h * j[1][0], 1.0 - h * j[1][1]]];
-        let det = a[0][0] * a[1][1] - a[0][1] * a[1][0];
-        let dv = h * (f[0] * a[1][1] - a[0][1] * f[1]) / det;
-        let dw = h * (a[0][0] * f[1] - a[1][0] * f[0]) / det;
+        let [dv, dw] = linearly_implicit_euler::increment_2(
+            h,
+            [fx - fres, drive - brake - r * fx],
+            [[dfx_dv - dfres, dfx_dw], [-r * dfx_dv, -r * dfx_dw]],
+            [p.mass, p.wheel_inertia],
+        );
         let tyre_force = fx + dfx_dv * dv + dfx_dw * dw;
         stopping_body(p, h, v, dv, tyre_force, fres + dfres * dv, w + dw)
     }
@@ -262,7 +262,7 @@ impl VehicleCorner {
         let (fx, dfx) = self.tyre_at(v, 0.0);
         let (fres, dfres) = p.resistance(v);
         let dfx_dv = -dfx / denominator;
-        let dv = if v < STOP_SPEED { -v } else { h * (fx - fres) / p.mass / (1.0 - h * (dfx_dv - dfres) / p.mass) };
+        let dv = if v < STOP_SPEED { -v } else { linearly_implicit_euler::increment_1(h, fx - fres, dfx_dv - dfres, p.mass) };
         stopping_body(p, h, v, dv, fx + dfx_dv * dv, fres + dfres * dv, 0.0)
     }
 }

@@ -13,6 +13,8 @@ use nalgebra::{Matrix2, SMatrix, Vector2};
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::friction::friction_partials;
+use crate::plant::integrate::{BackwardEuler, Integrator};
+use crate::plant::reduced::ReducedRhs;
 use crate::plant::stiffness::{clamp_force, clamp_force_slope};
 
 /// Number of identified parameters: [k1, k2, TC, Ts0, Tv, mu_s, omega_s].
@@ -70,49 +72,10 @@ fn partials(p: &EmbParams, x: &Vector2<f64>) -> (Matrix2<f64>, SMatrix<f64, 2, N
     (jx, jp)
 }
 
-fn rhs(p: &EmbParams, x: &Vector2<f64>, torque: f64) -> Vector2<f64> {
-    crate::plant::reduced::reduced_rhs(p, x, torque)
-}
-
-/// One backward-Euler step: solve y = x + h·f(y) by Newton with a backtracking line search
-/// (plain Newton can cycle on the tanh), to round-off so the sensitivities are consistent.
+/// One backward-Euler step of the control-oriented model with the torque held, solved to
+/// round-off so the sensitivities are consistent ([`BackwardEuler`]); errors report t = 0.
 pub(crate) fn implicit_step(p: &EmbParams, x: &Vector2<f64>, torque: f64, h: f64) -> Result<Vector2<f64>> {
-    let residual_of = |y: &Vector2<f64>| y - x - rhs(p, y, torque) * h;
-    let scale = Vector2::new(1.0 + x[0].abs(), 1.0 + x[1].abs());
-    let norm = |r: &Vector2<f64>| (r[0] / scale[0]).abs().max((r[1] / scale[1]).abs());
-    let mut y = *x + rhs(p, x, torque) * h;
-    let mut residual = residual_of(&y);
-    for _ in 0..60 {
-        let current = norm(&residual);
-        if current <= 1e-15 {
-            return Ok(y);
-        }
-        let (jx, _) = partials(p, &y);
-        let delta = (Matrix2::identity() - jx * h)
-            .lu()
-            .solve(&residual)
-            .ok_or_else(|| EmbError::Integration { time: 0.0, reason: "singular Newton matrix".into() })?;
-        let mut step = 1.0;
-        let mut candidate = y - delta;
-        let mut candidate_residual = residual_of(&candidate);
-        while norm(&candidate_residual) >= current && step > 1e-6 {
-            step *= 0.5;
-            candidate = y - delta * step;
-            candidate_residual = residual_of(&candidate);
-        }
-        let converged = step == 1.0 && norm(&delta.component_div(&scale)) <= 1e-13;
-        let stalled = step <= 1e-6;
-        y = candidate;
-        residual = candidate_residual;
-        if converged || (stalled && current <= 1e-9) {
-            return Ok(y);
-        }
-    }
-    // Round-off can keep the last digits from settling; accept a residual at that level.
-    if norm(&residual) <= 1e-9 {
-        return Ok(y);
-    }
-    Err(EmbError::Integration { time: 0.0, reason: "backward-Euler Newton did not converge".into() })
+    BackwardEuler.step(&ReducedRhs { p, torque }, 0.0, x, h)
 }
 
 /// The state of the discrete map and its sensitivities between samples: advanced one sample at

@@ -10,12 +10,13 @@
 //! that holds it there (Rm·iq + Kb·ω), until the PI's voltage no longer pushes past it. So
 //! Kt·|iq| never exceeds Kt·i_max, even while the PI overshoots.
 //!
-//! Between samples the mechanics are integrated by [`super::integrate`]: explicit RK4 in
+//! Between samples the mechanics are integrated by [`super::integrate::Hybrid`]: explicit RK4 in
 //! Karnopp slip when a global bound of h·‖J‖∞ is ≤ 1 (the slip ODE is not stiff), SDIRK3 for the
 //! stiff smooth-friction model or when [`SlipScheme::Implicit`] is chosen. With Karnopp friction
 //! the model is hybrid: *slip* (sign s of ω fixed, a smooth ODE) and *stick* (ω = 0, θ fixed,
 //! the current obeys a linear ODE solved in closed form). Switching is event-driven:
-//! a zero crossing of ω in slip is located by Illinois regula falsi on the step length, and the
+//! a zero crossing of ω in slip is located by Illinois regula falsi on the step length
+//! ([`super::integrate::hybrid::locate_event`]), and the
 //! break-away instant |Kt·iq − Tl| = Ts in stick is solved analytically, so a stuck motor never
 //! creeps. The band |ω| ≤ eps_v of (3.10) also sticks a slipping motor that slows without
 //! crossing zero while |Te| ≤ Ts.
@@ -23,7 +24,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use super::friction::{friction_partials, static_friction};
-use super::integrate::{rk4_step, step_robust, StiffRhs};
+use super::integrate::hybrid::{locate_event, ExplicitSteps, EXPLICIT_STEP_LIMIT};
+use super::integrate::{Hybrid, Integrator, Rhs, Stiff};
 use super::stiffness::{clamp_force, clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
@@ -79,8 +81,8 @@ struct ArmatureRhs<'a> {
     current_held: Option<f64>,
 }
 
-impl StiffRhs<3> for ArmatureRhs<'_> {
-    fn rhs(&self, x: &Vector3<f64>) -> Vector3<f64> {
+impl Rhs<3> for ArmatureRhs<'_> {
+    fn rhs(&self, _: f64, x: &Vector3<f64>) -> Vector3<f64> {
         let p = self.p;
         let (theta, omega) = (x[0], x[1]);
         let r = omega * self.inv.omega_s;
@@ -97,8 +99,10 @@ impl StiffRhs<3> for ArmatureRhs<'_> {
         };
         Vector3::new(omega, (-p.n * force - tf + p.kt * x[2]) * self.inv.j, current_rate) // (3.6)
     }
+}
 
-    fn jacobian(&self, x: &Vector3<f64>) -> Matrix3<f64> {
+impl Stiff<3> for ArmatureRhs<'_> {
+    fn jacobian(&self, _: f64, x: &Vector3<f64>) -> Matrix3<f64> {
         let p = self.p;
         let (direction, slope) = match self.slip_sign {
             Some(s) => (s, 0.0),
@@ -151,7 +155,7 @@ pub struct FullOrderPlant {
     inv: Reciprocals,
     friction: FrictionModel,
     substeps: usize,
-    explicit: Explicit,
+    explicit: ExplicitSteps,
     state: FullState,
     mode: Mode,
     /// Some(c) while the amplifier holds iq at c·i_max in slip.
@@ -185,7 +189,7 @@ impl FullOrderPlant {
                 allowed: format!("[-i_max, i_max] = ±{} A, the amplifier's current limit", params.i_max),
             });
         }
-        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, explicit: Explicit::Never, state: initial, mode: Mode::Smooth, current_held: None, time: 0.0 };
+        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, explicit: ExplicitSteps::Never, state: initial, mode: Mode::Smooth, current_held: None, time: 0.0 };
         plant = plant.with_scheme(SlipScheme::Auto);
         plant.mode = plant.initial_mode();
         Ok(plant)
@@ -223,10 +227,10 @@ impl FullOrderPlant {
     pub fn with_scheme(mut self, scheme: SlipScheme) -> Self {
         let h = self.params.current_loop_period / self.substeps as f64;
         self.explicit = match (scheme, self.friction) {
-            (SlipScheme::Implicit, _) | (_, FrictionModel::Smooth) => Explicit::Never,
+            (SlipScheme::Implicit, _) | (_, FrictionModel::Smooth) => ExplicitSteps::Never,
             (SlipScheme::Auto, FrictionModel::Karnopp) => match slip_jacobian_bound(&self.params) {
-                Some(bound) if h * bound <= EXPLICIT_STEP_LIMIT => Explicit::Always,
-                _ => Explicit::Check,
+                Some(bound) if h * bound <= EXPLICIT_STEP_LIMIT => ExplicitSteps::Always,
+                _ => ExplicitSteps::Check,
             },
         };
         self
@@ -386,7 +390,8 @@ impl FullOrderPlant {
         };
         let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign, current_held: self.current_held };
         let x0 = Vector3::new(self.state.motor_angle, self.state.motor_speed, self.state.current);
-        let x1 = advance_armature(&rhs, &x0, h, time, self.explicit)?;
+        // Explicit only in Karnopp slip: `explicit` is `Never` for smooth friction.
+        let x1 = Hybrid(self.explicit).step(&rhs, time, &x0, h)?;
         let limit = self.params.i_max;
         let reaching = (self.current_held.is_none() && x1[2].abs() > limit).then(|| x1[2].signum());
         // Without the current limit in play only the speed can cross (the common, fast case).
@@ -430,7 +435,8 @@ impl FullOrderPlant {
         let limit = self.params.i_max;
         let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign, current_held: self.current_held };
         let events = self.slip_events(voltage, sign, reaching, x0);
-        let (tau, x_event) = locate_event(&rhs, x0, x1, h, |x| events.margin(x), time, self.explicit)?;
+        let tolerance = 1e-9 * (1.0 + x0[1].abs());
+        let (tau, x_event) = locate_event(&Hybrid(self.explicit), &rhs, time, x0, x1, h, |x| events.margin(x), tolerance)?;
         let event = events.first(&x_event, x1);
         self.set_armature(&x_event);
         // Two events within the tolerance of each other: whichever is taken, iq stays in range.
@@ -521,46 +527,6 @@ impl SlipEvents<'_> {
     }
 }
 
-/// Largest h·‖J‖∞ for which a Karnopp slip step is taken by explicit RK4 (its real stability
-/// interval is 2.79; the norm bounds the spectral radius, so this keeps a wide margin).
-const EXPLICIT_STEP_LIMIT: f64 = 1.0;
-
-/// One step of the armature ODE: explicit RK4 where the slip phase is not stiff (Karnopp
-/// friction has no tanh, and at 200 µs the electrical and mechanical modes give h·‖J‖ ≈ 0.3),
-/// the L-stable SDIRK3 otherwise (smooth friction, or `SlipScheme::Implicit`).
-fn advance_armature(
-    rhs: &ArmatureRhs<'_>,
-    x0: &Vector3<f64>,
-    h: f64,
-    time: f64,
-    explicit: Explicit,
-) -> Result<Vector3<f64>> {
-    if rhs.slip_sign.is_some() {
-        let use_rk4 = match explicit {
-            Explicit::Always => true,
-            Explicit::Never => false,
-            Explicit::Check => {
-                let j = rhs.jacobian(x0);
-                h * (0..3).map(|i| j.row(i).abs().sum()).fold(0.0, f64::max) <= EXPLICIT_STEP_LIMIT
-            }
-        };
-        if use_rk4 {
-            return Ok(rk4_step(rhs, x0, h));
-        }
-    }
-    step_robust(rhs, x0, h, time)
-}
-
-/// Whether slip steps are explicit, resolved once per plant from [`SlipScheme`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Explicit {
-    Never,
-    /// The slip Jacobian's bound times the step is within the limit everywhere.
-    Always,
-    /// Check h·‖J(x)‖∞ at every step (no global bound, e.g. a stiffening curve k1 ≥ 0).
-    Check,
-}
-
 /// An upper bound of ‖J‖∞ of the Karnopp slip right-hand side over every reachable state, or
 /// None if the stiffness slope is unbounded (k1 ≥ 0). For k1 < 0 the slope dFcl/dθ peaks at
 /// θ = −k2/(3·k1) at −k2²/(3·k1), the force at θ* = −2·k2/(3·k1); the Stribeck term's ω-slope
@@ -576,46 +542,6 @@ fn slip_jacobian_bound(p: &EmbParams) -> Option<f64> {
     let mechanical = ((p.n + p.mu_s) * slope + p.tv + stribeck + p.kt) / p.j;
     let electrical = (p.kb + p.rm) / p.lm;
     Some(mechanical.max(electrical).max(1.0))
-}
-
-/// Step length τ ∈ (0, h] at which `margin` (≥ 0 at x0, < 0 at x1) reaches 0, by Illinois
-/// regula falsi on re-stepped states.
-fn locate_event(
-    rhs: &ArmatureRhs<'_>,
-    x0: &Vector3<f64>,
-    x1: &Vector3<f64>,
-    h: f64,
-    margin: impl Fn(&Vector3<f64>) -> f64,
-    time: f64,
-    explicit: Explicit,
-) -> Result<(f64, Vector3<f64>)> {
-    let (mut a, mut fa) = (0.0, margin(x0));
-    let (mut b, mut fb) = (h, margin(x1));
-    let mut xb = *x1;
-    let mut side = 0;
-    for _ in 0..60 {
-        let tau = if fa - fb > 0.0 { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
-        let tau = tau.clamp(a + 1e-3 * (b - a), b - 1e-3 * (b - a));
-        let x = advance_armature(rhs, x0, tau, time, explicit)?;
-        let f = margin(&x);
-        if f.abs() <= 1e-9 * (1.0 + x0[1].abs()) || (b - a) <= 1e-14 * h.max(1e-300) {
-            return Ok((tau, x));
-        }
-        if f < 0.0 {
-            (b, fb, xb) = (tau, f, x);
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        } else {
-            (a, fa) = (tau, f);
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    Ok((b, xb))
 }
 
 /// Number of current-loop periods in `duration` (must be a positive integer multiple).

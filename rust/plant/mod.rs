@@ -1,5 +1,5 @@
 //! EMB plant models (Ch. 3): stiffness, friction, the full-order simulation model with its
-//! current loop, the control-oriented and discrete models, the stiff integrator and the
+//! current loop, the control-oriented and discrete models, the integrators and the
 //! open-loop runner that records a trajectory.
 
 pub mod friction;

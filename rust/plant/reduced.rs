@@ -8,7 +8,7 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::friction::friction_partials;
-use super::integrate::{step_robust, StiffRhs};
+use super::integrate::{Explicit, ForwardEuler, Integrator, Rhs, Rk4, Sdirk3, Stiff};
 use super::stiffness::{clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
@@ -20,12 +20,15 @@ pub struct ReducedRhs<'a> {
     pub torque: f64,
 }
 
-impl StiffRhs<2> for ReducedRhs<'_> {
-    fn rhs(&self, x: &Vector2<f64>) -> Vector2<f64> {
+impl Rhs<2> for ReducedRhs<'_> {
+    #[inline]
+    fn rhs(&self, _: f64, x: &Vector2<f64>) -> Vector2<f64> {
         reduced_rhs(self.p, x, self.torque)
     }
+}
 
-    fn jacobian(&self, x: &Vector2<f64>) -> Matrix2<f64> {
+impl Stiff<2> for ReducedRhs<'_> {
+    fn jacobian(&self, _: f64, x: &Vector2<f64>) -> Matrix2<f64> {
         let p = self.p;
         let (theta, omega) = (x[0], x[1]);
         let t = (p.eps * omega).tanh();
@@ -118,7 +121,7 @@ impl ReducedPlant {
         let h = dt / steps as f64;
         let rhs = ReducedRhs { p: &self.params, torque };
         for k in 0..steps {
-            self.state = step_robust(&rhs, &self.state, h, self.time + k as f64 * h)?;
+            self.state = Sdirk3.step(&rhs, self.time + k as f64 * h, &self.state, h)?;
             if (k as u64 + 1) % POLL_EVERY == 0 {
                 poll()?;
             }
@@ -155,16 +158,11 @@ impl DiscretePlant {
         check_step(dt, torque)?;
         let p = &self.params;
         let tm = torque.clamp(-p.tm_max, p.tm_max);
-        let x = self.state;
+        let rhs = ReducedRhs { p, torque: tm };
+        // The model is autonomous (the torque held), so the step's time is immaterial.
         self.state = match self.method {
-            DiscreteMethod::Euler => x + reduced_rhs(p, &x, tm) * dt, // (3.25)
-            DiscreteMethod::Rk4 => {
-                let k1 = reduced_rhs(p, &x, tm);
-                let k2 = reduced_rhs(p, &(x + k1 * (0.5 * dt)), tm);
-                let k3 = reduced_rhs(p, &(x + k2 * (0.5 * dt)), tm);
-                let k4 = reduced_rhs(p, &(x + k3 * dt), tm);
-                x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (dt / 6.0)
-            }
+            DiscreteMethod::Euler => ForwardEuler.advance(&rhs, 0.0, &self.state, dt), // (3.25)
+            DiscreteMethod::Rk4 => Rk4.advance(&rhs, 0.0, &self.state, dt),
         };
         Ok(())
     }

@@ -1,4 +1,4 @@
-//! The stiff integrator: a 3-stage, order-3, L-stable SDIRK method (Alexander, 1977;
+//! SDIRK3, the stiff integrator: a 3-stage, order-3, L-stable SDIRK method (Alexander, 1977;
 //! Hairer & Wanner, *Solving ODEs II*, Table IV.6.5 with γ = 0.4358665215).
 //!
 //! Why this scheme: the smooth friction tanh(eps·ω) gives a friction slope eps·Ts/J of up to
@@ -11,27 +11,21 @@
 //!
 //! Newton: simplified (Jacobian and LU at the step start) first; if it fails to contract, the
 //! stage is redone with full Newton and a backtracking line search (tanh makes plain Newton
-//! cycle between ±Ts); if that fails too, the caller halves the step ([`step_robust`]).
+//! cycle between ±Ts); if that fails too, the step is halved recursively ([`Sdirk3`]'s
+//! [`Integrator::step`]).
 //!
-//! [`rk4_step`] is the explicit companion for phases that are not stiff: the full-order model in
-//! Karnopp slip (no tanh) has h·‖J‖∞ ≈ 0.3 at 200 µs, where RK4 is cheaper (no Jacobian, no
-//! Newton) and more accurate (order 4); `full.rs` chooses between the two.
+//! RK4 is the explicit companion for phases that are not stiff: the full-order model in Karnopp
+//! slip (no tanh) has h·‖J‖∞ ≈ 0.3 at 200 µs, where RK4 is cheaper (no Jacobian, no Newton) and
+//! more accurate (order 4); [`super::Hybrid`] chooses between the two.
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
+use super::{Integrator, Stiff};
 use crate::error::{EmbError, Result};
 
-/// A time-invariant right-hand side x' = f(x) with its analytic Jacobian.
-///
-/// Inputs (voltage, torque) are held constant over a step by the caller (zero-order hold).
-pub trait StiffRhs<const N: usize> {
-    /// The derivative f(x).
-    fn rhs(&self, x: &SVector<f64, N>) -> SVector<f64, N>;
-    /// The Jacobian ∂f/∂x.
-    fn jacobian(&self, x: &SVector<f64, N>) -> SMatrix<f64, N, N>;
-    /// Absolute Newton tolerance per component (units of the state).
-    fn newton_atol(&self) -> SVector<f64, N>;
-}
+/// SDIRK3 with step halving where Newton fails (at most 24 halvings).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct Sdirk3;
 
 const GAMMA: f64 = 0.435_866_521_508_459;
 const C2: f64 = (1.0 + GAMMA) / 2.0;
@@ -42,9 +36,6 @@ const NEWTON_RTOL: f64 = 1e-10;
 const SIMPLIFIED_ITERATIONS: usize = 8;
 const FULL_ITERATIONS: usize = 40;
 const MAX_HALVINGS: u32 = 24;
-
-/// Order of the scheme (for convergence tests).
-pub const ORDER: f64 = 3.0;
 
 /// Reciprocal error weights 1/(atol + rtol·|x|), computed once per stage.
 fn weights<const N: usize>(x: &SVector<f64, N>, atol: &SVector<f64, N>) -> SVector<f64, N> {
@@ -67,13 +58,16 @@ fn scaled_norm<const N: usize>(
     weighted_norm(delta, &weights(x, atol))
 }
 
-/// Solve Y = base + hγ·f(Y) with the frozen iteration matrix; None if it does not contract.
+/// Solve Y = base + hγ·f(t, Y) at the stage time `t` with the frozen iteration matrix; None if
+/// it does not contract.
 ///
 /// Stops when the estimated remaining error ρ/(1−ρ)·‖ΔY‖ is within tolerance (Hairer & Wanner,
 /// Sec. IV.8), with the contraction rate ρ measured here or carried over from the previous stage.
-fn simplified_newton<S: StiffRhs<N>, const N: usize>(
+#[allow(clippy::too_many_arguments)]
+fn simplified_newton<S: Stiff<N>, const N: usize>(
     sys: &S,
     inverse: &SMatrix<f64, N, N>,
+    t: f64,
     base: &SVector<f64, N>,
     guess: SVector<f64, N>,
     hg: f64,
@@ -87,7 +81,7 @@ where
     let mut previous = f64::INFINITY;
     let scale = weights(&guess, atol);
     for iteration in 0..SIMPLIFIED_ITERATIONS {
-        let residual = y - base - sys.rhs(&y) * hg;
+        let residual = y - base - sys.rhs(t, &y) * hg;
         let delta = -(inverse * residual);
         y += delta;
         let norm = weighted_norm(&delta, &scale);
@@ -113,9 +107,10 @@ where
     None
 }
 
-/// Full Newton with a backtracking line search on the scaled residual.
-fn damped_newton<S: StiffRhs<N>, const N: usize>(
+/// Full Newton with a backtracking line search on the scaled residual, at the stage time `t`.
+fn damped_newton<S: Stiff<N>, const N: usize>(
     sys: &S,
+    t: f64,
     base: &SVector<f64, N>,
     guess: SVector<f64, N>,
     hg: f64,
@@ -125,11 +120,11 @@ where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
     let identity = SMatrix::<f64, N, N>::identity();
-    let residual_of = |y: &SVector<f64, N>| y - base - sys.rhs(y) * hg;
+    let residual_of = |y: &SVector<f64, N>| y - base - sys.rhs(t, y) * hg;
     let mut y = guess;
     let mut residual = residual_of(&y);
     for _ in 0..FULL_ITERATIONS {
-        let matrix = identity - sys.jacobian(&y) * hg;
+        let matrix = identity - sys.jacobian(t, &y) * hg;
         let delta = matrix.lu().solve(&(-residual))?;
         let start_norm = scaled_norm(&residual, &y, atol);
         let mut step = 1.0;
@@ -156,94 +151,77 @@ where
     None
 }
 
-/// One SDIRK3 step of size h; None if Newton fails (the caller should reduce h).
-pub fn sdirk3_step<S: StiffRhs<N>, const N: usize>(
-    sys: &S,
-    x0: &SVector<f64, N>,
-    h: f64,
-) -> Option<SVector<f64, N>>
+/// One SDIRK3 step of size h from (t, x0); None if Newton fails (the caller should reduce h).
+/// The stages sit at t + γ·h, t + c2·h and t + h.
+fn sdirk3_step<S: Stiff<N>, const N: usize>(sys: &S, t: f64, x0: &SVector<f64, N>, h: f64) -> Option<SVector<f64, N>>
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
     let hg = h * GAMMA;
     let atol = sys.newton_atol();
-    let slope = sys.rhs(x0);
-    let iteration_matrix = SMatrix::<f64, N, N>::identity() - sys.jacobian(x0) * hg;
+    let slope = sys.rhs(t, x0);
+    let iteration_matrix = SMatrix::<f64, N, N>::identity() - sys.jacobian(t, x0) * hg;
     let inverse = iteration_matrix.try_inverse()?;
     let mut rate = None;
-    let mut solve_stage = |base: &SVector<f64, N>, guess: SVector<f64, N>| {
-        simplified_newton(sys, &inverse, base, guess, hg, &atol, &mut rate)
-            .or_else(|| damped_newton(sys, base, guess, hg, &atol))
+    let mut solve_stage = |stage_time: f64, base: &SVector<f64, N>, guess: SVector<f64, N>| {
+        simplified_newton(sys, &inverse, stage_time, base, guess, hg, &atol, &mut rate)
+            .or_else(|| damped_newton(sys, stage_time, base, guess, hg, &atol))
     };
     // Predictors: a linearly implicit (Rosenbrock-Euler) stage 1, then the stage derivatives
     // extrapolated, so simplified Newton usually needs one or two corrections per stage.
-    let y1 = solve_stage(x0, x0 + inverse * slope * hg)?;
+    let y1 = solve_stage(t + hg, x0, x0 + inverse * slope * hg)?;
     let k1 = (y1 - x0) / hg;
     let base2 = x0 + k1 * (h * A21);
-    let y2 = solve_stage(&base2, base2 + k1 * hg)?;
+    let y2 = solve_stage(t + h * C2, &base2, base2 + k1 * hg)?;
     let k2 = (y2 - base2) / hg;
     let base3 = x0 + k1 * (h * B1) + k2 * (h * B2);
-    let y3 = solve_stage(&base3, base3 + k2 * hg)?;
+    let y3 = solve_stage(t + h, &base3, base3 + k2 * hg)?;
     // Stiffly accurate: the last stage is the step's result.
     Some(y3)
 }
 
-/// One step of size h, split into halves recursively where Newton fails.
-pub fn step_robust<S: StiffRhs<N>, const N: usize>(
-    sys: &S,
-    x0: &SVector<f64, N>,
-    h: f64,
-    time: f64,
-) -> Result<SVector<f64, N>>
+impl<S: Stiff<N>, const N: usize> Integrator<S, N> for Sdirk3
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
-    fn recurse<S: StiffRhs<N>, const N: usize>(
-        sys: &S,
-        x0: &SVector<f64, N>,
-        h: f64,
-        depth: u32,
-        time: f64,
-    ) -> Result<SVector<f64, N>>
-where
-    Const<N>: DimMin<Const<N>, Output = Const<N>>,
-{
-        if let Some(x1) = sdirk3_step(sys, x0, h) {
-            return Ok(x1);
-        }
-        if depth >= MAX_HALVINGS {
-            return Err(EmbError::Integration {
-                time,
-                reason: format!("Newton failed to converge even at step {h:.3e} s"),
-            });
-        }
-        let mid = recurse(sys, x0, 0.5 * h, depth + 1, time)?;
-        recurse(sys, &mid, 0.5 * h, depth + 1, time + 0.5 * h)
-    }
-    recurse(sys, x0, h, 0, time)
-}
+    const ORDER: u32 = 3;
 
-/// One classical RK4 step of size h (explicit; for the non-stiff slip phases, see `full.rs`).
-#[inline]
-pub fn rk4_step<S: StiffRhs<N>, const N: usize>(sys: &S, x0: &SVector<f64, N>, h: f64) -> SVector<f64, N> {
-    let k1 = sys.rhs(x0);
-    let k2 = sys.rhs(&(x0 + k1 * (0.5 * h)));
-    let k3 = sys.rhs(&(x0 + k2 * (0.5 * h)));
-    let k4 = sys.rhs(&(x0 + k3 * h));
-    x0 + (k1 + (k2 + k3) * 2.0 + k4) * (h / 6.0)
+    /// One step of size h, split into halves recursively where Newton fails.
+    fn step(&self, sys: &S, t: f64, x: &SVector<f64, N>, h: f64) -> Result<SVector<f64, N>> {
+        fn recurse<S: Stiff<N>, const N: usize>(sys: &S, x0: &SVector<f64, N>, h: f64, depth: u32, time: f64) -> Result<SVector<f64, N>>
+        where
+            Const<N>: DimMin<Const<N>, Output = Const<N>>,
+        {
+            if let Some(x1) = sdirk3_step(sys, time, x0, h) {
+                return Ok(x1);
+            }
+            if depth >= MAX_HALVINGS {
+                return Err(EmbError::Integration {
+                    time,
+                    reason: format!("Newton failed to converge even at step {h:.3e} s"),
+                });
+            }
+            let mid = recurse(sys, x0, 0.5 * h, depth + 1, time)?;
+            recurse(sys, &mid, 0.5 * h, depth + 1, time + 0.5 * h)
+        }
+        recurse(sys, x, h, 0, t)
+    }
 }
 
 #[cfg(test)]
 mod tests {
+    use super::super::tests::{assert_order, ProtheroRobinson};
     use super::*;
 
-    /// x' = λ·(x − cos t) − sin t written autonomously; here the linear test x' = λx.
+    /// x' = λ·x.
     struct Linear(f64);
-    impl StiffRhs<1> for Linear {
-        fn rhs(&self, x: &SVector<f64, 1>) -> SVector<f64, 1> {
+    impl super::super::Rhs<1> for Linear {
+        fn rhs(&self, _: f64, x: &SVector<f64, 1>) -> SVector<f64, 1> {
             x * self.0
         }
-        fn jacobian(&self, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+    }
+    impl Stiff<1> for Linear {
+        fn jacobian(&self, _: f64, _: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
             SMatrix::<f64, 1, 1>::new(self.0)
         }
         fn newton_atol(&self) -> SVector<f64, 1> {
@@ -253,36 +231,27 @@ mod tests {
 
     #[test]
     fn l_stable_damps_very_stiff_modes_in_one_step() {
-        let x = sdirk3_step(&Linear(-1e9), &SVector::<f64, 1>::new(1.0), 1.0).unwrap();
+        let x = sdirk3_step(&Linear(-1e9), 0.0, &SVector::<f64, 1>::new(1.0), 1.0).unwrap();
         assert!(x[0].abs() < 1e-8, "{}", x[0]);
+        // The same with a forcing the stage times must follow: x ends near cos(1).
+        let y = sdirk3_step(&ProtheroRobinson(-1e9), 0.0, &SVector::<f64, 1>::new(2.0), 1.0).unwrap();
+        assert!((y[0] - 1.0_f64.cos()).abs() < 1e-7, "{}", y[0]);
     }
 
     #[test]
-    fn third_order_on_a_linear_decay() {
-        let errors: Vec<f64> = [10, 20, 40, 80]
-            .iter()
-            .map(|&n| {
-                let h = 1.0 / n as f64;
-                let mut x = SVector::<f64, 1>::new(1.0);
-                for _ in 0..n {
-                    x = sdirk3_step(&Linear(-2.0), &x, h).unwrap();
-                }
-                (x[0] - (-2.0_f64).exp()).abs()
-            })
-            .collect();
-        for pair in errors.windows(2) {
-            let order = (pair[0] / pair[1]).log2();
-            assert!((order - ORDER).abs() < 0.3, "observed order {order}");
-        }
+    fn third_order_on_linear_problems() {
+        assert_order(&Sdirk3);
     }
 
     /// A tanh "friction" problem that makes plain Newton cycle.
     struct Tanh;
-    impl StiffRhs<1> for Tanh {
-        fn rhs(&self, x: &SVector<f64, 1>) -> SVector<f64, 1> {
+    impl super::super::Rhs<1> for Tanh {
+        fn rhs(&self, _: f64, x: &SVector<f64, 1>) -> SVector<f64, 1> {
             SVector::<f64, 1>::new(-5000.0 * (1000.0 * x[0]).tanh())
         }
-        fn jacobian(&self, x: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
+    }
+    impl Stiff<1> for Tanh {
+        fn jacobian(&self, _: f64, x: &SVector<f64, 1>) -> SMatrix<f64, 1, 1> {
             let c = (1000.0 * x[0]).cosh();
             SMatrix::<f64, 1, 1>::new(-5e6 / (c * c))
         }
@@ -295,7 +264,7 @@ mod tests {
     fn tanh_friction_converges_to_rest() {
         let mut x = SVector::<f64, 1>::new(0.3);
         for i in 0..100 {
-            x = step_robust(&Tanh, &x, 2e-4, i as f64 * 2e-4).unwrap();
+            x = Sdirk3.step(&Tanh, i as f64 * 2e-4, &x, 2e-4).unwrap();
         }
         assert!(x[0].abs() < 1e-6, "{}", x[0]);
     }
