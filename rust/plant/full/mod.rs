@@ -20,13 +20,21 @@
 //! break-away instant |Kt·iq − Tl| = Ts in stick is solved analytically, so a stuck motor never
 //! creeps. The band |ω| ≤ eps_v of (3.10) also sticks a slipping motor that slows without
 //! crossing zero while |Te| ≤ Ts.
+//!
+//! The right-hand side and its Jacobian are in `armature.rs`, the events a slip step watches in
+//! `events.rs`.
 
-use nalgebra::{Matrix3, Vector3};
+mod armature;
+mod events;
 
-use super::friction::{friction_partials, static_friction};
+use nalgebra::Vector3;
+
+use super::friction::static_friction;
 use super::integrate::hybrid::{locate_event, ExplicitSteps, EXPLICIT_STEP_LIMIT};
-use super::integrate::{Hybrid, Integrator, Rhs, Stiff};
-use super::stiffness::{clamp_force, clamp_force_slope, load_torque};
+use super::integrate::{Hybrid, Integrator};
+use super::stiffness::{clamp_force, load_torque};
+use armature::{slip_jacobian_bound, ArmatureRhs, Reciprocals};
+use events::{SlipEvent, SlipEvents};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
 use crate::sim::resources::{never, Poll, POLL_EVERY};
@@ -68,81 +76,6 @@ enum Mode {
     Stick,
     Slip(f64),
     Smooth,
-}
-
-/// Mechanics and armature with the voltage held: x = [θ, ω, iq].
-struct ArmatureRhs<'a> {
-    p: &'a EmbParams,
-    inv: &'a Reciprocals,
-    voltage: f64,
-    /// Some(s): Karnopp slip friction with sign s; None: smooth friction.
-    slip_sign: Option<f64>,
-    /// Some(c): the amplifier holds iq at c·i_max (iq' = 0); None: the armature ODE.
-    current_held: Option<f64>,
-}
-
-impl Rhs<3> for ArmatureRhs<'_> {
-    fn rhs(&self, _: f64, x: &Vector3<f64>) -> Vector3<f64> {
-        let p = self.p;
-        let (theta, omega) = (x[0], x[1]);
-        let r = omega * self.inv.omega_s;
-        let force = clamp_force(p, theta);
-        let level = p.tc + (p.ts0 + p.mu_s * force - p.tc) / (1.0 + r * r); // Ts (3.11)
-        let direction = match self.slip_sign {
-            Some(s) => s,
-            None => (p.eps * omega).tanh(),
-        };
-        let tf = p.tv * omega + level * direction; // (3.9) slipping, or (3.12)
-        let current_rate = match self.current_held {
-            Some(_) => 0.0,
-            None => (-p.rm * x[2] - p.kb * omega + self.voltage) * self.inv.lm,
-        };
-        Vector3::new(omega, (-p.n * force - tf + p.kt * x[2]) * self.inv.j, current_rate) // (3.6)
-    }
-}
-
-impl Stiff<3> for ArmatureRhs<'_> {
-    fn jacobian(&self, _: f64, x: &Vector3<f64>) -> Matrix3<f64> {
-        let p = self.p;
-        let (direction, slope) = match self.slip_sign {
-            Some(s) => (s, 0.0),
-            None => {
-                let t = (p.eps * x[1]).tanh();
-                (t, p.eps * (1.0 - t * t))
-            }
-        };
-        let (df_dtheta, df_domega) = friction_partials(p, x[0], x[1], direction, slope);
-        let (inv_j, inv_lm) = (self.inv.j, if self.current_held.is_some() { 0.0 } else { self.inv.lm });
-        Matrix3::new(
-            0.0,
-            1.0,
-            0.0,
-            -(p.n * clamp_force_slope(p, x[0]) + df_dtheta) * inv_j,
-            -df_domega * inv_j,
-            p.kt * inv_j,
-            0.0,
-            -p.kb * inv_lm,
-            -p.rm * inv_lm,
-        )
-    }
-
-    fn newton_atol(&self) -> Vector3<f64> {
-        Vector3::new(1e-10, 1e-8, 1e-9)
-    }
-}
-
-/// Reciprocals of the parameters the right-hand side divides by, computed once per plant.
-#[derive(Debug, Clone, Copy)]
-struct Reciprocals {
-    j: f64,
-    lm: f64,
-    omega_s: f64,
-}
-
-impl Reciprocals {
-    fn of(p: &EmbParams) -> Self {
-        Self { j: 1.0 / p.j, lm: 1.0 / p.lm, omega_s: 1.0 / p.omega_s }
-    }
 }
 
 /// Most mode switches allowed in one current-loop period before we call it an event storm.
@@ -469,79 +402,10 @@ impl FullOrderPlant {
     }
 }
 
+/// How long a phase lasted and whether it ended in a mode switch.
 struct Advance {
     duration: f64,
     switched: bool,
-}
-
-/// What ends a slip step early.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum SlipEvent {
-    /// ω reaches 0 from the side of sign s (Karnopp slip).
-    SpeedZero(f64),
-    /// iq reaches c·i_max while free.
-    LimitReached(f64),
-    /// The held current is released: the PI's voltage no longer drives it past the limit.
-    LimitReleased,
-}
-
-/// The events a slip step watches, as margins that are ≥ 0 before their event and cross zero at
-/// it, all in the units of the speed margin s·ω (the others scaled by `scale` = 1 + |ω0|, so the
-/// crossing search has one tolerance).
-struct SlipEvents<'a> {
-    p: &'a EmbParams,
-    voltage: f64,
-    slip_sign: Option<f64>,
-    /// Some(c): the step took the free current beyond c·i_max.
-    reaching: Option<f64>,
-    /// Some(c): the current is held at c·i_max.
-    held: Option<f64>,
-    scale: f64,
-}
-
-impl SlipEvents<'_> {
-    fn margins(&self, x: &Vector3<f64>) -> [(f64, SlipEvent); 3] {
-        let p = self.p;
-        let speed = self.slip_sign.map_or((f64::INFINITY, SlipEvent::SpeedZero(0.0)), |s| (s * x[1], SlipEvent::SpeedZero(s)));
-        let reached = self.reaching.map_or((f64::INFINITY, SlipEvent::LimitReached(0.0)), |c| {
-            ((p.i_max - c * x[2]) / p.i_max * self.scale, SlipEvent::LimitReached(c))
-        });
-        let released = self.held.map_or((f64::INFINITY, SlipEvent::LimitReleased), |c| {
-            ((c * (self.voltage - p.kb * x[1]) - p.rm * p.i_max) / p.vq_max * self.scale, SlipEvent::LimitReleased)
-        });
-        [speed, reached, released]
-    }
-
-    /// The smallest margin: it crosses zero at the first event.
-    fn margin(&self, x: &Vector3<f64>) -> f64 {
-        self.margins(x).iter().fold(f64::INFINITY, |m, e| m.min(e.0))
-    }
-
-    /// The event a located crossing at `x` belongs to: of those whose margin the whole step
-    /// (ending at `x1`) crossed, the one with the smallest margin at `x`.
-    fn first(&self, x: &Vector3<f64>, x1: &Vector3<f64>) -> SlipEvent {
-        let crossed = self.margins(x1).map(|e| e.0 < 0.0);
-        let margins = self.margins(x);
-        let candidates = margins.iter().zip(crossed).filter(|(_, c)| *c).map(|(e, _)| *e);
-        candidates.fold((f64::INFINITY, margins[0].1), |best, e| if e.0 < best.0 { e } else { best }).1
-    }
-}
-
-/// An upper bound of ‖J‖∞ of the Karnopp slip right-hand side over every reachable state, or
-/// None if the stiffness slope is unbounded (k1 ≥ 0). For k1 < 0 the slope dFcl/dθ peaks at
-/// θ = −k2/(3·k1) at −k2²/(3·k1), the force at θ* = −2·k2/(3·k1); the Stribeck term's ω-slope
-/// is at most |Ts − TC|/ωs · max 2r/(1 + r²)² = 0.65·|Ts − TC|/ωs.
-fn slip_jacobian_bound(p: &EmbParams) -> Option<f64> {
-    if p.k1 >= 0.0 {
-        return None;
-    }
-    let slope = -p.k2 * p.k2 / (3.0 * p.k1);
-    let peak_force = clamp_force(p, -2.0 * p.k2 / (3.0 * p.k1));
-    let ts_max = p.ts0 + p.mu_s * peak_force;
-    let stribeck = 0.65 * (ts_max.max(p.ts0) - p.tc).abs().max(p.tc - p.ts0) / p.omega_s;
-    let mechanical = ((p.n + p.mu_s) * slope + p.tv + stribeck + p.kt) / p.j;
-    let electrical = (p.kb + p.rm) / p.lm;
-    Some(mechanical.max(electrical).max(1.0))
 }
 
 /// Number of current-loop periods in `duration` (must be a positive integer multiple).

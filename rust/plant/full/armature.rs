@@ -1,0 +1,101 @@
+//! The full-order model's continuous part: mechanics and armature (3.6) with the voltage held,
+//! their Jacobian, and a bound of its norm over every reachable Karnopp slip state.
+
+use nalgebra::{Matrix3, Vector3};
+
+use crate::params::EmbParams;
+use crate::plant::friction::friction_partials;
+use crate::plant::integrate::{Rhs, Stiff};
+use crate::plant::stiffness::{clamp_force, clamp_force_slope};
+
+/// Mechanics and armature with the voltage held: x = [θ, ω, iq].
+pub(super) struct ArmatureRhs<'a> {
+    pub(super) p: &'a EmbParams,
+    pub(super) inv: &'a Reciprocals,
+    pub(super) voltage: f64,
+    /// Some(s): Karnopp slip friction with sign s; None: smooth friction.
+    pub(super) slip_sign: Option<f64>,
+    /// Some(c): the amplifier holds iq at c·i_max (iq' = 0); None: the armature ODE.
+    pub(super) current_held: Option<f64>,
+}
+
+impl Rhs<3> for ArmatureRhs<'_> {
+    fn rhs(&self, _: f64, x: &Vector3<f64>) -> Vector3<f64> {
+        let p = self.p;
+        let (theta, omega) = (x[0], x[1]);
+        let r = omega * self.inv.omega_s;
+        let force = clamp_force(p, theta);
+        let level = p.tc + (p.ts0 + p.mu_s * force - p.tc) / (1.0 + r * r); // Ts (3.11)
+        let direction = match self.slip_sign {
+            Some(s) => s,
+            None => (p.eps * omega).tanh(),
+        };
+        let tf = p.tv * omega + level * direction; // (3.9) slipping, or (3.12)
+        let current_rate = match self.current_held {
+            Some(_) => 0.0,
+            None => (-p.rm * x[2] - p.kb * omega + self.voltage) * self.inv.lm,
+        };
+        Vector3::new(omega, (-p.n * force - tf + p.kt * x[2]) * self.inv.j, current_rate) // (3.6)
+    }
+}
+
+impl Stiff<3> for ArmatureRhs<'_> {
+    fn jacobian(&self, _: f64, x: &Vector3<f64>) -> Matrix3<f64> {
+        let p = self.p;
+        let (direction, slope) = match self.slip_sign {
+            Some(s) => (s, 0.0),
+            None => {
+                let t = (p.eps * x[1]).tanh();
+                (t, p.eps * (1.0 - t * t))
+            }
+        };
+        let (df_dtheta, df_domega) = friction_partials(p, x[0], x[1], direction, slope);
+        let (inv_j, inv_lm) = (self.inv.j, if self.current_held.is_some() { 0.0 } else { self.inv.lm });
+        Matrix3::new(
+            0.0,
+            1.0,
+            0.0,
+            -(p.n * clamp_force_slope(p, x[0]) + df_dtheta) * inv_j,
+            -df_domega * inv_j,
+            p.kt * inv_j,
+            0.0,
+            -p.kb * inv_lm,
+            -p.rm * inv_lm,
+        )
+    }
+
+    fn newton_atol(&self) -> Vector3<f64> {
+        Vector3::new(1e-10, 1e-8, 1e-9)
+    }
+}
+
+/// Reciprocals of the parameters the right-hand side divides by, computed once per plant.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct Reciprocals {
+    j: f64,
+    lm: f64,
+    omega_s: f64,
+}
+
+impl Reciprocals {
+    pub(super) fn of(p: &EmbParams) -> Self {
+        Self { j: 1.0 / p.j, lm: 1.0 / p.lm, omega_s: 1.0 / p.omega_s }
+    }
+}
+
+/// An upper bound of ‖J‖∞ of the Karnopp slip right-hand side over every reachable state, or
+/// None if the stiffness slope is unbounded (k1 ≥ 0). For k1 < 0 the slope dFcl/dθ peaks at
+/// θ = −k2/(3·k1) at −k2²/(3·k1), the force at θ* = −2·k2/(3·k1); the Stribeck term's ω-slope
+/// is at most |Ts − TC|/ωs · max 2r/(1 + r²)² = 0.65·|Ts − TC|/ωs.
+pub(super) fn slip_jacobian_bound(p: &EmbParams) -> Option<f64> {
+    if p.k1 >= 0.0 {
+        return None;
+    }
+    let slope = -p.k2 * p.k2 / (3.0 * p.k1);
+    let peak_force = clamp_force(p, -2.0 * p.k2 / (3.0 * p.k1));
+    let ts_max = p.ts0 + p.mu_s * peak_force;
+    let stribeck = 0.65 * (ts_max.max(p.ts0) - p.tc).abs().max(p.tc - p.ts0) / p.omega_s;
+    let mechanical = ((p.n + p.mu_s) * slope + p.tv + stribeck + p.kt) / p.j;
+    let electrical = (p.kb + p.rm) / p.lm;
+    Some(mechanical.max(electrical).max(1.0))
+}
