@@ -14,9 +14,7 @@
 //! cycle between ±Ts); if that fails too, the step is halved recursively ([`Sdirk3`]'s
 //! [`Integrator::step`]).
 //!
-//! RK4 is the explicit companion for phases that are not stiff: the full-order model in Karnopp
-//! slip (no tanh) has h·‖J‖∞ ≈ 0.3 at 200 µs, where RK4 is cheaper (no Jacobian, no Newton) and
-//! more accurate (order 4); [`super::Hybrid`] chooses between the two.
+//! For phases that are not stiff, [`super::Hybrid`] takes explicit RK4 instead.
 
 use nalgebra::{Const, DimMin, SMatrix, SVector};
 
