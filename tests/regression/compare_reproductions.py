@@ -22,7 +22,7 @@ from pathlib import Path
 
 # Items whose value is a wall-clock measurement or a ratio of such (they change run to run).
 WALL_TIME = re.compile(
-    r"computation time|seconds per fit|\[ms\]|\[ns\]|\[µs\]|cost per step|share of the 1 ms period"
+    r"computation time|solve time|seconds per fit|\[ms\]|\[ns\]|\[µs\]|cost per step|share of the 1 ms period"
     r"|/ no controller|faster than real time|real-time factor|wall",
 )
 
