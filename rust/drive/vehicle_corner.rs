@@ -12,8 +12,9 @@
 //! wheel/tyre pair is stiff (a time constant of Jw·v/(rw²·Fz·B·C·D), 0.2 ms near walking
 //! speed), so each step is linearly implicit Euler (Rosenbrock–Euler,
 //! [`crate::plant::integrate::linearly_implicit_euler`]): (I − h·J)·Δx = h·f(x) with the
-//! Jacobian J of the tyre and resistance forces (the slip denominator frozen over the step). A wheel that would turn backwards within a step is stopped and held by the brake
-//! (the step is redone with ω = 0) until the net torque on it exceeds the brake torque.
+//! Jacobian J of the tyre and resistance forces (the slip denominator frozen over the step).
+//! A wheel that would turn backwards within a step is stopped and held by the brake (the step
+//! is redone with ω = 0) until the net torque on it exceeds the brake torque.
 //!
 //! **Energy ledger.** Each step's powers use the forces of the linearised step and the mean of
 //! the old and new speeds, so kinetic energy change = drive − brake − resistance − tyre slip
