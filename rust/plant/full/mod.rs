@@ -16,10 +16,9 @@
 //! the model is hybrid: *slip* (sign s of ω fixed, a smooth ODE) and *stick* (ω = 0, θ fixed,
 //! the current obeys a linear ODE solved in closed form). Switching is event-driven:
 //! a zero crossing of ω in slip is located by Illinois regula falsi on the step length
-//! ([`super::integrate::hybrid::locate_event`]), and the
-//! break-away instant |Kt·iq − Tl| = Ts in stick is solved analytically, so a stuck motor never
-//! creeps. The band |ω| ≤ eps_v of (3.10) also sticks a slipping motor that slows without
-//! crossing zero while |Te| ≤ Ts.
+//! ([`super::integrate::hybrid::locate_event`]), and the break-away instant |Kt·iq − Tl| = Ts
+//! in stick is solved analytically, so a stuck motor never creeps. The band |ω| ≤ eps_v of
+//! (3.10) also sticks a slipping motor that slows without crossing zero while |Te| ≤ Ts.
 //!
 //! The right-hand side and its Jacobian are in `armature.rs`, the events a slip step watches in
 //! `events.rs`.
