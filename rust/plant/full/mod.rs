@@ -10,21 +10,30 @@
 //! that holds it there (Rm·iq + Kb·ω), until the PI's voltage no longer pushes past it. So
 //! Kt·|iq| never exceeds Kt·i_max, even while the PI overshoots.
 //!
-//! Between samples the mechanics are integrated by [`super::integrate`]: explicit RK4 in
+//! Between samples the mechanics are integrated by [`super::integrate::Hybrid`]: explicit RK4 in
 //! Karnopp slip when a global bound of h·‖J‖∞ is ≤ 1 (the slip ODE is not stiff), SDIRK3 for the
 //! stiff smooth-friction model or when [`SlipScheme::Implicit`] is chosen. With Karnopp friction
 //! the model is hybrid: *slip* (sign s of ω fixed, a smooth ODE) and *stick* (ω = 0, θ fixed,
 //! the current obeys a linear ODE solved in closed form). Switching is event-driven:
-//! a zero crossing of ω in slip is located by Illinois regula falsi on the step length, and the
-//! break-away instant |Kt·iq − Tl| = Ts in stick is solved analytically, so a stuck motor never
-//! creeps. The band |ω| ≤ eps_v of (3.10) also sticks a slipping motor that slows without
-//! crossing zero while |Te| ≤ Ts.
+//! a zero crossing of ω in slip is located by Illinois regula falsi on the step length
+//! ([`super::integrate::hybrid::locate_event`]), and the break-away instant |Kt·iq − Tl| = Ts
+//! in stick is solved analytically, so a stuck motor never creeps. The band |ω| ≤ eps_v of
+//! (3.10) also sticks a slipping motor that slows without crossing zero while |Te| ≤ Ts.
+//!
+//! The right-hand side and its Jacobian are in `armature.rs`, the events a slip step watches in
+//! `events.rs`.
 
-use nalgebra::{Matrix3, Vector3};
+mod armature;
+mod events;
 
-use super::friction::{friction_partials, static_friction};
-use super::integrate::{rk4_step, step_robust, StiffRhs};
-use super::stiffness::{clamp_force, clamp_force_slope, load_torque};
+use nalgebra::Vector3;
+
+use super::friction::static_friction;
+use super::integrate::hybrid::{locate_event, ExplicitSteps, EXPLICIT_STEP_LIMIT};
+use super::integrate::{Hybrid, Integrator};
+use super::stiffness::{clamp_force, load_torque};
+use armature::{slip_jacobian_bound, ArmatureRhs, Reciprocals};
+use events::{SlipEvent, SlipEvents};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
 use crate::sim::resources::{never, Poll, POLL_EVERY};
@@ -68,79 +77,6 @@ enum Mode {
     Smooth,
 }
 
-/// Mechanics and armature with the voltage held: x = [θ, ω, iq].
-struct ArmatureRhs<'a> {
-    p: &'a EmbParams,
-    inv: &'a Reciprocals,
-    voltage: f64,
-    /// Some(s): Karnopp slip friction with sign s; None: smooth friction.
-    slip_sign: Option<f64>,
-    /// Some(c): the amplifier holds iq at c·i_max (iq' = 0); None: the armature ODE.
-    current_held: Option<f64>,
-}
-
-impl StiffRhs<3> for ArmatureRhs<'_> {
-    fn rhs(&self, x: &Vector3<f64>) -> Vector3<f64> {
-        let p = self.p;
-        let (theta, omega) = (x[0], x[1]);
-        let r = omega * self.inv.omega_s;
-        let force = clamp_force(p, theta);
-        let level = p.tc + (p.ts0 + p.mu_s * force - p.tc) / (1.0 + r * r); // Ts (3.11)
-        let direction = match self.slip_sign {
-            Some(s) => s,
-            None => (p.eps * omega).tanh(),
-        };
-        let tf = p.tv * omega + level * direction; // (3.9) slipping, or (3.12)
-        let current_rate = match self.current_held {
-            Some(_) => 0.0,
-            None => (-p.rm * x[2] - p.kb * omega + self.voltage) * self.inv.lm,
-        };
-        Vector3::new(omega, (-p.n * force - tf + p.kt * x[2]) * self.inv.j, current_rate) // (3.6)
-    }
-
-    fn jacobian(&self, x: &Vector3<f64>) -> Matrix3<f64> {
-        let p = self.p;
-        let (direction, slope) = match self.slip_sign {
-            Some(s) => (s, 0.0),
-            None => {
-                let t = (p.eps * x[1]).tanh();
-                (t, p.eps * (1.0 - t * t))
-            }
-        };
-        let (df_dtheta, df_domega) = friction_partials(p, x[0], x[1], direction, slope);
-        let (inv_j, inv_lm) = (self.inv.j, if self.current_held.is_some() { 0.0 } else { self.inv.lm });
-        Matrix3::new(
-            0.0,
-            1.0,
-            0.0,
-            -(p.n * clamp_force_slope(p, x[0]) + df_dtheta) * inv_j,
-            -df_domega * inv_j,
-            p.kt * inv_j,
-            0.0,
-            -p.kb * inv_lm,
-            -p.rm * inv_lm,
-        )
-    }
-
-    fn newton_atol(&self) -> Vector3<f64> {
-        Vector3::new(1e-10, 1e-8, 1e-9)
-    }
-}
-
-/// Reciprocals of the parameters the right-hand side divides by, computed once per plant.
-#[derive(Debug, Clone, Copy)]
-struct Reciprocals {
-    j: f64,
-    lm: f64,
-    omega_s: f64,
-}
-
-impl Reciprocals {
-    fn of(p: &EmbParams) -> Self {
-        Self { j: 1.0 / p.j, lm: 1.0 / p.lm, omega_s: 1.0 / p.omega_s }
-    }
-}
-
 /// Most mode switches allowed in one current-loop period before we call it an event storm.
 const MAX_EVENTS_PER_PERIOD: usize = 64;
 
@@ -151,7 +87,7 @@ pub struct FullOrderPlant {
     inv: Reciprocals,
     friction: FrictionModel,
     substeps: usize,
-    explicit: Explicit,
+    explicit: ExplicitSteps,
     state: FullState,
     mode: Mode,
     /// Some(c) while the amplifier holds iq at c·i_max in slip.
@@ -185,7 +121,7 @@ impl FullOrderPlant {
                 allowed: format!("[-i_max, i_max] = ±{} A, the amplifier's current limit", params.i_max),
             });
         }
-        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, explicit: Explicit::Never, state: initial, mode: Mode::Smooth, current_held: None, time: 0.0 };
+        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, explicit: ExplicitSteps::Never, state: initial, mode: Mode::Smooth, current_held: None, time: 0.0 };
         plant = plant.with_scheme(SlipScheme::Auto);
         plant.mode = plant.initial_mode();
         Ok(plant)
@@ -223,10 +159,10 @@ impl FullOrderPlant {
     pub fn with_scheme(mut self, scheme: SlipScheme) -> Self {
         let h = self.params.current_loop_period / self.substeps as f64;
         self.explicit = match (scheme, self.friction) {
-            (SlipScheme::Implicit, _) | (_, FrictionModel::Smooth) => Explicit::Never,
+            (SlipScheme::Implicit, _) | (_, FrictionModel::Smooth) => ExplicitSteps::Never,
             (SlipScheme::Auto, FrictionModel::Karnopp) => match slip_jacobian_bound(&self.params) {
-                Some(bound) if h * bound <= EXPLICIT_STEP_LIMIT => Explicit::Always,
-                _ => Explicit::Check,
+                Some(bound) if h * bound <= EXPLICIT_STEP_LIMIT => ExplicitSteps::Always,
+                _ => ExplicitSteps::Check,
             },
         };
         self
@@ -386,7 +322,8 @@ impl FullOrderPlant {
         };
         let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign, current_held: self.current_held };
         let x0 = Vector3::new(self.state.motor_angle, self.state.motor_speed, self.state.current);
-        let x1 = advance_armature(&rhs, &x0, h, time, self.explicit)?;
+        // Explicit only in Karnopp slip: `explicit` is `Never` for smooth friction.
+        let x1 = Hybrid(self.explicit).step(&rhs, time, &x0, h)?;
         let limit = self.params.i_max;
         let reaching = (self.current_held.is_none() && x1[2].abs() > limit).then(|| x1[2].signum());
         // Without the current limit in play only the speed can cross (the common, fast case).
@@ -430,7 +367,8 @@ impl FullOrderPlant {
         let limit = self.params.i_max;
         let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign, current_held: self.current_held };
         let events = self.slip_events(voltage, sign, reaching, x0);
-        let (tau, x_event) = locate_event(&rhs, x0, x1, h, |x| events.margin(x), time, self.explicit)?;
+        let tolerance = 1e-9 * (1.0 + x0[1].abs());
+        let (tau, x_event) = locate_event(&Hybrid(self.explicit), &rhs, time, x0, x1, h, |x| events.margin(x), tolerance)?;
         let event = events.first(&x_event, x1);
         self.set_armature(&x_event);
         // Two events within the tolerance of each other: whichever is taken, iq stays in range.
@@ -463,159 +401,10 @@ impl FullOrderPlant {
     }
 }
 
+/// How long a phase lasted and whether it ended in a mode switch.
 struct Advance {
     duration: f64,
     switched: bool,
-}
-
-/// What ends a slip step early.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum SlipEvent {
-    /// ω reaches 0 from the side of sign s (Karnopp slip).
-    SpeedZero(f64),
-    /// iq reaches c·i_max while free.
-    LimitReached(f64),
-    /// The held current is released: the PI's voltage no longer drives it past the limit.
-    LimitReleased,
-}
-
-/// The events a slip step watches, as margins that are ≥ 0 before their event and cross zero at
-/// it, all in the units of the speed margin s·ω (the others scaled by `scale` = 1 + |ω0|, so the
-/// crossing search has one tolerance).
-struct SlipEvents<'a> {
-    p: &'a EmbParams,
-    voltage: f64,
-    slip_sign: Option<f64>,
-    /// Some(c): the step took the free current beyond c·i_max.
-    reaching: Option<f64>,
-    /// Some(c): the current is held at c·i_max.
-    held: Option<f64>,
-    scale: f64,
-}
-
-impl SlipEvents<'_> {
-    fn margins(&self, x: &Vector3<f64>) -> [(f64, SlipEvent); 3] {
-        let p = self.p;
-        let speed = self.slip_sign.map_or((f64::INFINITY, SlipEvent::SpeedZero(0.0)), |s| (s * x[1], SlipEvent::SpeedZero(s)));
-        let reached = self.reaching.map_or((f64::INFINITY, SlipEvent::LimitReached(0.0)), |c| {
-            ((p.i_max - c * x[2]) / p.i_max * self.scale, SlipEvent::LimitReached(c))
-        });
-        let released = self.held.map_or((f64::INFINITY, SlipEvent::LimitReleased), |c| {
-            ((c * (self.voltage - p.kb * x[1]) - p.rm * p.i_max) / p.vq_max * self.scale, SlipEvent::LimitReleased)
-        });
-        [speed, reached, released]
-    }
-
-    /// The smallest margin: it crosses zero at the first event.
-    fn margin(&self, x: &Vector3<f64>) -> f64 {
-        self.margins(x).iter().fold(f64::INFINITY, |m, e| m.min(e.0))
-    }
-
-    /// The event a located crossing at `x` belongs to: of those whose margin the whole step
-    /// (ending at `x1`) crossed, the one with the smallest margin at `x`.
-    fn first(&self, x: &Vector3<f64>, x1: &Vector3<f64>) -> SlipEvent {
-        let crossed = self.margins(x1).map(|e| e.0 < 0.0);
-        let margins = self.margins(x);
-        let candidates = margins.iter().zip(crossed).filter(|(_, c)| *c).map(|(e, _)| *e);
-        candidates.fold((f64::INFINITY, margins[0].1), |best, e| if e.0 < best.0 { e } else { best }).1
-    }
-}
-
-/// Largest h·‖J‖∞ for which a Karnopp slip step is taken by explicit RK4 (its real stability
-/// interval is 2.79; the norm bounds the spectral radius, so this keeps a wide margin).
-const EXPLICIT_STEP_LIMIT: f64 = 1.0;
-
-/// One step of the armature ODE: explicit RK4 where the slip phase is not stiff (Karnopp
-/// friction has no tanh, and at 200 µs the electrical and mechanical modes give h·‖J‖ ≈ 0.3),
-/// the L-stable SDIRK3 otherwise (smooth friction, or `SlipScheme::Implicit`).
-fn advance_armature(
-    rhs: &ArmatureRhs<'_>,
-    x0: &Vector3<f64>,
-    h: f64,
-    time: f64,
-    explicit: Explicit,
-) -> Result<Vector3<f64>> {
-    if rhs.slip_sign.is_some() {
-        let use_rk4 = match explicit {
-            Explicit::Always => true,
-            Explicit::Never => false,
-            Explicit::Check => {
-                let j = rhs.jacobian(x0);
-                h * (0..3).map(|i| j.row(i).abs().sum()).fold(0.0, f64::max) <= EXPLICIT_STEP_LIMIT
-            }
-        };
-        if use_rk4 {
-            return Ok(rk4_step(rhs, x0, h));
-        }
-    }
-    step_robust(rhs, x0, h, time)
-}
-
-/// Whether slip steps are explicit, resolved once per plant from [`SlipScheme`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-enum Explicit {
-    Never,
-    /// The slip Jacobian's bound times the step is within the limit everywhere.
-    Always,
-    /// Check h·‖J(x)‖∞ at every step (no global bound, e.g. a stiffening curve k1 ≥ 0).
-    Check,
-}
-
-/// An upper bound of ‖J‖∞ of the Karnopp slip right-hand side over every reachable state, or
-/// None if the stiffness slope is unbounded (k1 ≥ 0). For k1 < 0 the slope dFcl/dθ peaks at
-/// θ = −k2/(3·k1) at −k2²/(3·k1), the force at θ* = −2·k2/(3·k1); the Stribeck term's ω-slope
-/// is at most |Ts − TC|/ωs · max 2r/(1 + r²)² = 0.65·|Ts − TC|/ωs.
-fn slip_jacobian_bound(p: &EmbParams) -> Option<f64> {
-    if p.k1 >= 0.0 {
-        return None;
-    }
-    let slope = -p.k2 * p.k2 / (3.0 * p.k1);
-    let peak_force = clamp_force(p, -2.0 * p.k2 / (3.0 * p.k1));
-    let ts_max = p.ts0 + p.mu_s * peak_force;
-    let stribeck = 0.65 * (ts_max.max(p.ts0) - p.tc).abs().max(p.tc - p.ts0) / p.omega_s;
-    let mechanical = ((p.n + p.mu_s) * slope + p.tv + stribeck + p.kt) / p.j;
-    let electrical = (p.kb + p.rm) / p.lm;
-    Some(mechanical.max(electrical).max(1.0))
-}
-
-/// Step length τ ∈ (0, h] at which `margin` (≥ 0 at x0, < 0 at x1) reaches 0, by Illinois
-/// regula falsi on re-stepped states.
-fn locate_event(
-    rhs: &ArmatureRhs<'_>,
-    x0: &Vector3<f64>,
-    x1: &Vector3<f64>,
-    h: f64,
-    margin: impl Fn(&Vector3<f64>) -> f64,
-    time: f64,
-    explicit: Explicit,
-) -> Result<(f64, Vector3<f64>)> {
-    let (mut a, mut fa) = (0.0, margin(x0));
-    let (mut b, mut fb) = (h, margin(x1));
-    let mut xb = *x1;
-    let mut side = 0;
-    for _ in 0..60 {
-        let tau = if fa - fb > 0.0 { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
-        let tau = tau.clamp(a + 1e-3 * (b - a), b - 1e-3 * (b - a));
-        let x = advance_armature(rhs, x0, tau, time, explicit)?;
-        let f = margin(&x);
-        if f.abs() <= 1e-9 * (1.0 + x0[1].abs()) || (b - a) <= 1e-14 * h.max(1e-300) {
-            return Ok((tau, x));
-        }
-        if f < 0.0 {
-            (b, fb, xb) = (tau, f, x);
-            if side == -1 {
-                fa *= 0.5;
-            }
-            side = -1;
-        } else {
-            (a, fa) = (tau, f);
-            if side == 1 {
-                fb *= 0.5;
-            }
-            side = 1;
-        }
-    }
-    Ok((b, xb))
 }
 
 /// Number of current-loop periods in `duration` (must be a positive integer multiple).
