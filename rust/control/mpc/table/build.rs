@@ -1,0 +1,254 @@
+//! The one table build engine: a batched law evaluated at every grid point, in chunks, on
+//! worker threads, while the calling thread reports progress and may cancel.
+//!
+//! Every table is built here: from a Rust law ([`Table::build`], [`Table::build_monitored`]) or
+//! from a law that can fail, such as a Python callable ([`Table::try_build_monitored`]; the
+//! Python binding hands it Python laws). Chunks are handed out in grid order and each lands at
+//! its own offset, so the values do not depend on the chunk size or the thread count.
+
+use std::convert::Infallible;
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+use std::sync::{Condvar, Mutex};
+use std::time::Duration;
+
+use super::{invalid, Storage, Table, TableInfo, TableLayout, INPUTS};
+use crate::error::Result;
+
+/// How a [`Table::try_build_monitored`] ended.
+#[derive(Debug)]
+pub enum BuildOutcome<E> {
+    /// Every grid point evaluated: the table, values stored as f64.
+    Built(Table),
+    /// The monitor returned `false`.
+    Cancelled,
+    /// The law failed: the error of the first failing chunk in grid order.
+    LawFailed(E),
+}
+
+impl Table {
+    /// Evaluate `law` at every grid point, in chunks of `chunk` points on all available cores.
+    ///
+    /// `law(inputs, out)` receives the physical inputs (Fcl_r, Fcl, ω, Tm(k−1)) of up to `chunk`
+    /// points and writes ΔTm [N·m] for each; it must be deterministic (the result does not depend
+    /// on the thread count or order). `progress(done, total)` is called on the calling thread
+    /// while the workers run (at least every 50 ms and at the end). The values are stored as f64
+    /// (convert with [`Self::with_storage`]).
+    pub fn build<L, P>(layout: TableLayout, info: TableInfo, law: L, chunk: usize, progress: P) -> Result<Self>
+    where
+        L: Fn(&[[f64; INPUTS]], &mut [f64]) + Sync,
+        P: FnMut(usize, usize),
+    {
+        let threads = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+        Self::build_with_threads(layout, info, law, chunk, progress, threads)
+    }
+
+    /// [`Self::build`] on `threads` worker threads.
+    pub fn build_with_threads<L, P>(
+        layout: TableLayout,
+        info: TableInfo,
+        law: L,
+        chunk: usize,
+        mut progress: P,
+        threads: usize,
+    ) -> Result<Self>
+    where
+        L: Fn(&[[f64; INPUTS]], &mut [f64]) + Sync,
+        P: FnMut(usize, usize),
+    {
+        let monitor = |done, total| {
+            progress(done, total);
+            true
+        };
+        Self::build_monitored(layout, info, law, chunk, threads, monitor)?
+            .ok_or_else(|| invalid("build", "cancelled"))
+    }
+
+    /// [`Self::build`] that can be cancelled: `monitor(done, total)` runs on the calling thread
+    /// while `threads` workers evaluate chunks (at least every 50 ms and once at the end);
+    /// returning `false` stops the workers after their current chunk and gives `Ok(None)`.
+    /// (The Python binding checks for Ctrl-C here.)
+    pub fn build_monitored<L, M>(
+        layout: TableLayout,
+        info: TableInfo,
+        law: L,
+        chunk: usize,
+        threads: usize,
+        monitor: M,
+    ) -> Result<Option<Self>>
+    where
+        L: Fn(&[[f64; INPUTS]], &mut [f64]) + Sync,
+        M: FnMut(usize, usize) -> bool,
+    {
+        let infallible = |_: usize, inputs: &[[f64; INPUTS]], out: &mut [f64]| -> std::result::Result<(), Infallible> {
+            law(inputs, out);
+            Ok(())
+        };
+        Ok(match Self::try_build_monitored(layout, info, infallible, chunk, threads, monitor)? {
+            BuildOutcome::Built(table) => Some(table),
+            BuildOutcome::Cancelled => None,
+            BuildOutcome::LawFailed(never) => match never {},
+        })
+    }
+
+    /// [`Self::build_monitored`] for a law that can fail: `law(start, inputs, out)` also gets the
+    /// index of its chunk's first grid point and returns `Err` to stop the build. Workers stop
+    /// after their current chunk; since chunks are handed out in grid order, every chunk before a
+    /// failing one is evaluated, and the error returned is the first failing chunk's in grid
+    /// order, whatever the thread count.
+    pub fn try_build_monitored<L, E, M>(
+        layout: TableLayout,
+        info: TableInfo,
+        law: L,
+        chunk: usize,
+        threads: usize,
+        mut monitor: M,
+    ) -> Result<BuildOutcome<E>>
+    where
+        L: Fn(usize, &[[f64; INPUTS]], &mut [f64]) -> std::result::Result<(), E> + Sync,
+        E: Send,
+        M: FnMut(usize, usize) -> bool,
+    {
+        if chunk == 0 {
+            return Err(invalid("chunk", "must be ≥ 1 point"));
+        }
+        let total = layout.points();
+        let threads = threads.clamp(1, total.div_ceil(chunk));
+        let mut values = vec![f64::NAN; total];
+        let done = AtomicUsize::new(0);
+        let cancelled = AtomicBool::new(false);
+        let running = Mutex::new(threads);
+        let wake = Condvar::new();
+        /// Counts a worker out, also when its law panics, so the monitor loop ends.
+        struct Leaving<'a>(&'a Mutex<usize>, &'a Condvar);
+        impl Drop for Leaving<'_> {
+            fn drop(&mut self) {
+                if let Ok(mut n) = self.0.lock() {
+                    *n -= 1;
+                }
+                self.1.notify_all();
+            }
+        }
+        let failure: Mutex<Option<(usize, E)>> = Mutex::new(None);
+        let queue = Mutex::new(values.chunks_mut(chunk).enumerate());
+        std::thread::scope(|scope| {
+            for _ in 0..threads {
+                scope.spawn(|| {
+                    let _leaving = Leaving(&running, &wake);
+                    let mut inputs = Vec::with_capacity(chunk);
+                    while !cancelled.load(Ordering::Relaxed) {
+                        // A poisoned queue means another worker's law panicked: stop too.
+                        let next = match queue.lock() {
+                            Ok(mut q) => q.next(),
+                            Err(_) => None,
+                        };
+                        let Some((index, out)) = next else { break };
+                        let start = index * chunk;
+                        inputs.clear();
+                        inputs.extend((start..start + out.len()).map(|i| layout.grid_point(i)));
+                        match law(start, &inputs, out) {
+                            Ok(()) => {
+                                done.fetch_add(out.len(), Ordering::Relaxed);
+                            }
+                            Err(error) => {
+                                let mut first = failure.lock().unwrap_or_else(|e| e.into_inner());
+                                if first.as_ref().is_none_or(|(at, _)| start < *at) {
+                                    *first = Some((start, error));
+                                }
+                                cancelled.store(true, Ordering::Relaxed);
+                            }
+                        }
+                        wake.notify_all();
+                    }
+                });
+            }
+            let mut guard = running.lock().unwrap_or_else(|e| e.into_inner());
+            while *guard > 0 {
+                guard = wake.wait_timeout(guard, Duration::from_millis(50)).map(|r| r.0).unwrap_or_else(|e| e.into_inner().0);
+                if *guard == 0 {
+                    break;
+                }
+                drop(guard);
+                if !cancelled.load(Ordering::Relaxed) && !monitor(done.load(Ordering::Relaxed), total) {
+                    cancelled.store(true, Ordering::Relaxed);
+                }
+                guard = running.lock().unwrap_or_else(|e| e.into_inner());
+            }
+        });
+        if let Some((_, error)) = failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
+            return Ok(BuildOutcome::LawFailed(error));
+        }
+        if cancelled.load(Ordering::Relaxed) || !monitor(done.load(Ordering::Relaxed), total) {
+            return Ok(BuildOutcome::Cancelled);
+        }
+        Self::from_values(layout, &values, Storage::F64, info).map(BuildOutcome::Built)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixtures::{info, law, small_layout};
+    use super::super::LayoutKind;
+    use super::*;
+
+    #[test]
+    fn build_is_deterministic_over_thread_counts_and_chunks() {
+        let layout = small_layout(LayoutKind::Thesis);
+        let one = Table::build_with_threads(layout.clone(), info(), law, 7, |_, _| (), 1).unwrap();
+        let mut seen = Vec::new();
+        let many = Table::build_with_threads(layout.clone(), info(), law, 5, |done, total| seen.push((done, total)), 4).unwrap();
+        assert_eq!(one, many);
+        assert!(seen.windows(2).all(|w| w[0].0 <= w[1].0), "progress is monotone");
+        assert_eq!(seen.last(), Some(&(layout.points(), layout.points())));
+        for i in 0..layout.points() {
+            let mut v = [0.0];
+            law(&[layout.grid_point(i)], &mut v);
+            assert_eq!(one.values().get(i), v[0]);
+        }
+        let bad = Table::build(layout, info(), |_: &[[f64; 4]], out: &mut [f64]| out.fill(f64::NAN), 64, |_, _| ());
+        assert!(bad.unwrap_err().to_string().contains("must be finite"));
+    }
+
+    #[test]
+    fn a_monitored_build_can_be_cancelled() {
+        let layout = TableLayout::thesis();
+        let evaluated = AtomicUsize::new(0);
+        let slow = |q: &[[f64; 4]], out: &mut [f64]| {
+            evaluated.fetch_add(q.len(), Ordering::Relaxed);
+            std::thread::sleep(Duration::from_millis(5));
+            law(q, out);
+        };
+        let mut calls = 0;
+        let result = Table::build_monitored(layout.clone(), info(), slow, 1000, 2, |_, _| {
+            calls += 1;
+            calls < 3
+        })
+        .unwrap();
+        assert!(result.is_none());
+        assert!(evaluated.load(Ordering::Relaxed) < layout.points() / 2, "stopped early");
+    }
+
+
+    #[test]
+    fn a_failing_law_reports_its_first_failing_chunk_in_grid_order() {
+        let layout = small_layout(LayoutKind::Thesis);
+        let failing = |start: usize, q: &[[f64; 4]], out: &mut [f64]| {
+            if start >= 200 {
+                return Err(start);
+            }
+            law(q, out);
+            Ok(())
+        };
+        for threads in [1, 2, 4] {
+            let outcome = Table::try_build_monitored(layout.clone(), info(), failing, 50, threads, |_, _| true).unwrap();
+            assert!(matches!(outcome, BuildOutcome::LawFailed(200)), "{threads} threads: {outcome:?}");
+        }
+        let fine = |_: usize, q: &[[f64; 4]], out: &mut [f64]| -> std::result::Result<(), usize> {
+            law(q, out);
+            Ok(())
+        };
+        let BuildOutcome::Built(built) = Table::try_build_monitored(layout.clone(), info(), fine, 50, 2, |_, _| true).unwrap() else {
+            panic!("a law that never fails builds");
+        };
+        assert_eq!(built, Table::build_with_threads(layout, info(), law, 50, |_, _| (), 2).unwrap());
+    }
+}
