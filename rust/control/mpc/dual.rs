@@ -1,50 +1,10 @@
-//! The scalars the prediction model runs on: `f64` (cost only) and [`Hyper`], a second-order
+//! [`Hyper`], the derivative-carrying scalar of the prediction model: a second-order
 //! forward-mode number carrying the gradient and Hessian with respect to N ≤ 3 decision
 //! variables. Fixed-size arrays on the stack: no allocation, no `Option` per operation.
 
 use std::ops::{Add, Div, Mul, Neg, Sub};
 
-/// What the prediction model needs from a scalar.
-pub trait Real:
-    Copy
-    + Add<Output = Self>
-    + Sub<Output = Self>
-    + Mul<Output = Self>
-    + Div<Output = Self>
-    + Neg<Output = Self>
-    + Add<f64, Output = Self>
-    + Sub<f64, Output = Self>
-    + Mul<f64, Output = Self>
-{
-    /// Newton corrections an implicit solve must take in this arithmetic, from the converged
-    /// real root, for its derivatives to be exact (0 for f64, 2 for second order: each
-    /// correction doubles the number of correct derivative orders, 0 → 1 → 3).
-    const NEWTON_CORRECTIONS: usize;
-    fn constant(value: f64) -> Self;
-    fn re(self) -> f64;
-    fn tanh(self) -> Self;
-    fn recip(self) -> Self;
-}
-
-impl Real for f64 {
-    const NEWTON_CORRECTIONS: usize = 0;
-    #[inline]
-    fn constant(value: f64) -> Self {
-        value
-    }
-    #[inline]
-    fn re(self) -> f64 {
-        self
-    }
-    #[inline]
-    fn tanh(self) -> Self {
-        super::prediction::tanh(self)
-    }
-    #[inline]
-    fn recip(self) -> Self {
-        1.0 / self
-    }
-}
+use super::real::{tanh, Real};
 
 /// v + gᵀδ + ½ δᵀHδ: value, gradient and Hessian in N variables. Only the upper triangle
 /// `h[i][j]`, i ≤ j, is carried (the Hessian is symmetric); read it with [`Hyper::hessian`].
@@ -192,7 +152,7 @@ impl<const N: usize> Real for Hyper<N> {
     }
     #[inline]
     fn tanh(self) -> Self {
-        let t = super::prediction::tanh(self.v);
+        let t = tanh(self.v);
         let d1 = 1.0 - t * t;
         self.chain(t, d1, -2.0 * t * d1)
     }

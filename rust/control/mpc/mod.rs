@@ -5,8 +5,8 @@
 //!   once (errors name the field and its range).
 //! * [`prediction`]: the prediction model (the control-oriented model Σemb (3.22) with the smooth
 //!   friction (3.12), stepped by Euler at `ts` with the steep friction term implicit) and the cost
-//!   (5.42), generic over the scalar so that one code path gives the cost (f64) and its exact
-//!   gradient and Hessian ([`dual::Hyper`]).
+//!   (5.42), generic over the scalar ([`real::Real`]) so that one code path gives the cost (f64)
+//!   and its exact gradient and Hessian ([`dual::Hyper`]).
 //! * [`nmpc`]: the box-constrained solver (seed grid + projected Newton), the batched solve and
 //!   the [`nmpc::NmpcController`] that runs it as a clamp-force controller.
 //!
@@ -30,6 +30,7 @@ pub mod lookup;
 pub mod nmpc;
 pub mod nmpc_law;
 pub mod prediction;
+pub mod real;
 pub mod table;
 
 use crate::error::{EmbError, Result};

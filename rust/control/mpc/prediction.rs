@@ -36,7 +36,7 @@
 //! with e = (Fcl − Fcl_r)/force_scale; the last line is the quadratic penalty for the state
 //! constraints (C¹, so the cost stays smooth for the Newton solver).
 
-use super::dual::Real;
+use super::real::{tanh, Real};
 use super::MpcSettings;
 use crate::params::EmbParams;
 
@@ -86,20 +86,6 @@ pub struct Prediction {
     force_limit: f64,
     speed_limit: f64,
     rho: f64,
-}
-
-/// tanh(x) = (1 − e^{−2|x|})/(1 + e^{−2|x|})·sgn x: half the cost of libm's tanh here, within
-/// 1e-16 absolute (what the model needs: it multiplies a friction level). Beyond |x| = 19 it
-/// is ±1 to the last bit; returning that directly also keeps exp off its underflow path
-/// (errno handling), which profiling showed at 16 % of a solve.
-#[inline]
-pub fn tanh(x: f64) -> f64 {
-    let a = x.abs();
-    if a > 19.0 {
-        return 1.0_f64.copysign(x);
-    }
-    let e = (-2.0 * a).exp();
-    ((1.0 - e) / (1.0 + e)).copysign(x)
 }
 
 /// The root of w + a·tanh(eps·w) = c for a ≥ 0, eps ≥ 0 (unique: the left side increases).

@@ -1,10 +1,6 @@
-//! Online NMPC: Problem 5.3 solved at every sample, and the controller that runs it.
+//! The solver of one Problem 5.3: seed grid and projected Newton in the box (allocation-free,
+//! deterministic).
 //!
-//! **Decision.** The torque levels u_i = Tm(k+i), i = 1..Hu, in the box |u_i| ≤ Tm_max; the
-//! moves ΔTm(k+i) = u_i − u_{i−1} follow (u_0 = the previous command). Optimising over the
-//! levels makes the torque bound a box, enforced exactly (every iterate is projected onto it).
-//!
-//! **Solver** (allocation-free, deterministic):
 //! 1. Seeds: the warm start (the previous solution shifted by one sample, when given), the hold
 //!    u_i = Tm(k−1), from a grid of `seed_levels` evenly spaced levels per dimension over the
 //!    box (`seed_levels`^Hu points; 25 for Hu = 2) its `local_starts` best points and its
@@ -22,7 +18,7 @@
 //!    projected Newton, except those costing more than 100× the best solution found so far
 //!    (in practice: grid corners once a warm start has converged at rest). Exact gradient
 //!    and Hessian of the Euler model (forward-mode second-order sensitivities,
-//!    [`super::dual::Hyper`]); bounds whose gradient points outward are fixed (active set), the
+//!    [`crate::control::mpc::dual::Hyper`]); bounds whose gradient points outward are fixed (active set), the
 //!    Newton step on the free variables uses a Cholesky factor of the Hessian shifted until
 //!    positive definite (a descent direction where the cost is not convex), and a projected
 //!    Armijo backtracking line search keeps every iterate in the box. Each start stops when its
@@ -32,17 +28,12 @@
 //!    optimum).
 //! 3. The lowest cost wins; its first move ΔTm(k+1) is applied.
 
-use std::time::Instant;
-
-use super::dual::Hyper;
-use super::prediction::{Excess, MpcState, Prediction};
-use super::{MpcSettings, MAX_CONTROL_HORIZON};
-use crate::control::{ClampForceController, ControlModel, Measurement};
-use crate::error::{check_finite, EmbError, Result};
-use crate::params::EmbParams;
+use super::{Nmpc, NmpcSolution, SolveStatus};
+use crate::control::mpc::dual::Hyper;
+use crate::control::mpc::prediction::MpcState;
+use crate::control::mpc::MAX_CONTROL_HORIZON;
 use crate::plant::friction::static_friction;
 use crate::plant::stiffness::clamp_force;
-use crate::control::reference::ForceReference;
 
 const MAX_STARTS: usize = 9;
 /// Break-away seeds lie this far past the edge of the stick band [N·m].
@@ -58,75 +49,6 @@ const STEP_TOLERANCE: f64 = 1e-9;
 /// it (measured: merging at 0.01 N·m instead of 1e-7 finds the same optima on 6000 random
 /// states with 20 % fewer cost evaluations).
 const MERGE_DISTANCE: f64 = 1e-2;
-
-/// How the best local solve ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum SolveStatus {
-    /// Newton step below tolerance or KKT point of the box.
-    Converged,
-    /// `max_iterations` reached.
-    IterationLimit,
-    /// The line search found no decrease along a non-negligible Newton step.
-    Stalled,
-    /// The cost at the returned levels is not finite.
-    Failed,
-}
-
-impl SolveStatus {
-    pub fn name(self) -> &'static str {
-        match self {
-            SolveStatus::Converged => "converged",
-            SolveStatus::IterationLimit => "iteration_limit",
-            SolveStatus::Stalled => "stalled",
-            SolveStatus::Failed => "failed",
-        }
-    }
-
-    /// 0 converged, 1 iteration limit, 2 stalled, 3 failed (the batched solve's status column).
-    pub fn code(self) -> u8 {
-        self as u8
-    }
-}
-
-/// The solution of one Problem 5.3.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct NmpcSolution {
-    /// ΔTm(k+1) = u_1 − Tm(k−1) [N·m].
-    pub first_move: f64,
-    /// The optimal torque levels u_1..u_Hu [N·m] (entries beyond Hu are 0).
-    pub torque: [f64; MAX_CONTROL_HORIZON],
-    pub hu: usize,
-    /// Optimal cost (5.42) including the constraint penalty.
-    pub cost: f64,
-    /// Newton iterations over all local starts.
-    pub iterations: usize,
-    /// Cost evaluations (seeds and line searches; each Newton iteration adds one more with
-    /// derivatives).
-    pub evaluations: usize,
-    pub status: SolveStatus,
-    /// Largest predicted state-constraint violations at the optimum (≤ 0: inactive).
-    pub excess: Excess,
-}
-
-impl NmpcSolution {
-    /// u_1..u_Hu.
-    pub fn levels(&self) -> &[f64] {
-        &self.torque[..self.hu]
-    }
-
-    /// Whether the optimal predicted trajectory violates (and so the penalty acts on) a state
-    /// constraint.
-    pub fn constraints_active(&self) -> bool {
-        self.excess.force > 0.0 || self.excess.speed > 0.0
-    }
-}
-
-/// Solutions of a batch, and the wall time of each solve [s].
-#[derive(Debug, Clone, PartialEq)]
-pub struct BatchOutput {
-    pub solutions: Vec<NmpcSolution>,
-    pub solve_seconds: Vec<f64>,
-}
 
 /// The best `k` distinct seeds by cost, sorted ascending (fixed capacity).
 struct Seeds<const N: usize> {
@@ -230,14 +152,6 @@ fn cholesky_solve<const N: usize>(l: &[[f64; N]; N], b: &[f64; N]) -> [f64; N] {
     x
 }
 
-/// The online solver for one parameter set and one [`MpcSettings`].
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub struct Nmpc {
-    params: EmbParams,
-    settings: MpcSettings,
-    model: Prediction,
-}
-
 struct Local<const N: usize> {
     point: [f64; N],
     cost: f64,
@@ -246,99 +160,7 @@ struct Local<const N: usize> {
 }
 
 impl Nmpc {
-    pub fn new(params: EmbParams, settings: MpcSettings) -> Result<Self> {
-        params.validate()?;
-        settings.validate()?;
-        Ok(Self { params, settings, model: Prediction::new(&params, &settings) })
-    }
-
-    pub fn params(&self) -> &EmbParams {
-        &self.params
-    }
-
-    pub fn settings(&self) -> &MpcSettings {
-        &self.settings
-    }
-
-    fn check_finite_state(state: &MpcState) -> Result<()> {
-        check_finite(
-            "state",
-            &[state.reference, state.motor_angle, state.motor_speed, state.previous_torque],
-        )
-    }
-
-    /// A finite state inside the model's envelope: reference in [0, Fcl_max], θ between a 100 rad
-    /// air gap and the stiffness curve's peak, |ω| up to the no-load speed vq_max/Kb, and
-    /// |Tm(k−1)| ≤ Tm_max.
-    fn check_state(&self, state: &MpcState) -> Result<()> {
-        Self::check_finite_state(state)?;
-        let p = &self.params;
-        let peak = if p.k1 < 0.0 { -2.0 * p.k2 / (3.0 * p.k1) } else { f64::INFINITY };
-        let no_load = p.vq_max / p.kb;
-        let checks = [
-            ("reference", state.reference, 0.0, p.fcl_max, "[0, Fcl_max] N"),
-            ("motor_angle", state.motor_angle, -100.0, peak, "[-100 rad, the stiffness curve's peak]"),
-            ("motor_speed", state.motor_speed, -no_load, no_load, "±vq_max/Kb, the no-load speed"),
-            ("previous_torque", state.previous_torque, -p.tm_max, p.tm_max, "±Tm_max"),
-        ];
-        for (name, value, lo, hi, what) in checks {
-            let slack = 1e-12 * hi.abs().max(lo.abs()).min(1e300);
-            if !(lo - slack..=hi + slack).contains(&value) {
-                return Err(EmbError::OutOfRange { name, value, allowed: format!("[{lo}, {hi}] ({what})") });
-            }
-        }
-        Ok(())
-    }
-
-    /// The cost (5.42) with the penalty for given levels u_1..u_Hu (length Hu) [-].
-    pub fn cost(&self, state: &MpcState, levels: &[f64]) -> Result<f64> {
-        self.check_state(state)?;
-        check_finite("levels", levels)?;
-        if levels.len() != self.settings.hu {
-            return Err(EmbError::InvalidInput {
-                name: "levels",
-                reason: format!("{} levels for hu = {}", levels.len(), self.settings.hu),
-            });
-        }
-        let pick = |i: usize| levels[i];
-        Ok(match self.settings.hu {
-            1 => self.model.cost(state, &[pick(0)]).0,
-            2 => self.model.cost(state, &[pick(0), pick(1)]).0,
-            _ => self.model.cost(state, &[pick(0), pick(1), pick(2)]).0,
-        })
-    }
-
-    /// Solve Problem 5.3 from `state`, optionally warm-started at `warm_start` (Hu levels).
-    pub fn solve(&self, state: &MpcState, warm_start: Option<&[f64]>) -> Result<NmpcSolution> {
-        self.check_state(state)?;
-        let warm = match warm_start {
-            None => None,
-            Some(w) => {
-                check_finite("warm_start", w)?;
-                if w.len() != self.settings.hu {
-                    return Err(EmbError::InvalidInput {
-                        name: "warm_start",
-                        reason: format!("{} levels for hu = {}", w.len(), self.settings.hu),
-                    });
-                }
-                let mut levels = [0.0; MAX_CONTROL_HORIZON];
-                levels[..w.len()].copy_from_slice(w);
-                Some(levels)
-            }
-        };
-        Ok(self.solve_unchecked(state, warm.as_ref()))
-    }
-
-    /// [`Self::solve`] for a finite state and warm start (the controller's hot path).
-    pub fn solve_unchecked(&self, state: &MpcState, warm_start: Option<&[f64; MAX_CONTROL_HORIZON]>) -> NmpcSolution {
-        match self.settings.hu {
-            1 => self.solve_n::<1>(state, warm_start),
-            2 => self.solve_n::<2>(state, warm_start),
-            _ => self.solve_n::<3>(state, warm_start),
-        }
-    }
-
-    fn solve_n<const N: usize>(&self, state: &MpcState, warm_start: Option<&[f64; MAX_CONTROL_HORIZON]>) -> NmpcSolution {
+    pub(super) fn solve_n<const N: usize>(&self, state: &MpcState, warm_start: Option<&[f64; MAX_CONTROL_HORIZON]>) -> NmpcSolution {
         let s = &self.settings;
         let tm = self.params.tm_max;
         let mut evaluations = 0;
@@ -485,150 +307,14 @@ impl Nmpc {
         }
         Local { point: u, cost: f, iterations: self.settings.max_iterations, status: SolveStatus::IterationLimit }
     }
-
-    /// Solve independent problems (no warm start across them unless `warm_start` gives one per
-    /// state) on `threads` threads; results are independent of the thread count.
-    pub fn solve_batch(
-        &self,
-        states: &[MpcState],
-        warm_start: Option<&[[f64; MAX_CONTROL_HORIZON]]>,
-        threads: usize,
-    ) -> Result<BatchOutput> {
-        for (i, state) in states.iter().enumerate() {
-            self.check_state(state).map_err(|e| EmbError::InvalidInput {
-                name: "states",
-                reason: format!("state {i} ({state:?}): {e}"),
-            })?;
-        }
-        if let Some(w) = warm_start {
-            if w.len() != states.len() {
-                return Err(EmbError::InvalidInput {
-                    name: "warm_start",
-                    reason: format!("{} rows for {} states", w.len(), states.len()),
-                });
-            }
-            if let Some(i) = w.iter().position(|row| row.iter().any(|x| !x.is_finite())) {
-                return Err(EmbError::InvalidInput { name: "warm_start", reason: format!("row {i} is not finite") });
-            }
-        }
-        let empty = NmpcSolution {
-            first_move: 0.0,
-            torque: [0.0; MAX_CONTROL_HORIZON],
-            hu: self.settings.hu,
-            cost: 0.0,
-            iterations: 0,
-            evaluations: 0,
-            status: SolveStatus::Converged,
-            excess: Excess { force: 0.0, speed: 0.0 },
-        };
-        let mut solutions = vec![empty; states.len()];
-        let mut solve_seconds = vec![0.0; states.len()];
-        const CHUNK: usize = 512;
-        let work = std::sync::Mutex::new(
-            solutions.chunks_mut(CHUNK).zip(solve_seconds.chunks_mut(CHUNK)).enumerate(),
-        );
-        let run = || loop {
-            let next = work.lock().map(|mut w| w.next()).unwrap_or(None);
-            let Some((chunk, (out, seconds))) = next else { break };
-            let first = chunk * CHUNK;
-            for (j, (solution, time)) in out.iter_mut().zip(seconds.iter_mut()).enumerate() {
-                let start = Instant::now();
-                *solution = self.solve_unchecked(&states[first + j], warm_start.map(|w| &w[first + j]));
-                *time = start.elapsed().as_secs_f64();
-            }
-        };
-        let threads = threads.clamp(1, 64);
-        if threads == 1 {
-            run();
-        } else {
-            std::thread::scope(|scope| {
-                for _ in 0..threads {
-                    scope.spawn(run);
-                }
-            });
-        }
-        Ok(BatchOutput { solutions, solve_seconds })
-    }
-}
-
-/// Online NMPC as a clamp-force controller: at each sample the measured force (θ(F) above
-/// `contact_force`, the encoder angle below, as [`ControlModel::feedback_angle`]), the measured
-/// speed, the held reference and its own previous command Tm(k−1) form the state; it applies
-/// u_1 = Tm(k−1) + ΔTm(k+1) and keeps the rest of the solution, shifted, as the next warm start.
-#[derive(Debug, Clone, PartialEq)]
-pub struct NmpcController {
-    solver: Nmpc,
-    model: ControlModel,
-    previous_torque: f64,
-    feedback: f64,
-    warm: Option<[f64; MAX_CONTROL_HORIZON]>,
-    last: Option<NmpcSolution>,
-}
-
-impl NmpcController {
-    pub fn new(params: EmbParams, settings: MpcSettings, contact_force: f64) -> Result<Self> {
-        let solver = Nmpc::new(params, settings)?;
-        let model = ControlModel::new(params, settings.friction_eps, contact_force, 0.0)?;
-        Ok(Self { solver, model, previous_torque: 0.0, feedback: 0.0, warm: None, last: None })
-    }
-
-    pub fn solver(&self) -> &Nmpc {
-        &self.solver
-    }
-
-    /// The solution behind the last command (None before the first step or after a reset).
-    pub fn last_solution(&self) -> Option<&NmpcSolution> {
-        self.last.as_ref()
-    }
-
-    /// Tm(k−1), the controller's state [N·m].
-    pub fn previous_torque(&self) -> f64 {
-        self.previous_torque
-    }
-}
-
-impl ClampForceController for NmpcController {
-    fn step(&mut self, m: &Measurement, r: &ForceReference) -> f64 {
-        let p = self.solver.params();
-        let theta = self.model.feedback_angle(m, self.feedback);
-        let state = MpcState {
-            reference: r.clamp_force.clamp(0.0, p.fcl_max),
-            motor_angle: theta,
-            motor_speed: m.motor_speed,
-            previous_torque: self.previous_torque,
-        };
-        if Nmpc::check_finite_state(&state).is_err() {
-            // A non-finite measurement: hold the last command (the Python layer rejects these).
-            return self.previous_torque;
-        }
-        self.feedback = theta;
-        let solution = self.solver.solve_unchecked(&state, self.warm.as_ref());
-        let hu = solution.hu;
-        let mut warm = solution.torque;
-        warm.copy_within(1..hu, 0);
-        warm[hu - 1] = solution.torque[hu - 1];
-        self.warm = Some(warm);
-        self.previous_torque = solution.torque[0];
-        self.last = Some(solution);
-        solution.torque[0]
-    }
-
-    fn reset(&mut self) {
-        self.previous_torque = 0.0;
-        self.feedback = 0.0;
-        self.warm = None;
-        self.last = None;
-    }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::control::mpc::MpcSettings;
+    use crate::params::EmbParams;
     use crate::plant::stiffness::motor_angle;
-
-    fn solver(settings: MpcSettings) -> Nmpc {
-        Nmpc::new(EmbParams::optimised(), settings).unwrap()
-    }
 
     fn brute_force(n: &Nmpc, state: &MpcState, points: usize) -> f64 {
         let tm = n.params().tm_max;
@@ -644,7 +330,7 @@ mod tests {
 
     #[test]
     fn beats_a_fine_grid_on_assorted_states() {
-        let n = solver(MpcSettings::default());
+        let n = Nmpc::new(EmbParams::optimised(), MpcSettings::default()).unwrap();
         let p = *n.params();
         let states = [
             (20e3, 400.0, 0.0, 0.0),
@@ -663,58 +349,5 @@ mod tests {
             assert_eq!(s.status, SolveStatus::Converged, "{state:?}");
             assert!((s.first_move - (s.torque[0] - previous)).abs() < 1e-15);
         }
-    }
-
-    #[test]
-    fn every_control_horizon_solves_and_warm_start_agrees() {
-        let p = EmbParams::optimised();
-        for hu in 1..=3 {
-            let n = solver(MpcSettings { hu, ..Default::default() });
-            let state = MpcState { reference: 8e3, motor_angle: motor_angle(&p, 3e3).unwrap(), motor_speed: 50.0, previous_torque: 1.0 };
-            let cold = n.solve(&state, None).unwrap();
-            let warm = n.solve(&state, Some(cold.levels())).unwrap();
-            assert!((cold.cost - warm.cost).abs() <= 1e-12 * cold.cost, "hu {hu}");
-            assert_eq!(cold.hu, hu);
-        }
-    }
-
-    #[test]
-    fn bad_inputs_are_errors() {
-        let n = solver(MpcSettings::default());
-        let state = MpcState { reference: 1e3, motor_angle: f64::NAN, motor_speed: 0.0, previous_torque: 0.0 };
-        assert!(n.solve(&state, None).unwrap_err().to_string().contains("state"));
-        let ok = MpcState { motor_angle: 1.0, ..state };
-        assert!(n.solve(&ok, Some(&[0.0])).is_err());
-        assert!(Nmpc::new(EmbParams::optimised(), MpcSettings { hu: 0, ..Default::default() }).is_err());
-    }
-
-    #[test]
-    fn batch_equals_single_solves_on_any_thread_count() {
-        let n = solver(MpcSettings::default());
-        let states: Vec<MpcState> = (0..700)
-            .map(|i| {
-                let x = i as f64 / 700.0;
-                MpcState { reference: 30e3 * x, motor_angle: 30.0 * (1.0 - x), motor_speed: 600.0 * x - 300.0, previous_torque: 6.0 * x - 3.0 }
-            })
-            .collect();
-        let one = n.solve_batch(&states, None, 1).unwrap();
-        let two = n.solve_batch(&states, None, 2).unwrap();
-        assert_eq!(one.solutions, two.solutions);
-        assert_eq!(one.solutions[123], n.solve(&states[123], None).unwrap());
-    }
-
-    #[test]
-    fn controller_holds_its_previous_torque_and_resets() {
-        let p = EmbParams::optimised();
-        let mut c = NmpcController::new(p, MpcSettings::default(), 50.0).unwrap();
-        let m = Measurement { clamp_force: 400.0, motor_angle: 0.0, motor_speed: 0.0 };
-        let r = ForceReference { clamp_force: 20e3, ..Default::default() };
-        let u = c.step(&m, &r);
-        assert!(u > 0.0 && u <= p.tm_max);
-        assert_eq!(c.previous_torque(), u);
-        assert!((c.last_solution().unwrap().first_move - u).abs() < 1e-15);
-        c.reset();
-        assert_eq!(c.previous_torque(), 0.0);
-        assert!(c.last_solution().is_none());
     }
 }
