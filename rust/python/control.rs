@@ -59,9 +59,9 @@ impl PyController {
     }
 
     /// The NMPC's last solution as `nmpc_solve`'s tuple; None for other laws or before a step.
-    fn last_solution(&self) -> Option<super::mpc::SolutionTuple> {
+    fn last_solution(&self) -> Option<super::mpc::nmpc::SolutionTuple> {
         match &self.inner {
-            Controller::Nmpc(c) => c.last_solution().map(super::mpc::solution_tuple),
+            Controller::Nmpc(c) => c.last_solution().map(super::mpc::nmpc::solution_tuple),
             _ => None,
         }
     }

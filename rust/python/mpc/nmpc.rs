@@ -5,9 +5,9 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::control::PyController;
-use super::errors::{guarded, InputError};
-use super::params::params_from;
+use crate::python::control::PyController;
+use crate::python::errors::{guarded, InputError};
+use crate::python::params::params_from;
 use crate::control::controller::Controller;
 use crate::error::{check_finite, Result};
 use crate::control::mpc::nmpc::{Nmpc, NmpcController, NmpcSolution};

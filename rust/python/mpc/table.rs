@@ -1,5 +1,6 @@
-//! The explicit-MPC table (`crate::control::mpc`): axes, layouts, tables (build from values, file I/O,
-//! lookup, C export) and the lookup controller.
+//! Bindings of the explicit-MPC table (`crate::control::mpc::table`, `lookup`, `export_c`): axes,
+//! layouts, tables (built through the one build engine from the analytic law, the NMPC or a
+//! Python callable; from values; file I/O, lookup, C export) and the lookup controller.
 
 use std::collections::BTreeMap;
 use std::sync::Arc;
@@ -8,17 +9,19 @@ use numpy::{PyArray1, PyArrayMethods, PyReadonlyArray1, PyReadonlyArray2, PyUnty
 use pyo3::prelude::*;
 use pyo3::types::{PyBool, PyDict, PyString};
 
-use super::control::PyController;
-use super::errors::{guarded, InputError};
+use super::nmpc::settings_from as mpc_settings_from;
 use crate::control::controller::Controller;
-use crate::error::check_finite;
-use super::mpc::settings_from as mpc_settings_from;
-use super::params::params_from;
 use crate::control::mpc::analytic::ProportionalLaw;
-use crate::control::mpc::nmpc_law::NmpcLaw;
 use crate::control::mpc::export_c::write_c;
 use crate::control::mpc::lookup::{Interpolation, LookupController};
-use crate::control::mpc::table::{Axis, LayoutKind, Setting, Storage, Table, TableInfo, TableLayout, INPUTS};
+use crate::control::mpc::nmpc_law::NmpcLaw;
+use crate::control::mpc::table::{
+    Axis, BuildOutcome, LayoutKind, Setting, Storage, Table, TableInfo, TableLayout, FORMAT_VERSION, INPUTS,
+};
+use crate::error::check_finite;
+use crate::python::control::PyController;
+use crate::python::errors::{guarded, InputError};
+use crate::python::params::params_from;
 
 /// One table axis: strictly increasing knots.
 #[pyclass(module = "embcore._core", name = "TableAxis", frozen)]
@@ -181,11 +184,14 @@ fn settings_from(settings: Option<&Bound<'_, PyDict>>) -> PyResult<BTreeMap<Stri
     Ok(out)
 }
 
-/// Build a table from a Rust law on `threads` cores (0: all) with the GIL released; the calling
-/// thread calls `progress(done, total)` as chunks complete and checks for Ctrl-C, which stops
-/// the workers after their current chunk and raises KeyboardInterrupt. For any batched Rust law
-/// (the NMPC's binding can build its tables through this).
-pub(super) fn build_rust_law<L>(
+/// Build a table through the one build engine (`Table::try_build_monitored`) on `threads` cores
+/// (0: all) with the GIL released; the calling thread calls `progress(done, total)` as chunks
+/// complete and checks for Ctrl-C, which stops the workers after their current chunk and raises
+/// KeyboardInterrupt. `law(start, inputs, out)` evaluates the chunk starting at grid point
+/// `start`; an error it returns (a Python law raising) stops the build and is raised, the first
+/// failing chunk's in grid order. Every table built from a law comes through here: the analytic
+/// law, the NMPC and Python callables.
+fn build_through_engine<L>(
     py: Python<'_>,
     layout: TableLayout,
     info: TableInfo,
@@ -195,13 +201,13 @@ pub(super) fn build_rust_law<L>(
     progress: Option<Py<PyAny>>,
 ) -> PyResult<Table>
 where
-    L: Fn(&[[f64; INPUTS]], &mut [f64]) + Sync + Send,
+    L: Fn(usize, &[[f64; INPUTS]], &mut [f64]) -> PyResult<()> + Sync + Send,
 {
     let threads = if threads == 0 { std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1) } else { threads };
     let mut failure: Option<PyErr> = None;
     let built = py.detach(|| {
         guarded(|| {
-            Table::build_monitored(layout, info, law, chunk, threads, |done, total| {
+            Table::try_build_monitored(layout, info, law, chunk, threads, |done, total| {
                 Python::attach(|py| {
                     let result = py.check_signals().and_then(|()| match &progress {
                         Some(callback) => callback.call1(py, (done, total)).map(|_| ()),
@@ -221,7 +227,30 @@ where
     if let Some(e) = failure {
         return Err(e);
     }
-    built?.ok_or_else(|| pyo3::exceptions::PyKeyboardInterrupt::new_err("table build cancelled"))
+    match built? {
+        BuildOutcome::Built(table) => Ok(table),
+        BuildOutcome::Cancelled => Err(pyo3::exceptions::PyKeyboardInterrupt::new_err("table build cancelled")),
+        BuildOutcome::LawFailed(e) => Err(e),
+    }
+}
+
+/// A Python law's values for one chunk: `law(start, inputs)` with `inputs` the (m, 4) float64
+/// physical inputs of grid points start .. start + m must return a C-contiguous float64 array of
+/// m values. The worker takes the GIL for the call (a law that releases it runs in parallel).
+fn call_python_law(law: &Py<PyAny>, start: usize, inputs: &[[f64; INPUTS]], out: &mut [f64]) -> PyResult<()> {
+    Python::attach(|py| {
+        let points = PyArray1::from_slice(py, inputs.as_flattened()).reshape([inputs.len(), INPUTS])?;
+        let returned = law.call1(py, (start, points))?;
+        let values = returned.extract::<PyReadonlyArray1<'_, f64>>(py)?;
+        let values = values
+            .as_slice()
+            .map_err(|_| InputError::new_err("the law must return a contiguous 1-D float64 array"))?;
+        if values.len() != out.len() {
+            return Err(InputError::new_err(format!("the law returned {} values for {} points", values.len(), out.len())));
+        }
+        out.copy_from_slice(values);
+        Ok(())
+    })
 }
 
 /// An explicit-MPC table (values ΔTm [N·m] over a layout, with metadata).
@@ -277,7 +306,11 @@ impl PyMpcTable {
     ) -> PyResult<Self> {
         let law = guarded(|| ProportionalLaw::new(force_gain, load_gain, speed_gain, max_step, torque_limit))?;
         let info = TableInfo::now(parameter_hash, settings_from(settings)?);
-        let table = build_rust_law(py, layout.inner.clone(), info, |q, out| law.evaluate(q, out), chunk, threads, progress)?;
+        let evaluate = |_: usize, q: &[[f64; INPUTS]], out: &mut [f64]| {
+            law.evaluate(q, out);
+            Ok(())
+        };
+        let table = build_through_engine(py, layout.inner.clone(), info, evaluate, chunk, threads, progress)?;
         Ok(Self { inner: Arc::new(table) })
     }
 
@@ -300,7 +333,33 @@ impl PyMpcTable {
         let (params, mpc_settings) = (params_from(params)?, mpc_settings_from(mpc_settings)?);
         let law = guarded(|| NmpcLaw::new(params, mpc_settings))?;
         let info = TableInfo::now(parameter_hash, settings_from(settings)?);
-        let table = build_rust_law(py, layout.inner.clone(), info, |q, out| law.evaluate(q, out), chunk, threads, progress)?;
+        let evaluate = |_: usize, q: &[[f64; INPUTS]], out: &mut [f64]| {
+            law.evaluate(q, out);
+            Ok(())
+        };
+        let table = build_through_engine(py, layout.inner.clone(), info, evaluate, chunk, threads, progress)?;
+        Ok(Self { inner: Arc::new(table) })
+    }
+
+    /// Build from a Python law `law(start, inputs) -> values` (see `call_python_law`) on `threads`
+    /// threads (0: all cores), with progress and Ctrl-C as `build_proportional`; an exception
+    /// the law raises stops the build and is raised (the first failing chunk's in grid order).
+    #[staticmethod]
+    #[pyo3(signature = (layout, law, chunk=4096, threads=0, parameter_hash=0, settings=None, progress=None))]
+    #[allow(clippy::too_many_arguments)]
+    fn build_callable(
+        py: Python<'_>,
+        layout: &PyTableLayout,
+        law: Py<PyAny>,
+        chunk: usize,
+        threads: usize,
+        parameter_hash: u64,
+        settings: Option<&Bound<'_, PyDict>>,
+        progress: Option<Py<PyAny>>,
+    ) -> PyResult<Self> {
+        let info = TableInfo::now(parameter_hash, settings_from(settings)?);
+        let evaluate = |start: usize, q: &[[f64; INPUTS]], out: &mut [f64]| call_python_law(&law, start, q, out);
+        let table = build_through_engine(py, layout.inner.clone(), info, evaluate, chunk, threads, progress)?;
         Ok(Self { inner: Arc::new(table) })
     }
 
@@ -456,7 +515,7 @@ impl PyMpcTable {
 
     #[getter]
     fn format_version(&self) -> u32 {
-        crate::control::mpc::table::FORMAT_VERSION
+        FORMAT_VERSION
     }
 }
 
