@@ -38,7 +38,7 @@ from nmpc import stats  # noqa: E402
 import embcore  # noqa: E402
 from embcore import _core  # noqa: E402
 from embcore.control import MpcSettings, Nmpc, build_nmpc_table, nmpc_solve_batch  # noqa: E402
-from embcore.control.explicit_mpc import Table, error_layout, thesis_layout  # noqa: E402
+from embcore.control.mpc import Table, error_layout, thesis_layout  # noqa: E402
 from embcore.control.mpc_reference import reference_solve  # noqa: E402
 
 P = embcore.Params.optimised()

@@ -10,9 +10,9 @@ What it measures
 * **Controller step** [ns]: ``ExplicitMpc`` through ``_core.time_controller_steps`` (the same
   sweep as benchmarks/control.py).
 * **Build throughput** [points/s] over the full thesis grid (630,292 points) for an analytic
-  law (``ProportionalLaw``, the rate-limited PD law of ``rust/mpc/analytic.rs``): in Rust on 1
-  and all cores (``build_table`` with a ``RustLaw``), and the same law in numpy through
-  ``build_table`` (Python chunks of 4096, 1 and all worker threads).
+  law (``ProportionalLaw``, the rate-limited PD law of ``rust/control/mpc/analytic.rs``): in Rust
+  on 1 and all cores (``build_table`` with a ``RustLaw``), and the same law in numpy through
+  ``build_table`` (called by the same build engine in chunks of 4096, 1 and all worker threads).
 * **Memory** [bytes] of the values (+ knots) per storage option, thesis grid and the default
   error-axis grid (``error_layout()``).
 * **C export**: the exported lookup compiled with ``cc -O2`` and called in a batch via ctypes.
@@ -45,7 +45,7 @@ from scipy.interpolate import RegularGridInterpolator
 import embcore
 from embcore import _core
 from embcore.control import ExplicitMpc, Step, simulate_closed_loop
-from embcore.control.explicit_mpc import ProportionalLaw, Table, TableLayout, build_table, error_layout, thesis_layout
+from embcore.control.mpc import ProportionalLaw, Table, TableLayout, build_table, error_layout, thesis_layout
 
 P = embcore.Params.optimised()
 LAW = ProportionalLaw(load_gain=P.N)

@@ -7,7 +7,6 @@ import shutil
 import signal
 import subprocess
 import threading
-import time
 from pathlib import Path
 
 import numpy as np
@@ -20,7 +19,7 @@ from scipy.interpolate import RegularGridInterpolator
 import embcore
 from embcore.control import ExplicitMpc, Step, simulate_closed_loop
 from embcore import _core
-from embcore.control.explicit_mpc import (
+from embcore.control.mpc import (
     Axis,
     ProportionalLaw,
     Table,
@@ -235,12 +234,7 @@ def test_ctrl_c_stops_the_build_cleanly(workers: int) -> None:
     with pytest.raises(KeyboardInterrupt):
         build_table(layout, law, workers=workers, chunk=16, progress=True)
     assert calls < layout.points // 16, "the build stopped early"
-    # A Ctrl-C that lands inside ThreadPoolExecutor.submit, between starting a worker and
-    # registering it, leaves that (idle) worker out of shutdown's join; it exits on the
-    # shutdown sentinel right after. So wait briefly rather than only look once.
-    deadline = time.monotonic() + 2.0
-    while any(t.name.startswith("embcore-table") for t in threading.enumerate()) and time.monotonic() < deadline:
-        time.sleep(0.01)
+    # The build engine's workers are scoped Rust threads, joined before build_table returns.
     assert not [t for t in threading.enumerate() if t.name.startswith("embcore-table")], "no worker threads left"
 
 

@@ -1,4 +1,4 @@
-"""Explicit-MPC tables of the NMPC (rust/mpc/nmpc_law.rs, embcore.control.mpc_table)."""
+"""Explicit-MPC tables of the NMPC (rust/control/mpc/nmpc_law.rs, embcore.control.mpc.nmpc_law)."""
 
 from __future__ import annotations
 
@@ -9,14 +9,14 @@ import pytest
 
 import embcore
 from embcore.control import MpcSettings, build_nmpc_table, nmpc_solve_batch, nmpc_table_hash
-from embcore.control.explicit_mpc import Axis, Table, error_layout
+from embcore.control.mpc import Axis, Table, error_layout
 from embcore.errors import InputError, TableMismatchError
 
 P = embcore.Params.optimised()
 S = MpcSettings()
 
 
-def small_layout() -> embcore.control.explicit_mpc.TableLayout:
+def small_layout() -> embcore.control.mpc.TableLayout:
     return error_layout(
         clamp_force=Axis.graded(0.0, 33e3, 5, 1e3),
         force_error=Axis.dense_near_zero(-20e3, 20e3, 7, 50.0),

@@ -400,6 +400,16 @@ class MpcTable:
         progress: Callable[[int, int], object] | None = None,
     ) -> MpcTable: ...
     @staticmethod
+    def build_callable(
+        layout: TableLayout,
+        law: Callable[[int, _F64], _F64],
+        chunk: int = 4096,
+        threads: int = 0,
+        parameter_hash: int = 0,
+        settings: dict[str, float | str] | None = None,
+        progress: Callable[[int, int], object] | None = None,
+    ) -> MpcTable: ...
+    @staticmethod
     def load(path: str, expected_hash: int | None = None) -> MpcTable: ...
     def save(self, path: str) -> None: ...
     def to_bytes(self) -> bytes: ...

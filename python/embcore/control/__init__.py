@@ -1,6 +1,7 @@
 """Clamp-force control (Ch. 5): controllers, closed-loop simulation, tuning, switching curves.
 
-The explicit-MPC table (axes, layouts, files, C export) is in :mod:`embcore.control.explicit_mpc`.
+Model predictive control (the online NMPC, the explicit-MPC table with its axes, layouts, files
+and C export, and the table controller) is the sub-room :mod:`embcore.control.mpc`.
 """
 
 from __future__ import annotations
@@ -16,9 +17,22 @@ from .controllers import (
     TimeOptimalFeedback,
     friction_eps_for,
 )
-from .explicit_mpc import ExplicitMpc, build_table, error_layout, thesis_layout
-from .mpc_table import NmpcLaw, build_nmpc_table, nmpc_table_hash
-from .mpc import MpcSettings, Nmpc, NmpcBatchSolution, NmpcSolution, nmpc_cost, nmpc_solve, nmpc_solve_batch
+from .mpc import (
+    ExplicitMpc,
+    MpcSettings,
+    Nmpc,
+    NmpcBatchSolution,
+    NmpcLaw,
+    NmpcSolution,
+    build_nmpc_table,
+    build_table,
+    error_layout,
+    nmpc_cost,
+    nmpc_solve,
+    nmpc_solve_batch,
+    nmpc_table_hash,
+    thesis_layout,
+)
 from .references import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
 from .time_optimal import AngleRamp, PontryaginCheck, TimeOptimalResult, time_optimal
 from .switching import SwitchingCurveFit, exact_switching_curve, fit_switching_curve

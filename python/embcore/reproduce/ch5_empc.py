@@ -15,7 +15,7 @@ import numpy as np
 
 import embcore
 from embcore.control import ExplicitMpc, MpcSettings, Nmpc, Step, build_nmpc_table, nmpc_table_hash, simulate_closed_loop
-from embcore.control.explicit_mpc import HOLD_TORQUE_KNOTS, Axis, Storage, Table, TableLayout, error_layout, thesis_layout
+from embcore.control.mpc.table import HOLD_TORQUE_KNOTS, Axis, Storage, Table, TableLayout, error_layout, thesis_layout
 from embcore.control.mpc_reference import reference_solve
 from embcore.errors import TableFileError
 

@@ -185,8 +185,8 @@ fn settings_from(settings: Option<&Bound<'_, PyDict>>) -> PyResult<BTreeMap<Stri
 }
 
 /// Build a table through the one build engine (`Table::try_build_monitored`) on `threads` cores
-/// (0: all) with the GIL released; the calling thread calls `progress(done, total)` as chunks
-/// complete and checks for Ctrl-C, which stops the workers after their current chunk and raises
+/// (0: all) with the GIL released; the calling thread, one of them, calls `progress(done, total)`
+/// after each of its chunks and checks for Ctrl-C, which stops the workers after their current chunk and raises
 /// KeyboardInterrupt. `law(start, inputs, out)` evaluates the chunk starting at grid point
 /// `start`; an error it returns (a Python law raising) stops the build and is raised, the first
 /// failing chunk's in grid order. Every table built from a law comes through here: the analytic
@@ -236,7 +236,8 @@ where
 
 /// A Python law's values for one chunk: `law(start, inputs)` with `inputs` the (m, 4) float64
 /// physical inputs of grid points start .. start + m must return a C-contiguous float64 array of
-/// m values. The worker takes the GIL for the call (a law that releases it runs in parallel).
+/// m values. The thread takes the GIL for the call (a law that releases it while it works runs in
+/// parallel).
 fn call_python_law(law: &Py<PyAny>, start: usize, inputs: &[[f64; INPUTS]], out: &mut [f64]) -> PyResult<()> {
     Python::attach(|py| {
         let points = PyArray1::from_slice(py, inputs.as_flattened()).reshape([inputs.len(), INPUTS])?;

@@ -1,15 +1,18 @@
 //! The one table build engine: a batched law evaluated at every grid point, in chunks, on
-//! worker threads, while the calling thread reports progress and may cancel.
+//! `threads` threads, the calling thread among them, which also reports progress and may cancel.
 //!
 //! Every table is built here: from a Rust law ([`Table::build`], [`Table::build_monitored`]) or
 //! from a law that can fail, such as a Python callable ([`Table::try_build_monitored`]; the
 //! Python binding hands it Python laws). Chunks are handed out in grid order and each lands at
 //! its own offset, so the values do not depend on the chunk size or the thread count.
+//!
+//! The calling thread works like the others and runs the monitor after each of its chunks: with
+//! one thread nothing is spawned, and a law that needs the calling thread between chunks (a
+//! Python law: the GIL, Ctrl-C) gets it as a worker does, without a thread of its own to wake.
 
 use std::convert::Infallible;
 use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
-use std::sync::{Condvar, Mutex};
-use std::time::Duration;
+use std::sync::Mutex;
 
 use super::{invalid, Storage, Table, TableInfo, TableLayout, INPUTS};
 use crate::error::Result;
@@ -31,8 +34,8 @@ impl Table {
     /// `law(inputs, out)` receives the physical inputs (Fcl_r, Fcl, ω, Tm(k−1)) of up to `chunk`
     /// points and writes ΔTm [N·m] for each; it must be deterministic (the result does not depend
     /// on the thread count or order). `progress(done, total)` is called on the calling thread
-    /// while the workers run (at least every 50 ms and at the end). The values are stored as f64
-    /// (convert with [`Self::with_storage`]).
+    /// after each chunk it evaluates and at the end. The values are stored as f64 (convert with
+    /// [`Self::with_storage`]).
     pub fn build<L, P>(layout: TableLayout, info: TableInfo, law: L, chunk: usize, progress: P) -> Result<Self>
     where
         L: Fn(&[[f64; INPUTS]], &mut [f64]) + Sync,
@@ -42,7 +45,7 @@ impl Table {
         Self::build_with_threads(layout, info, law, chunk, progress, threads)
     }
 
-    /// [`Self::build`] on `threads` worker threads.
+    /// [`Self::build`] on `threads` threads (the calling thread and `threads − 1` spawned).
     pub fn build_with_threads<L, P>(
         layout: TableLayout,
         info: TableInfo,
@@ -63,10 +66,10 @@ impl Table {
             .ok_or_else(|| invalid("build", "cancelled"))
     }
 
-    /// [`Self::build`] that can be cancelled: `monitor(done, total)` runs on the calling thread
-    /// while `threads` workers evaluate chunks (at least every 50 ms and once at the end);
-    /// returning `false` stops the workers after their current chunk and gives `Ok(None)`.
-    /// (The Python binding checks for Ctrl-C here.)
+    /// [`Self::build`] that can be cancelled: `threads` threads evaluate chunks, the calling
+    /// thread among them, which runs `monitor(done, total)` after each of its chunks and once at
+    /// the end; returning `false` stops the workers after their current chunk and gives
+    /// `Ok(None)`. (The Python binding checks for Ctrl-C here.)
     pub fn build_monitored<L, M>(
         layout: TableLayout,
         info: TableInfo,
@@ -116,63 +119,46 @@ impl Table {
         let mut values = vec![f64::NAN; total];
         let done = AtomicUsize::new(0);
         let cancelled = AtomicBool::new(false);
-        let running = Mutex::new(threads);
-        let wake = Condvar::new();
-        /// Counts a worker out, also when its law panics, so the monitor loop ends.
-        struct Leaving<'a>(&'a Mutex<usize>, &'a Condvar);
-        impl Drop for Leaving<'_> {
-            fn drop(&mut self) {
-                if let Ok(mut n) = self.0.lock() {
-                    *n -= 1;
-                }
-                self.1.notify_all();
-            }
-        }
         let failure: Mutex<Option<(usize, E)>> = Mutex::new(None);
         let queue = Mutex::new(values.chunks_mut(chunk).enumerate());
-        std::thread::scope(|scope| {
-            for _ in 0..threads {
-                scope.spawn(|| {
-                    let _leaving = Leaving(&running, &wake);
-                    let mut inputs = Vec::with_capacity(chunk);
-                    while !cancelled.load(Ordering::Relaxed) {
-                        // A poisoned queue means another worker's law panicked: stop too.
-                        let next = match queue.lock() {
-                            Ok(mut q) => q.next(),
-                            Err(_) => None,
-                        };
-                        let Some((index, out)) = next else { break };
-                        let start = index * chunk;
-                        inputs.clear();
-                        inputs.extend((start..start + out.len()).map(|i| layout.grid_point(i)));
-                        match law(start, &inputs, out) {
-                            Ok(()) => {
-                                done.fetch_add(out.len(), Ordering::Relaxed);
-                            }
-                            Err(error) => {
-                                let mut first = failure.lock().unwrap_or_else(|e| e.into_inner());
-                                if first.as_ref().is_none_or(|(at, _)| start < *at) {
-                                    *first = Some((start, error));
-                                }
-                                cancelled.store(true, Ordering::Relaxed);
-                            }
-                        }
-                        wake.notify_all();
+        // One thread's share: chunks in grid order until none is left or the build stops;
+        // `after_chunk` runs after each (the calling thread's monitor).
+        let work = |after_chunk: &mut dyn FnMut()| {
+            let mut inputs = Vec::with_capacity(chunk);
+            while !cancelled.load(Ordering::Relaxed) {
+                // A poisoned queue means another worker's law panicked: stop too.
+                let next = match queue.lock() {
+                    Ok(mut q) => q.next(),
+                    Err(_) => None,
+                };
+                let Some((index, out)) = next else { break };
+                let start = index * chunk;
+                inputs.clear();
+                inputs.extend((start..start + out.len()).map(|i| layout.grid_point(i)));
+                match law(start, &inputs, out) {
+                    Ok(()) => {
+                        done.fetch_add(out.len(), Ordering::Relaxed);
                     }
-                });
-            }
-            let mut guard = running.lock().unwrap_or_else(|e| e.into_inner());
-            while *guard > 0 {
-                guard = wake.wait_timeout(guard, Duration::from_millis(50)).map(|r| r.0).unwrap_or_else(|e| e.into_inner().0);
-                if *guard == 0 {
-                    break;
+                    Err(error) => {
+                        let mut first = failure.lock().unwrap_or_else(|e| e.into_inner());
+                        if first.as_ref().is_none_or(|(at, _)| start < *at) {
+                            *first = Some((start, error));
+                        }
+                        cancelled.store(true, Ordering::Relaxed);
+                    }
                 }
-                drop(guard);
+                after_chunk();
+            }
+        };
+        std::thread::scope(|scope| {
+            for _ in 1..threads {
+                scope.spawn(|| work(&mut || ()));
+            }
+            work(&mut || {
                 if !cancelled.load(Ordering::Relaxed) && !monitor(done.load(Ordering::Relaxed), total) {
                     cancelled.store(true, Ordering::Relaxed);
                 }
-                guard = running.lock().unwrap_or_else(|e| e.into_inner());
-            }
+            });
         });
         if let Some((_, error)) = failure.into_inner().unwrap_or_else(|e| e.into_inner()) {
             return Ok(BuildOutcome::LawFailed(error));
@@ -186,6 +172,8 @@ impl Table {
 
 #[cfg(test)]
 mod tests {
+    use std::time::Duration;
+
     use super::super::fixtures::{info, law, small_layout};
     use super::super::LayoutKind;
     use super::*;

@@ -1,8 +1,8 @@
-"""Explicit MPC tables of the online NMPC: law (5.43) with the values of Problem 5.3.
+"""The NMPC as a table law: law (5.43) with the values of Problem 5.3 (``rust/control/mpc/nmpc_law.rs``).
 
-:class:`NmpcLaw` is a :class:`~embcore.control.explicit_mpc.RustLaw`: :func:`build_table` hands
+:class:`NmpcLaw` is a :class:`~embcore.control.mpc.table.RustLaw`: :func:`build_table` hands
 it the whole build, which solves Problem 5.3 from cold at every grid point in Rust on all
-cores (``rust/mpc/nmpc_law.rs``). :func:`build_nmpc_table` does that with the header filled
+cores. :func:`build_nmpc_table` does that with the header filled
 in: the MPC settings and a parameter hash over the model parameters and those settings, so
 :meth:`Table.load(path, expected_hash=nmpc_table_hash(params, settings)) <Table.load>` refuses
 a table built for another calliper or another tuning.
@@ -23,8 +23,8 @@ from dataclasses import asdict, dataclass, field
 from embcore import _core
 from embcore.params import Params
 
-from .explicit_mpc import Storage, Table, TableLayout, build_table, parameter_hash, thesis_layout
-from .mpc import MpcSettings
+from .nmpc import MpcSettings
+from .table import Storage, Table, TableLayout, build_table, parameter_hash, thesis_layout
 
 __all__ = ["NmpcLaw", "build_nmpc_table", "nmpc_table_hash", "nmpc_table_settings"]
 

@@ -1,4 +1,5 @@
-"""Online nonlinear MPC for clamp-force control (Sec. 5.3, Problem 5.3, eq. 5.42), in Rust.
+"""Online nonlinear MPC for clamp-force control (Sec. 5.3, Problem 5.3, eq. 5.42), in Rust
+(``rust/control/mpc/nmpc/``).
 
 Problem 5.3: at each sample, with the measured state x(k) = (θ, ω), the held reference Fcl_r and
 the previous command Tm(k−1), choose the torque levels u_i = Tm(k+i), i = 1..Hu, |u_i| ≤ Tm_max,
@@ -17,7 +18,7 @@ state constraints Fcl ≤ force_limit and |ω| ≤ speed_limit enter as the quad
 Solver: seeds from a grid over the torque box (its best points and its discrete local minima),
 the hold and warm-start points and a break-away seed just past the stick band
 |Tm − N·Fcl| < Ts, then projected Newton with exact second-order sensitivities from each
-(see ``rust/mpc/nmpc.rs``).
+(see ``rust/control/mpc/nmpc/solver.rs``).
 
 Force scaling: the thesis gives no unit for the force error; with e in units of 100 N the
 thesis' weights reproduce the trends of Fig. 5.25–5.26 (SPEC §6), so ``force_scale = 100``.
@@ -36,7 +37,7 @@ from embcore._arrays import as_float_array
 from embcore.errors import InputError
 from embcore.params import Params
 
-from .controllers import ClampForceController
+from ..controllers import ClampForceController
 
 __all__ = [
     "MpcSettings",
