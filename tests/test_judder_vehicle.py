@@ -1,6 +1,6 @@
 """The braked quarter vehicle with production-car sensing (beyond the thesis) and the electrical
 power metric. References: rigid-body kinematics, the sampled-loop sensitivity of the design, and
-the closed forms of the deceleration-based torque estimate (judder.vehicle module docs)."""
+the closed forms of the deceleration-based torque estimate (judder.quarter_vehicle module docs)."""
 
 from __future__ import annotations
 

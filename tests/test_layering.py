@@ -388,7 +388,7 @@ def test_python_modules_import_no_cycle() -> None:
 
 def test_rust_modules_use_no_cycle() -> None:
     graph = rust_graph()
-    assert "plant/full.rs" in graph and "params.rs" in graph["plant/full.rs"]
+    assert "plant/full/mod.rs" in graph and "params.rs" in graph["plant/full/mod.rs"]
     cycles = find_cycles(graph)
     assert not cycles, _report(cycles)
 

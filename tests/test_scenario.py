@@ -17,7 +17,7 @@ from typing import Any
 import pytest
 
 import embcore
-import embcore.run
+import embcore.sim.runner
 from embcore.cli import main
 from embcore.errors import LogError, LogExistsError
 from embcore.io.mcap import TruncatedLogWarning
@@ -177,7 +177,7 @@ def test_quick_runs_each_get_their_own_log(tmp_path: Path, monkeypatch: pytest.M
     assert len(logs) == 4
     assert all(re.fullmatch(r"quick-\d{8}T\d{6}\.\d{6}Z(-\d+)?\.mcap", p.name) for p in logs), logs
     # Runs in the same microsecond: the counter.
-    monkeypatch.setattr(embcore.run, "datetime", _FrozenClock)
+    monkeypatch.setattr(embcore.sim.runner, "datetime", _FrozenClock)
     paths = [run_scenario(Scenario.from_dict(QUICK), progress=False).log_path for _ in range(3)]
     stem = "logs/quick-20261218T193000.123456Z"
     assert [str(p) for p in paths] == [f"{stem}.mcap", f"{stem}-1.mcap", f"{stem}-2.mcap"]
@@ -196,7 +196,7 @@ def test_concurrent_runs_write_separate_readable_logs(tmp_path: Path, monkeypatc
         out, err = child.communicate(timeout=120)
         assert child.returncode == 0, err
     # Two threads with one frozen stamp race for the same name: exclusive creation settles it.
-    monkeypatch.setattr(embcore.run, "datetime", _FrozenClock)
+    monkeypatch.setattr(embcore.sim.runner, "datetime", _FrozenClock)
     with ThreadPoolExecutor(2) as pool:
         runs = list(pool.map(lambda _: run_scenario(Scenario.from_dict({**QUICK, "duration": 0.5}), progress=False), range(2)))
     assert len({r.log_path for r in runs}) == 2

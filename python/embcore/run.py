@@ -1,7 +1,6 @@
-"""The one runner (``embcore run``): any Rust run advanced in chunks with its MCAP log, rerun
-stream, progress bar and clean Ctrl-C (:func:`start`, :func:`advance_in_chunks`), and on it the
-built-in closed-loop demo and scenario runs (:func:`run_scenario`; drive cycles in
-:mod:`embcore.drive.run`).
+"""Scenario runs (``embcore run``): the built-in closed-loop demo and scenario files, run by the
+loop engine's one runner (:mod:`embcore.sim.runner`) with their MCAP log, rerun stream and
+figures (drive cycles: :mod:`embcore.drive.run`).
 
 Three manoeuvres on Table 4.3 with the simplified NTOC (5.31) at 1 kHz (current loop 5 kHz):
 a 0.4 → 2 kN step, a 0.4 → 20 kN step, and a 1 Hz sine of 10 ± 5 kN tracked by the general
@@ -10,20 +9,13 @@ NTOC (5.26). Scenario files and MCAP logging come with ``embcore run SCENARIO``.
 
 from __future__ import annotations
 
-import json
-import math
-import subprocess
 import time
-from collections.abc import Callable
 from dataclasses import dataclass
-from datetime import datetime, timezone
 from pathlib import Path
-from typing import Protocol, TypeVar
 
 import numpy as np
-from numpy.typing import NDArray
 
-from embcore import __version__, metrics
+from embcore import metrics
 from embcore.control import (
     CascadedPi,
     ClampForceController,
@@ -44,25 +36,13 @@ from embcore.control import (
     start_run,
     tune_baseline_pi,
 )
-from embcore.errors import LogExistsError
 from embcore.io.rerun import RerunSink
+from embcore.sim.runner import advance_in_chunks, check_duration, log_metadata, start, status_lines
 from embcore.params import Params
 from embcore.scenario import Scenario, ScenarioError
 
-R = TypeVar("R")
 
-__all__ = [
-    "ChunkedRun",
-    "ScenarioRun",
-    "advance_in_chunks",
-    "check_duration",
-    "default_log_path",
-    "demo_scenarios",
-    "log_metadata",
-    "run_scenario",
-    "start",
-    "status_lines",
-]
+__all__ = ["ScenarioRun", "controller_for", "demo_scenarios", "reference_for", "run_scenario"]
 
 
 def demo_scenarios() -> list[Scenario]:
@@ -100,15 +80,6 @@ class ScenarioRun:
         out = status_lines(self.scenario.name, self.interrupted, self.simulated, self.wall_time, self.log_path)
         out += [f"  {k}: {v:.6g}" for k, v in self.figures.items()]
         return out
-
-
-def status_lines(name: str, interrupted: bool, simulated: float, wall_time: float, log_path: Path | None) -> list[str]:
-    """The first lines of a run's summary: how it ended, its speed and its log."""
-    status = "INTERRUPTED (log is complete up to here)" if interrupted else "done"
-    out = [f"{name}: {status}, simulated {simulated:g} s in {wall_time:.2f} s ({simulated / max(wall_time, 1e-9):.0f}x real time)"]
-    if log_path is not None:
-        out.append(f"log: {log_path}")
-    return out
 
 
 def controller_for(scenario: Scenario, params: Params) -> ClampForceController:
@@ -159,129 +130,6 @@ def reference_for(scenario: Scenario) -> Reference:
         where = f"row {int(bad.arg_true()[0])} is {values[int(bad.arg_true()[0])]}" if bad.any() else "it is empty"
         raise ScenarioError(f"scenario key `reference.column` = {r.column!r}: {where}; allowed finite forces in [0, 30000] N")
     return Samples(values.to_list(), r.dt)
-
-
-def default_log_path(name: str, stamp: datetime, counter: int = 0, folder: Path = Path("logs")) -> Path:
-    """``logs/<name>-<YYYYmmddTHHMMSS.ffffffZ>[-<counter>].mcap`` (``stamp`` in UTC)."""
-    suffix = f"-{counter}" if counter else ""
-    return folder / f"{name}-{stamp.strftime('%Y%m%dT%H%M%S.%fZ')}{suffix}.mcap"
-
-
-def _git_hash() -> str:
-    try:
-        done = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=5
-        )
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return done.stdout.strip() if done.returncode == 0 else "unknown"
-
-
-def log_metadata(name: str, params: Params) -> dict[str, str]:
-    """The MCAP metadata record of a run: embcore version, git hash, scenario name, parameters."""
-    return {
-        "embcore_version": __version__,
-        "git_hash": _git_hash(),
-        "scenario": name,
-        "params": json.dumps(params.to_dict()),
-    }
-
-
-def check_duration(total: float) -> None:
-    if not (math.isfinite(total) and total > 0):
-        raise ScenarioError(f"scenario key `duration` = {total}; allowed > 0 s")
-
-
-#: Default log names tried per run before giving up (another run took each one meanwhile).
-NAME_ATTEMPTS = 100
-
-
-def start(name: str, log_path: Path | None, log: bool, build: Callable[[str | None], R]) -> tuple[R, Path | None]:
-    """Start a run with its log created exclusively (never overwriting a file).
-
-    Parameters
-    ----------
-    name : str
-        The run's name, for the default log name.
-    log_path : Path, optional
-        The log; default :func:`default_log_path` now, with the next counter while the name is
-        taken (runs started in the same microsecond). Its folder is created.
-    log : bool
-        Whether to log at all (``build(None)`` otherwise).
-    build : callable
-        Makes the Rust run (``_core.ClosedLoopRun``, ``_core.JudderRun``, ``_core.DriveRun``)
-        logging to the path it is given, or not at all for None.
-
-    Returns
-    -------
-    (run, Path or None)
-        The run and its log's path.
-    """
-    if not log:
-        return build(None), None
-    if log_path is not None:
-        log_path.parent.mkdir(parents=True, exist_ok=True)
-        return build(str(log_path)), log_path
-    stamp = datetime.now(timezone.utc)
-    for counter in range(NAME_ATTEMPTS):
-        path = default_log_path(name, stamp, counter)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        try:
-            return build(str(path)), path
-        except LogExistsError:
-            continue
-    raise LogExistsError(f"log file `{default_log_path(name, stamp)}`: it and {NAME_ATTEMPTS - 1} numbered variants exist already")
-
-
-class ChunkedRun(Protocol):
-    """A Rust run advanced chunk by chunk (``_core.ClosedLoopRun``, ``_core.DriveRun``)."""
-
-    def advance(self, duration: float, final_row: bool = False) -> dict[str, NDArray[np.float64]]: ...
-
-    def finish(self) -> None: ...
-
-
-def advance_in_chunks(
-    run: ChunkedRun,
-    total: float,
-    period: float,
-    chunk_seconds: float,
-    on_chunk: Callable[[dict[str, NDArray[np.float64]]], None],
-    *,
-    rerun: RerunSink | None,
-    progress: bool,
-) -> tuple[int, bool]:
-    """Advance ``run`` by ``total`` [s] in chunks of ``chunk_seconds`` (whole current-loop periods
-    ``period``), each chunk to ``on_chunk`` and then to ``rerun``; a tqdm bar when ``progress`` and
-    ``total`` > 2 s. Ctrl-C stops the loop; the run (and its log) and rerun are finished either way.
-
-    Returns
-    -------
-    (int, bool)
-        Current-loop periods done, and whether Ctrl-C stopped the run.
-    """
-    from tqdm import tqdm  # type: ignore[import-untyped]
-
-    steps = round(total / period)
-    chunk = round(chunk_seconds / period)
-    done, interrupted = 0, False
-    with tqdm(total=total, unit="s sim", disable=not progress or total <= 2.0, leave=False) as bar:
-        try:
-            while done < steps:
-                n = min(chunk, steps - done)
-                columns = run.advance(n * period)
-                done += n
-                on_chunk(columns)
-                if rerun is not None:
-                    rerun.send(columns)
-                bar.update(n * period)
-        except KeyboardInterrupt:
-            interrupted = True
-        finally:
-            run.finish()
-            if rerun is not None:
-                rerun.close()
-    return done, interrupted
 
 
 def run_scenario(

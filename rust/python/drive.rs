@@ -6,14 +6,14 @@ use std::collections::{BTreeMap, HashMap};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::control::PyController;
+use super::control::controller::PyController;
 use super::io::LogArguments;
 use super::sim::{chunked_run_methods, Chunked, SensorsArg};
 use super::errors::guarded;
 use super::judder::disc::PyDynamometer;
 use super::judder::lpv::PyLpvCompensator;
 use super::params::params_from;
-use super::simulate::model_kind;
+use super::plant::model_kind;
 use crate::judder::Compensator;
 use crate::drive::run::{CompensationGate, DrivePeriods, DriveRun};
 use crate::drive::driver::{DriveCycle, Driver, DriverGains};

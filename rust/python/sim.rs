@@ -6,12 +6,13 @@ use std::collections::BTreeMap;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::control::{reference_from, PyController};
+use super::control::controller::PyController;
+use super::control::reference_from;
 use super::convert::columns_dict;
 use super::errors::{guarded, guarded_polled, Interrupted};
 use super::io::LogArguments;
 use super::params::params_from;
-use super::simulate::model_kind;
+use super::plant::model_kind;
 use crate::io::mcap::LogWriter;
 use crate::io::schema::CLOSED_LOOP;
 use crate::plant::open_loop::Plant;

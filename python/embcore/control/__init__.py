@@ -1,4 +1,5 @@
-"""Clamp-force control (Ch. 5): controllers, closed-loop simulation, tuning, switching curves.
+"""Clamp-force control (Ch. 5): controllers, tuning, switching curves, set-point references, and
+the closed-loop simulation (run by :mod:`embcore.sim`).
 
 Model predictive control (the online NMPC, the explicit-MPC table with its axes, layouts, files
 and C export, and the table controller) is the sub-room :mod:`embcore.control.mpc`.
@@ -6,7 +7,6 @@ and C export, and the table controller) is the sub-room :mod:`embcore.control.mp
 
 from __future__ import annotations
 
-from .closed_loop import ClosedLoopResult, Sensors, simulate_closed_loop, start_run
 from .controllers import (
     CascadedPi,
     ClampForceController,
@@ -33,10 +33,13 @@ from .mpc import (
     nmpc_table_hash,
     thesis_layout,
 )
-from .references import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
+from .reference import Piecewise, Ramp, Reference, Samples, Sine, Step, Triangle
 from .time_optimal import AngleRamp, PontryaginCheck, TimeOptimalResult, time_optimal
 from .switching import SwitchingCurveFit, exact_switching_curve, fit_switching_curve
 from .tuning import lqr_gains, ntoc_gains_from_lqr, tune_baseline_pi
+
+# The closed loop runs on the loop engine (embcore.sim); exported here too, where users look for it.
+from embcore.sim import ClosedLoopResult, Sensors, simulate_closed_loop, start_run  # noqa: E402
 
 __all__ = [
     "AngleRamp",

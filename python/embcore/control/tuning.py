@@ -12,7 +12,7 @@ from embcore.metrics import overshoot
 from embcore.params import Params
 
 from .controllers import CascadedPi, NtocGains, PiGains
-from .references import Step
+from .reference import Step
 from .switching import fit_switching_curve
 
 __all__ = ["lqr_gains", "ntoc_gains_from_lqr", "tune_baseline_pi"]
@@ -68,7 +68,7 @@ def ntoc_gains_from_lqr(
 
 
 def _worst_overshoot(params: Params, gains: PiGains, period: float, steps: Sequence[float], duration: float) -> float:
-    from .closed_loop import simulate_closed_loop
+    from embcore.sim.closed_loop import simulate_closed_loop
 
     worst = 0.0
     for target in steps:

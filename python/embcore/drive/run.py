@@ -23,14 +23,8 @@ from embcore.io.rerun import RerunSink
 from embcore.judder import BrakeCorner, BtvProfile, Dynamometer, LpvCompensator, design_lpv
 from embcore.control import Sensors
 from embcore.params import Params
-from embcore.run import (
-    advance_in_chunks,
-    check_duration,
-    log_metadata,
-    start,
-    status_lines,
-    controller_for,
-)
+from embcore.run import controller_for
+from embcore.sim.runner import advance_in_chunks, check_duration, log_metadata, start, status_lines
 from embcore.scenario import RatesSpec, Scenario
 
 from .events import BrakingEvents

@@ -24,7 +24,7 @@ from numpy.typing import ArrayLike, NDArray
 from embcore._arrays import as_vector
 from embcore.control import Ntoc, Sensors, friction_eps_for, start_run
 from embcore.control.controllers import ClampForceController
-from embcore.control.references import Samples
+from embcore.control.reference import Samples
 from embcore.errors import InputError, LogExistsError
 from embcore.params import Params
 

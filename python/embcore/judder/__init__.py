@@ -61,7 +61,7 @@ from .metrics import (
     rmse_without_mean,
 )
 from .rig import JudderResult, JudderRun, simulate_judder, start_judder
-from .vehicle import ProductionSensing, QuarterVehicle, VehicleResult, simulate_vehicle_judder
+from .quarter_vehicle import ProductionSensing, QuarterVehicle, VehicleResult, simulate_vehicle_judder
 
 __all__ = [
     "DEFAULT_MU_HAT",

@@ -29,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from embcore import _core
-from embcore.control.closed_loop import Sensors
+from embcore.sim.sensors import Sensors
 from embcore.control.controllers import ClampForceController, Ntoc
 from embcore.errors import InputError
 from embcore.params import Params

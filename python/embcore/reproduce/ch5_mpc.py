@@ -20,7 +20,7 @@ from embcore.control import (
     ntoc_gains_from_lqr,
     simulate_closed_loop,
 )
-from embcore.control.closed_loop import ClosedLoopResult
+from embcore.sim.closed_loop import ClosedLoopResult
 
 from . import Reproduction, register
 from .ch5 import START, P

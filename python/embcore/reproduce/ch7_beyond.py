@@ -2,7 +2,7 @@
 Sec. 8.2 — no torque sensor (brake torque from the body accelerometer) and no disc encoder (disc
 angle integrated from the ABS tone-wheel speed).
 
-Scenario: the braked quarter vehicle of :mod:`embcore.judder.vehicle` (m = 400 kg, r = 0.3 m,
+Scenario: the braked quarter vehicle of :mod:`embcore.judder.quarter_vehicle` (m = 400 kg, r = 0.3 m,
 J_w = 1 kg·m², a grade balancing Tb_r) starting at 7 Hz, Tb_r = 150 N·m, μ̂ = 0.9·μ, profile
 ``reference`` (15 / 5 / 2 N·m), EMB = the closed-loop model (6.1), AFC orders 1–3 with g = 3 by
 forward Euler at 250 Hz; normalised RMSE of the true e_b over 8–12 s of a 12 s run against the

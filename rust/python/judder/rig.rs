@@ -3,11 +3,11 @@
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::super::control::PyController;
+use super::super::control::controller::PyController;
 use super::super::errors::{guarded, InputError};
 use super::super::params::params_from;
 use super::super::sim::{chunked_run_methods, Chunked, SensorsArg};
-use super::super::simulate::model_kind;
+use super::super::plant::model_kind;
 use super::disc::PyDynamometer;
 use super::compensator_from;
 use super::quarter_vehicle::CornerArg;

@@ -56,6 +56,10 @@ SolveStatus = Literal["converged", "iteration_limit", "stalled", "failed"]
 STATUS_NAMES: tuple[SolveStatus, ...] = ("converged", "iteration_limit", "stalled", "failed")
 
 
+# The thesis' settings (Sec. 5.3), written once in the Rust core.
+_DEFAULTS = dict(_core.mpc_settings_defaults())
+
+
 @dataclass(frozen=True)
 class MpcSettings:
     """Problem 5.3 and the solver budget; validated by the Rust core on construction.
@@ -91,20 +95,20 @@ class MpcSettings:
         Newton iterations per local start (1–500).
     """
 
-    hp: int = 10
-    hu: int = 2
-    ts: float = 4e-3
-    w_p: float = 50.0
-    w_q: float = 1.0
-    w_r: float = 30.0
-    force_scale: float = 100.0
-    force_limit: float = 30_000.0
-    speed_limit: float = 300.0
-    friction_eps: float = 5.0
-    constraint_weight: float = 1e4
-    seed_levels: int = 5
-    local_starts: int = 2
-    max_iterations: int = 50
+    hp: int = int(_DEFAULTS["hp"])
+    hu: int = int(_DEFAULTS["hu"])
+    ts: float = _DEFAULTS["ts"]
+    w_p: float = _DEFAULTS["w_p"]
+    w_q: float = _DEFAULTS["w_q"]
+    w_r: float = _DEFAULTS["w_r"]
+    force_scale: float = _DEFAULTS["force_scale"]
+    force_limit: float = _DEFAULTS["force_limit"]
+    speed_limit: float = _DEFAULTS["speed_limit"]
+    friction_eps: float = _DEFAULTS["friction_eps"]
+    constraint_weight: float = _DEFAULTS["constraint_weight"]
+    seed_levels: int = int(_DEFAULTS["seed_levels"])
+    local_starts: int = int(_DEFAULTS["local_starts"])
+    max_iterations: int = int(_DEFAULTS["max_iterations"])
 
     def __post_init__(self) -> None:
         _core.check_mpc_settings(self)

@@ -19,7 +19,7 @@ use crate::control::mpc::table::{
     Axis, BuildOutcome, LayoutKind, Setting, Storage, Table, TableInfo, TableLayout, FORMAT_VERSION, INPUTS,
 };
 use crate::error::check_finite;
-use crate::python::control::PyController;
+use crate::python::control::controller::PyController;
 use crate::python::errors::{guarded, InputError};
 use crate::python::params::params_from;
 

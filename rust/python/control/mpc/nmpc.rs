@@ -5,7 +5,8 @@ use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use crate::python::control::PyController;
+use super::solution::{solution_tuple, SolutionTuple};
+use crate::python::control::controller::PyController;
 use crate::python::errors::{guarded, InputError};
 use crate::python::params::params_from;
 use crate::control::controller::Controller;
@@ -52,6 +53,29 @@ pub fn check_mpc_settings(settings: &Bound<'_, PyAny>) -> PyResult<()> {
     settings_from(settings).map(|_| ())
 }
 
+/// The default MPC settings (the thesis' choice, `MpcSettings::default`) as (field, value) pairs
+/// in field order, counts as floats: the one place they are written.
+#[pyfunction]
+pub fn mpc_settings_defaults() -> Vec<(&'static str, f64)> {
+    let s = MpcSettings::default();
+    vec![
+        ("hp", s.hp as f64),
+        ("hu", s.hu as f64),
+        ("ts", s.ts),
+        ("w_p", s.w_p),
+        ("w_q", s.w_q),
+        ("w_r", s.w_r),
+        ("force_scale", s.force_scale),
+        ("force_limit", s.force_limit),
+        ("speed_limit", s.speed_limit),
+        ("friction_eps", s.friction_eps),
+        ("constraint_weight", s.constraint_weight),
+        ("seed_levels", s.seed_levels as f64),
+        ("local_starts", s.local_starts as f64),
+        ("max_iterations", s.max_iterations as f64),
+    ]
+}
+
 #[pyfunction]
 pub fn nmpc_controller(params: &Bound<'_, PyAny>, settings: &Bound<'_, PyAny>, contact_force: f64) -> PyResult<PyController> {
     let p = params_from(params)?;
@@ -61,12 +85,6 @@ pub fn nmpc_controller(params: &Bound<'_, PyAny>, settings: &Bound<'_, PyAny>, c
 }
 
 /// (first_move, levels, cost, iterations, evaluations, status, force_excess, speed_excess).
-pub type SolutionTuple = (f64, Vec<f64>, f64, usize, usize, &'static str, f64, f64);
-
-pub fn solution_tuple(s: &NmpcSolution) -> SolutionTuple {
-    (s.first_move, s.levels().to_vec(), s.cost, s.iterations, s.evaluations, s.status.name(), s.excess.force, s.excess.speed)
-}
-
 fn angle_of(p: &EmbParams, clamp_force: Option<f64>, motor_angle: Option<f64>) -> PyResult<f64> {
     match (clamp_force, motor_angle) {
         (Some(f), None) => guarded(|| state_angle(p, f)),

@@ -6,8 +6,8 @@ use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::errors::{guarded, InputError};
-use super::params::params_from;
+use crate::python::errors::{guarded, InputError};
+use crate::python::params::params_from;
 use crate::control::time_optimal::{integrate_arc, Arc, ArcMode, ArcSettings, Samples};
 
 /// Integrate one arc of [θ, ω, p1, p2]; returns (end time, end state, stopped on the speed

@@ -1,11 +1,14 @@
-//! Open-loop simulation and the standalone plant stepper.
+//! The plant (`crate::plant`) from Python: open-loop simulation, the standalone plant stepper, and
+//! (in [`model`]) the vectorised stiffness, friction and brake-torque functions.
+
+pub mod model;
 
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
-use super::errors::{guarded, guarded_polled, InputError};
-use super::params::params_from;
+use crate::python::errors::{guarded, guarded_polled, InputError};
+use crate::python::params::params_from;
 use crate::error::check_finite;
 use crate::plant::full::{FrictionModel, SlipScheme};
 use crate::plant::open_loop::{self, ModelKind, Plant};

@@ -1,4 +1,5 @@
-"""The multi-rate closed loop (Rust): plant, 5 kHz current loop, force controller, sensors."""
+"""The closed loop on the rig (Fig. 5.11), run by the Rust loop engine: plant, 5 kHz current loop,
+clamp-force controller, sensors."""
 
 from __future__ import annotations
 
@@ -12,41 +13,17 @@ from embcore import _core
 from embcore.errors import InputError
 from embcore.params import Params
 
-from .controllers import ClampForceController
-from .references import Reference
+from embcore.control.controllers import ClampForceController
+from embcore.control.reference import Reference
+
+from .sensors import Sensors
 
 if TYPE_CHECKING:
     import polars as pl
 
-__all__ = ["ClosedLoopResult", "Sensors", "simulate_closed_loop", "start_run"]
+__all__ = ["ClosedLoopResult", "simulate_closed_loop", "start_run"]
 
 FloatArray = NDArray[np.float64]
-
-
-@dataclass(frozen=True)
-class Sensors:
-    """Sensor models.
-
-    Attributes
-    ----------
-    force_noise_std : float
-        Load-cell noise std [N].
-    force_quantum : float
-        Load-cell quantisation step [N]; 0 for none.
-    counts_per_revolution : float, optional
-        Encoder resolution; the speed is then the differentiated quantised position over the
-        force-loop period, as on the hardware. None: ideal speed.
-    speed_noise_std : float
-        Additive speed-noise std [rad/s].
-    seed : int
-        Seed of the noise stream: the same seed gives the same run.
-    """
-
-    force_noise_std: float = 0.0
-    force_quantum: float = 0.0
-    counts_per_revolution: float | None = None
-    speed_noise_std: float = 0.0
-    seed: int = 0
 
 
 @dataclass(frozen=True)

@@ -2,4 +2,5 @@
 //! the explicit-MPC table with its lookup controller ([`table`]).
 
 pub mod nmpc;
+pub mod solution;
 pub mod table;

@@ -1,4 +1,8 @@
-//! Controllers usable standalone from Python, switching curves and the closed-loop simulator.
+//! Clamp-force controllers (`crate::control`) from Python: the NTOC, PI and time-optimal laws, switching curves, force references; the controller class, the MPC and the time-optimal arcs in the sub-modules.
+
+pub mod controller;
+pub mod mpc;
+pub mod time_optimal;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
@@ -7,6 +11,7 @@ use pyo3::types::PyDict;
 use super::errors::{guarded, InputError};
 use super::params::params_from;
 use super::timing::mean_step_ns;
+use controller::PyController;
 use crate::control::ntoc::{BoundaryLayer, Ntoc, NtocGains, NtocLaw};
 use crate::control::pi::{CascadedPi, PiGains};
 use crate::control::switching::{ExactSwitchingCurve, SwitchingPolynomial};
@@ -16,56 +21,6 @@ use crate::control::{ClampForceController, ControlModel, Measurement};
 use crate::error::check_finite;
 use crate::control::reference::{ForceReference, ReferenceProfile};
 
-/// A clamp-force controller: `step(measurement, reference) -> Tm_ref`, `reset()`.
-#[pyclass(module = "embcore._core", name = "Controller")]
-#[derive(Clone)]
-pub struct PyController {
-    pub(super) inner: Controller,
-}
-
-#[pymethods]
-impl PyController {
-    /// One force-loop step: measured force [N], encoder angle [rad], measured speed [rad/s] and
-    /// the force reference with its rate [N/s] and acceleration [N/s²]; returns Tm_ref [N·m].
-    #[pyo3(signature = (clamp_force, motor_angle, motor_speed, reference, reference_rate=0.0, reference_acceleration=0.0))]
-    fn step(
-        &mut self,
-        clamp_force: f64,
-        motor_angle: f64,
-        motor_speed: f64,
-        reference: f64,
-        reference_rate: f64,
-        reference_acceleration: f64,
-    ) -> PyResult<f64> {
-        guarded(|| {
-            check_finite("measurement", &[clamp_force, motor_angle, motor_speed])?;
-            check_finite("reference", &[reference, reference_rate, reference_acceleration])?;
-            let m = Measurement { clamp_force, motor_angle, motor_speed };
-            let r = ForceReference { clamp_force: reference, rate: reference_rate, acceleration: reference_acceleration };
-            Ok(self.inner.step(&m, &r))
-        })
-    }
-
-    fn reset(&mut self) {
-        self.inner.reset();
-    }
-
-    /// Active NTOC boundary layer (s_sat [rad], 1/omega_sat [s/rad]); None for other laws.
-    fn active_layer(&self) -> Option<(f64, f64)> {
-        match &self.inner {
-            Controller::Ntoc(c) => Some(c.active_layer()),
-            _ => None,
-        }
-    }
-
-    /// The NMPC's last solution as `nmpc_solve`'s tuple; None for other laws or before a step.
-    fn last_solution(&self) -> Option<super::mpc::nmpc::SolutionTuple> {
-        match &self.inner {
-            Controller::Nmpc(c) => c.last_solution().map(super::mpc::nmpc::solution_tuple),
-            _ => None,
-        }
-    }
-}
 
 fn control_model(params: &Bound<'_, PyAny>, friction_eps: f64, contact_force: f64, clearance: f64) -> PyResult<ControlModel> {
     let p = params_from(params)?;

@@ -3,9 +3,9 @@
 use numpy::{PyArray1, PyReadonlyArray1};
 use pyo3::prelude::*;
 
-use super::convert::{same_length, slice};
-use super::errors::guarded;
-use super::params::params_from;
+use crate::python::convert::{same_length, slice};
+use crate::python::errors::guarded;
+use crate::python::params::params_from;
 use crate::judder::disc::FourierBtv;
 use crate::error::{EmbError, Result};
 use crate::plant::{friction, stiffness};
