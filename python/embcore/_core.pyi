@@ -9,6 +9,11 @@ from numpy.typing import NDArray
 _F64 = NDArray[np.float64]
 
 _Model = Literal["full", "reduced"]
+_PlantModel = Literal["full", "reduced", "discrete"]
+_Method = Literal["euler", "rk4"]
+_Integrator = Literal["auto", "sdirk3"]
+_Storage = Literal["f64", "f32", "i16"]
+_Lookup = Literal["linear", "nearest"]
 _Friction = Literal["karnopp", "smooth"]
 
 class _Sensors(Protocol):
@@ -136,17 +141,17 @@ def simulate_open_loop(
     params: Any,
     torque: _F64,
     dt: float,
-    model: str = "full",
+    model: _PlantModel = "full",
     x0: list[float] | None = None,
-    friction: str = "karnopp",
-    method: str = "euler",
+    friction: _Friction = "karnopp",
+    method: _Method = "euler",
     substeps: int = 1,
-    integrator: str = "auto",
+    integrator: _Integrator = "auto",
 ) -> dict[str, _F64]: ...
 
 def time_optimal_arc(
     params: Any,
-    mode: str,
+    mode: Literal["max_torque", "min_torque", "singular"],
     start: list[float] | tuple[float, float, float, float],
     duration: float,
     *,
@@ -163,12 +168,12 @@ class Plant:
     def __new__(
         cls,
         params: Any,
-        model: str = "full",
+        model: _PlantModel = "full",
         x0: list[float] | None = None,
-        friction: str = "karnopp",
-        method: str = "euler",
+        friction: _Friction = "karnopp",
+        method: _Method = "euler",
         substeps: int = 1,
-        integrator: str = "auto",
+        integrator: _Integrator = "auto",
     ) -> Plant: ...
     def advance(self, torque_reference: float, dt: float) -> None: ...
     def sample(self, torque_reference: float = 0.0) -> dict[str, float]: ...
@@ -201,7 +206,7 @@ def ntoc_controller(
     kc: float,
     velocity_band: float,
     coefficients: list[float],
-    law: str,
+    law: Literal["simplified", "general"],
     friction_eps: float,
     contact_force: float,
     clearance: float,
@@ -347,7 +352,7 @@ def ident_design(
     sample_time: float,
     substeps: int,
     output_noise_std: list[float],
-    criterion: str,
+    criterion: Literal["D", "A"],
     force_limit: float,
     speed_limit: float,
     gradient_step: float | None = None,
@@ -396,7 +401,7 @@ class TableAxis:
 
 @final
 class TableLayout:
-    def __new__(cls, kind: str, axes: list[TableAxis]) -> TableLayout: ...
+    def __new__(cls, kind: Literal["thesis", "force_error", "error_at_force"], axes: list[TableAxis]) -> TableLayout: ...
     @staticmethod
     def thesis() -> TableLayout: ...
     @property
@@ -418,7 +423,7 @@ class MpcTable:
     def from_values(
         layout: TableLayout,
         values: _F64,
-        storage: str = "f64",
+        storage: _Storage = "f64",
         parameter_hash: int = 0,
         settings: dict[str, float | str] | None = None,
         creator: str | None = None,
@@ -462,12 +467,12 @@ class MpcTable:
     def load(path: str, expected_hash: int | None = None) -> MpcTable: ...
     def save(self, path: str) -> None: ...
     def to_bytes(self) -> bytes: ...
-    def lookup(self, queries: _F64, mode: str = "linear") -> _F64: ...
-    def lookup_coordinates(self, coordinates: _F64, mode: str = "linear") -> _F64: ...
-    def time_lookup(self, queries: _F64, mode: str = "linear", batched: bool = False, repeats: int = 10) -> float: ...
-    def with_storage(self, storage: str) -> MpcTable: ...
+    def lookup(self, queries: _F64, mode: _Lookup = "linear") -> _F64: ...
+    def lookup_coordinates(self, coordinates: _F64, mode: _Lookup = "linear") -> _F64: ...
+    def time_lookup(self, queries: _F64, mode: _Lookup = "linear", batched: bool = False, repeats: int = 10) -> float: ...
+    def with_storage(self, storage: _Storage) -> MpcTable: ...
     def values(self) -> _F64: ...
-    def export_c(self, directory: str, name: str, torque_limit: float = 3.0, mode: str = "linear") -> tuple[str, str]: ...
+    def export_c(self, directory: str, name: str, torque_limit: float = 3.0, mode: _Lookup = "linear") -> tuple[str, str]: ...
     @property
     def layout(self) -> TableLayout: ...
     @property
@@ -489,7 +494,7 @@ class MpcTable:
     @property
     def format_version(self) -> int: ...
 
-def explicit_mpc_controller(table: MpcTable, torque_limit: float = 3.0, mode: str = "linear") -> Controller: ...
+def explicit_mpc_controller(table: MpcTable, torque_limit: float = 3.0, mode: _Lookup = "linear") -> Controller: ...
 @final
 class Dynamometer:
     def __new__(
@@ -498,12 +503,12 @@ class Dynamometer:
         offset: float,
         amplitudes: list[float],
         phases: list[float],
-        scaling: str,
+        scaling: Literal["fixed", "stiffness", "proportional"],
         reference_force: float,
         mu: float,
         disc_radius: float,
         initial_angle: float,
-        wheel: str,
+        wheel: Literal["constant", "ramp", "samples"],
         wheel_speed: float,
         wheel_acceleration: float,
         wheel_dt: float,
@@ -563,7 +568,7 @@ class LpvCompensator:
         order: int,
         kx: list[float],
         observer_gain: list[float],
-        method: str,
+        method: Literal["euler", "tustin", "tustin-prewarped"],
         sample_time: float,
         acceleration_bandwidth: float,
         fcl_max: float,

@@ -171,8 +171,7 @@ impl DriveRun {
         if clamp_force <= 0.0 {
             return 0.0;
         }
-        let variation = self.disc.torque_variation(disc_angle, clamp_force);
-        (2.0 * self.disc.mu * self.disc.disc_radius * clamp_force + variation).max(0.0) // (3.27)
+        self.disc.brake_torque(disc_angle, clamp_force).0.max(0.0)
     }
 
     fn compensator_sample(&mut self) {
@@ -238,7 +237,7 @@ impl System for DriveRun {
         let s = self.emb.sample();
         let disc = self.disc_state();
         let brake_torque = self.brake_torque(s.clamp_force, disc.angle);
-        let pad_torque = 2.0 * self.disc.mu * self.disc.disc_radius * s.clamp_force.max(0.0);
+        let pad_torque = self.disc.pad_torque(s.clamp_force.max(0.0));
         let v = &self.vehicle;
         let flag = |on: bool| if on { 1.0 } else { 0.0 };
         out.push(&[

@@ -82,6 +82,7 @@ impl FourierBtv {
     }
 
     /// Tb = 2·mu·rd·Fcl + Tbtv(θd) (3.27) [N·m].
+    #[inline]
     pub fn brake_torque(&self, clamp_force: f64, disc_angle: f64, mu: f64, disc_radius: f64) -> f64 {
         2.0 * mu * disc_radius * clamp_force + self.torque_variation(disc_angle)
     }
@@ -357,6 +358,19 @@ impl Dynamometer {
         self.btv.offset + factor * harmonics
     }
 
+    /// The pads' friction torque 2·μ·rd·Fcl, the mean part of (3.27) [N·m].
+    #[inline]
+    pub fn pad_torque(&self, clamp_force: f64) -> f64 {
+        2.0 * self.mu * self.disc_radius * clamp_force
+    }
+
+    /// The brake torque Tb = 2·μ·rd·Fcl + Tbtv(θd, Fcl) (3.27) and its variation Tbtv [N·m].
+    #[inline]
+    pub fn brake_torque(&mut self, disc_angle: f64, clamp_force: f64) -> (f64, f64) {
+        let variation = self.torque_variation(disc_angle, clamp_force);
+        (self.pad_torque(clamp_force) + variation, variation)
+    }
+
     /// The true brake torque and the sensor readings at time `t` for this clamp force.
     #[inline]
     pub fn sample(&mut self, t: f64, clamp_force: f64) -> DynamometerSample {
@@ -367,8 +381,7 @@ impl Dynamometer {
     /// dynamometer's profile).
     #[inline]
     pub fn sample_disc(&mut self, disc: DiscState, clamp_force: f64) -> DynamometerSample {
-        let variation = self.torque_variation(disc.angle, clamp_force);
-        let torque = 2.0 * self.mu * self.disc_radius * clamp_force + variation; // (3.27)
+        let (torque, variation) = self.brake_torque(disc.angle, clamp_force); // (3.27)
         let noise_t = gaussian(&mut self.rng, self.torque_noise_std);
         let noise_w = gaussian(&mut self.rng, self.speed_noise_std);
         DynamometerSample {

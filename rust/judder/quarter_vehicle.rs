@@ -291,7 +291,7 @@ impl VehicleJudder {
             SpeedSensing::Ideal { noise_std } => (None, noise_std),
         };
         let force = emb.clamp_force();
-        let tb = 2.0 * brake.mu * brake.disc_radius * force + brake.btv.torque_variation(0.0);
+        let tb = brake.btv.brake_torque(force, 0.0, brake.mu, brake.disc_radius);
         let mut sim = Self {
             vehicle,
             brake,
@@ -364,7 +364,7 @@ impl System for VehicleJudder {
 
     fn run_task(&mut self, _task: Sample, k: u64, _time: f64, out: &mut Columns) -> Result<()> {
         let force = self.emb.clamp_force();
-        let tb = 2.0 * self.brake.mu * self.brake.disc_radius * force + self.brake.btv.torque_variation(self.angle); // (3.27)
+        let tb = self.brake.btv.brake_torque(force, self.angle, self.brake.mu, self.brake.disc_radius); // (3.27)
         let measured_torque = match self.torque {
             TorqueSensing::Sensor { noise_std } => tb + gaussian(&mut self.rng, noise_std),
             TorqueSensing::Deceleration { noise_std, bias, bandwidth } => {

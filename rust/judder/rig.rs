@@ -254,8 +254,7 @@ impl System for JudderRig {
             }
         };
         let disc = self.dyno.disc(time);
-        let variation = self.dyno.torque_variation(disc.angle, force);
-        let brake_torque = 2.0 * self.dyno.mu * self.dyno.disc_radius * force + variation; // (3.27)
+        let (brake_torque, variation) = self.dyno.brake_torque(disc.angle, force);
         let estimated = if self.compensating { self.compensation.wheel_acceleration() } else { f64::NAN };
         out.push(&[
             time,

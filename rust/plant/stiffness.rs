@@ -68,11 +68,18 @@ pub fn motor_angle(p: &EmbParams, force: f64) -> Result<f64> {
         hi *= 2.0;
     }
     // Quadratic-term guess, good at small forces where the slope at 0 vanishes.
-    let mut theta = (force / p.k2.max(f64::MIN_POSITIVE)).sqrt().clamp(lo, hi);
-    for _ in 0..100 {
+    let start = (force / p.k2.max(f64::MIN_POSITIVE)).sqrt().clamp(lo, hi);
+    Ok(solve_bracketed(p, force, lo, hi, start, 100))
+}
+
+/// The angle θ in [lo, hi] with Fcl(θ) = `force`, for a bracket with Fcl(lo) ≤ force ≤ Fcl(hi)
+/// on a rising branch: Newton from `start`, safeguarded by bisection, at most `iterations` steps.
+pub fn solve_bracketed(p: &EmbParams, force: f64, mut lo: f64, mut hi: f64, start: f64, iterations: usize) -> f64 {
+    let mut theta = start;
+    for _ in 0..iterations {
         let residual = clamp_force(p, theta) - force;
         if residual == 0.0 {
-            return Ok(theta);
+            return theta;
         }
         if residual > 0.0 {
             hi = theta;
@@ -87,11 +94,11 @@ pub fn motor_angle(p: &EmbParams, force: f64) -> Result<f64> {
             0.5 * (lo + hi)
         };
         if (next - theta).abs() <= 4.0 * f64::EPSILON * theta.max(1e-300) {
-            return Ok(next);
+            return next;
         }
         theta = next;
     }
-    Ok(theta)
+    theta
 }
 
 /// [`motor_angle`] warm-started at `guess` (e.g. the previous sample's angle): plain Newton,

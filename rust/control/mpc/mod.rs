@@ -35,7 +35,7 @@ pub mod table;
 
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
-use crate::plant::stiffness::{clamp_force, clamp_force_slope, motor_angle};
+use crate::plant::stiffness::{clamp_force, motor_angle, solve_bracketed};
 
 /// The largest control horizon the solver supports (the thesis uses 1–3).
 pub const MAX_CONTROL_HORIZON: usize = 3;
@@ -168,23 +168,7 @@ pub fn state_angle(p: &EmbParams, force: f64) -> Result<f64> {
         lo = hi;
         hi *= 2.0;
     }
-    let mut theta = 0.5 * (lo + hi);
-    for _ in 0..200 {
-        let residual = clamp_force(p, theta) - force;
-        if residual > 0.0 {
-            hi = theta;
-        } else {
-            lo = theta;
-        }
-        let slope = clamp_force_slope(p, theta);
-        let newton = theta - residual / slope;
-        let next = if slope > 0.0 && newton > lo && newton < hi { newton } else { 0.5 * (lo + hi) };
-        if (next - theta).abs() <= 4.0 * f64::EPSILON * theta {
-            return Ok(next);
-        }
-        theta = next;
-    }
-    Ok(theta)
+    Ok(solve_bracketed(p, force, lo, hi, 0.5 * (lo + hi), 200))
 }
 
 #[cfg(test)]

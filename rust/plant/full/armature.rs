@@ -20,6 +20,7 @@ pub(super) struct ArmatureRhs<'a> {
 }
 
 impl Rhs<3> for ArmatureRhs<'_> {
+    #[inline]
     fn rhs(&self, _: f64, x: &Vector3<f64>) -> Vector3<f64> {
         let p = self.p;
         let (theta, omega) = (x[0], x[1]);
@@ -40,6 +41,7 @@ impl Rhs<3> for ArmatureRhs<'_> {
 }
 
 impl Stiff<3> for ArmatureRhs<'_> {
+    #[inline]
     fn jacobian(&self, _: f64, x: &Vector3<f64>) -> Matrix3<f64> {
         let p = self.p;
         let (direction, slope) = match self.slip_sign {

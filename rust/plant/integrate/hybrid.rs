@@ -40,20 +40,30 @@ where
     /// The lower of the two schemes' orders.
     const ORDER: u32 = 3;
 
+    /// RK4 inline where it applies everywhere (the hot Karnopp slip loop); the checked and the
+    /// implicit step out of line, so that the explicit path stays small enough to inline.
+    #[inline]
     fn step(&self, sys: &S, t: f64, x: &SVector<f64, N>, h: f64) -> Result<SVector<f64, N>> {
-        let use_rk4 = match self.0 {
-            ExplicitSteps::Always => true,
-            ExplicitSteps::Never => false,
-            ExplicitSteps::Check => {
-                let j = sys.jacobian(t, x);
-                h * (0..N).map(|i| j.row(i).abs().sum()).fold(0.0, f64::max) <= EXPLICIT_STEP_LIMIT
-            }
-        };
-        if use_rk4 {
+        match self.0 {
+            ExplicitSteps::Always => Ok(Rk4Paired.advance(sys, t, x, h)),
+            steps => checked_step(steps, sys, t, x, h),
+        }
+    }
+}
+
+/// RK4 where h·‖J(x)‖∞ ≤ [`EXPLICIT_STEP_LIMIT`] at the step start under `Check`, else SDIRK3.
+#[inline(never)]
+fn checked_step<S: Stiff<N>, const N: usize>(steps: ExplicitSteps, sys: &S, t: f64, x: &SVector<f64, N>, h: f64) -> Result<SVector<f64, N>>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
+    if steps == ExplicitSteps::Check {
+        let j = sys.jacobian(t, x);
+        if h * (0..N).map(|i| j.row(i).abs().sum()).fold(0.0, f64::max) <= EXPLICIT_STEP_LIMIT {
             return Ok(Rk4Paired.advance(sys, t, x, h));
         }
-        Sdirk3.step(sys, t, x, h)
     }
+    Sdirk3.step(sys, t, x, h)
 }
 
 /// Step length τ ∈ (0, h] at which `margin` (≥ 0 at x0, < 0 at x1, the end of the step of
