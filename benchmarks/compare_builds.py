@@ -40,10 +40,11 @@ BENCHMARKS = {
     "scale": ["--quick"],
 }
 
-TIME = re.compile(r"(_ns|_us|_ms|_s)$|_s_|wall|\.median$|\.p99$|\.max$")
-RATE = re.compile(r"realtime|per_s|ratio_vs|speedup")
-#: Figures of the baselines each script measures beside embcore (not embcore's cost).
-BASELINE = re.compile(r"scipy|python|numpy|reference|lmi|rms_error|goal")
+TIME = re.compile(r"(_ns|_us|_ms|_s)($|\.|_\d)|wall_s")
+RATE = re.compile(r"realtime_factor|per_s|ratio_vs|speedup")
+#: Figures that are not embcore's cost: the baselines each script measures beside it, simulated
+#: durations and results.
+BASELINE = re.compile(r"scipy|python|numpy|reference|lmi|rms_error|goal|rise|sim_time|error|diff|cpu_per_wall|steps\.")
 
 
 def last_json(text: str) -> dict:
