@@ -19,43 +19,82 @@ _Friction = Literal["karnopp", "smooth"]
 class _Sensors(Protocol):
     """``embcore.control.Sensors`` (read by attribute)."""
 
-    force_noise_std: float
-    force_quantum: float
-    counts_per_revolution: float | None
-    speed_noise_std: float
-    seed: int
+    @property
+    def force_noise_std(self) -> float: ...
+    @property
+    def force_quantum(self) -> float: ...
+    @property
+    def counts_per_revolution(self) -> float | None: ...
+    @property
+    def speed_noise_std(self) -> float: ...
+    @property
+    def seed(self) -> int: ...
+
+class _NtocGains(Protocol):
+    """``embcore.control.NtocGains`` (read by attribute)."""
+
+    @property
+    def ks(self) -> float: ...
+    @property
+    def s_sat(self) -> float: ...
+    @property
+    def omega_sat(self) -> float: ...
+    @property
+    def kc(self) -> float: ...
+    @property
+    def velocity_band(self) -> float: ...
 
 class _Corner(Protocol):
     """``embcore.judder.BrakeCorner`` (read by attribute)."""
 
-    kp: float
-    kd: float
-    k_bar: float
-    torque_reference: float
-    mu_hat: float
+    @property
+    def kp(self) -> float: ...
+    @property
+    def kd(self) -> float: ...
+    @property
+    def k_bar(self) -> float: ...
+    @property
+    def torque_reference(self) -> float: ...
+    @property
+    def mu_hat(self) -> float: ...
 
 class _QuarterVehicle(Protocol):
     """``embcore.judder.QuarterVehicle`` (read by attribute)."""
 
-    mass: float
-    wheel_radius: float
-    wheel_inertia: float
+    @property
+    def mass(self) -> float: ...
+    @property
+    def wheel_radius(self) -> float: ...
+    @property
+    def wheel_inertia(self) -> float: ...
 
 class _ProductionSensing(Protocol):
     """``embcore.judder.ProductionSensing`` (read by attribute)."""
 
-    torque: Literal["sensor", "deceleration"]
-    torque_noise_std: float
-    accelerometer_noise_std: float
-    accelerometer_bias: float
-    accelerometer_bandwidth: float
-    speed: Literal["ideal", "tone-wheel"]
-    speed_noise_std: float
-    teeth: int
-    pitch_error: float
-    speed_bias: float
-    angle: Literal["encoder", "integrated"]
-    seed: int
+    @property
+    def torque(self) -> Literal["sensor", "deceleration"]: ...
+    @property
+    def torque_noise_std(self) -> float: ...
+    @property
+    def accelerometer_noise_std(self) -> float: ...
+    @property
+    def accelerometer_bias(self) -> float: ...
+    @property
+    def accelerometer_bandwidth(self) -> float: ...
+    @property
+    def speed(self) -> Literal["ideal", "tone-wheel"]: ...
+    @property
+    def speed_noise_std(self) -> float: ...
+    @property
+    def teeth(self) -> int: ...
+    @property
+    def pitch_error(self) -> float: ...
+    @property
+    def speed_bias(self) -> float: ...
+    @property
+    def angle(self) -> Literal["encoder", "integrated"]: ...
+    @property
+    def seed(self) -> int: ...
 
 class _BtvProfile(Protocol):
     """``embcore.judder.BtvProfile`` (read by attribute)."""
@@ -64,6 +103,24 @@ class _BtvProfile(Protocol):
     def amplitudes(self) -> tuple[float, ...]: ...
     @property
     def phases(self) -> tuple[float, ...]: ...
+    @property
+    def offset(self) -> float: ...
+    @property
+    def reference_force(self) -> float: ...
+
+class _WheelSpeed(Protocol):
+    """``embcore.judder.WheelSpeed`` (read by attribute)."""
+
+    @property
+    def kind(self) -> Literal["constant", "ramp", "samples"]: ...
+    @property
+    def speed(self) -> float: ...
+    @property
+    def acceleration(self) -> float: ...
+    @property
+    def dt(self) -> float: ...
+    @property
+    def speeds(self) -> _F64: ...
 #: (first_move, levels, cost, iterations, evaluations, status, force_excess, speed_excess)
 _NmpcTuple = tuple[float, list[float], float, int, int, str, float, float]
 
@@ -200,12 +257,9 @@ class Controller:
 
 def ntoc_controller(
     params: Any,
-    ks: float,
-    s_sat: float,
-    omega_sat: float,
-    kc: float,
-    velocity_band: float,
+    gains: _NtocGains,
     coefficients: list[float],
+    *,
     law: Literal["simplified", "general"],
     friction_eps: float,
     contact_force: float,
@@ -500,19 +554,13 @@ class Dynamometer:
     def __new__(
         cls,
         params: Any,
-        offset: float,
-        amplitudes: list[float],
-        phases: list[float],
+        profile: _BtvProfile,
+        wheel: _WheelSpeed,
+        *,
         scaling: Literal["fixed", "stiffness", "proportional"],
-        reference_force: float,
         mu: float,
         disc_radius: float,
         initial_angle: float,
-        wheel: Literal["constant", "ramp", "samples"],
-        wheel_speed: float,
-        wheel_acceleration: float,
-        wheel_dt: float,
-        wheel_speeds: list[float],
         torque_noise_std: float,
         wheel_speed_noise_std: float,
         seed: int,

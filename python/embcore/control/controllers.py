@@ -210,8 +210,8 @@ class Ntoc(ClampForceController):
             b = boundary_layer
             schedule = (b.divisor, b.min_s_sat, b.max_s_sat, b.jump, b.damping)
         self._controller = _core.ntoc_controller(
-            params, g.ks, g.s_sat, g.omega_sat, g.kc, g.velocity_band, list(self.curve.coefficients),
-            law, friction_eps, contact_force, clearance, schedule,
+            params, g, list(self.curve.coefficients), law=law, friction_eps=friction_eps,
+            contact_force=contact_force, clearance=clearance, schedule=schedule,
         )
 
     def active_layer(self) -> tuple[float, float]:

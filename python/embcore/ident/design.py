@@ -108,7 +108,7 @@ class _Problem:
     hold: int
     sample_time: float
     noise: list[float]
-    criterion: str
+    criterion: Literal["D", "A"]
     force_limit: float
     speed_limit: float
 

@@ -301,12 +301,11 @@ class Dynamometer:
         p = self.profile
         w = self.wheel
         rust = _core.Dynamometer(
-            self.params, p.offset, list(p.amplitudes), list(p.phases), self.scaling, p.reference_force,
-            _finite("mu", self.mu), _finite("disc_radius", self.disc_radius), _finite("initial_angle", self.initial_angle),
-            w.kind, w.speed, w.acceleration, w.dt, [float(v) for v in w.speeds],
-            _finite("torque_noise_std", self.torque_noise_std), _finite("wheel_speed_noise_std", self.wheel_speed_noise_std),
-            int(self.seed),
-        )
+            self.params, p, w, scaling=self.scaling, mu=_finite("mu", self.mu),
+            disc_radius=_finite("disc_radius", self.disc_radius), initial_angle=_finite("initial_angle", self.initial_angle),
+            torque_noise_std=_finite("torque_noise_std", self.torque_noise_std),
+            wheel_speed_noise_std=_finite("wheel_speed_noise_std", self.wheel_speed_noise_std), seed=int(self.seed),
+        )  # fmt: skip
         object.__setattr__(self, "_rust", rust)
 
     def disc_state(self, time: ArrayLike) -> DiscState:

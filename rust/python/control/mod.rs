@@ -22,21 +22,27 @@ use crate::error::check_finite;
 use crate::control::reference::{ForceReference, ReferenceProfile};
 
 
+/// `embcore.control.NtocGains`, read by attribute.
+#[derive(FromPyObject)]
+pub struct NtocGainsArg {
+    ks: f64,
+    s_sat: f64,
+    omega_sat: f64,
+    kc: f64,
+    velocity_band: f64,
+}
+
 fn control_model(params: &Bound<'_, PyAny>, friction_eps: f64, contact_force: f64, clearance: f64) -> PyResult<ControlModel> {
     let p = params_from(params)?;
     guarded(|| ControlModel::new(p, friction_eps, contact_force, clearance))
 }
 
 #[pyfunction]
-#[pyo3(signature = (params, ks, s_sat, omega_sat, kc, velocity_band, coefficients, law, friction_eps, contact_force, clearance, schedule=None))]
+#[pyo3(signature = (params, gains, coefficients, *, law, friction_eps, contact_force, clearance, schedule=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn ntoc_controller(
     params: &Bound<'_, PyAny>,
-    ks: f64,
-    s_sat: f64,
-    omega_sat: f64,
-    kc: f64,
-    velocity_band: f64,
+    gains: NtocGainsArg,
     coefficients: [f64; 5],
     law: &str,
     friction_eps: f64,
@@ -56,6 +62,7 @@ pub fn ntoc_controller(
             BoundaryLayer::Scheduled { divisor, min_s_sat, max_s_sat, jump, damping }
         }
     };
+    let NtocGainsArg { ks, s_sat, omega_sat, kc, velocity_band } = gains;
     let gains = NtocGains { ks, s_sat, omega_sat, kc, velocity_band };
     let curve = SwitchingPolynomial { coefficients };
     let inner = guarded(|| {

@@ -16,32 +16,45 @@ pub struct PyDynamometer {
     pub(in crate::python) inner: Dynamometer,
 }
 
+/// `embcore.judder.BtvProfile`, read by attribute.
+#[derive(FromPyObject)]
+pub struct BtvProfileArg {
+    offset: f64,
+    amplitudes: Vec<f64>,
+    phases: Vec<f64>,
+    reference_force: f64,
+}
+
+/// `embcore.judder.WheelSpeed`, read by attribute.
+#[derive(FromPyObject)]
+pub struct WheelSpeedArg {
+    kind: String,
+    speed: f64,
+    acceleration: f64,
+    dt: f64,
+    speeds: Vec<f64>,
+}
+
 #[pymethods]
 impl PyDynamometer {
     #[new]
-    #[pyo3(signature = (params, offset, amplitudes, phases, scaling, reference_force, mu, disc_radius, initial_angle,
-        wheel, wheel_speed, wheel_acceleration, wheel_dt, wheel_speeds, torque_noise_std, wheel_speed_noise_std, seed))]
+    #[pyo3(signature = (params, profile, wheel, *, scaling, mu, disc_radius, initial_angle, torque_noise_std,
+        wheel_speed_noise_std, seed))]
     #[allow(clippy::too_many_arguments)]
     fn new(
         params: &Bound<'_, PyAny>,
-        offset: f64,
-        amplitudes: Vec<f64>,
-        phases: Vec<f64>,
+        profile: BtvProfileArg,
+        wheel: WheelSpeedArg,
         scaling: &str,
-        reference_force: f64,
         mu: f64,
         disc_radius: f64,
         initial_angle: f64,
-        wheel: &str,
-        wheel_speed: f64,
-        wheel_acceleration: f64,
-        wheel_dt: f64,
-        wheel_speeds: Vec<f64>,
         torque_noise_std: f64,
         wheel_speed_noise_std: f64,
         seed: u64,
     ) -> PyResult<Self> {
         let p = params_from(params)?;
+        let BtvProfileArg { offset, amplitudes, phases, reference_force } = profile;
         let scaling = match scaling {
             "fixed" => BtvScaling::Fixed,
             "stiffness" => BtvScaling::Stiffness { reference_force },
@@ -53,10 +66,10 @@ impl PyDynamometer {
             }
         };
         let inner = guarded(|| {
-            let profile = match wheel {
-                "constant" => WheelSpeedProfile::Constant { speed: wheel_speed },
-                "ramp" => WheelSpeedProfile::Ramp { initial_speed: wheel_speed, acceleration: wheel_acceleration },
-                "samples" => WheelSpeedProfile::samples(wheel_dt, &wheel_speeds)?,
+            let profile = match wheel.kind.as_str() {
+                "constant" => WheelSpeedProfile::Constant { speed: wheel.speed },
+                "ramp" => WheelSpeedProfile::Ramp { initial_speed: wheel.speed, acceleration: wheel.acceleration },
+                "samples" => WheelSpeedProfile::samples(wheel.dt, &wheel.speeds)?,
                 other => {
                     return Err(EmbError::InvalidInput {
                         name: "wheel",
