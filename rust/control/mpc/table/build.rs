@@ -94,10 +94,13 @@ impl Table {
     }
 
     /// [`Self::build_monitored`] for a law that can fail: `law(start, inputs, out)` also gets the
-    /// index of its chunk's first grid point and returns `Err` to stop the build. Workers stop
-    /// after their current chunk; since chunks are handed out in grid order, every chunk before a
-    /// failing one is evaluated, and the error returned is the first failing chunk's in grid
-    /// order, whatever the thread count.
+    /// index of its chunk's first grid point and returns `Err` to stop the build. Chunk k goes to
+    /// thread k mod `threads` (the calling thread is thread 0), each thread taking its chunks in
+    /// grid order: so the calling thread, which runs the monitor between its chunks, always gets
+    /// its share even when a law that holds a lock (the GIL of a Python law) lets another thread
+    /// run ahead. After a failure every thread still evaluates its chunks before the failing one
+    /// and skips the rest, so the error returned is the first failing chunk's in grid order,
+    /// whatever the thread count.
     pub fn try_build_monitored<L, E, M>(
         layout: TableLayout,
         info: TableInfo,
@@ -119,20 +122,21 @@ impl Table {
         let mut values = vec![f64::NAN; total];
         let done = AtomicUsize::new(0);
         let cancelled = AtomicBool::new(false);
+        // The first grid point of the earliest failing chunk so far (no chunk from there on runs).
+        let failed_at = AtomicUsize::new(usize::MAX);
         let failure: Mutex<Option<(usize, E)>> = Mutex::new(None);
-        let queue = Mutex::new(values.chunks_mut(chunk).enumerate());
-        // One thread's share: chunks in grid order until none is left or the build stops;
-        // `after_chunk` runs after each (the calling thread's monitor).
-        let work = |after_chunk: &mut dyn FnMut()| {
+        let mut shares: Vec<Vec<(usize, &mut [f64])>> = (0..threads).map(|_| Vec::new()).collect();
+        for (index, out) in values.chunks_mut(chunk).enumerate() {
+            shares[index % threads].push((index * chunk, out));
+        }
+        // One thread's share, in grid order, until it is done or the build stops; `after_chunk`
+        // runs after each chunk (the calling thread's monitor).
+        let work = |share: Vec<(usize, &mut [f64])>, after_chunk: &mut dyn FnMut()| {
             let mut inputs = Vec::with_capacity(chunk);
-            while !cancelled.load(Ordering::Relaxed) {
-                // A poisoned queue means another worker's law panicked: stop too.
-                let next = match queue.lock() {
-                    Ok(mut q) => q.next(),
-                    Err(_) => None,
-                };
-                let Some((index, out)) = next else { break };
-                let start = index * chunk;
+            for (start, out) in share {
+                if cancelled.load(Ordering::Relaxed) || start >= failed_at.load(Ordering::Relaxed) {
+                    break;
+                }
                 inputs.clear();
                 inputs.extend((start..start + out.len()).map(|i| layout.grid_point(i)));
                 match law(start, &inputs, out) {
@@ -144,17 +148,20 @@ impl Table {
                         if first.as_ref().is_none_or(|(at, _)| start < *at) {
                             *first = Some((start, error));
                         }
-                        cancelled.store(true, Ordering::Relaxed);
+                        failed_at.fetch_min(start, Ordering::Relaxed);
                     }
                 }
                 after_chunk();
             }
         };
+        let work = &work;
         std::thread::scope(|scope| {
-            for _ in 1..threads {
-                scope.spawn(|| work(&mut || ()));
+            let mut shares = shares.into_iter();
+            let mine = shares.next().unwrap_or_default();
+            for share in shares {
+                scope.spawn(move || work(share, &mut || ()));
             }
-            work(&mut || {
+            work(mine, &mut || {
                 if !cancelled.load(Ordering::Relaxed) && !monitor(done.load(Ordering::Relaxed), total) {
                     cancelled.store(true, Ordering::Relaxed);
                 }
