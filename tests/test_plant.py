@@ -177,7 +177,7 @@ def test_invalid_calls_raise_instead_of_aborting() -> None:
             lambda: _core.simulate_open_loop(p, np.zeros(3)[::2], 1e-3),
             lambda: _core.simulate_open_loop(object(), np.zeros(3), 1e-3),
             lambda: _core.motor_angle(p, np.array([-1.0])),
-            lambda: _core.Plant(p, "full", [0.0] * 7),
+            lambda: _core.Plant(p, "full", x0=[0.0] * 7),
             lambda: _core.simulate_open_loop(p, np.zeros(3), 1e-3, substeps=-1),
         ]
         for call in calls:

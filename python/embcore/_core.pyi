@@ -44,6 +44,28 @@ class _NtocGains(Protocol):
     @property
     def velocity_band(self) -> float: ...
 
+class _DesignProblem(Protocol):
+    """The design problem of ``embcore.ident.design`` (read by attribute)."""
+
+    @property
+    def params(self) -> Any: ...
+    @property
+    def p_bar(self) -> list[float]: ...
+    @property
+    def p_nom(self) -> list[float]: ...
+    @property
+    def hold(self) -> int: ...
+    @property
+    def sample_time(self) -> float: ...
+    @property
+    def noise(self) -> list[float]: ...
+    @property
+    def criterion(self) -> Literal["D", "A"]: ...
+    @property
+    def force_limit(self) -> float: ...
+    @property
+    def speed_limit(self) -> float: ...
+
 class _Corner(Protocol):
     """``embcore.judder.BrakeCorner`` (read by attribute)."""
 
@@ -198,6 +220,7 @@ def simulate_open_loop(
     params: Any,
     torque: _F64,
     dt: float,
+    *,
     model: _PlantModel = "full",
     x0: list[float] | None = None,
     friction: _Friction = "karnopp",
@@ -226,6 +249,7 @@ class Plant:
         cls,
         params: Any,
         model: _PlantModel = "full",
+        *,
         x0: list[float] | None = None,
         friction: _Friction = "karnopp",
         method: _Method = "euler",
@@ -398,17 +422,10 @@ def ident_sensitivities(
     substeps: int = 4,
 ) -> tuple[_F64, _F64, _F64]: ...
 def ident_design(
-    params: Any,
-    p_bar: list[float],
-    p_nom: list[float],
+    problem: _DesignProblem,
     levels: _F64,
-    hold: int,
-    sample_time: float,
+    *,
     substeps: int,
-    output_noise_std: list[float],
-    criterion: Literal["D", "A"],
-    force_limit: float,
-    speed_limit: float,
     gradient_step: float | None = None,
 ) -> tuple[float, float, float, float, float, _F64 | None]: ...
 def ident_ekf(

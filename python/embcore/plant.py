@@ -145,7 +145,8 @@ def simulate_open_loop(
     samples = as_vector("torque", torque)
     initial = None if x0 is None else as_vector("x0", x0).tolist()
     columns = _core.simulate_open_loop(
-        params, samples, float(dt), model, initial, friction, method, int(substeps), integrator
+        params, samples, float(dt), model=model, x0=initial, friction=friction, method=method, substeps=int(substeps),
+        integrator=integrator,
     )
     return OpenLoopResult(
         time=columns["time"],
@@ -185,7 +186,9 @@ class Plant:
         integrator: Integrator = "auto",
     ) -> None:
         initial = None if x0 is None else as_vector("x0", x0).tolist()
-        self._plant = _core.Plant(params, model, initial, friction, method, int(substeps), integrator)
+        self._plant = _core.Plant(
+            params, model, x0=initial, friction=friction, method=method, substeps=int(substeps), integrator=integrator
+        )
         self.params = params
         self.model = model
 

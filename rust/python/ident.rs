@@ -43,29 +43,35 @@ pub fn ident_sensitivities<'py>(
     ))
 }
 
+/// The design problem of `embcore.ident.design` (Problem 4.1), read by attribute.
+#[derive(FromPyObject)]
+pub struct DesignArg<'py> {
+    params: Bound<'py, PyAny>,
+    p_bar: [f64; N_PARAMS],
+    p_nom: [f64; N_PARAMS],
+    hold: usize,
+    sample_time: f64,
+    noise: [f64; 2],
+    criterion: String,
+    force_limit: f64,
+    speed_limit: f64,
+}
+
 /// The experiment-design criterion of the hold `levels` (Problem 4.1) on the model p̄·p_nom
 /// (the rest from `params`, eps included): (cost, value, log det M, peak force [N], peak |ω| [rad/s], ∂cost/∂levels or None).
 /// With `gradient_step`, the gradient by central differences of that relative step.
 #[pyfunction]
-#[pyo3(signature = (params, p_bar, p_nom, levels, hold, sample_time, substeps, output_noise_std, criterion, force_limit, speed_limit, gradient_step=None))]
-#[allow(clippy::too_many_arguments)]
+#[pyo3(signature = (problem, levels, *, substeps, gradient_step=None))]
 pub fn ident_design<'py>(
     py: Python<'py>,
-    params: &Bound<'py, PyAny>,
-    p_bar: [f64; N_PARAMS],
-    p_nom: [f64; N_PARAMS],
+    problem: DesignArg<'py>,
     levels: PyReadonlyArray1<'py, f64>,
-    hold: usize,
-    sample_time: f64,
     substeps: usize,
-    output_noise_std: [f64; 2],
-    criterion: &str,
-    force_limit: f64,
-    speed_limit: f64,
     gradient_step: Option<f64>,
 ) -> PyResult<(f64, f64, f64, f64, f64, Option<Bound<'py, PyAny>>)> {
-    let base = params_from(params)?;
-    let criterion = match criterion {
+    let DesignArg { params, p_bar, p_nom, hold, sample_time, noise: output_noise_std, criterion, force_limit, speed_limit } = problem;
+    let base = params_from(&params)?;
+    let criterion = match criterion.as_str() {
         "D" => Criterion::D,
         "A" => Criterion::A,
         other => return Err(InputError::new_err(format!("input `criterion` = {other:?}; allowed 'D' or 'A'"))),

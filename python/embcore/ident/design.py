@@ -115,9 +115,8 @@ class _Problem:
     def evaluate(self, levels: FloatArray, gradient: bool = False) -> tuple[float, float, float, float, float, FloatArray | None]:
         """(cost, value, log det M, peak force, peak speed, ∂cost/∂levels if ``gradient``)."""
         return _core.ident_design(
-            self.params, self.p_bar, self.p_nom, np.ascontiguousarray(levels, dtype=np.float64), self.hold, self.sample_time, 4,
-            self.noise, self.criterion, self.force_limit, self.speed_limit, GRADIENT_STEP if gradient else None,
-        )  # fmt: skip
+            self, np.ascontiguousarray(levels, dtype=np.float64), substeps=4, gradient_step=GRADIENT_STEP if gradient else None
+        )
 
     def cost(self, levels: FloatArray) -> float:
         return self.evaluate(levels)[0]

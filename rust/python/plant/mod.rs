@@ -48,7 +48,7 @@ pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: us
 
 /// Run `torque` (held `dt` each) through a model; returns a dict of 1-D float64 columns.
 #[pyfunction]
-#[pyo3(signature = (params, torque, dt, model="full", x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto"))]
+#[pyo3(signature = (params, torque, dt, *, model="full", x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto"))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_open_loop<'py>(
     py: Python<'py>,
@@ -99,7 +99,7 @@ pub struct PyPlant {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (params, model="full", x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto"))]
+    #[pyo3(signature = (params, model="full", *, x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto"))]
     fn new(
         params: &Bound<'_, PyAny>,
         model: &str,

@@ -48,7 +48,7 @@ class Rig:
     def __init__(self, truth: Params, angle: float, rng: np.random.Generator, sigma: tuple[float, float, float]) -> None:
         # The Rust stepper behind :class:`embcore.Plant` (full order, Karnopp friction, default
         # integrator), called directly: these loops make millions of calls.
-        self.plant = _core.Plant(truth, "full", [angle, 0.0], "karnopp", "euler", 1, "auto")
+        self.plant = _core.Plant(truth, "full", x0=[angle, 0.0], friction="karnopp", method="euler", substeps=1, integrator="auto")
         self.rng = rng
         self.sigma = sigma
         self.sigma_force, _, self.sigma_torque = sigma
