@@ -1,7 +1,7 @@
 //! Drive cycles: the vehicle corner and its driver, the EMB on the braked wheel (a plant with its
 //! current loop under a clamp-force controller, with sensors), the disc with its brake torque
 //! variation and, optionally, a BTV compensator: a configuration of the loop engine's
-//! [`Scheduler`], advanced in chunks.
+//! [`Scheduler`](crate::sim::schedule::Scheduler), advanced in chunks.
 //!
 //! Rates are whole multiples of the plant's current-loop period (200 µs). In each period, in
 //! this order, whichever is due runs: the driver (drive torque and brake-torque request Tb_r
