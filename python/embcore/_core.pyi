@@ -66,6 +66,46 @@ class _DesignProblem(Protocol):
     @property
     def speed_limit(self) -> float: ...
 
+class _Vehicle(Protocol):
+    """``embcore.drive.scenario.VehicleParams`` (read by attribute)."""
+
+    @property
+    def mass(self) -> float: ...
+    @property
+    def wheel_radius(self) -> float: ...
+    @property
+    def wheel_inertia(self) -> float: ...
+    @property
+    def drag_area(self) -> float: ...
+    @property
+    def air_density(self) -> float: ...
+    @property
+    def rolling_resistance(self) -> float: ...
+    @property
+    def peak_friction(self) -> float: ...
+    @property
+    def stiffness_factor(self) -> float: ...
+    @property
+    def shape_factor(self) -> float: ...
+
+class _DriverGains(Protocol):
+    """``embcore.drive.scenario.DriverGains`` (read by attribute)."""
+
+    @property
+    def speed_gain(self) -> float: ...
+    @property
+    def integral_gain(self) -> float: ...
+    @property
+    def preview(self) -> float: ...
+    @property
+    def max_drive_torque(self) -> float: ...
+    @property
+    def max_brake_torque(self) -> float: ...
+    @property
+    def hold_torque(self) -> float: ...
+    @property
+    def standstill_speed(self) -> float: ...
+
 class _Corner(Protocol):
     """``embcore.judder.BrakeCorner`` (read by attribute)."""
 
@@ -372,8 +412,8 @@ class DriveRun:
         disc: Dynamometer,
         cycle_dt: float,
         cycle_speeds: list[float],
-        vehicle: dict[str, float],
-        driver: dict[str, float],
+        vehicle: _Vehicle,
+        driver: _DriverGains,
         sensors: _Sensors,
         *,
         compensator: LpvCompensator | None = None,

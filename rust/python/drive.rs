@@ -1,7 +1,7 @@
 //! Drive cycles (`crate::drive`): a run advanced in chunks from Python, optionally streamed to an
 //! MCAP log with the drive layout.
 
-use std::collections::{BTreeMap, HashMap};
+use std::collections::BTreeMap;
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -17,41 +17,63 @@ use super::plant::model_kind;
 use crate::judder::Compensator;
 use crate::drive::run::{CompensationGate, DrivePeriods, DriveRun};
 use crate::drive::driver::{DriveCycle, Driver, DriverGains};
-use crate::error::{EmbError, Result};
 use crate::io::schema::DRIVE;
 use crate::plant::open_loop::Plant;
 use crate::sim::emb::Emb;
 use crate::drive::vehicle_corner::{Tyre, VehicleCorner, VehicleParams};
 
-/// `table[key]`, or an error naming `group.key`.
-fn key(table: &HashMap<String, f64>, group: &str, name: &'static str) -> Result<f64> {
-    table.get(name).copied().ok_or_else(|| EmbError::InvalidInput { name, reason: format!("{group}.{name} is missing") })
+/// `embcore.drive.scenario.VehicleParams`, read by attribute.
+#[derive(FromPyObject)]
+pub struct VehicleArg {
+    mass: f64,
+    wheel_radius: f64,
+    wheel_inertia: f64,
+    drag_area: f64,
+    air_density: f64,
+    rolling_resistance: f64,
+    peak_friction: f64,
+    stiffness_factor: f64,
+    shape_factor: f64,
 }
 
-fn vehicle_from(t: &HashMap<String, f64>) -> Result<VehicleParams> {
-    let k = |name| key(t, "vehicle", name);
-    Ok(VehicleParams {
-        mass: k("mass")?,
-        wheel_radius: k("wheel_radius")?,
-        wheel_inertia: k("wheel_inertia")?,
-        drag_area: k("drag_area")?,
-        air_density: k("air_density")?,
-        rolling_resistance: k("rolling_resistance")?,
-        tyre: Tyre { peak_friction: k("peak_friction")?, stiffness_factor: k("stiffness_factor")?, shape_factor: k("shape_factor")? },
-    })
+impl From<VehicleArg> for VehicleParams {
+    fn from(v: VehicleArg) -> Self {
+        VehicleParams {
+            mass: v.mass,
+            wheel_radius: v.wheel_radius,
+            wheel_inertia: v.wheel_inertia,
+            drag_area: v.drag_area,
+            air_density: v.air_density,
+            rolling_resistance: v.rolling_resistance,
+            tyre: Tyre { peak_friction: v.peak_friction, stiffness_factor: v.stiffness_factor, shape_factor: v.shape_factor },
+        }
+    }
 }
 
-fn driver_from(t: &HashMap<String, f64>) -> Result<DriverGains> {
-    let k = |name| key(t, "driver", name);
-    Ok(DriverGains {
-        speed_gain: k("speed_gain")?,
-        integral_gain: k("integral_gain")?,
-        preview: k("preview")?,
-        max_drive_torque: k("max_drive_torque")?,
-        max_brake_torque: k("max_brake_torque")?,
-        hold_torque: k("hold_torque")?,
-        standstill_speed: k("standstill_speed")?,
-    })
+/// `embcore.drive.scenario.DriverGains`, read by attribute.
+#[derive(FromPyObject)]
+pub struct DriverArg {
+    speed_gain: f64,
+    integral_gain: f64,
+    preview: f64,
+    max_drive_torque: f64,
+    max_brake_torque: f64,
+    hold_torque: f64,
+    standstill_speed: f64,
+}
+
+impl From<DriverArg> for DriverGains {
+    fn from(d: DriverArg) -> Self {
+        DriverGains {
+            speed_gain: d.speed_gain,
+            integral_gain: d.integral_gain,
+            preview: d.preview,
+            max_drive_torque: d.max_drive_torque,
+            max_brake_torque: d.max_brake_torque,
+            hold_torque: d.hold_torque,
+            standstill_speed: d.standstill_speed,
+        }
+    }
 }
 
 /// A drive cycle advanced chunk by chunk; with a log path, each chunk is appended to the MCAP log.
@@ -75,8 +97,8 @@ impl PyDriveRun {
         disc: &PyDynamometer,
         cycle_dt: f64,
         cycle_speeds: Vec<f64>,
-        vehicle: HashMap<String, f64>,
-        driver: HashMap<String, f64>,
+        vehicle: VehicleArg,
+        driver: DriverArg,
         sensors: SensorsArg,
         compensator: Option<&PyLpvCompensator>,
         initial_speed: f64,
@@ -106,9 +128,9 @@ impl PyDriveRun {
         let compensator = compensator.map(|c| Compensator::Lpv(c.inner.clone()));
         let disc = disc.inner.clone();
         guarded(|| {
-            let vehicle_params = vehicle_from(&vehicle)?;
+            let vehicle_params = VehicleParams::from(vehicle);
             let corner = VehicleCorner::new(vehicle_params, initial_speed)?;
-            let driver = Driver::new(driver_from(&driver)?, vehicle_params)?;
+            let driver = Driver::new(DriverGains::from(driver), vehicle_params)?;
             let cycle = DriveCycle::new(cycle_dt, &cycle_speeds)?;
             let emb = Emb::new(Plant::new(p, kind, &[0.0, 0.0])?, controller, sensors, control_period)?;
             let gate = CompensationGate { min_torque: gate_min_torque, min_wheel_speed: gate_min_wheel_speed };

@@ -106,7 +106,7 @@ def start_drive(
     r = scenario.rates
     return _core.DriveRun(
         params, controller_for(emb, params).rust, _disc(scenario, params).rust, cycle.dt, cycle.speeds.tolist(),
-        scenario.vehicle.to_rust(), scenario.driver.to_rust(),
+        scenario.vehicle, scenario.driver,
         Sensors(s.force_noise_std, s.force_quantum, s.counts_per_revolution, s.speed_noise_std, scenario.seed),
         compensator=comp.rust if comp is not None else None, initial_speed=scenario.vehicle.initial_speed,
         mu_hat=scenario.compensator.mu_hat, gate_min_torque=scenario.compensator.min_torque,

@@ -90,13 +90,10 @@ class VehicleParams:
     shape_factor: float = field(default=1.9, metadata=allowed_range(0.0, 1.99, "-", open_lo=True))
     initial_speed: float = field(default=0.0, metadata=allowed_range(0.0, 100.0, "m/s"))
 
-    def to_rust(self) -> dict[str, float]:
-        return {k: v for k, v in self.__dict__.items() if k != "initial_speed"}
-
 
 @dataclass(frozen=True)
 class DriverGains:
-    """``[driver]``: F = m_eff·(a_cycle(t + preview) + kp·e + ki·∫e) + Fres(v) (``rust/driver.rs``)."""
+    """``[driver]``: F = m_eff·(a_cycle(t + preview) + kp·e + ki·∫e) + Fres(v) (``rust/drive/driver.rs``)."""
 
     speed_gain: float = field(default=2.0, metadata=allowed_range(0.0, 100.0, "1/s"))
     integral_gain: float = field(default=0.5, metadata=allowed_range(0.0, 100.0, "1/s²"))
@@ -105,9 +102,6 @@ class DriverGains:
     max_brake_torque: float = field(default=2000.0, metadata=allowed_range(0.0, 4000.0, "N·m"))
     hold_torque: float = field(default=100.0, metadata=allowed_range(0.0, 4000.0, "N·m"))
     standstill_speed: float = field(default=0.1, metadata=allowed_range(0.0, 5.0, "m/s"))
-
-    def to_rust(self) -> dict[str, float]:
-        return dict(self.__dict__)
 
 
 @dataclass(frozen=True)
