@@ -16,9 +16,23 @@ fn check_mu_hat(mu_hat: f64) -> Result<()> {
 /// The feed-forward force Tb_r/(2·μ̂·rd) (6.17) [N] that holds the brake torque `torque_reference`
 /// [N·m], which must lie in (0, 2·μ̂·rd·Fcl_max].
 pub fn feed_forward_force(torque_reference: f64, mu_hat: f64, disc_radius: f64, fcl_max: f64) -> Result<f64> {
-    let feed_forward = Compensation::new(None, mu_hat, disc_radius, fcl_max, f64::NAN)?;
-    feed_forward.check_torque_reference(torque_reference)?;
-    Ok(feed_forward.feed_forward_force(torque_reference))
+    check_mu_hat(mu_hat)?;
+    let gain = 2.0 * mu_hat * disc_radius;
+    check_torque_reference(torque_reference, gain, fcl_max)?;
+    Ok(torque_reference / gain)
+}
+
+fn check_torque_reference(torque_reference: f64, gain: f64, fcl_max: f64) -> Result<()> {
+    let max = gain * fcl_max;
+    if torque_reference.is_finite() && torque_reference > 0.0 && torque_reference <= max {
+        Ok(())
+    } else {
+        Err(EmbError::InvalidParameter {
+            name: "torque_reference",
+            value: torque_reference,
+            allowed: format!("finite, > 0 and ≤ 2·mu_hat·rd·Fcl_max = {max:.1} [N·m]"),
+        })
+    }
 }
 
 /// A compensator (or none) with its feed-forward fallback.
@@ -51,16 +65,7 @@ impl Compensation {
 
     /// An error unless 0 < Tb_r ≤ 2·μ̂·rd·Fcl_max [N·m] (a brake torque the feed-forward can hold).
     pub fn check_torque_reference(&self, torque_reference: f64) -> Result<()> {
-        let max = self.gain * self.fcl_max;
-        if torque_reference.is_finite() && torque_reference > 0.0 && torque_reference <= max {
-            Ok(())
-        } else {
-            Err(EmbError::InvalidParameter {
-                name: "torque_reference",
-                value: torque_reference,
-                allowed: format!("finite, > 0 and ≤ 2·mu_hat·rd·Fcl_max = {max:.1} [N·m]"),
-            })
-        }
+        check_torque_reference(torque_reference, self.gain, self.fcl_max)
     }
 
     /// Tb_r/(2·μ̂·rd) (6.17), unclipped [N].

@@ -328,14 +328,9 @@ impl VehicleJudder {
         -(brake_torque + v.wheel_inertia * acceleration) / (v.mass * v.wheel_radius)
     }
 
-    /// Compensate from sample `sample` on (from the compensator's reset state); 0 by default.
-    pub fn set_compensate_from(&mut self, sample: u64) {
-        self.compensate_from = sample;
-    }
-
     /// Simulate `steps` samples, compensating from sample `compensate_from` on (reset state).
     pub fn simulate(mut self, steps: u64, compensate_from: u64, poll: &mut Poll<'_>) -> Result<Columns> {
-        self.set_compensate_from(compensate_from);
+        self.compensate_from = compensate_from;
         let mut run = Scheduler::new(self);
         let mut out = Columns::new(&COLUMNS, run.rows_for(steps)?);
         run.run(steps, &mut out, poll)?;

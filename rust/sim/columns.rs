@@ -13,10 +13,6 @@ impl Columns {
         Self { names, values: names.iter().map(|_| Vec::with_capacity(rows)).collect() }
     }
 
-    pub fn names(&self) -> &'static [&'static str] {
-        self.names
-    }
-
     pub fn len(&self) -> usize {
         self.values.first().map_or(0, Vec::len)
     }
@@ -70,7 +66,7 @@ mod tests {
         assert_eq!(c.len(), 2);
         assert_eq!(c.column("clamp_force"), Some(&[1.0, 2.0][..]));
         assert_eq!(c.column("voltage"), None);
-        let mut all = Columns::new(c.names(), 0);
+        let mut all = Columns::new(&["time", "clamp_force"], 0);
         all.extend(&c);
         all.extend(&c);
         assert_eq!(all.len(), 4);

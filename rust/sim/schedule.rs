@@ -71,11 +71,6 @@ impl<S: System> Scheduler<S> {
         self.step as f64 * self.base
     }
 
-    /// Base periods so far.
-    pub fn step(&self) -> u64 {
-        self.step
-    }
-
     /// Number of base periods in `duration` [s] (a whole number of them).
     pub fn periods_in(&self, duration: f64) -> Result<u64> {
         whole_multiple("duration", duration, self.base)
