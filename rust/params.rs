@@ -2,6 +2,7 @@
 //! ("optimised", the simulation truth used by every controller chapter), with validation.
 
 use crate::error::{EmbError, Result};
+use crate::plant::stiffness::Stiffness;
 
 /// Physical, friction, current-loop and limit parameters of the EMB (SPEC §1.1).
 ///
@@ -20,10 +21,8 @@ pub struct EmbParams {
     pub n: f64,
     /// Armature resistance Rm [Ω].
     pub rm: f64,
-    /// Cubic stiffness coefficient k1 [N/rad³] (3.8).
-    pub k1: f64,
-    /// Quadratic stiffness coefficient k2 [N/rad²] (3.8).
-    pub k2: f64,
+    /// The clamp-force curve Fcl(θ): the cubic k1·θ³ + k2·θ² (3.8) in both tables.
+    pub stiffness: Stiffness,
     /// Coulomb friction TC [N·m].
     pub tc: f64,
     /// Static friction at zero clamp force Ts0 [N·m] (3.11).
@@ -67,8 +66,7 @@ impl EmbParams {
             lm: 5.64e-5,
             n: 2.63e-5,
             rm: 5.00e-2,
-            k1: -3.54e-1,
-            k2: 3.52e1,
+            stiffness: Stiffness::Cubic { k1: -3.54e-1, k2: 3.52e1 },
             tc: 7.67e-2,
             ts0: 4.68e-2,
             tv: 4.46e-4,
@@ -90,8 +88,7 @@ impl EmbParams {
     /// Table 4.3: the parameters after rapid identification (simulation truth).
     pub fn optimised() -> Self {
         Self {
-            k1: -2.98e-1,
-            k2: 3.29e1,
+            stiffness: Stiffness::Cubic { k1: -2.98e-1, k2: 3.29e1 },
             tc: 1.28e-1,
             ts0: 4.31e-2,
             tv: 1.09e-3,
@@ -101,8 +98,18 @@ impl EmbParams {
         }
     }
 
-    /// All fields with their names, in declaration order.
-    pub fn fields(&self) -> [(&'static str, f64); 23] {
+    /// The cubic's (k1, k2); the thesis' parameter sets (and the identification of Ch. 4) use it.
+    /// Errors for another curve, naming what needs the cubic.
+    pub fn cubic_stiffness(&self, needed_by: &str) -> Result<(f64, f64)> {
+        self.stiffness.cubic_coefficients().ok_or_else(|| EmbError::InvalidParameter {
+            name: "stiffness",
+            value: f64::NAN,
+            allowed: format!("the cubic k1·θ³ + k2·θ² (3.8) for {needed_by}, not a {} curve", self.stiffness.kind()),
+        })
+    }
+
+    /// Every scalar field with its name, in declaration order (the stiffness curve aside).
+    pub fn fields(&self) -> [(&'static str, f64); 21] {
         [
             ("J", self.j),
             ("Kt", self.kt),
@@ -110,8 +117,6 @@ impl EmbParams {
             ("Lm", self.lm),
             ("N", self.n),
             ("Rm", self.rm),
-            ("k1", self.k1),
-            ("k2", self.k2),
             ("TC", self.tc),
             ("Ts0", self.ts0),
             ("Tv", self.tv),
@@ -167,36 +172,7 @@ impl EmbParams {
         if let Some((name, value, _, allowed)) = positive.chain(non_neg).find(|c| !c.2) {
             return Err(invalid(name, value, allowed));
         }
-        self.validate_stiffness()
-    }
-
-    /// Fcl = k1·θ³ + k2·θ² must be strictly increasing on [0, Fcl_max] (3.8):
-    /// its slope θ·(3·k1·θ + 2·k2) is positive just above 0 only if k2 > 0 (or k2 = 0, k1 > 0),
-    /// and for k1 < 0 the force must reach Fcl_max before its peak at θ* = −2·k2/(3·k1).
-    fn validate_stiffness(&self) -> Result<()> {
-        if self.k2 < 0.0 || (self.k2 == 0.0 && self.k1 <= 0.0) {
-            return Err(invalid(
-                "k2",
-                self.k2,
-                "> 0 (or k2 = 0 with k1 > 0) so that the stiffness curve rises from θ = 0",
-            ));
-        }
-        if self.k1 < 0.0 {
-            let theta_peak = -2.0 * self.k2 / (3.0 * self.k1);
-            let peak_force = self.k1 * theta_peak.powi(3) + self.k2 * theta_peak.powi(2);
-            if peak_force <= self.fcl_max {
-                return Err(invalid(
-                    "k1",
-                    self.k1,
-                    &format!(
-                        "a value for which Fcl(θ) keeps increasing up to Fcl_max = {} N \
-                         (this k1 makes the curve peak at {peak_force:.1} N, θ = {theta_peak:.2} rad)",
-                        self.fcl_max
-                    ),
-                ));
-            }
-        }
-        Ok(())
+        self.stiffness.validate(self.fcl_max)
     }
 }
 
@@ -233,9 +209,9 @@ mod tests {
         assert!(matches!(bad_j.validate(), Err(EmbError::InvalidParameter { name: "J", .. })));
         let nan = EmbParams { tv: f64::NAN, ..EmbParams::optimised() };
         assert!(matches!(nan.validate(), Err(EmbError::InvalidParameter { name: "Tv", .. })));
-        let soft = EmbParams { k1: -1.0, ..EmbParams::optimised() };
+        let soft = EmbParams { stiffness: Stiffness::Cubic { k1: -1.0, k2: 32.9 }, ..EmbParams::optimised() };
         assert!(matches!(soft.validate(), Err(EmbError::InvalidParameter { name: "k1", .. })));
-        let falling = EmbParams { k2: -1.0, ..EmbParams::optimised() };
+        let falling = EmbParams { stiffness: Stiffness::Cubic { k1: -0.298, k2: -1.0 }, ..EmbParams::optimised() };
         assert!(matches!(falling.validate(), Err(EmbError::InvalidParameter { name: "k2", .. })));
     }
 }

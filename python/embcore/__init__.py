@@ -27,6 +27,7 @@ from embcore.model import (
 from embcore.io import read_log
 from embcore.params import Params
 from embcore.plant import OpenLoopResult, Plant, simulate_open_loop
+from embcore.stiffness import Stiffness
 
 __version__: str = _core.__version__
 
@@ -40,6 +41,7 @@ __all__ = [
     "ParameterError",
     "Params",
     "Plant",
+    "Stiffness",
     "brake_torque",
     "clamp_force",
     "clamp_force_slope",

@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 from embcore import _core
 from embcore._arrays import restore, vectorised
 from embcore.errors import ParameterError
+from embcore.stiffness import Stiffness
 
 __all__ = ["Params", "clamp_force", "motor_angle"]
 
@@ -46,7 +47,8 @@ class Params:
     N : float
         Gear ratio [m/rad]: load torque ``N·Fcl``.
     k1, k2 : float
-        Stiffness ``Fcl = k1·θ³ + k2·θ²`` (3.8) [N/rad³, N/rad²].
+        Stiffness ``Fcl = k1·θ³ + k2·θ²`` (3.8) [N/rad³, N/rad²], the curve in use while
+        ``stiffness`` is None.
     TC, Ts0, Tv : float
         Coulomb [N·m], zero-load static [N·m] and viscous [N·m·s/rad] friction.
     mu_s : float
@@ -67,6 +69,10 @@ class Params:
         The amplifier's current limit ``|iq| ≤ i_max`` [A] in the full-order plant; None (the
         default) means ``Tm_max/Kt``, so that ``Kt·|iq|`` never exceeds ``Tm_max`` even while the
         current loop overshoots. :attr:`current_limit` is the value in force.
+    stiffness : Stiffness or None
+        Another clamp-force curve (a polynomial or a press-measured table) in place of the cubic
+        on ``k1``, ``k2``; None (the default) is that cubic. ``replace(stiffness=Stiffness.cubic(a, b))``
+        sets ``k1``, ``k2`` instead. :attr:`stiffness_curve` is the curve in force.
     """
 
     J: float
@@ -92,18 +98,34 @@ class Params:
     vq_max: float = _TABLE_3_1["vq_max"]
     omega_max: float = _TABLE_3_1["omega_max"]
     i_max: float | None = None
+    stiffness: Stiffness | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "i_max" and value is None:
+            if f.name == "stiffness" or (f.name == "i_max" and value is None):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise ParameterError(
                     f"parameter `{f.name}` = {value!r} is invalid: allowed a real number"
                 )
             object.__setattr__(self, f.name, float(value))
+        self._normalise_stiffness()
         _core.check_params(self)
+
+    def _normalise_stiffness(self) -> None:
+        curve = self.stiffness
+        if curve is None:
+            return
+        if not isinstance(curve, Stiffness):
+            raise ParameterError(f"parameter `stiffness` = {curve!r} is invalid: allowed an embcore.Stiffness or None")
+        if curve.kind == "cubic":
+            if curve.coefficients != (self.k1, self.k2):
+                raise ParameterError(
+                    f"parameter `stiffness` is the cubic {curve.coefficients} but k1, k2 = ({self.k1}, {self.k2}); "
+                    "give one of them (replace(stiffness=Stiffness.cubic(k1, k2)) sets k1, k2)"
+                )
+            object.__setattr__(self, "stiffness", None)
 
     @classmethod
     def nominal(cls) -> Params:
@@ -115,7 +137,7 @@ class Params:
         """Table 4.3: the rapidly identified parameters, the simulation truth of Ch. 5–7."""
         return cls(**_TABLE_4_3)
 
-    def replace(self, **changes: float | None) -> Params:
+    def replace(self, **changes: float | Stiffness | None) -> Params:
         """A copy with some fields changed (validated again).
 
         Raises
@@ -129,13 +151,31 @@ class Params:
             raise ParameterError(
                 f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(names))}"
             )
-        return dataclasses.replace(self, **changes)
+        curve = changes.get("stiffness", self.stiffness)
+        if isinstance(curve, Stiffness) and curve.kind == "cubic":
+            if {"k1", "k2"} & set(changes):
+                raise ParameterError("give either k1, k2 or stiffness=Stiffness.cubic(k1, k2), not both")
+            changes = {**changes, "k1": curve.coefficients[0], "k2": curve.coefficients[1], "stiffness": None}
+        elif curve is not None and {"k1", "k2"} & set(changes):
+            raise ParameterError(
+                f"k1, k2 have no effect with a {curve.kind} stiffness; replace(stiffness=Stiffness.cubic(k1, k2)) "
+                "returns to the cubic"
+            )
+        return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
 
-    def to_dict(self) -> dict[str, float]:
-        """All fields by name (``i_max`` as :attr:`current_limit`, the value in force)."""
-        values = {f.name: getattr(self, f.name) for f in fields(self)}
-        values["i_max"] = self.current_limit
-        return {k: float(v) for k, v in values.items()}
+    def to_dict(self) -> dict[str, Any]:
+        """All fields by name (``i_max`` as :attr:`current_limit`, the value in force); the
+        ``stiffness`` as :meth:`Stiffness.to_dict` only when it is not the cubic on k1, k2."""
+        values: dict[str, Any] = {f.name: float(getattr(self, f.name)) for f in fields(self) if f.name not in ("i_max", "stiffness")}
+        values["i_max"] = float(self.current_limit)
+        if self.stiffness is not None:
+            values["stiffness"] = self.stiffness.to_dict()
+        return values
+
+    @property
+    def stiffness_curve(self) -> Stiffness:
+        """The clamp-force curve in force: ``stiffness``, or the cubic on ``k1``, ``k2``."""
+        return self.stiffness if self.stiffness is not None else Stiffness.cubic(self.k1, self.k2)
 
     @property
     def current_limit(self) -> float:
@@ -143,7 +183,7 @@ class Params:
         return self.Tm_max / self.Kt if self.i_max is None else self.i_max
 
     def clamp_force(self, motor_angle: ArrayLike) -> Any:
-        """Clamp force ``Fcl(θ)`` (3.8) [N]; 0 in the air gap θ < 0. Vectorised."""
+        """Clamp force ``Fcl(θ)`` on :attr:`stiffness_curve` [N]; 0 in the air gap θ ≤ 0. Vectorised."""
         return clamp_force(self, motor_angle)
 
     def motor_angle(self, clamp_force: ArrayLike) -> Any:
@@ -168,7 +208,7 @@ class Params:
 
 
 def clamp_force(params: Params, motor_angle: ArrayLike) -> Any:
-    """Clamp force ``Fcl = k1·θ³ + k2·θ²`` for θ ≥ 0, else 0 (3.8) [N].
+    """Clamp force on the parameters' curve (``k1·θ³ + k2·θ²`` (3.8) by default) for θ ≥ 0, else 0 [N].
 
     Parameters
     ----------

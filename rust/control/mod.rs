@@ -118,7 +118,7 @@ impl ControlModel {
         let vr = self.max_reference_speed;
         let ar = self.max_reference_acceleration;
         let speed = (r.rate / slope).clamp(-vr, vr);
-        let curvature = 6.0 * p.k1 * theta + 2.0 * p.k2;
+        let curvature = p.stiffness.curvature(theta);
         let acceleration = ((r.acceleration - curvature * speed * speed) / slope).clamp(-ar, ar);
         AngleReference { motor_angle: theta, motor_speed: speed, acceleration }
     }

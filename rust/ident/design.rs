@@ -233,7 +233,7 @@ mod tests {
         DesignProblem {
             base,
             p_bar: [0.9, 1.0, 1.1, 1.0, 1.2, 0.95, 1.0],
-            p_nom: identified(&EmbParams::nominal()),
+            p_nom: identified(&EmbParams::nominal()).unwrap(),
             hold: 20,
             sample_time: 1e-3,
             substeps: 4,

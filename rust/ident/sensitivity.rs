@@ -15,22 +15,25 @@ use crate::params::EmbParams;
 use crate::plant::friction::friction_partials;
 use crate::plant::integrate::{BackwardEuler, Integrator};
 use crate::plant::reduced::ReducedRhs;
-use crate::plant::stiffness::{clamp_force, clamp_force_slope};
+use crate::plant::stiffness::{clamp_force, clamp_force_slope, Stiffness};
 
 /// Number of identified parameters: [k1, k2, TC, Ts0, Tv, mu_s, omega_s].
 pub const N_PARAMS: usize = 7;
 /// Output scaling h̄ = diag(1/10000, 1/100)·[Fcl, ω] (4.9).
 pub const OUTPUT_SCALE: [f64; 2] = [1e-4, 1e-2];
 
-/// The identified parameters of `p` in the order of [`N_PARAMS`].
-pub fn identified(p: &EmbParams) -> [f64; N_PARAMS] {
-    [p.k1, p.k2, p.tc, p.ts0, p.tv, p.mu_s, p.omega_s]
+/// The identified parameters of `p` in the order of [`N_PARAMS`]; the stiffness must be the
+/// cubic (3.8), whose k1, k2 are the first two.
+pub fn identified(p: &EmbParams) -> Result<[f64; N_PARAMS]> {
+    let (k1, k2) = p.cubic_stiffness("the identification model (4.8)")?;
+    Ok([k1, k2, p.tc, p.ts0, p.tv, p.mu_s, p.omega_s])
 }
 
 /// `base` with the identified parameters set to `p_bar · p_nom`.
 pub fn with_parameters(base: &EmbParams, p_bar: &[f64; N_PARAMS], p_nom: &[f64; N_PARAMS]) -> EmbParams {
     let v: [f64; N_PARAMS] = std::array::from_fn(|i| p_bar[i] * p_nom[i]);
-    EmbParams { k1: v[0], k2: v[1], tc: v[2], ts0: v[3], tv: v[4], mu_s: v[5], omega_s: v[6], ..*base }
+    let stiffness = Stiffness::Cubic { k1: v[0], k2: v[1] };
+    EmbParams { stiffness, tc: v[2], ts0: v[3], tv: v[4], mu_s: v[5], omega_s: v[6], ..*base }
 }
 
 /// Trajectory of the outputs and their sensitivities, sample by sample (row-major).
@@ -115,8 +118,9 @@ impl SensitivityStepper {
         }
         // No full validation: an estimator's trial point may bend the stiffness curve over before
         // 30 kN, which is harmless where the experiment never goes; only the divisors must be sane.
-        let p = with_parameters(base, p_bar, p_nom);
         base.validate()?;
+        base.cubic_stiffness("the identification model (4.8)")?;
+        let p = with_parameters(base, p_bar, p_nom);
         if !(p.omega_s > 0.0 && p.j > 0.0) {
             return Err(EmbError::InvalidParameter { name: "omega_s", value: p.omega_s, allowed: "> 0 rad/s".into() });
         }
@@ -212,7 +216,7 @@ mod tests {
     fn setup() -> (EmbParams, [f64; N_PARAMS], Vec<f64>) {
         let mut base = EmbParams::nominal();
         base.eps = 10.0;
-        let p_nom = identified(&EmbParams::nominal());
+        let p_nom = identified(&EmbParams::nominal()).unwrap();
         let torque: Vec<f64> = (0..300).map(|k| if k < 60 { 3.0 } else if k < 100 { -2.0 } else if k < 200 { 0.8 } else { -3.0 }).collect();
         (base, p_nom, torque)
     }

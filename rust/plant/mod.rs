@@ -7,4 +7,5 @@ pub mod full;
 pub mod integrate;
 pub mod open_loop;
 pub mod reduced;
+pub mod scalar;
 pub mod stiffness;

@@ -22,6 +22,9 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(plant::model::clamp_force, m)?)?;
     m.add_function(wrap_pyfunction!(plant::model::clamp_force_slope, m)?)?;
     m.add_function(wrap_pyfunction!(plant::model::motor_angle, m)?)?;
+    m.add_function(wrap_pyfunction!(plant::model::stiffness_curve, m)?)?;
+    m.add_function(wrap_pyfunction!(plant::model::stiffness_inverse, m)?)?;
+    m.add_function(wrap_pyfunction!(plant::model::check_stiffness, m)?)?;
     m.add_function(wrap_pyfunction!(plant::model::static_friction, m)?)?;
     m.add_function(wrap_pyfunction!(plant::model::smooth_friction, m)?)?;
     m.add_function(wrap_pyfunction!(plant::model::karnopp_friction, m)?)?;

@@ -1,10 +1,51 @@
-//! Reading an `embcore.Params` (any object with the thesis-named attributes) into `EmbParams`.
+//! Reading an `embcore.Params` (any object with the thesis-named attributes) into `EmbParams`,
+//! and an `embcore.Stiffness` into the core's curve.
 
 use pyo3::exceptions::PyTypeError;
 use pyo3::prelude::*;
 
 use super::errors::{guarded, InputError};
 use crate::params::EmbParams;
+use crate::plant::stiffness::{Polynomial, Stiffness, Table};
+
+/// An `embcore.Stiffness` (attributes `kind`, `coefficients`, `motor_angle`, `clamp_force`).
+pub fn stiffness_from(obj: &Bound<'_, PyAny>) -> PyResult<Stiffness> {
+    let attribute = |name: &str| -> PyResult<Vec<f64>> {
+        obj.getattr(name).and_then(|v| v.extract::<Vec<f64>>()).map_err(|_| {
+            PyTypeError::new_err(format!("stiffness must be an embcore.Stiffness (field `{name}` missing or not a list of floats)"))
+        })
+    };
+    let kind: String = obj
+        .getattr("kind")
+        .and_then(|v| v.extract())
+        .map_err(|_| PyTypeError::new_err("stiffness must be an embcore.Stiffness (field `kind` missing or not a str)"))?;
+    match kind.as_str() {
+        "cubic" => match attribute("coefficients")?[..] {
+            [k1, k2] => Ok(Stiffness::Cubic { k1, k2 }),
+            _ => Err(InputError::new_err("stiffness.coefficients: the cubic has two, (k1, k2)")),
+        },
+        "polynomial" => {
+            let c = attribute("coefficients")?;
+            guarded(|| Polynomial::new(&c)).map(Stiffness::Polynomial)
+        }
+        "table" => {
+            let (angle, force) = (attribute("motor_angle")?, attribute("clamp_force")?);
+            guarded(|| Table::new(&angle, &force)).map(Stiffness::Table)
+        }
+        other => Err(InputError::new_err(format!(
+            "stiffness.kind = {other:?}; allowed \"cubic\", \"polynomial\" or \"table\""
+        ))),
+    }
+}
+
+/// The curve of a parameter object: its `stiffness` when set (not None), else the cubic (3.8)
+/// on its `k1`, `k2`.
+fn params_stiffness(obj: &Bound<'_, PyAny>, k1: f64, k2: f64) -> PyResult<Stiffness> {
+    match obj.getattr("stiffness") {
+        Ok(s) if !s.is_none() => stiffness_from(&s),
+        _ => Ok(Stiffness::Cubic { k1, k2 }),
+    }
+}
 
 pub fn params_from(obj: &Bound<'_, PyAny>) -> PyResult<EmbParams> {
     let get = |name: &str| -> PyResult<f64> {
@@ -21,8 +62,7 @@ pub fn params_from(obj: &Bound<'_, PyAny>) -> PyResult<EmbParams> {
         lm: get("Lm")?,
         n: get("N")?,
         rm: get("Rm")?,
-        k1: get("k1")?,
-        k2: get("k2")?,
+        stiffness: params_stiffness(obj, get("k1")?, get("k2")?)?,
         tc: get("TC")?,
         ts0: get("Ts0")?,
         tv: get("Tv")?,
@@ -69,5 +109,8 @@ pub fn parameter_set(name: &str) -> PyResult<Vec<(&'static str, f64)>> {
         "optimised" => EmbParams::optimised(),
         other => return Err(InputError::new_err(format!("parameter set {other:?} is unknown; allowed \"nominal\" or \"optimised\""))),
     };
-    Ok(p.fields().to_vec())
+    let (k1, k2) = p.stiffness.cubic_coefficients().expect("the thesis' sets use the cubic (3.8)");
+    let mut fields = p.fields().to_vec();
+    fields.extend([("k1", k1), ("k2", k2)]);
+    Ok(fields)
 }

@@ -5,8 +5,8 @@
 //!   once (errors name the field and its range).
 //! * [`prediction`]: the prediction model (the control-oriented model Σemb (3.22) with the smooth
 //!   friction (3.12), stepped by Euler at `ts` with the steep friction term implicit) and the cost
-//!   (5.42), generic over the scalar ([`real::Real`]) so that one code path gives the cost (f64)
-//!   and its exact gradient and Hessian ([`dual::Hyper`]).
+//!   (5.42), generic over the scalar ([`crate::plant::scalar::Scalar`]) so that one code path
+//!   gives the cost (f64) and its exact gradient and Hessian (num-dual's `Dual2SVec64`).
 //! * [`nmpc`]: the box-constrained solver (seed grid + projected Newton), the batched solve and
 //!   the [`nmpc::NmpcController`] that runs it as a clamp-force controller.
 //!
@@ -24,18 +24,17 @@
 //! and benchmarks.
 
 pub mod analytic;
-pub mod dual;
 pub mod export_c;
 pub mod lookup;
 pub mod nmpc;
 pub mod nmpc_law;
 pub mod prediction;
-pub mod real;
 pub mod table;
 
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
-use crate::plant::stiffness::{clamp_force, motor_angle, solve_bracketed};
+#[cfg(test)]
+use crate::plant::stiffness::clamp_force;
 
 /// The largest control horizon the solver supports (the thesis uses 1–3).
 pub const MAX_CONTROL_HORIZON: usize = 3;
@@ -146,29 +145,9 @@ impl MpcSettings {
 }
 
 /// Motor angle of a clamp force for the MPC's state axes, which (like the thesis' table grid,
-/// 0–33 kN) may lie above Fcl_max: within [0, Fcl_max] the stiffness inverse, above it the
-/// rising branch of the same cubic (up to its peak when k1 < 0).
+/// 0–33 kN) may lie above Fcl_max: the stiffness inverse on the whole rising branch.
 pub fn state_angle(p: &EmbParams, force: f64) -> Result<f64> {
-    if !(force.is_finite() && force >= 0.0) {
-        return Err(EmbError::OutOfRange { name: "clamp_force", value: force, allowed: "finite and ≥ 0 [N]".into() });
-    }
-    if force <= p.fcl_max {
-        return motor_angle(p, force);
-    }
-    let mut lo = motor_angle(p, p.fcl_max)?;
-    let mut hi = if p.k1 < 0.0 { -2.0 * p.k2 / (3.0 * p.k1) } else { 2.0 * lo };
-    while clamp_force(p, hi) < force {
-        if p.k1 < 0.0 || !hi.is_finite() {
-            return Err(EmbError::OutOfRange {
-                name: "clamp_force",
-                value: force,
-                allowed: format!("at most the stiffness curve's peak {:.0} N", clamp_force(p, hi)),
-            });
-        }
-        lo = hi;
-        hi *= 2.0;
-    }
-    Ok(solve_bracketed(p, force, lo, hi, 0.5 * (lo + hi), 200))
+    p.stiffness.inverse(force)
 }
 
 #[cfg(test)]

@@ -89,8 +89,9 @@ mod tests {
     #[test]
     fn a_force_beyond_the_stiffness_peak_is_refused() {
         // The cubic peaks at 4·k2³/(27·k1²): put that at 31.5 kN, below the 33 kN ceiling.
-        let base = EmbParams::optimised();
-        let p = EmbParams { k1: -(4.0 * base.k2.powi(3) / (27.0 * 31.5e3)).sqrt(), ..base };
+        let k2 = 32.9_f64;
+        let stiffness = crate::plant::stiffness::Stiffness::Cubic { k1: -(4.0 * k2.powi(3) / (27.0 * 31.5e3)).sqrt(), k2 };
+        let p = EmbParams { stiffness, ..EmbParams::optimised() };
         assert!(p.validate().is_ok());
         let err = NmpcLaw::new(p, MpcSettings::default());
         assert!(matches!(err, Err(EmbError::InvalidInput { name: "params", .. })), "{err:?}");

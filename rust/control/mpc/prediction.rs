@@ -1,7 +1,9 @@
-//! The MPC's prediction model and the cost (5.42), generic over the scalar ([`Real`]).
+//! The MPC's prediction model and the cost (5.42), generic over the scalar ([`Scalar`]): f64 for
+//! the cost, num-dual's second-order `Dual2SVec64` for its exact gradient and Hessian.
 //!
 //! **Model.** The control-oriented model Σemb (3.22) with the smooth friction (3.12),
-//! T̄f = Tv·ω + L(θ, ω)·tanh(eps·ω), L = TC + (Ts(θ) − TC)/(1 + (ω/ωs)²), stepped at `ts` by the
+//! T̄f = Tv·ω + L(θ, ω)·tanh(eps·ω), L = TC + (Ts(θ) − TC)/(1 + (ω/ωs)²), on the parameters'
+//! stiffness curve Fcl(θ) (any [`Stiffness`]), stepped at `ts` by the
 //! Euler map (3.25) in every term except the friction's velocity dependence through Tv·ω and
 //! tanh(eps·ω), which is taken at the new speed (backward Euler in ω for those terms only):
 //!
@@ -36,9 +38,10 @@
 //! with e = (Fcl − Fcl_r)/force_scale; the last line is the quadratic penalty for the state
 //! constraints (C¹, so the cost stays smooth for the Newton solver).
 
-use super::real::{tanh, Real};
 use super::MpcSettings;
 use crate::params::EmbParams;
+use crate::plant::scalar::{fast_tanh, newton_corrections, tanh_fast, Scalar};
+use crate::plant::stiffness::Stiffness;
 
 /// The state the MPC starts from and the reference it tracks (SI units).
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
@@ -67,8 +70,7 @@ pub struct Excess {
 pub struct Prediction {
     hp: usize,
     ts: f64,
-    k1: f64,
-    k2: f64,
+    stiffness: Stiffness,
     gear: f64,
     tc: f64,
     ts0: f64,
@@ -107,7 +109,7 @@ pub fn implicit_speed(a: f64, c: f64, eps: f64) -> f64 {
     let mut hi = s;
     let mut w = lo;
     for _ in 0..40 {
-        let t = tanh(eps * w);
+        let t = fast_tanh(eps * w);
         let residual = w + a * t - s;
         if residual < 0.0 {
             lo = w;
@@ -147,8 +149,7 @@ impl Prediction {
         Self {
             hp: s.hp,
             ts: s.ts,
-            k1: p.k1,
-            k2: p.k2,
+            stiffness: p.stiffness,
             gear: p.n,
             tc: p.tc,
             ts0: p.ts0,
@@ -167,28 +168,24 @@ impl Prediction {
         }
     }
 
-    /// Fcl(θ) (3.8), zero in the air gap.
+    /// Fcl(θ), zero in the air gap.
     #[inline]
-    fn clamp_force<T: Real>(&self, theta: T) -> T {
-        if theta.re() <= 0.0 {
-            T::constant(0.0)
-        } else {
-            theta * theta * (theta * self.k1 + self.k2)
-        }
+    fn clamp_force<T: Scalar>(&self, theta: T) -> T {
+        self.stiffness.clamp_force(theta)
     }
 
     /// One step of the prediction model with the torque held: (θ, ω) → (θ', ω').
     #[inline]
-    pub fn step<T: Real>(&self, theta: T, omega: T, torque: T) -> (T, T) {
+    pub fn step<T: Scalar>(&self, theta: T, omega: T, torque: T) -> (T, T) {
         let force = self.clamp_force(theta);
         let r = omega * self.inv_omega_s;
         let static_friction = force * self.mu_s + self.ts0; // (3.11)
         let level = (static_friction - self.tc) / (r * r + 1.0) + self.tc;
         let a = level * self.gain;
         let c = omega * self.inv_damping + (torque - force * self.gear) * self.gain;
-        let mut w = T::constant(implicit_speed(a.re(), c.re(), self.eps));
-        for _ in 0..T::NEWTON_CORRECTIONS {
-            let t = (w * self.eps).tanh();
+        let mut w = T::from(implicit_speed(a.re(), c.re(), self.eps));
+        for _ in 0..newton_corrections::<T>() {
+            let t = tanh_fast(w * self.eps);
             let residual = w + a * t - c;
             let slope = a * (-(t * t) + 1.0) * self.eps + 1.0;
             w = w - residual / slope;
@@ -199,16 +196,16 @@ impl Prediction {
     /// The cost (5.42) with the state-constraint penalty for the levels `u` (N = Hu), and the
     /// largest predicted constraint violations.
     #[inline]
-    pub fn cost<T: Real, const N: usize>(&self, state: &MpcState, u: &[T; N]) -> (T, Excess) {
-        let mut total = T::constant(0.0);
-        let mut previous = T::constant(state.previous_torque);
+    pub fn cost<T: Scalar, const N: usize>(&self, state: &MpcState, u: &[T; N]) -> (T, Excess) {
+        let mut total = T::from(0.0);
+        let mut previous = T::from(state.previous_torque);
         for &level in u {
             let step = level - previous;
             total = total + step * step * self.w_r;
             previous = level;
         }
-        let mut theta = T::constant(state.motor_angle);
-        let mut omega = T::constant(state.motor_speed);
+        let mut theta = T::from(state.motor_angle);
+        let mut omega = T::from(state.motor_speed);
         let mut excess = Excess { force: f64::NEG_INFINITY, speed: f64::NEG_INFINITY };
         for i in 1..=self.hp {
             let torque = u[i.min(N) - 1];
@@ -236,8 +233,9 @@ impl Prediction {
 
 #[cfg(test)]
 mod tests {
-    use super::super::dual::Hyper;
     use super::*;
+    use nalgebra::{Const, U1};
+    use num_dual::Dual2SVec64;
 
     #[test]
     fn implicit_speed_solves_its_equation() {
@@ -273,18 +271,20 @@ mod tests {
         let state = MpcState { reference: 12e3, motor_angle: 12.0, motor_speed: 40.0, previous_torque: 0.4 };
         let u = [1.3, -0.2];
         let (f, _) = m.cost(&state, &u);
-        let (d, _) = m.cost(&state, &[Hyper::<2>::variable(u[0], 0), Hyper::<2>::variable(u[1], 1)]);
-        assert!((d.v - f).abs() <= 1e-12 * f);
+        let vars = [Dual2SVec64::<2>::from_re(u[0]).derivative(0), Dual2SVec64::<2>::from_re(u[1]).derivative(1)];
+        let (d, _) = m.cost(&state, &vars);
+        let (g, hess) = (d.v1.unwrap_generic(U1, Const::<2>), d.v2.unwrap_generic(Const::<2>, Const::<2>));
+        assert!((d.re - f).abs() <= 1e-12 * f);
         let h = 1e-5;
         let at = |a: f64, b: f64| m.cost(&state, &[a, b]).0;
         let g0 = (at(u[0] + h, u[1]) - at(u[0] - h, u[1])) / (2.0 * h);
         let g1 = (at(u[0], u[1] + h) - at(u[0], u[1] - h)) / (2.0 * h);
-        assert!((d.g[0] - g0).abs() <= 1e-6 * g0.abs().max(1.0), "{} vs {g0}", d.g[0]);
-        assert!((d.g[1] - g1).abs() <= 1e-6 * g1.abs().max(1.0), "{} vs {g1}", d.g[1]);
+        assert!((g[0] - g0).abs() <= 1e-6 * g0.abs().max(1.0), "{} vs {g0}", g[0]);
+        assert!((g[1] - g1).abs() <= 1e-6 * g1.abs().max(1.0), "{} vs {g1}", g[1]);
         let h = 1e-4;
         let h01 = (at(u[0] + h, u[1] + h) - at(u[0] + h, u[1] - h) - at(u[0] - h, u[1] + h) + at(u[0] - h, u[1] - h)) / (4.0 * h * h);
         let h00 = (at(u[0] + h, u[1]) - 2.0 * f + at(u[0] - h, u[1])) / (h * h);
-        assert!((d.hessian(0, 1) - h01).abs() <= 1e-4 * h01.abs().max(1.0), "{} vs {h01}", d.h[0][1]);
-        assert!((d.hessian(0, 0) - h00).abs() <= 1e-4 * h00.abs().max(1.0), "{} vs {h00}", d.h[0][0]);
+        assert!((hess[(0, 1)] - h01).abs() <= 1e-4 * h01.abs().max(1.0), "{} vs {h01}", hess[(0, 1)]);
+        assert!((hess[(0, 0)] - h00).abs() <= 1e-4 * h00.abs().max(1.0), "{} vs {h00}", hess[(0, 0)]);
     }
 }

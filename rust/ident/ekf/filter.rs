@@ -4,7 +4,8 @@
 use nalgebra::{Matrix2, Vector2};
 
 use super::model::{inverse, Model};
-use super::{EkfProblem, EkfRun, Scalar};
+use super::{EkfProblem, EkfRun};
+use crate::plant::scalar::Scalar;
 use crate::error::{EmbError, Result};
 use crate::ident::sensitivity::{implicit_step, N_PARAMS, OUTPUT_SCALE};
 use crate::params::EmbParams;

@@ -31,7 +31,7 @@
 //! estimated parameters θ, the recorded run, the input checks and the entry points.
 
 use nalgebra::{Const, U1};
-use num_dual::{DualNum, DualSVec64};
+use num_dual::DualSVec64;
 
 use super::sensitivity::{with_parameters, N_PARAMS};
 use crate::error::{check_finite, EmbError, Result};
@@ -49,9 +49,6 @@ pub const N_GRADIENT: usize = N_PARAMS + 5;
 /// The forward-mode dual number that carries ∂/∂θ.
 pub type Dual = DualSVec64<N_GRADIENT>;
 
-/// The scalars the filter runs on: f64 (cost only) or [`Dual`] (cost and gradient).
-pub trait Scalar: DualNum<f64> + Copy + nalgebra::Scalar {}
-impl<T> Scalar for T where T: DualNum<f64> + Copy + nalgebra::Scalar {}
 
 /// What the filter is run on: the data and the settings that are not estimated.
 #[derive(Debug, Clone, Copy)]
@@ -186,6 +183,7 @@ fn validate(problem: &EkfProblem, theta: &EkfParameters) -> Result<EmbParams> {
         return Err(invalid("substeps", format!("{substeps}; allowed 1..=10000")));
     }
     problem.base.validate()?;
+    problem.base.cubic_stiffness("the identification model (4.8)")?;
     let p = with_parameters(&problem.base, &theta.p_bar, &problem.p_nom);
     // As in `simulate_with_sensitivities`: no full validation of a trial point, only the divisors.
     if p.omega_s.is_nan() || p.omega_s <= 0.0 {

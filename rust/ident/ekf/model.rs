@@ -1,18 +1,19 @@
 //! The identification model of the filter, generic over the scalar (f64 or the dual number):
-//! the stiffness curve, the smooth friction and the right-hand side (3.22) with its Jacobian,
-//! operation for operation as the f64 plant functions compute them.
+//! the smooth friction and the right-hand side (3.22) with its Jacobian on the stiffness curve
+//! of `plant::stiffness` (with coefficients of type T), operation for operation as the f64
+//! plant functions compute them.
 
 use nalgebra::{Matrix2, Vector2};
 
-use super::Scalar;
 use crate::ident::sensitivity::N_PARAMS;
 use crate::params::EmbParams;
+use crate::plant::scalar::{tanh, Scalar};
+use crate::plant::stiffness::Stiffness;
 
 /// The identified parameters in physical units, as scalars `T`, and the fixed J, N, eps.
 #[derive(Debug, Clone, Copy)]
-pub(super) struct Model<T> {
-    k1: T,
-    k2: T,
+pub(super) struct Model<T: Copy> {
+    stiffness: Stiffness<T>,
     tc: T,
     ts0: T,
     tv: T,
@@ -27,8 +28,7 @@ impl<T: Scalar> Model<T> {
     pub(super) fn new(base: &EmbParams, p_bar: &[T; N_PARAMS], p_nom: &[f64; N_PARAMS]) -> Self {
         let v = |i: usize| p_bar[i] * p_nom[i]; // (4.8)
         Self {
-            k1: v(0),
-            k2: v(1),
+            stiffness: Stiffness::Cubic { k1: v(0), k2: v(1) },
             tc: v(2),
             ts0: v(3),
             tv: v(4),
@@ -42,8 +42,7 @@ impl<T: Scalar> Model<T> {
 
     pub(super) fn real(&self) -> Model<f64> {
         Model {
-            k1: self.k1.re(),
-            k2: self.k2.re(),
+            stiffness: self.stiffness.real(),
             tc: self.tc.re(),
             ts0: self.ts0.re(),
             tv: self.tv.re(),
@@ -55,22 +54,14 @@ impl<T: Scalar> Model<T> {
         }
     }
 
-    /// Fcl(θ) = k1·θ³ + k2·θ² for θ > 0, 0 in the air gap (3.8).
+    /// Fcl(θ), 0 in the air gap.
     pub(super) fn clamp_force(&self, theta: T) -> T {
-        if theta.re() <= 0.0 {
-            T::zero()
-        } else {
-            theta * theta * (self.k1 * theta + self.k2)
-        }
+        self.stiffness.clamp_force(theta)
     }
 
     /// dFcl/dθ.
     pub(super) fn clamp_force_slope(&self, theta: T) -> T {
-        if theta.re() <= 0.0 {
-            T::zero()
-        } else {
-            theta * (self.k1 * theta * 3.0 + self.k2 * 2.0)
-        }
+        self.stiffness.slope(theta)
     }
 
     /// f(x, Tm) = [ω, (Tm − N·Fcl − T̄f)/J] (3.22) with the smooth friction (3.11)–(3.12); the
@@ -106,14 +97,6 @@ impl<T: Scalar> Model<T> {
             -dfriction_domega / self.inertia,
         )
     }
-}
-
-/// tanh by the first-order chain rule around the real part: num-dual's sinh/cosh quotient
-/// overflows to NaN for |x| > 710 (eps·ω reaches 3000), and this keeps the real part equal to
-/// f64::tanh, as the f64 path and `plant::friction` compute it.
-fn tanh<T: Scalar>(x: T) -> T {
-    let value = x.re().tanh();
-    T::from(value) + (x - T::from(x.re())) * (1.0 - value * value)
 }
 
 /// Closed-form inverse of a 2×2 matrix; None when singular or not finite.

@@ -28,8 +28,8 @@ struct Data {
 fn data(seed: u64) -> Data {
     let mut base = EmbParams::nominal();
     base.eps = 10.0;
-    let p_nom = identified(&EmbParams::nominal());
-    let optimised = identified(&EmbParams::optimised());
+    let p_nom = identified(&EmbParams::nominal()).unwrap();
+    let optimised = identified(&EmbParams::optimised()).unwrap();
     let truth: [f64; N_PARAMS] = std::array::from_fn(|i| optimised[i] / p_nom[i]);
     let torque: Vec<f64> =
         (0..300).map(|k| if k < 60 { 2.9 } else if k < 100 { -2.0 } else if k < 200 { 0.8 } else { -2.9 }).collect();
@@ -95,7 +95,7 @@ fn random_case(d: &Data, rng: &mut ChaCha8Rng) -> (EkfParameters, [[f64; 2]; 2])
     for v in theta.output_noise_variance.iter_mut() {
         *v *= rng.random_range(-1.0_f64..1.0).exp();
     }
-    let (a, b) = (rng.random_range(0.0..1e-2), rng.random_range(0.0..1.0));
+    let (a, b) = (rng.random_range(0.0_f64..1e-2), rng.random_range(0.0_f64..1.0));
     let c = rng.random_range(-0.9..0.9) * (a * b).sqrt();
     (theta, [[a, c], [c, b]])
 }

@@ -86,15 +86,16 @@ impl Reciprocals {
 }
 
 /// An upper bound of ‖J‖∞ of the Karnopp slip right-hand side over every reachable state, or
-/// None if the stiffness slope is unbounded (k1 ≥ 0). For k1 < 0 the slope dFcl/dθ peaks at
-/// θ = −k2/(3·k1) at −k2²/(3·k1), the force at θ* = −2·k2/(3·k1); the Stribeck term's ω-slope
-/// is at most |Ts − TC|/ωs · max 2r/(1 + r²)² = 0.65·|Ts − TC|/ωs.
+/// None if the stiffness curve has no peak (its force, and so the static friction, unbounded).
+/// The slope dFcl/dθ is at most its largest value on the rising branch (for the cubic with
+/// k1 < 0: −k2²/(3·k1) at θ = −k2/(3·k1)), the force at most the peak force; the Stribeck
+/// term's ω-slope is at most |Ts − TC|/ωs · max 2r/(1 + r²)² = 0.65·|Ts − TC|/ωs.
 pub(super) fn slip_jacobian_bound(p: &EmbParams) -> Option<f64> {
-    if p.k1 >= 0.0 {
+    let peak_force = p.stiffness.peak_force();
+    if !peak_force.is_finite() {
         return None;
     }
-    let slope = -p.k2 * p.k2 / (3.0 * p.k1);
-    let peak_force = clamp_force(p, -2.0 * p.k2 / (3.0 * p.k1));
+    let slope = p.stiffness.max_slope()?;
     let ts_max = p.ts0 + p.mu_s * peak_force;
     let stribeck = 0.65 * (ts_max.max(p.ts0) - p.tc).abs().max(p.tc - p.ts0) / p.omega_s;
     let mechanical = ((p.n + p.mu_s) * slope + p.tv + stribeck + p.kt) / p.j;

@@ -5,7 +5,7 @@ use pyo3::prelude::*;
 
 use crate::python::convert::{same_length, slice};
 use crate::python::errors::guarded;
-use crate::python::params::params_from;
+use crate::python::params::{params_from, stiffness_from};
 use crate::judder::disc::FourierBtv;
 use crate::error::{EmbError, Result};
 use crate::plant::{friction, stiffness};
@@ -120,4 +120,32 @@ pub fn brake_torque<'py>(
     })?;
     let out: Vec<f64> = py.detach(|| force.iter().zip(angle).map(|(&f, &a)| btv.brake_torque(f, a, mu, disc_radius)).collect());
     Ok(PyArray1::from_vec(py, out))
+}
+
+/// Fcl(θ) (order 0), its slope (1) or curvature (2) of an `embcore.Stiffness` alone.
+#[pyfunction]
+pub fn stiffness_curve<'py>(py: Python<'py>, stiffness: &Bound<'py, PyAny>, motor_angle: PyReadonlyArray1<'py, f64>, order: usize) -> PyResult<Array<'py>> {
+    let s = stiffness_from(stiffness)?;
+    match order {
+        0 => map1(py, "motor_angle", motor_angle, |t| Ok(s.clamp_force(t))),
+        1 => map1(py, "motor_angle", motor_angle, |t| Ok(s.slope(t))),
+        2 => map1(py, "motor_angle", motor_angle, |t| Ok(s.curvature(t))),
+        _ => Err(pyo3::exceptions::PyValueError::new_err(format!("order = {order}; allowed 0, 1 or 2"))),
+    }
+}
+
+/// The inverse θ(F) of an `embcore.Stiffness` alone, on its whole rising branch.
+#[pyfunction]
+pub fn stiffness_inverse<'py>(py: Python<'py>, stiffness: &Bound<'py, PyAny>, clamp_force: PyReadonlyArray1<'py, f64>) -> PyResult<Array<'py>> {
+    let s = stiffness_from(stiffness)?;
+    map1(py, "clamp_force", clamp_force, |f| s.inverse(f))
+}
+
+/// Check an `embcore.Stiffness` on its own: its points or coefficients, and that it rises from
+/// contact; returns its peak (angle [rad], force [N]), ∞ when it rises for ever.
+#[pyfunction]
+pub fn check_stiffness(stiffness: &Bound<'_, PyAny>) -> PyResult<(f64, f64)> {
+    let s = stiffness_from(stiffness)?;
+    guarded(|| s.validate(0.0))?;
+    Ok((s.peak_angle(), s.peak_force()))
 }

@@ -119,7 +119,7 @@ impl Nmpc {
     fn check_state(&self, state: &MpcState) -> Result<()> {
         Self::check_finite_state(state)?;
         let p = &self.params;
-        let peak = if p.k1 < 0.0 { -2.0 * p.k2 / (3.0 * p.k1) } else { f64::INFINITY };
+        let peak = p.stiffness.peak_angle();
         let no_load = p.vq_max / p.kb;
         let checks = [
             ("reference", state.reference, 0.0, p.fcl_max, "[0, Fcl_max] N"),

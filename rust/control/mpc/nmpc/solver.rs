@@ -18,7 +18,7 @@
 //!    projected Newton, except those costing more than 100× the best solution found so far
 //!    (in practice: grid corners once a warm start has converged at rest). Exact gradient
 //!    and Hessian of the Euler model (forward-mode second-order sensitivities,
-//!    [`crate::control::mpc::dual::Hyper`]); bounds whose gradient points outward are fixed (active set), the
+//!    num-dual's `Dual2SVec64`); bounds whose gradient points outward are fixed (active set), the
 //!    Newton step on the free variables uses a Cholesky factor of the Hessian shifted until
 //!    positive definite (a descent direction where the cost is not convex), and a projected
 //!    Armijo backtracking line search keeps every iterate in the box. Each start stops when its
@@ -29,7 +29,8 @@
 //! 3. The lowest cost wins; its first move ΔTm(k+1) is applied.
 
 use super::{Nmpc, NmpcSolution, SolveStatus};
-use crate::control::mpc::dual::Hyper;
+use nalgebra::{Const, U1};
+use num_dual::Dual2SVec64;
 use crate::control::mpc::prediction::MpcState;
 use crate::control::mpc::MAX_CONTROL_HORIZON;
 use crate::plant::friction::static_friction;
@@ -90,9 +91,7 @@ impl<const N: usize> Seeds<N> {
 
 /// Newton direction on the free variables: solve (H_FF + τI)·d = −g_F with the smallest τ ≥ 0
 /// (0, then 1e-10·scale·4^j) for which the Cholesky factor exists; d = 0 on fixed variables.
-fn newton_direction<const N: usize>(d: &Hyper<N>, free: &[bool; N]) -> [f64; N] {
-    let h: [[f64; N]; N] = std::array::from_fn(|i| std::array::from_fn(|j| d.hessian(i, j)));
-    let g = &d.g;
+fn newton_direction<const N: usize>(g: &[f64; N], h: &[[f64; N]; N], free: &[bool; N]) -> [f64; N] {
     let scale = (0..N).filter(|&i| free[i]).map(|i| h[i][i].abs()).fold(0.0, f64::max).max(1e-300);
     let mut tau = 0.0;
     for _ in 0..80 {
@@ -265,15 +264,18 @@ impl Nmpc {
         let mut u = start;
         let mut f = f64::INFINITY;
         for iteration in 1..=self.settings.max_iterations {
-            let vars: [Hyper<N>; N] = std::array::from_fn(|i| Hyper::variable(u[i], i));
+            let vars: [Dual2SVec64<N>; N] = std::array::from_fn(|i| Dual2SVec64::from_re(u[i]).derivative(i));
             let (d, _) = self.model.cost(state, &vars);
             *evaluations += 1;
-            f = d.v;
-            let free: [bool; N] = std::array::from_fn(|i| !((u[i] <= -tm && d.g[i] > 0.0) || (u[i] >= tm && d.g[i] < 0.0)));
+            f = d.re;
+            let (gradient, hessian) = (d.v1.unwrap_generic(U1, Const::<N>), d.v2.unwrap_generic(Const::<N>, Const::<N>));
+            let g: [f64; N] = std::array::from_fn(|i| gradient[i]);
+            let h: [[f64; N]; N] = std::array::from_fn(|i| std::array::from_fn(|j| hessian[(i, j)]));
+            let free: [bool; N] = std::array::from_fn(|i| !((u[i] <= -tm && g[i] > 0.0) || (u[i] >= tm && g[i] < 0.0)));
             if !free.iter().any(|&x| x) {
                 return Local { point: u, cost: f, iterations: iteration, status: SolveStatus::Converged };
             }
-            let step = newton_direction(&d, &free);
+            let step = newton_direction(&g, &h, &free);
             let size = step.iter().fold(0.0_f64, |m, x| m.max(x.abs()));
             if size <= STEP_TOLERANCE {
                 return Local { point: u, cost: f, iterations: iteration, status: SolveStatus::Converged };
@@ -285,7 +287,7 @@ impl Nmpc {
                 let trial: [f64; N] = std::array::from_fn(|i| (u[i] + alpha * step[i]).clamp(-tm, tm));
                 let ft = self.model.cost(state, &trial).0;
                 *evaluations += 1;
-                let slope: f64 = (0..N).map(|i| d.g[i] * (trial[i] - u[i])).sum();
+                let slope: f64 = (0..N).map(|i| g[i] * (trial[i] - u[i])).sum();
                 if ft < f && ft <= f + 1e-4 * slope {
                     accepted = Some((trial, ft));
                     break;
