@@ -30,6 +30,7 @@ from typing import Any, Literal, Self, TypeVar, get_args, get_origin, get_type_h
 
 from embcore.errors import InputError, ParameterError
 from embcore.params import Params
+from embcore.stiffness import Stiffness
 
 __all__ = [
     "ControllerSpec",
@@ -41,6 +42,7 @@ __all__ = [
     "Scenario",
     "ScenarioError",
     "SensorSpec",
+    "StiffnessSpec",
     "WheelSpec",
     "load_scenario",
 ]
@@ -56,9 +58,39 @@ def allowed_range(lo: float | None = None, hi: float | None = None, unit: str = 
 
 
 @dataclass(frozen=True)
+class StiffnessSpec:
+    """``[plant.stiffness]``: the clamp-force curve (see :class:`~embcore.Stiffness`).
+
+    kinds and their keys: ``cubic`` (the preset's k1, k2, or ``coefficients = [k1, k2]``),
+    ``polynomial`` (``coefficients = [c_1, …, c_d]`` of θ¹..θ^d), ``table`` (``file``, a CSV with
+    the columns ``motor_angle`` [rad] and ``clamp_force`` [N], relative to the scenario file; or the
+    points inline as ``motor_angle`` and ``clamp_force`` arrays).
+    """
+
+    kind: Literal["cubic", "polynomial", "table"] = "cubic"
+    coefficients: list[float] = field(default_factory=list)
+    file: str = ""
+    motor_angle: list[float] = field(default_factory=list)
+    clamp_force: list[float] = field(default_factory=list)
+
+    def curve(self) -> Stiffness | None:
+        """The curve this spec names; None for the preset's cubic."""
+        try:
+            if self.kind == "polynomial":
+                return Stiffness.polynomial(self.coefficients)
+            if self.kind == "table":
+                if self.file:
+                    return Stiffness.from_csv(self.file)
+                return Stiffness.table(self.motor_angle, self.clamp_force)
+            return Stiffness.cubic(*self.coefficients) if self.coefficients else None
+        except ParameterError as error:
+            raise ScenarioError(f"scenario key `plant.stiffness`: {error}") from None
+
+
+@dataclass(frozen=True)
 class PlantSpec:
-    """``[plant]``: parameter preset, overrides of single parameters, model and friction, and
-    the clamp force the run starts at, at rest (0: at the contact point)."""
+    """``[plant]``: parameter preset, overrides of single parameters, model and friction, the
+    stiffness curve, and the clamp force the run starts at, at rest (0: at the contact point)."""
 
     preset: Literal["optimised", "nominal"] = "optimised"
     model: Literal["full", "reduced"] = "full"
@@ -66,13 +98,21 @@ class PlantSpec:
     integrator: Literal["auto", "sdirk3"] = "auto"
     initial_force: float = field(default=0.0, metadata=allowed_range(0.0, 30e3, "N"))
     overrides: dict[str, float] = field(default_factory=dict)
+    stiffness: StiffnessSpec = field(default_factory=StiffnessSpec)
 
     def params(self) -> Params:
         base = Params.optimised() if self.preset == "optimised" else Params.nominal()
         try:
-            return base.replace(**self.overrides)
+            params = base.replace(**self.overrides)
         except (ParameterError, TypeError) as error:
             raise ScenarioError(f"scenario key `plant.overrides`: {error}") from None
+        curve = self.stiffness.curve()
+        if curve is None:
+            return params
+        try:
+            return params.replace(stiffness=curve)
+        except ParameterError as error:
+            raise ScenarioError(f"scenario key `plant.stiffness`: {error}") from None
 
 
 @dataclass(frozen=True)
@@ -358,6 +398,7 @@ def _check_cross(s: Scenario) -> None:
         bad = [v for v in r.values if not 0.0 <= v <= 30e3]
         if bad:
             raise ScenarioError(f"scenario key `reference.values` holds {bad[0]:g}; allowed [0, 30000] N")
+    _check_stiffness(s.plant.stiffness)
     if r.kind == "file" and (not r.path or not r.column):
         raise ScenarioError("scenario key `reference.path`: a file reference needs `path` (CSV or parquet) and `column`")
     d = s.disc
@@ -367,6 +408,23 @@ def _check_cross(s: Scenario) -> None:
         return  # the tuning rule picks it
     if s.controller.kind != "pi" and s.controller.gains.force_gain is not None:
         raise ScenarioError("scenario key `controller.gains.force_gain`: only for kind = \"pi\"")
+
+
+def _check_stiffness(k: StiffnessSpec) -> None:
+    """The keys each ``plant.stiffness`` kind needs, and no others (the curve itself is checked
+    when the run builds its parameters, after a table file's path is resolved)."""
+    needs = {"cubic": (), "polynomial": ("coefficients",), "table": ()}[k.kind]
+    allowed = {"cubic": ("coefficients",), "polynomial": ("coefficients",), "table": ("file", "motor_angle", "clamp_force")}[k.kind]
+    for key in needs:
+        if not getattr(k, key):
+            raise ScenarioError(f"scenario key `plant.stiffness.{key}`: kind = {k.kind!r} needs it")
+    for key in ("coefficients", "file", "motor_angle", "clamp_force"):
+        if getattr(k, key) and key not in allowed:
+            raise ScenarioError(f"scenario key `plant.stiffness.{key}`: not used by kind = {k.kind!r} (allowed: {', '.join(allowed) or 'none'})")
+    if k.kind == "cubic" and k.coefficients and len(k.coefficients) != 2:
+        raise ScenarioError("scenario key `plant.stiffness.coefficients`: the cubic takes [k1, k2]")
+    if k.kind == "table" and bool(k.file) == bool(k.motor_angle or k.clamp_force):
+        raise ScenarioError("scenario key `plant.stiffness.file`: a table needs either `file` or the `motor_angle` and `clamp_force` arrays")
 
 
 def _to_toml(obj: Any, prefix: str = "") -> str:
@@ -411,5 +469,8 @@ def load_scenario(path: str | Path) -> Scenario:
     scenario = Scenario.from_toml(read_scenario_file(p))
     if scenario.reference.kind == "file" and not Path(scenario.reference.path).is_absolute():
         object.__setattr__(scenario.reference, "path", str(p.parent / scenario.reference.path))
+    stiffness = scenario.plant.stiffness
+    if stiffness.file and not Path(stiffness.file).is_absolute():
+        object.__setattr__(stiffness, "file", str(p.parent / stiffness.file))
     return scenario
 

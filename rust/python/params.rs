@@ -22,7 +22,7 @@ pub fn stiffness_from(obj: &Bound<'_, PyAny>) -> PyResult<Stiffness> {
     match kind.as_str() {
         "cubic" => match attribute("coefficients")?[..] {
             [k1, k2] => Ok(Stiffness::Cubic { k1, k2 }),
-            _ => Err(InputError::new_err("stiffness.coefficients: the cubic has two, (k1, k2)")),
+            _ => Err(crate::python::errors::ParameterError::new_err("parameter `stiffness.coefficients`: the cubic has two, (k1, k2)")),
         },
         "polynomial" => {
             let c = attribute("coefficients")?;

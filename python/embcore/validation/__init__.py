@@ -9,6 +9,6 @@ controllers track are :mod:`embcore.control.reference`.
 from __future__ import annotations
 
 from .nmpc import ReferenceSolution, reference_cost, reference_solve
-from .plant import simulate_full_order_scipy
+from .plant import ReferenceCurve, simulate_full_order_scipy
 
-__all__ = ["ReferenceSolution", "reference_cost", "reference_solve", "simulate_full_order_scipy"]
+__all__ = ["ReferenceCurve", "ReferenceSolution", "reference_cost", "reference_solve", "simulate_full_order_scipy"]

@@ -36,6 +36,7 @@ from scipy.optimize import minimize  # type: ignore[import-untyped]
 
 from embcore.control import MpcSettings
 from embcore.params import Params
+from embcore.validation.plant import ReferenceCurve
 
 __all__ = ["ReferenceSolution", "reference_cost", "reference_solve"]
 
@@ -106,10 +107,10 @@ def reference_cost(
             grad[i - 1] -= 2.0 * S.w_r * d
         prev = u[i]
 
+    curve = ReferenceCurve(P)
+
     def force(theta: float) -> tuple[float, float]:
-        if theta <= 0.0:
-            return 0.0, 0.0
-        return P.k1 * theta**3 + P.k2 * theta**2, 3.0 * P.k1 * theta**2 + 2.0 * P.k2 * theta
+        return curve.force(theta), curve.slope(theta)
 
     th, om = float(motor_angle), float(motor_speed)
     d_th = [0.0] * hu
@@ -226,7 +227,7 @@ def reference_solve(
     hold = np.full(hu, min(max(previous_torque, -tm), tm))
     # Near rest the motor sticks while |u − N·F| < Ts; a small correction's basin starts just
     # past that band, often between grid levels: start there too (last level, or all levels).
-    F = P.k1 * motor_angle**3 + P.k2 * motor_angle**2 if motor_angle > 0.0 else 0.0
+    F = ReferenceCurve(P).force(motor_angle)
     band = P.Ts0 + P.mu_s * F + 0.02
     breakaway = []
     for edge in (P.N * F + band, P.N * F - band):

@@ -11,27 +11,68 @@ held. With Karnopp friction, slip and stick phases are separate calls ended by t
 
 from __future__ import annotations
 
+import bisect
 from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.integrate import solve_ivp  # type: ignore[import-untyped]
+from scipy.interpolate import PchipInterpolator  # type: ignore[import-untyped]
 
 from embcore.params import Params
 
-__all__ = ["simulate_full_order_scipy"]
+__all__ = ["ReferenceCurve", "simulate_full_order_scipy"]
 
 
-def _clamp_force(p: Params, theta: float) -> float:
-    return 0.0 if theta <= 0.0 else p.k1 * theta**3 + p.k2 * theta**2
+class ReferenceCurve:
+    """Fcl(θ) and dFcl/dθ of the parameters' curve, written independently of the core: the cubic
+    (3.8) and the polynomial by their formulas here, a table through
+    ``scipy.interpolate.PchipInterpolator`` (its piecewise coefficients, linear beyond the last
+    point with its end slope); 0 for θ ≤ 0."""
+
+    def __init__(self, p: Params) -> None:
+        curve = p.stiffness_curve
+        self.kind = curve.kind
+        self.k1, self.k2 = curve.coefficients if curve.kind == "cubic" else (0.0, 0.0)
+        self.powers = curve.coefficients if curve.kind == "polynomial" else ()
+        if curve.kind == "table":
+            pchip = PchipInterpolator(curve.motor_angle, curve.clamp_force)
+            self.breaks, self.pieces = pchip.x, pchip.c
+            self.end_slope = float(pchip.derivative()(pchip.x[-1]))
+            self.end_force = float(curve.clamp_force[-1])
+
+    def _piece(self, theta: float) -> tuple[float, tuple[float, float, float, float]]:
+        i = bisect.bisect_right(self.breaks, theta) - 1
+        return theta - float(self.breaks[i]), tuple(float(c) for c in self.pieces[:, i])  # type: ignore[return-value]
+
+    def force(self, theta: float) -> float:
+        if theta <= 0.0:
+            return 0.0
+        if self.kind == "cubic":
+            return self.k1 * theta**3 + self.k2 * theta**2
+        if self.kind == "polynomial":
+            return sum(c * theta ** (i + 1) for i, c in enumerate(self.powers))
+        if theta >= self.breaks[-1]:
+            return self.end_force + self.end_slope * (theta - float(self.breaks[-1]))
+        s, (c3, c2, c1, c0) = self._piece(theta)
+        return ((c3 * s + c2) * s + c1) * s + c0
+
+    def slope(self, theta: float) -> float:
+        if theta <= 0.0:
+            return 0.0
+        if self.kind == "cubic":
+            return 3.0 * self.k1 * theta**2 + 2.0 * self.k2 * theta
+        if self.kind == "polynomial":
+            return sum((i + 1) * c * theta**i for i, c in enumerate(self.powers))
+        if theta >= self.breaks[-1]:
+            return self.end_slope
+        s, (c3, c2, c1, _) = self._piece(theta)
+        return (3.0 * c3 * s + 2.0 * c2) * s + c1
 
 
-def _static(p: Params, theta: float) -> float:
-    return p.Ts0 + p.mu_s * _clamp_force(p, theta)
-
-
-def _friction(p: Params, theta: float, omega: float, sign: float | None) -> float:
-    level = p.TC + (_static(p, theta) - p.TC) / (1.0 + (omega / p.omega_s) ** 2)
+def _friction(p: Params, force: float, omega: float, sign: float | None) -> float:
+    static = p.Ts0 + p.mu_s * force
+    level = p.TC + (static - p.TC) / (1.0 + (omega / p.omega_s) ** 2)
     direction = np.tanh(p.eps * omega) if sign is None else sign
     return float(p.Tv * omega + level * float(direction))
 
@@ -60,6 +101,11 @@ def simulate_full_order_scipy(
         Passed to ``solve_ivp``.
     """
     p = params
+    clamp_force = ReferenceCurve(p).force
+
+    def static(theta: float) -> float:
+        return p.Ts0 + p.mu_s * clamp_force(theta)
+
     samples = np.asarray(torque, dtype=float)
     period = p.current_loop_period
     periods_per_sample = int(round(dt / period))
@@ -69,19 +115,19 @@ def simulate_full_order_scipy(
     sign: float | None = None
     stuck = False
     if friction == "karnopp":
-        external = p.Kt * iq - p.N * _clamp_force(p, theta)
+        external = p.Kt * iq - p.N * clamp_force(theta)
         if abs(omega) > p.eps_v:
             sign = float(np.sign(omega))
-        elif abs(external) <= _static(p, theta):
+        elif abs(external) <= static(theta):
             stuck, omega = True, 0.0
         else:
             sign = float(np.sign(external))
 
     def rhs(_t: float, x: NDArray[np.float64], vq: float, s: float | None, c: float | None) -> list[float]:
-        load = p.N * _clamp_force(p, x[0])
+        force = clamp_force(x[0])
         return [
             x[1],
-            (-load - _friction(p, x[0], x[1], s) + p.Kt * x[2]) / p.J,
+            (-p.N * force - _friction(p, force, x[1], s) + p.Kt * x[2]) / p.J,
             0.0 if c is not None else (-p.Rm * x[2] - p.Kb * x[1] + vq) / p.Lm,
         ]
 
@@ -104,7 +150,7 @@ def simulate_full_order_scipy(
         rows["time"].append(k * dt)
         rows["motor_angle"].append(theta)
         rows["motor_speed"].append(omega)
-        rows["clamp_force"].append(_clamp_force(p, theta))
+        rows["clamp_force"].append(clamp_force(theta))
         rows["motor_torque"].append(p.Kt * iq)
         rows["torque_reference"].append(tm_ref)
         rows["current"].append(iq)
@@ -124,8 +170,8 @@ def simulate_full_order_scipy(
                 if stuck and held is not None:
                     t = end  # θ, ω and iq all fixed
                 elif stuck:
-                    load = p.N * _clamp_force(p, theta)
-                    ts = _static(p, theta)
+                    load = p.N * clamp_force(theta)
+                    ts = static(theta)
 
                     def breakaway(_t: float, x: NDArray[np.float64], load: float = load, ts: float = ts) -> float:
                         return float(abs(p.Kt * x[0] - load) - ts)
@@ -170,16 +216,16 @@ def simulate_full_order_scipy(
                     elif fired:
                         t = float(sol.t_events[0][0])
                         omega = 0.0
-                        external = p.Kt * iq - p.N * _clamp_force(p, theta)
-                        if abs(external) <= _static(p, theta) or np.sign(external) == sign:
+                        external = p.Kt * iq - p.N * clamp_force(theta)
+                        if abs(external) <= static(theta) or np.sign(external) == sign:
                             stuck = True
                         else:
                             sign = float(np.sign(external))
                     else:
                         t = end
                         if sign is not None and abs(omega) <= p.eps_v:
-                            external = p.Kt * iq - p.N * _clamp_force(p, theta)
-                            if abs(external) <= _static(p, theta):
+                            external = p.Kt * iq - p.N * clamp_force(theta)
+                            if abs(external) <= static(theta):
                                 stuck, omega = True, 0.0
     record(len(samples), float(samples[-1]))
     return {k: np.asarray(v) for k, v in rows.items()}

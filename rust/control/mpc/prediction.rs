@@ -264,27 +264,35 @@ mod tests {
     }
 
     #[test]
-    fn hyper_cost_matches_f64_and_finite_differences() {
-        let p = EmbParams::optimised();
-        let s = MpcSettings::default();
-        let m = Prediction::new(&p, &s);
-        let state = MpcState { reference: 12e3, motor_angle: 12.0, motor_speed: 40.0, previous_torque: 0.4 };
-        let u = [1.3, -0.2];
-        let (f, _) = m.cost(&state, &u);
-        let vars = [Dual2SVec64::<2>::from_re(u[0]).derivative(0), Dual2SVec64::<2>::from_re(u[1]).derivative(1)];
-        let (d, _) = m.cost(&state, &vars);
-        let (g, hess) = (d.v1.unwrap_generic(U1, Const::<2>), d.v2.unwrap_generic(Const::<2>, Const::<2>));
-        assert!((d.re - f).abs() <= 1e-12 * f);
-        let h = 1e-5;
-        let at = |a: f64, b: f64| m.cost(&state, &[a, b]).0;
-        let g0 = (at(u[0] + h, u[1]) - at(u[0] - h, u[1])) / (2.0 * h);
-        let g1 = (at(u[0], u[1] + h) - at(u[0], u[1] - h)) / (2.0 * h);
-        assert!((g[0] - g0).abs() <= 1e-6 * g0.abs().max(1.0), "{} vs {g0}", g[0]);
-        assert!((g[1] - g1).abs() <= 1e-6 * g1.abs().max(1.0), "{} vs {g1}", g[1]);
-        let h = 1e-4;
-        let h01 = (at(u[0] + h, u[1] + h) - at(u[0] + h, u[1] - h) - at(u[0] - h, u[1] + h) + at(u[0] - h, u[1] - h)) / (4.0 * h * h);
-        let h00 = (at(u[0] + h, u[1]) - 2.0 * f + at(u[0] - h, u[1])) / (h * h);
-        assert!((hess[(0, 1)] - h01).abs() <= 1e-4 * h01.abs().max(1.0), "{} vs {h01}", hess[(0, 1)]);
-        assert!((hess[(0, 0)] - h00).abs() <= 1e-4 * h00.abs().max(1.0), "{} vs {h00}", hess[(0, 0)]);
+    fn second_order_cost_matches_f64_and_finite_differences_for_every_stiffness() {
+        let cubic = EmbParams::optimised();
+        let angle: Vec<f64> = (0..16).map(|i| 45.0 * i as f64 / 15.0).collect();
+        let force: Vec<f64> = angle.iter().map(|&a| cubic.stiffness.clamp_force(a * 1.3)).collect();
+        let table = Stiffness::Table(crate::plant::stiffness::Table::new(&angle, &force).unwrap());
+        let poly = Stiffness::Polynomial(crate::plant::stiffness::Polynomial::new(&[150.0, 25.0, 0.2, -0.003]).unwrap());
+        for stiffness in [cubic.stiffness, table, poly] {
+            let p = EmbParams { stiffness, ..cubic };
+            let s = MpcSettings::default();
+            let m = Prediction::new(&p, &s);
+            let state = MpcState { reference: 12e3, motor_angle: 12.0, motor_speed: 40.0, previous_torque: 0.4 };
+            let u = [1.3, -0.2];
+            let (f, _) = m.cost(&state, &u);
+            let vars = [Dual2SVec64::<2>::from_re(u[0]).derivative(0), Dual2SVec64::<2>::from_re(u[1]).derivative(1)];
+            let (d, _) = m.cost(&state, &vars);
+            let (g, hess) = (d.v1.unwrap_generic(U1, Const::<2>), d.v2.unwrap_generic(Const::<2>, Const::<2>));
+            assert!((d.re - f).abs() <= 1e-12 * f);
+            let h = 1e-5;
+            let at = |a: f64, b: f64| m.cost(&state, &[a, b]).0;
+            let g0 = (at(u[0] + h, u[1]) - at(u[0] - h, u[1])) / (2.0 * h);
+            let g1 = (at(u[0], u[1] + h) - at(u[0], u[1] - h)) / (2.0 * h);
+            let kind = stiffness.kind();
+            assert!((g[0] - g0).abs() <= 1e-6 * g0.abs().max(1.0), "{kind}: {} vs {g0}", g[0]);
+            assert!((g[1] - g1).abs() <= 1e-6 * g1.abs().max(1.0), "{kind}: {} vs {g1}", g[1]);
+            let h = 1e-4;
+            let h01 = (at(u[0] + h, u[1] + h) - at(u[0] + h, u[1] - h) - at(u[0] - h, u[1] + h) + at(u[0] - h, u[1] - h)) / (4.0 * h * h);
+            let h00 = (at(u[0] + h, u[1]) - 2.0 * f + at(u[0] - h, u[1])) / (h * h);
+            assert!((hess[(0, 1)] - h01).abs() <= 1e-4 * h01.abs().max(1.0), "{kind}: {} vs {h01}", hess[(0, 1)]);
+            assert!((hess[(0, 0)] - h00).abs() <= 1e-4 * h00.abs().max(1.0), "{kind}: {} vs {h00}", hess[(0, 0)]);
+        }
     }
 }

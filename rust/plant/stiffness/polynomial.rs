@@ -20,9 +20,10 @@ impl<C: Scalar> Polynomial<C> {
     pub fn new(coefficients: &[C]) -> Result<Self> {
         let degree = coefficients.len();
         if !(1..=MAX_POLYNOMIAL_DEGREE).contains(&degree) {
-            return Err(EmbError::InvalidInput {
+            return Err(EmbError::InvalidParameter {
                 name: "stiffness.coefficients",
-                reason: format!("has {degree} values; allowed 1..={MAX_POLYNOMIAL_DEGREE} (c_1..c_d of θ^1..θ^d)"),
+                value: degree as f64,
+                allowed: format!("1..={MAX_POLYNOMIAL_DEGREE} values (c_1..c_d of θ^1..θ^d)"),
             });
         }
         if let Some(i) = coefficients.iter().position(|c| !c.re().is_finite()) {

@@ -33,15 +33,17 @@ impl<C: Scalar> Table<C> {
     pub fn new(angle: &[f64], force: &[C]) -> Result<Self> {
         let n = angle.len();
         if force.len() != n {
-            return Err(EmbError::InvalidInput {
+            return Err(EmbError::InvalidParameter {
                 name: "stiffness.clamp_force",
-                reason: format!("has {} points but motor_angle has {n} (one force per angle)", force.len()),
+                value: force.len() as f64,
+                allowed: format!("{n} points, one force per motor_angle"),
             });
         }
         if !(2..=MAX_TABLE_POINTS).contains(&n) {
-            return Err(EmbError::InvalidInput {
+            return Err(EmbError::InvalidParameter {
                 name: "stiffness.motor_angle",
-                reason: format!("has {n} points; allowed 2..={MAX_TABLE_POINTS} (resample a longer press curve)"),
+                value: n as f64,
+                allowed: format!("2..={MAX_TABLE_POINTS} points (resample a longer press curve)"),
             });
         }
         for i in 0..n {

@@ -101,7 +101,7 @@ fn bad_tables_and_polynomials_name_the_offending_point() {
     assert!(err(Table::new(&[0.0, 1.0, 2.0], &[0.0, 10.0, 5.0])).contains("point 2"));
     assert!(err(Table::new(&[0.0, 1.0, 2.0], &[0.0, f64::NAN, 5.0])).contains("point 1"));
     assert!(err(Table::new(&[0.5, 1.0], &[0.0, 10.0])).contains("contact"));
-    assert!(err(Table::new(&[0.0, 1.0], &[0.0])).contains("one force per angle"));
+    assert!(err(Table::new(&[0.0, 1.0], &[0.0])).contains("one force per motor_angle"));
     // A curve flattening out below the force limit cannot reach it.
     let flat = Stiffness::Table(Table::new(&[0.0, 1.0, 2.0, 3.0], &[0.0, 1e3, 1.5e3, 1.51e3]).unwrap());
     assert!(flat.validate(30e3).is_err() || flat.peak_angle().is_infinite());

@@ -40,7 +40,7 @@ import json
 import os
 from collections.abc import Mapping
 from pathlib import Path
-from typing import TYPE_CHECKING, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -82,12 +82,19 @@ def parameter_hash(params: Params | None = None, settings: Mapping[str, float | 
 
     BLAKE2b of a canonical JSON of the fields (floats by their exact hex form, keys sorted):
     the same parameters and settings give the same hash on every machine and run. The amplifier's
-    current limit enters only when set (``i_max`` not None), so tables hashed before it existed
-    keep their hash.
+    current limit enters only when set (``i_max`` not None), and the stiffness curve only when it
+    is not the cubic on k1, k2 (its kind and every point or coefficient), so tables hashed before
+    either existed keep their hash.
     """
 
-    def canonical(value: float | str) -> str:
-        return value if isinstance(value, str) else float(value).hex()
+    def canonical(value: Any) -> Any:
+        if isinstance(value, str):
+            return value
+        if isinstance(value, dict):
+            return {k: canonical(v) for k, v in sorted(value.items())}
+        if isinstance(value, list | tuple):
+            return [canonical(v) for v in value]
+        return float(value).hex()
 
     record: dict[str, object] = {}
     if params is not None:
