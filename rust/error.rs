@@ -13,6 +13,9 @@ pub enum EmbError {
         value: f64,
         allowed: String,
     },
+    /// A model choice (stiffness curve, friction model) that a consumer does not support.
+    #[error("parameter `{name}`: {reason}")]
+    Unsupported { name: &'static str, reason: String },
     /// An input array or argument is malformed (non-finite entry, wrong length, bad step).
     #[error("input `{name}` is invalid: {reason}")]
     InvalidInput { name: &'static str, reason: String },

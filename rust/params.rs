@@ -2,6 +2,7 @@
 //! ("optimised", the simulation truth used by every controller chapter), with validation.
 
 use crate::error::{EmbError, Result};
+use crate::plant::friction::Friction;
 use crate::plant::stiffness::Stiffness;
 
 /// Physical, friction, current-loop and limit parameters of the EMB (SPEC §1.1).
@@ -23,6 +24,9 @@ pub struct EmbParams {
     pub rm: f64,
     /// The clamp-force curve Fcl(θ): the cubic k1·θ³ + k2·θ² (3.8) in both tables.
     pub stiffness: Stiffness,
+    /// The friction model: the thesis' (3.9)–(3.12) in both tables, or LuGre (σ0, σ1) on the
+    /// same TC, Ts0, mu_s, omega_s and Tv (= σ2).
+    pub friction: Friction,
     /// Coulomb friction TC [N·m].
     pub tc: f64,
     /// Static friction at zero clamp force Ts0 [N·m] (3.11).
@@ -67,6 +71,7 @@ impl EmbParams {
             n: 2.63e-5,
             rm: 5.00e-2,
             stiffness: Stiffness::Cubic { k1: -3.54e-1, k2: 3.52e1 },
+            friction: Friction::Thesis,
             tc: 7.67e-2,
             ts0: 4.68e-2,
             tv: 4.46e-4,
@@ -101,10 +106,9 @@ impl EmbParams {
     /// The cubic's (k1, k2); the thesis' parameter sets (and the identification of Ch. 4) use it.
     /// Errors for another curve, naming what needs the cubic.
     pub fn cubic_stiffness(&self, needed_by: &str) -> Result<(f64, f64)> {
-        self.stiffness.cubic_coefficients().ok_or_else(|| EmbError::InvalidParameter {
+        self.stiffness.cubic_coefficients().ok_or_else(|| EmbError::Unsupported {
             name: "stiffness",
-            value: f64::NAN,
-            allowed: format!("the cubic k1·θ³ + k2·θ² (3.8) for {needed_by}, not a {} curve", self.stiffness.kind()),
+            reason: format!("{needed_by} needs the cubic k1·θ³ + k2·θ² (3.8), not a {} curve", self.stiffness.kind()),
         })
     }
 
@@ -172,7 +176,19 @@ impl EmbParams {
         if let Some((name, value, _, allowed)) = positive.chain(non_neg).find(|c| !c.2) {
             return Err(invalid(name, value, allowed));
         }
+        self.friction.validate(self.tc, self.ts0)?;
         self.stiffness.validate(self.fcl_max)
+    }
+
+    /// Errors unless the friction is the thesis' (3.9)–(3.12), naming what needs it.
+    pub fn thesis_friction(&self, needed_by: &str) -> Result<()> {
+        if self.friction.is_lugre() {
+            return Err(EmbError::Unsupported {
+                name: "friction",
+                reason: format!("{needed_by} needs the thesis' friction (3.9)–(3.12), not LuGre"),
+            });
+        }
+        Ok(())
     }
 }
 

@@ -17,7 +17,7 @@ from hypothesis import given, settings
 from scipy.integrate import solve_ivp
 from scipy.interpolate import PchipInterpolator
 
-from embcore import Params, Stiffness, simulate_open_loop
+from embcore import Friction, Params, Stiffness, simulate_open_loop
 from embcore.errors import OutOfRangeError, ParameterError
 from embcore.scenario import Scenario, ScenarioError, load_scenario
 from embcore.validation import ReferenceCurve, simulate_full_order_scipy
@@ -256,3 +256,99 @@ target = 10000.0
     ):
         with pytest.raises(ScenarioError, match=match):
             Scenario.from_toml(text.replace('kind = "table"\nfile = "press.csv"', bad)).plant.params()
+
+
+# LuGre friction -------------------------------------------------------------------------------
+
+LUGRE = Friction.lugre(1e4, 0.3)
+
+
+def _reduced_lugre_radau(params: Params, torque: np.ndarray, dt: float) -> tuple[np.ndarray, np.ndarray]:
+    """The control-oriented model with LuGre friction, x = [θ, ω, z], on its own."""
+    force_of = ReferenceCurve(params).force
+    p, s0, s1 = params, LUGRE.sigma0, LUGRE.sigma1
+    assert s0 is not None and s1 is not None
+
+    def rhs(_t: float, x: np.ndarray, tm: float) -> list[float]:
+        force = force_of(x[0])
+        g = p.TC + (p.Ts0 + p.mu_s * force - p.TC) * np.exp(-((x[1] / p.omega_s) ** 2))
+        rate = x[1] - s0 * abs(x[1]) * x[2] / g
+        friction = s0 * x[2] + s1 * rate + p.Tv * x[1]
+        return [x[1], (tm - p.N * force - friction) / p.J, rate]
+
+    x = np.zeros(3)
+    forces, bristle = [0.0], [0.0]
+    for tm in torque:
+        x = solve_ivp(rhs, (0.0, dt), x, method="Radau", rtol=1e-10, atol=[1e-12, 1e-10, 1e-14], args=(float(tm),)).y[:, -1]
+        forces.append(force_of(x[0]))
+        bristle.append(x[2])
+    return np.asarray(forces), np.asarray(bristle)
+
+
+@pytest.mark.parametrize("name", ["cubic", "table"])
+def test_lugre_control_oriented_model_matches_radau(name: str) -> None:
+    params = P.replace(stiffness=CURVES[name], friction=LUGRE)
+    torque = clamp_release_cycle(0.3)
+    ours = simulate_open_loop(params, torque, 1e-3, model="reduced", substeps=4)
+    forces, bristle = _reduced_lugre_radau(params, torque, 1e-3)
+    span = np.ptp(forces)
+    assert _rms(ours.clamp_force, forces) < 2e-3 * span
+    assert ours.bristle is not None
+    # z settles within microseconds while sliding: an L-stable step lands on its quasi-steady value,
+    # and the largest gaps are at the reversals.
+    assert np.max(np.abs(ours.bristle - bristle)) < 0.05 * np.max(np.abs(bristle))
+    assert _rms(ours.bristle, bristle) < 0.01 * np.max(np.abs(bristle))
+
+
+def test_lugre_full_order_model_matches_radau() -> None:
+    params = P.replace(friction=LUGRE)
+    torque = clamp_release_cycle(0.3)
+    ours = simulate_open_loop(params, torque, 1e-3)
+    reference = simulate_full_order_scipy(params, torque, 1e-3, rtol=1e-10, atol=1e-12)
+    span = np.ptp(reference["clamp_force"])
+    assert span > 5e3
+    assert _rms(ours.clamp_force, reference["clamp_force"]) < 2e-3 * span
+    assert ours.bristle is not None
+    np.testing.assert_allclose(ours.bristle, reference["bristle"], rtol=0, atol=0.05 * np.max(np.abs(reference["bristle"])))
+    assert np.max(np.abs(ours.current)) <= params.current_limit  # type: ignore[arg-type]
+    assert np.max(np.abs(ours.voltage)) <= params.vq_max  # type: ignore[arg-type]
+
+
+def test_lugre_parameters_and_their_errors() -> None:
+    params = P.replace(friction=Friction.lugre(2e4, 0.5, sigma2=2e-3, TC=0.1))
+    assert (params.Tv, params.TC) == (2e-3, 0.1)
+    assert params.friction == Friction.lugre(2e4, 0.5)
+    model = params.friction_model
+    assert (model.sigma2, model.TC, model.Ts0) == (2e-3, 0.1, P.Ts0)
+    assert params.to_dict()["friction"] == {"kind": "lugre", "sigma0": 2e4, "sigma1": 0.5}
+    assert P.replace(friction=Friction.thesis()) == P
+    from embcore.control.mpc import parameter_hash
+
+    assert parameter_hash(params) != parameter_hash(P)
+    with pytest.raises(ParameterError, match="sigma0"):
+        Friction.lugre(0.0, 0.5)
+    with pytest.raises(ParameterError, match="sigma1"):
+        Friction.lugre(1e4, -1.0)
+    with pytest.raises(ParameterError, match="TC"):
+        P.replace(friction=LUGRE, TC=0.0)
+    with pytest.raises(ParameterError, match="given twice"):
+        P.replace(friction=Friction.lugre(1e4, 0.3, TC=0.1), TC=0.2)
+    with pytest.raises(ParameterError, match="discrete model"):
+        simulate_open_loop(P.replace(friction=LUGRE), np.zeros(5), 1e-3, model="discrete")
+    from embcore.ident.model import simulate_identification_model
+
+    for plant in (P.replace(friction=LUGRE), P.replace(stiffness=CURVES["table"])):
+        with pytest.raises(ParameterError, match="identification model"):
+            simulate_identification_model(plant, np.zeros(5))
+
+
+def test_a_scenario_names_its_friction() -> None:
+    text = 'name = "lugre"\nduration = 0.1\n[plant.friction]\nkind = "lugre"\nsigma0 = 10000.0\nsigma1 = 0.3\nTC = 0.12\n'
+    params = Scenario.from_toml(text).plant.params()
+    assert params.friction == LUGRE and params.TC == 0.12
+    short = Scenario.from_toml('name = "s"\n[plant]\nfriction = "smooth"\n')
+    assert short.plant.friction.simulated == "smooth" and short.plant.params().friction is None
+    with pytest.raises(ScenarioError, match="needs sigma0"):
+        Scenario.from_toml('name = "s"\n[plant.friction]\nkind = "lugre"\n')
+    with pytest.raises(ScenarioError, match="only for kind"):
+        Scenario.from_toml('name = "s"\n[plant.friction]\nkind = "karnopp"\nsigma0 = 1.0\n')

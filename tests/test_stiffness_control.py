@@ -8,18 +8,20 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.optimize import fsolve
 
-from embcore import Params
+from embcore import Friction, Params
 from embcore.control import MpcSettings, NtocGains, nmpc_cost, nmpc_solve
 from embcore.control.controllers import Ntoc
 from embcore.control.reference import Step
 from embcore.control.time_optimal import time_optimal
-from embcore.metrics import rise_time
+from embcore.metrics import overshoot, rise_time
 from embcore.sim.closed_loop import simulate_closed_loop
 from embcore.validation import ReferenceCurve
 
 from test_stiffness import press_curve
 
 PRESS = Params.optimised().replace(stiffness=press_curve())
+#: The same calliper with LuGre friction (σ0 = 10⁴ N·m/rad, σ1 = 0.3 N·m·s/rad).
+PRESS_LUGRE = PRESS.replace(friction=Friction.lugre(1e4, 0.3))
 
 
 def _shooting(params: Params, theta0: float, theta_r: float) -> tuple[float, float]:
@@ -75,22 +77,39 @@ def test_ntoc_built_for_the_press_curve_tracks_it(target: float) -> None:
     assert optimal_rise <= ours < 1.3 * optimal_rise, f"{ours * 1e3:.2f} ms vs optimal {optimal_rise * 1e3:.2f} ms"
 
 
-def test_nmpc_on_the_press_curve_has_exact_derivatives_and_converges() -> None:
+@pytest.mark.parametrize("target", [5e3, 10e3, 20e3, 28e3])
+def test_ntoc_built_for_the_lugre_press_plant_rises_within_5_percent_of_time_optimal(target: float) -> None:
+    # The thesis' boundary layer (4 rad, 50 rad/s) narrowed for a calliper that needs 1/1.3 the
+    # angle: 2 rad, 35 rad/s (chosen by a sweep; 4 rad is 17 % slow at 5 kN, 3 rad 8 %).
+    ntoc = Ntoc(PRESS_LUGRE, NtocGains(s_sat=2.0, omega_sat=35.0))
+    run = simulate_closed_loop(PRESS_LUGRE, ntoc, Step(target=target, initial=500.0, at=0.01), 0.3, record_rate=5000.0)
+    force = np.asarray(run.clamp_force)
+    theta0, theta_r = (float(v) for v in PRESS_LUGRE.motor_angle([500.0, target]))
+    optimum = time_optimal(PRESS_LUGRE, (theta0, 0.0), (theta_r, 0.0))
+    optimal_rise = rise_time(optimum.time, optimum.clamp_force, 500.0, target)
+    ours = rise_time(np.asarray(run.time), force, 500.0, target, start=0.01)
+    assert ours < 1.05 * optimal_rise, f"{ours * 1e3:.2f} ms vs time-optimal {optimal_rise * 1e3:.2f} ms"
+    assert overshoot(force, 500.0, target) < 0.03
+    assert abs(float(np.mean(force[-250:])) - target) < 0.01 * target
+
+
+@pytest.mark.parametrize("plant", [PRESS, PRESS_LUGRE], ids=["press", "press+lugre"])
+def test_nmpc_on_the_press_curve_has_exact_derivatives_and_converges(plant: Params) -> None:
     settings = MpcSettings()
-    state = dict(motor_angle=float(PRESS.motor_angle(9e3)), motor_speed=40.0, previous_torque=0.4)
-    solution = nmpc_solve(PRESS, settings, 12e3, **state)
+    state = dict(motor_angle=float(plant.motor_angle(9e3)), motor_speed=40.0, previous_torque=0.4)
+    solution = nmpc_solve(plant, settings, 12e3, **state)
     assert solution.status == "converged"
     # The optimum is a stationary point of the cost: central differences of the f64 cost at the
     # levels off the torque bounds (the solver's Newton steps use the exact derivatives).
     u = np.asarray(solution.torque)
     h = 1e-5
     for i, level in enumerate(u):
-        if abs(level) >= PRESS.Tm_max - 1e-9:
+        if abs(level) >= plant.Tm_max - 1e-9:
             continue
         up, down = u.copy(), u.copy()
         up[i] += h
         down[i] -= h
-        slope = (nmpc_cost(PRESS, settings, 12e3, **state, torque=up) - nmpc_cost(PRESS, settings, 12e3, **state, torque=down)) / (2 * h)
+        slope = (nmpc_cost(plant, settings, 12e3, **state, torque=up) - nmpc_cost(plant, settings, 12e3, **state, torque=down)) / (2 * h)
         assert abs(slope) < 1e-4 * max(1.0, solution.cost), f"level {i}: dV/du = {slope}"
     # The cubic's optimum differs: the prediction uses the curve in force.
     cubic = nmpc_solve(Params.optimised(), settings, 12e3, **state)

@@ -24,6 +24,7 @@ from embcore.model import (
     smooth_friction,
     static_friction,
 )
+from embcore.friction import Friction
 from embcore.io import read_log
 from embcore.params import Params
 from embcore.plant import OpenLoopResult, Plant, simulate_open_loop
@@ -33,6 +34,7 @@ __version__: str = _core.__version__
 
 __all__ = [
     "EmbcoreError",
+    "Friction",
     "InputError",
     "IntegrationError",
     "LogError",

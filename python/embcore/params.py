@@ -16,6 +16,7 @@ from numpy.typing import ArrayLike
 from embcore import _core
 from embcore._arrays import restore, vectorised
 from embcore.errors import ParameterError
+from embcore.friction import SHARED, Friction
 from embcore.stiffness import Stiffness
 
 __all__ = ["Params", "clamp_force", "motor_angle"]
@@ -73,6 +74,11 @@ class Params:
         Another clamp-force curve (a polynomial or a press-measured table) in place of the cubic
         on ``k1``, ``k2``; None (the default) is that cubic. ``replace(stiffness=Stiffness.cubic(a, b))``
         sets ``k1``, ``k2`` instead. :attr:`stiffness_curve` is the curve in force.
+    friction : Friction or None
+        LuGre friction (σ0, σ1; it shares TC, Ts0, mu_s, omega_s and Tv = σ2 with these fields)
+        in place of the thesis' (3.9)–(3.12); None (the default) is the thesis' model.
+        ``replace(friction=Friction.lugre(...))`` moves the shared values it is given into the
+        fields. :attr:`friction_model` is the model in force with every value.
     """
 
     J: float
@@ -99,11 +105,12 @@ class Params:
     omega_max: float = _TABLE_3_1["omega_max"]
     i_max: float | None = None
     stiffness: Stiffness | None = None
+    friction: Friction | None = None
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
-            if f.name == "stiffness" or (f.name == "i_max" and value is None):
+            if f.name in ("stiffness", "friction") or (f.name == "i_max" and value is None):
                 continue
             if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
                 raise ParameterError(
@@ -111,7 +118,25 @@ class Params:
                 )
             object.__setattr__(self, f.name, float(value))
         self._normalise_stiffness()
+        self._normalise_friction()
         _core.check_params(self)
+
+    def _normalise_friction(self) -> None:
+        model = self.friction
+        if model is None:
+            return
+        if not isinstance(model, Friction):
+            raise ParameterError(f"parameter `friction` = {model!r} is invalid: allowed an embcore.Friction or None")
+        if model.kind == "thesis":
+            object.__setattr__(self, "friction", None)
+            return
+        conflicts = [f"{field} = {value} (field {getattr(self, field)})" for field, value in model.shared().items() if value != getattr(self, field)]
+        if conflicts:
+            raise ParameterError(
+                f"parameter `friction` sets {', '.join(conflicts)}; give LuGre's shared values through "
+                "replace(friction=...), which writes them into the fields"
+            )
+        object.__setattr__(self, "friction", model.own())
 
     def _normalise_stiffness(self) -> None:
         curve = self.stiffness
@@ -137,7 +162,7 @@ class Params:
         """Table 4.3: the rapidly identified parameters, the simulation truth of Ch. 5–7."""
         return cls(**_TABLE_4_3)
 
-    def replace(self, **changes: float | Stiffness | None) -> Params:
+    def replace(self, **changes: float | Stiffness | Friction | None) -> Params:
         """A copy with some fields changed (validated again).
 
         Raises
@@ -161,16 +186,35 @@ class Params:
                 f"k1, k2 have no effect with a {curve.kind} stiffness; replace(stiffness=Stiffness.cubic(k1, k2)) "
                 "returns to the cubic"
             )
+        model = changes.get("friction")
+        if isinstance(model, Friction):
+            shared = model.shared()
+            clash = sorted(k for k in shared if k in changes and changes[k] != shared[k])
+            if clash:
+                raise ParameterError(f"{', '.join(clash)} given twice, as a field and in friction=Friction.lugre(...)")
+            changes = {**changes, **shared, "friction": model.own() if model.kind == "lugre" else None}
         return dataclasses.replace(self, **changes)  # type: ignore[arg-type]
 
     def to_dict(self) -> dict[str, Any]:
         """All fields by name (``i_max`` as :attr:`current_limit`, the value in force); the
-        ``stiffness`` as :meth:`Stiffness.to_dict` only when it is not the cubic on k1, k2."""
-        values: dict[str, Any] = {f.name: float(getattr(self, f.name)) for f in fields(self) if f.name not in ("i_max", "stiffness")}
+        ``stiffness`` and ``friction`` (as their ``to_dict``) only when they are not the thesis'."""
+        values: dict[str, Any] = {
+            f.name: float(getattr(self, f.name)) for f in fields(self) if f.name not in ("i_max", "stiffness", "friction")
+        }
         values["i_max"] = float(self.current_limit)
         if self.stiffness is not None:
             values["stiffness"] = self.stiffness.to_dict()
+        if self.friction is not None:
+            values["friction"] = self.friction.to_dict()
         return values
+
+    @property
+    def friction_model(self) -> Friction:
+        """The friction in force with every value: LuGre with the shared fields, or the thesis'."""
+        if self.friction is None:
+            return Friction.thesis()
+        shared = {name: getattr(self, field) for name, field in SHARED}
+        return Friction.lugre(self.friction.sigma0, self.friction.sigma1, **shared)  # type: ignore[arg-type]
 
     @property
     def stiffness_curve(self) -> Stiffness:

@@ -60,6 +60,8 @@ class OpenLoopResult:
         Commanded torque [N·m].
     current, voltage : ndarray or None
         iq [A], vq [V] (full model).
+    bristle : ndarray or None
+        z [rad], the LuGre bristle deflection (LuGre friction only).
     model : str
         Which model produced it.
     """
@@ -73,6 +75,7 @@ class OpenLoopResult:
     current: FloatArray | None
     voltage: FloatArray | None
     model: str
+    bristle: FloatArray | None = None
 
     def columns(self) -> dict[str, FloatArray]:
         """The named columns present for this model."""
@@ -81,6 +84,8 @@ class OpenLoopResult:
         if self.current is not None and self.voltage is not None:
             out["current"] = self.current
             out["voltage"] = self.voltage
+        if self.bristle is not None:
+            out["bristle"] = self.bristle
         return out
 
     def to_polars(self) -> pl.DataFrame:
@@ -158,6 +163,7 @@ def simulate_open_loop(
         current=columns.get("current"),
         voltage=columns.get("voltage"),
         model=model,
+        bristle=columns.get("bristle"),
     )
 
 
@@ -199,7 +205,7 @@ class Plant:
     def sample(self, torque_reference: float = 0.0) -> dict[str, float]:
         """The outputs now (``time``, ``motor_angle``, ``motor_speed``, ``clamp_force``,
         ``motor_torque``; ``current`` and the loop's ``voltage`` for ``torque_reference`` in
-        the full model)."""
+        the full model; the LuGre ``bristle`` deflection z [rad] with LuGre friction)."""
         return self._plant.sample(float(torque_reference))
 
     def reset(self) -> None:

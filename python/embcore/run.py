@@ -155,7 +155,7 @@ def run_scenario(
         x0 = (float(params.motor_angle(scenario.plant.initial_force)), 0.0)
     run, path = start(scenario.name, log_path, log, lambda path: start_run(
         params, controller_for(scenario, params), reference_for(scenario), x0=x0,
-        model=scenario.plant.model, friction=scenario.plant.friction, integrator=scenario.plant.integrator,
+        model=scenario.plant.model, friction=scenario.plant.friction.simulated, integrator=scenario.plant.integrator,
         control_rate=scenario.rates.control, reference_rate=scenario.rates.reference, record_rate=scenario.log.rate,
         sensors=Sensors(s.force_noise_std, s.force_quantum, s.counts_per_revolution, s.speed_noise_std, scenario.seed),
         log_path=path, scenario=scenario.to_toml(), metadata=metadata,

@@ -29,12 +29,14 @@ from pathlib import Path
 from typing import Any, Literal, Self, TypeVar, get_args, get_origin, get_type_hints
 
 from embcore.errors import InputError, ParameterError
+from embcore.friction import Friction
 from embcore.params import Params
 from embcore.stiffness import Stiffness
 
 __all__ = [
     "ControllerSpec",
     "DiscSpec",
+    "FrictionSpec",
     "LogSpec",
     "PlantSpec",
     "RatesSpec",
@@ -88,13 +90,45 @@ class StiffnessSpec:
 
 
 @dataclass(frozen=True)
+class FrictionSpec:
+    """``[plant.friction]``: the friction model (see :class:`~embcore.Friction`).
+
+    ``kind = "karnopp"`` (the default) or ``"smooth"``: the thesis' friction (3.9)–(3.12) simulated
+    as Karnopp stick–slip or smooth tanh (``friction = "smooth"`` is short for the table);
+    ``"lugre"`` with ``sigma0`` [N·m/rad] and ``sigma1`` [N·m·s/rad] and, optionally, ``sigma2``
+    (= Tv), ``TC``, ``Ts0``, ``mu_s``, ``omega_s`` in place of the preset's.
+    """
+
+    kind: Literal["karnopp", "smooth", "lugre"] = "karnopp"
+    sigma0: float | None = field(default=None, metadata=allowed_range(0.0, None, "N·m/rad", open_lo=True))
+    sigma1: float | None = field(default=None, metadata=allowed_range(0.0, None, "N·m·s/rad"))
+    sigma2: float | None = field(default=None, metadata=allowed_range(0.0, None, "N·m·s/rad"))
+    TC: float | None = field(default=None, metadata=allowed_range(0.0, None, "N·m", open_lo=True))
+    Ts0: float | None = field(default=None, metadata=allowed_range(0.0, None, "N·m", open_lo=True))
+    mu_s: float | None = field(default=None, metadata=allowed_range(0.0, None, "N·m/N"))
+    omega_s: float | None = field(default=None, metadata=allowed_range(0.0, None, "rad/s", open_lo=True))
+
+    @property
+    def simulated(self) -> Literal["karnopp", "smooth"]:
+        """How the plant simulates the thesis' friction (a LuGre plant does not use it)."""
+        return "smooth" if self.kind == "smooth" else "karnopp"
+
+    def model(self) -> Friction | None:
+        """The friction this spec names; None for the preset's (the thesis')."""
+        if self.kind != "lugre":
+            return None
+        values = {k: getattr(self, k) for k in ("sigma2", "TC", "Ts0", "mu_s", "omega_s")}
+        return Friction.lugre(self.sigma0, self.sigma1, **values)  # type: ignore[arg-type]
+
+
+@dataclass(frozen=True)
 class PlantSpec:
     """``[plant]``: parameter preset, overrides of single parameters, model and friction, the
     stiffness curve, and the clamp force the run starts at, at rest (0: at the contact point)."""
 
     preset: Literal["optimised", "nominal"] = "optimised"
     model: Literal["full", "reduced"] = "full"
-    friction: Literal["karnopp", "smooth"] = "karnopp"
+    friction: FrictionSpec = field(default_factory=FrictionSpec)
     integrator: Literal["auto", "sdirk3"] = "auto"
     initial_force: float = field(default=0.0, metadata=allowed_range(0.0, 30e3, "N"))
     overrides: dict[str, float] = field(default_factory=dict)
@@ -107,12 +141,18 @@ class PlantSpec:
         except (ParameterError, TypeError) as error:
             raise ScenarioError(f"scenario key `plant.overrides`: {error}") from None
         curve = self.stiffness.curve()
-        if curve is None:
-            return params
-        try:
-            return params.replace(stiffness=curve)
-        except ParameterError as error:
-            raise ScenarioError(f"scenario key `plant.stiffness`: {error}") from None
+        if curve is not None:
+            try:
+                params = params.replace(stiffness=curve)
+            except ParameterError as error:
+                raise ScenarioError(f"scenario key `plant.stiffness`: {error}") from None
+        model = self.friction.model()
+        if model is not None:
+            try:
+                params = params.replace(friction=model)
+            except ParameterError as error:
+                raise ScenarioError(f"scenario key `plant.friction`: {error}") from None
+        return params
 
 
 @dataclass(frozen=True)
@@ -297,7 +337,9 @@ def _build(cls: type[T], data: Any, path: str) -> T:
     for name, value in data.items():
         key = f"{path}.{name}" if path else name
         hint = hints[name]
-        if is_dataclass(hint):
+        if hint is FrictionSpec and isinstance(value, str):
+            kwargs[name] = FrictionSpec(kind=_coerce(get_type_hints(FrictionSpec)["kind"], value, f"{key}.kind"))
+        elif is_dataclass(hint):
             kwargs[name] = _build(hint, value, key)  # type: ignore[arg-type]
         else:
             kwargs[name] = _coerce(hint, value, key)
@@ -399,6 +441,12 @@ def _check_cross(s: Scenario) -> None:
         if bad:
             raise ScenarioError(f"scenario key `reference.values` holds {bad[0]:g}; allowed [0, 30000] N")
     _check_stiffness(s.plant.stiffness)
+    f = s.plant.friction
+    given = [k for k in ("sigma0", "sigma1", "sigma2", "TC", "Ts0", "mu_s", "omega_s") if getattr(f, k) is not None]
+    if f.kind != "lugre" and given:
+        raise ScenarioError(f"scenario key `plant.friction.{given[0]}`: only for kind = \"lugre\" (the thesis' friction takes its values from plant.overrides)")
+    if f.kind == "lugre" and (f.sigma0 is None or f.sigma1 is None):
+        raise ScenarioError("scenario key `plant.friction.sigma0`: kind = \"lugre\" needs sigma0 and sigma1")
     if r.kind == "file" and (not r.path or not r.column):
         raise ScenarioError("scenario key `reference.path`: a file reference needs `path` (CSV or parquet) and `column`")
     d = s.disc

@@ -120,6 +120,7 @@ impl SensitivityStepper {
         // 30 kN, which is harmless where the experiment never goes; only the divisors must be sane.
         base.validate()?;
         base.cubic_stiffness("the identification model (4.8)")?;
+        base.thesis_friction("the identification model (4.8)")?;
         let p = with_parameters(base, p_bar, p_nom);
         if !(p.omega_s > 0.0 && p.j > 0.0) {
             return Err(EmbError::InvalidParameter { name: "omega_s", value: p.omega_s, allowed: "> 0 rad/s".into() });

@@ -32,6 +32,8 @@ pub struct PlantSample {
     /// iq and the PI output vq computed now (full model only).
     pub current: Option<f64>,
     pub voltage: Option<f64>,
+    /// z, the LuGre bristle deflection [rad] (plants with LuGre friction only).
+    pub bristle: Option<f64>,
 }
 
 /// Any of the three models behind one stepping interface (enum dispatch, no allocation).
@@ -64,6 +66,7 @@ impl Plant {
                     motor_speed: x0[1],
                     current: x0.get(2).copied().unwrap_or(0.0),
                     integrator: x0.get(3).copied().unwrap_or(0.0),
+                    bristle: 0.0,
                 };
                 Plant::Full(FullOrderPlant::new(params, friction, substeps, initial)?.with_scheme(scheme))
             }
@@ -119,19 +122,19 @@ impl Plant {
     /// The plant's outputs now, with the command about to be applied.
     pub fn sample(&self, torque_reference: f64) -> PlantSample {
         let limit = self.params().tm_max;
-        let (theta, omega, torque, current, voltage) = match self {
+        let (theta, omega, torque, current, voltage, bristle) = match self {
             Plant::Full(p) => {
                 let s = p.state();
                 let kt = p.params().kt;
-                (s.motor_angle, s.motor_speed, kt * s.current, Some(s.current), Some(p.voltage_for(torque_reference)))
+                (s.motor_angle, s.motor_speed, kt * s.current, Some(s.current), Some(p.voltage_for(torque_reference)), s.bristle)
             }
             Plant::Reduced(p) => {
                 let x = p.state();
-                (x[0], x[1], torque_reference.clamp(-limit, limit), None, None)
+                (x[0], x[1], torque_reference.clamp(-limit, limit), None, None, p.bristle())
             }
             Plant::Discrete(p) => {
                 let x = p.state();
-                (x[0], x[1], torque_reference.clamp(-limit, limit), None, None)
+                (x[0], x[1], torque_reference.clamp(-limit, limit), None, None, 0.0)
             }
         };
         PlantSample {
@@ -141,6 +144,7 @@ impl Plant {
             motor_torque: torque,
             current,
             voltage,
+            bristle: self.params().friction.is_lugre().then_some(bristle),
         }
     }
 }
@@ -188,10 +192,12 @@ pub struct Trajectory {
     pub torque_reference: Vec<f64>,
     pub current: Option<Vec<f64>>,
     pub voltage: Option<Vec<f64>>,
+    /// z [rad] (LuGre friction only).
+    pub bristle: Option<Vec<f64>>,
 }
 
 impl Trajectory {
-    fn with_capacity(rows: usize, electrical: bool) -> Self {
+    fn with_capacity(rows: usize, electrical: bool, bristle: bool) -> Self {
         let column = || Vec::with_capacity(rows);
         Self {
             time: column(),
@@ -202,6 +208,7 @@ impl Trajectory {
             torque_reference: column(),
             current: electrical.then(column),
             voltage: electrical.then(column),
+            bristle: bristle.then(column),
         }
     }
 
@@ -216,6 +223,9 @@ impl Trajectory {
             c.push(v);
         }
         if let (Some(c), Some(v)) = (self.voltage.as_mut(), s.voltage) {
+            c.push(v);
+        }
+        if let (Some(c), Some(v)) = (self.bristle.as_mut(), s.bristle) {
             c.push(v);
         }
     }
@@ -237,8 +247,10 @@ pub fn simulate_open_loop_polled(plant: &mut Plant, torque: &[f64], dt: f64, pol
         return Err(EmbError::InvalidInput { name: "dt", reason: format!("{dt} s; must be finite and > 0") });
     }
     let electrical = matches!(plant, Plant::Full(_));
-    let rows = check_rows("torque", torque.len() as u64 + 1, 8 * if electrical { 8 } else { 6 })?;
-    let mut out = Trajectory::with_capacity(rows, electrical);
+    let bristle = plant.params().friction.is_lugre();
+    let columns: u64 = 6 + (if electrical { 2 } else { 0 }) + u64::from(bristle);
+    let rows = check_rows("torque", torque.len() as u64 + 1, 8 * columns)?;
+    let mut out = Trajectory::with_capacity(rows, electrical, bristle);
     for (k, &tm) in torque.iter().enumerate() {
         out.push(k as f64 * dt, tm, &finite(plant.sample(tm), k as f64 * dt)?);
         plant.advance_polled(tm, dt, poll)?;

@@ -4,10 +4,16 @@
 //! Both take the motor torque directly (the current loop reduced away: Tm = Tm_ref), limited to
 //! ±Tm_max, and use the smooth friction (3.12) with the parameters' `eps`. The discrete model is
 //! explicit by definition: it is stable near ω = 0 only for small `eps·Ts·ts/J` (SPEC §6).
+//! With LuGre friction the control-oriented model carries the bristle state, x = [θ, ω, z]
+//! (Jacobian by forward-mode AD); the explicit discrete model refuses it (its Euler map is
+//! unstable on the stiff bristles at any useful sample time).
 
-use nalgebra::{Matrix2, Vector2};
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
+use num_dual::jacobian;
 
 use super::friction::friction_partials;
+use super::friction::lugre::LuGre;
+use super::scalar::Scalar;
 use super::integrate::{Explicit, ForwardEuler, Integrator, Rhs, Rk4, Sdirk3, Stiff};
 use super::stiffness::{clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
@@ -53,6 +59,39 @@ pub fn reduced_rhs(p: &EmbParams, x: &Vector2<f64>, torque: f64) -> Vector2<f64>
     Vector2::new(x[1], (-load_torque(p, x[0]) - friction + torque) / p.j)
 }
 
+/// (3.22) with LuGre friction and the torque held: x = [θ, ω, z].
+pub struct LuGreReducedRhs<'a> {
+    pub p: &'a EmbParams,
+    pub lugre: &'a LuGre,
+    pub torque: f64,
+}
+
+impl LuGreReducedRhs<'_> {
+    #[inline]
+    fn evaluate<S: Scalar>(&self, x: &Vector3<S>) -> Vector3<S> {
+        let p = self.p;
+        let force = p.stiffness.clamp_force(x[0]);
+        let (rate, friction) = self.lugre.rate_and_torque(force, x[1], x[2]);
+        Vector3::new(x[1], (-(force * p.n) - friction + self.torque) / p.j, rate)
+    }
+}
+
+impl Rhs<3> for LuGreReducedRhs<'_> {
+    fn rhs(&self, _: f64, x: &Vector3<f64>) -> Vector3<f64> {
+        self.evaluate(x)
+    }
+}
+
+impl Stiff<3> for LuGreReducedRhs<'_> {
+    fn jacobian(&self, _: f64, x: &Vector3<f64>) -> Matrix3<f64> {
+        jacobian(|x| self.evaluate(&x), x).1
+    }
+
+    fn newton_atol(&self) -> Vector3<f64> {
+        Vector3::new(1e-10, 1e-8, 1e-13)
+    }
+}
+
 /// Explicit discretisation of the discrete model (3.24)–(3.25).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum DiscreteMethod {
@@ -80,8 +119,11 @@ fn check_state(x: &Vector2<f64>) -> Result<()> {
 #[derive(Debug, Clone)]
 pub struct ReducedPlant {
     params: EmbParams,
+    lugre: Option<LuGre>,
     max_step: f64,
     state: Vector2<f64>,
+    /// z, the LuGre bristle deflection [rad] (0 and unused with the thesis' friction).
+    bristle: f64,
     time: f64,
 }
 
@@ -97,7 +139,12 @@ impl ReducedPlant {
         }
         check_state(&initial)?;
         let max_step = params.current_loop_period / substeps as f64;
-        Ok(Self { params, max_step, state: initial, time: 0.0 })
+        Ok(Self { params, lugre: LuGre::of(&params), max_step, state: initial, bristle: 0.0, time: 0.0 })
+    }
+
+    /// z [rad], the LuGre bristle deflection (0 with the thesis' friction).
+    pub fn bristle(&self) -> f64 {
+        self.bristle
     }
 
     pub fn params(&self) -> &EmbParams {
@@ -119,6 +166,19 @@ impl ReducedPlant {
         let torque = torque.clamp(-self.params.tm_max, self.params.tm_max);
         let steps = (dt / self.max_step * (1.0 - 1e-12)).ceil().max(1.0) as usize;
         let h = dt / steps as f64;
+        if let Some(lugre) = &self.lugre {
+            let rhs = LuGreReducedRhs { p: &self.params, lugre, torque };
+            let mut x = Vector3::new(self.state[0], self.state[1], self.bristle);
+            for k in 0..steps {
+                x = Sdirk3.step(&rhs, self.time + k as f64 * h, &x, h)?;
+                if (k as u64 + 1) % POLL_EVERY == 0 {
+                    poll()?;
+                }
+            }
+            (self.state, self.bristle) = (Vector2::new(x[0], x[1]), x[2]);
+            self.time += dt;
+            return Ok(());
+        }
         let rhs = ReducedRhs { p: &self.params, torque };
         for k in 0..steps {
             self.state = Sdirk3.step(&rhs, self.time + k as f64 * h, &self.state, h)?;
@@ -142,6 +202,7 @@ pub struct DiscretePlant {
 impl DiscretePlant {
     pub fn new(params: EmbParams, method: DiscreteMethod, initial: Vector2<f64>) -> Result<Self> {
         params.validate()?;
+        params.thesis_friction("the explicit discrete model (3.25) (unstable on LuGre's stiff bristles: use the control-oriented model)")?;
         check_state(&initial)?;
         Ok(Self { params, method, state: initial })
     }

@@ -21,7 +21,7 @@ pyo3::import_exception!(embcore.errors, TableMismatchError);
 pub fn to_py(error: EmbError) -> PyErr {
     let message = error.to_string();
     match error {
-        EmbError::InvalidParameter { .. } => ParameterError::new_err(message),
+        EmbError::InvalidParameter { .. } | EmbError::Unsupported { .. } => ParameterError::new_err(message),
         EmbError::InvalidInput { .. } => InputError::new_err(message),
         EmbError::OutOfRange { .. } => OutOfRangeError::new_err(message),
         EmbError::Integration { .. } => IntegrationError::new_err(message),

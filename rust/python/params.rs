@@ -6,6 +6,7 @@ use pyo3::prelude::*;
 
 use super::errors::{guarded, InputError};
 use crate::params::EmbParams;
+use crate::plant::friction::Friction;
 use crate::plant::stiffness::{Polynomial, Stiffness, Table};
 
 /// An `embcore.Stiffness` (attributes `kind`, `coefficients`, `motor_angle`, `clamp_force`).
@@ -38,6 +39,29 @@ pub fn stiffness_from(obj: &Bound<'_, PyAny>) -> PyResult<Stiffness> {
     }
 }
 
+/// The friction of a parameter object: its `friction` when set (an `embcore.Friction` with
+/// `kind` "thesis" or "lugre" and `sigma0`, `sigma1`), else the thesis' (3.9)–(3.12).
+fn params_friction(obj: &Bound<'_, PyAny>) -> PyResult<Friction> {
+    let friction = match obj.getattr("friction") {
+        Ok(f) if !f.is_none() => f,
+        _ => return Ok(Friction::Thesis),
+    };
+    let kind: String = friction
+        .getattr("kind")
+        .and_then(|v| v.extract())
+        .map_err(|_| PyTypeError::new_err("friction must be an embcore.Friction (field `kind` missing or not a str)"))?;
+    let get = |name: &str| -> PyResult<f64> {
+        friction.getattr(name).and_then(|v| v.extract::<f64>()).map_err(|_| {
+            PyTypeError::new_err(format!("friction must be an embcore.Friction (field `{name}` missing or not a float)"))
+        })
+    };
+    match kind.as_str() {
+        "thesis" => Ok(Friction::Thesis),
+        "lugre" => Ok(Friction::LuGre { sigma0: get("sigma0")?, sigma1: get("sigma1")? }),
+        other => Err(InputError::new_err(format!("friction.kind = {other:?}; allowed \"thesis\" or \"lugre\""))),
+    }
+}
+
 /// The curve of a parameter object: its `stiffness` when set (not None), else the cubic (3.8)
 /// on its `k1`, `k2`.
 fn params_stiffness(obj: &Bound<'_, PyAny>, k1: f64, k2: f64) -> PyResult<Stiffness> {
@@ -63,6 +87,7 @@ pub fn params_from(obj: &Bound<'_, PyAny>) -> PyResult<EmbParams> {
         n: get("N")?,
         rm: get("Rm")?,
         stiffness: params_stiffness(obj, get("k1")?, get("k2")?)?,
+        friction: params_friction(obj)?,
         tc: get("TC")?,
         ts0: get("Ts0")?,
         tv: get("Tv")?,

@@ -111,7 +111,7 @@ def start_drive(
         compensator=comp.rust if comp is not None else None, initial_speed=scenario.vehicle.initial_speed,
         mu_hat=scenario.compensator.mu_hat, gate_min_torque=scenario.compensator.min_torque,
         gate_min_wheel_speed=scenario.compensator.min_wheel_speed, model=scenario.plant.model,
-        friction=scenario.plant.friction, control_period=1.0 / r.control, compensator_period=1.0 / r.compensator,
+        friction=scenario.plant.friction.simulated, control_period=1.0 / r.control, compensator_period=1.0 / r.compensator,
         vehicle_period=1.0 / r.vehicle, driver_period=1.0 / r.driver, record_period=1.0 / scenario.log.rate,
         log_path=None if log_path is None else os.fspath(log_path),
         scenario=scenario.to_toml(), metadata=metadata,

@@ -1,7 +1,7 @@
 """Pure-Python reference of the full-order model, on ``scipy.integrate.solve_ivp``.
 
 For validation and benchmarks only: it shares no code with the Rust integrator, only the
-equations (3.6), (3.9)–(3.14) and the discrete current loop's conventions (PI sampled once per
+equations (3.6), (3.9)–(3.14) (or LuGre friction with its bristle state) and the discrete current loop's conventions (PI sampled once per
 period, forward-Euler integrator with clamping anti-wind-up, torque reference limited to
 ±Tm_max) and the amplifier's current limit |iq| ≤ i_max (held there, iq' = 0, while the PI's
 voltage drives it further). Each current-loop period is one ``solve_ivp`` call with the voltage
@@ -70,6 +70,15 @@ class ReferenceCurve:
         return (3.0 * c3 * s + 2.0 * c2) * s + c1
 
 
+def _lugre(p: Params, force: float, omega: float, z: float) -> tuple[float, float]:
+    """LuGre's (dz/dt, T_f), with σ2 = Tv."""
+    model = p.friction
+    assert model is not None and model.sigma0 is not None and model.sigma1 is not None
+    level = p.TC + (p.Ts0 + p.mu_s * force - p.TC) * np.exp(-((omega / p.omega_s) ** 2))
+    rate = omega - model.sigma0 * abs(omega) * z / level
+    return rate, model.sigma0 * z + model.sigma1 * rate + p.Tv * omega
+
+
 def _friction(p: Params, force: float, omega: float, sign: float | None) -> float:
     static = p.Ts0 + p.mu_s * force
     level = p.TC + (static - p.TC) / (1.0 + (omega / p.omega_s) ** 2)
@@ -114,7 +123,9 @@ def simulate_full_order_scipy(
     held: float | None = None  # c while the amplifier holds iq at c·limit
     sign: float | None = None
     stuck = False
-    if friction == "karnopp":
+    lugre = p.friction is not None  # LuGre: a bristle state z, no stick–slip events
+    z = 0.0
+    if friction == "karnopp" and not lugre:
         external = p.Kt * iq - p.N * clamp_force(theta)
         if abs(omega) > p.eps_v:
             sign = float(np.sign(omega))
@@ -125,11 +136,11 @@ def simulate_full_order_scipy(
 
     def rhs(_t: float, x: NDArray[np.float64], vq: float, s: float | None, c: float | None) -> list[float]:
         force = clamp_force(x[0])
-        return [
-            x[1],
-            (-p.N * force - _friction(p, force, x[1], s) + p.Kt * x[2]) / p.J,
-            0.0 if c is not None else (-p.Rm * x[2] - p.Kb * x[1] + vq) / p.Lm,
-        ]
+        current_rate = 0.0 if c is not None else (-p.Rm * x[2] - p.Kb * x[1] + vq) / p.Lm
+        if lugre:
+            bristle_rate, tf = _lugre(p, force, x[1], x[3])
+            return [x[1], (-p.N * force - tf + p.Kt * x[2]) / p.J, current_rate, bristle_rate]
+        return [x[1], (-p.N * force - _friction(p, force, x[1], s) + p.Kt * x[2]) / p.J, current_rate]
 
     def pushes(vq: float, speed: float, c: float) -> bool:
         """Whether ``vq`` drives a current at c·limit further (the amplifier then holds it)."""
@@ -144,7 +155,8 @@ def simulate_full_order_scipy(
         unsat = p.kci * e0 + p.kcp * error
         return float(np.clip(unsat, -p.vq_max, p.vq_max)), float(unsat), float(error)
 
-    rows: dict[str, list[float]] = {k: [] for k in ("time", "motor_angle", "motor_speed", "clamp_force", "motor_torque", "torque_reference", "current", "voltage")}
+    names = ("time", "motor_angle", "motor_speed", "clamp_force", "motor_torque", "torque_reference", "current", "voltage")
+    rows: dict[str, list[float]] = {k: [] for k in names + (("bristle",) if lugre else ())}
 
     def record(k: int, tm_ref: float) -> None:
         rows["time"].append(k * dt)
@@ -157,6 +169,8 @@ def simulate_full_order_scipy(
         vq = voltage(tm_ref)[0]
         c = holding(vq)
         rows["voltage"].append(vq if c is None else c * p.Rm * limit + p.Kb * omega)
+        if lugre:
+            rows["bristle"].append(z)
 
     for k, tm_ref in enumerate(samples):
         record(k, float(tm_ref))
@@ -204,9 +218,11 @@ def simulate_full_order_scipy(
                     for event, direction in ((stop, -(sign or 1.0)), (reach, 1.0), (release, -1.0)):
                         event.terminal = True  # type: ignore[attr-defined]
                         event.direction = direction  # type: ignore[attr-defined]
-                    sol = solve_ivp(rhs, (t, end), [theta, omega, iq], method=method, rtol=rtol,
+                    state = [theta, omega, iq, z] if lugre else [theta, omega, iq]
+                    sol = solve_ivp(rhs, (t, end), state, method=method, rtol=rtol,
                                     atol=atol, args=(vq, sign, held), events=[stop, reach, release])
-                    theta, omega, iq = (float(v) for v in sol.y[:, -1])
+                    theta, omega, iq = (float(v) for v in sol.y[:3, -1])
+                    z = float(sol.y[3, -1]) if lugre else 0.0
                     iq = float(np.clip(iq, -limit, limit))
                     fired = [k for k in range(3) if sol.status == 1 and sol.t_events[k].size]
                     if fired and fired[0] == 1:

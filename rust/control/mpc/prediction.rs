@@ -2,7 +2,8 @@
 //! the cost, num-dual's second-order `Dual2SVec64` for its exact gradient and Hessian.
 //!
 //! **Model.** The control-oriented model Σemb (3.22) with the smooth friction (3.12),
-//! T̄f = Tv·ω + L(θ, ω)·tanh(eps·ω), L = TC + (Ts(θ) − TC)/(1 + (ω/ωs)²), on the parameters'
+//! T̄f = Tv·ω + L(θ, ω)·tanh(eps·ω), L = TC + (Ts(θ) − TC)/(1 + (ω/ωs)²) (for LuGre friction its
+//! steady-sliding level, (Ts − TC)·exp(−(ω/ωs)²) in place of the fraction), on the parameters'
 //! stiffness curve Fcl(θ) (any [`Stiffness`]), stepped at `ts` by the
 //! Euler map (3.25) in every term except the friction's velocity dependence through Tv·ω and
 //! tanh(eps·ω), which is taken at the new speed (backward Euler in ω for those terms only):
@@ -40,7 +41,7 @@
 
 use super::MpcSettings;
 use crate::params::EmbParams;
-use crate::plant::scalar::{fast_tanh, newton_corrections, tanh_fast, Scalar};
+use crate::plant::scalar::{exp, fast_tanh, newton_corrections, tanh_fast, Scalar};
 use crate::plant::stiffness::Stiffness;
 
 /// The state the MPC starts from and the reference it tracks (SI units).
@@ -71,6 +72,8 @@ pub struct Prediction {
     hp: usize,
     ts: f64,
     stiffness: Stiffness,
+    /// LuGre friction: the Stribeck weight is its steady state exp(−r²) instead of 1/(1 + r²).
+    lugre: bool,
     gear: f64,
     tc: f64,
     ts0: f64,
@@ -150,6 +153,7 @@ impl Prediction {
             hp: s.hp,
             ts: s.ts,
             stiffness: p.stiffness,
+            lugre: p.friction.is_lugre(),
             gear: p.n,
             tc: p.tc,
             ts0: p.ts0,
@@ -180,7 +184,11 @@ impl Prediction {
         let force = self.clamp_force(theta);
         let r = omega * self.inv_omega_s;
         let static_friction = force * self.mu_s + self.ts0; // (3.11)
-        let level = (static_friction - self.tc) / (r * r + 1.0) + self.tc;
+        let level = if self.lugre {
+            (static_friction - self.tc) * exp(-(r * r)) + self.tc // LuGre in steady sliding
+        } else {
+            (static_friction - self.tc) / (r * r + 1.0) + self.tc
+        };
         let a = level * self.gain;
         let c = omega * self.inv_damping + (torque - force * self.gear) * self.gain;
         let mut w = T::from(implicit_speed(a.re(), c.re(), self.eps));

@@ -184,6 +184,7 @@ fn validate(problem: &EkfProblem, theta: &EkfParameters) -> Result<EmbParams> {
     }
     problem.base.validate()?;
     problem.base.cubic_stiffness("the identification model (4.8)")?;
+    problem.base.thesis_friction("the identification model (4.8)")?;
     let p = with_parameters(&problem.base, &theta.p_bar, &problem.p_nom);
     // As in `simulate_with_sensitivities`: no full validation of a trial point, only the divisors.
     if p.omega_s.is_nan() || p.omega_s <= 0.0 {

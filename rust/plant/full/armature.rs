@@ -74,8 +74,8 @@ impl Stiff<3> for ArmatureRhs<'_> {
 /// Reciprocals of the parameters the right-hand side divides by, computed once per plant.
 #[derive(Debug, Clone, Copy)]
 pub(super) struct Reciprocals {
-    j: f64,
-    lm: f64,
+    pub(super) j: f64,
+    pub(super) lm: f64,
     omega_s: f64,
 }
 

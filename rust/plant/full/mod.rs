@@ -20,19 +20,27 @@
 //! in stick is solved analytically, so a stuck motor never creeps. The band |ω| ≤ eps_v of
 //! (3.10) also sticks a slipping motor that slows without crossing zero while |Te| ≤ Ts.
 //!
-//! The right-hand side and its Jacobian are in `armature.rs`, the events a slip step watches in
-//! `events.rs`.
+//! With LuGre friction (`Friction::LuGre` in the parameters) the friction has a state of its
+//! own, the bristle deflection z: the model is smooth, x = [θ, ω, iq, z] is integrated by SDIRK3
+//! (the bristles are stiff) and only the current-limit events remain; the Karnopp/smooth choice
+//! does not apply.
+//!
+//! The right-hand side and its Jacobian are in `armature.rs` (LuGre: `lugre.rs`), the events a
+//! step watches in `events.rs`.
 
 mod armature;
 mod events;
+mod lugre;
 
-use nalgebra::Vector3;
+use nalgebra::{Vector3, Vector4};
 
 use super::friction::static_friction;
 use super::integrate::hybrid::{locate_event, ExplicitSteps, EXPLICIT_STEP_LIMIT};
-use super::integrate::{Hybrid, Integrator};
+use super::friction::lugre::LuGre;
+use super::integrate::{Hybrid, Integrator, Sdirk3};
 use super::stiffness::{clamp_force, load_torque};
 use armature::{slip_jacobian_bound, ArmatureRhs, Reciprocals};
+use lugre::LuGreArmatureRhs;
 use events::{SlipEvent, SlipEvents};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
@@ -68,6 +76,8 @@ pub struct FullState {
     pub current: f64,
     /// e0, the current-PI integrator state [A·s].
     pub integrator: f64,
+    /// z, the LuGre bristle deflection [rad] (0 and unused with the thesis' friction).
+    pub bristle: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -75,6 +85,7 @@ enum Mode {
     Stick,
     Slip(f64),
     Smooth,
+    LuGre,
 }
 
 /// Most mode switches allowed in one current-loop period before we call it an event storm.
@@ -85,6 +96,8 @@ const MAX_EVENTS_PER_PERIOD: usize = 64;
 pub struct FullOrderPlant {
     params: EmbParams,
     inv: Reciprocals,
+    /// Some: the parameters' friction is LuGre (the plant then ignores `friction`).
+    lugre: Option<LuGre>,
     friction: FrictionModel,
     substeps: usize,
     explicit: ExplicitSteps,
@@ -112,7 +125,7 @@ impl FullOrderPlant {
         }
         crate::error::check_finite(
             "x0",
-            &[initial.motor_angle, initial.motor_speed, initial.current, initial.integrator],
+            &[initial.motor_angle, initial.motor_speed, initial.current, initial.integrator, initial.bristle],
         )?;
         if initial.current.abs() > params.i_max {
             return Err(EmbError::OutOfRange {
@@ -121,13 +134,17 @@ impl FullOrderPlant {
                 allowed: format!("[-i_max, i_max] = ±{} A, the amplifier's current limit", params.i_max),
             });
         }
-        let mut plant = Self { params, inv: Reciprocals::of(&params), friction, substeps, explicit: ExplicitSteps::Never, state: initial, mode: Mode::Smooth, current_held: None, time: 0.0 };
+        let lugre = LuGre::of(&params);
+        let mut plant = Self { params, inv: Reciprocals::of(&params), lugre, friction, substeps, explicit: ExplicitSteps::Never, state: initial, mode: Mode::Smooth, current_held: None, time: 0.0 };
         plant = plant.with_scheme(SlipScheme::Auto);
         plant.mode = plant.initial_mode();
         Ok(plant)
     }
 
     fn initial_mode(&mut self) -> Mode {
+        if self.lugre.is_some() {
+            return Mode::LuGre;
+        }
         if self.friction == FrictionModel::Smooth {
             return Mode::Smooth;
         }
@@ -263,6 +280,10 @@ impl FullOrderPlant {
                     let h = (period / self.substeps as f64).min(remaining);
                     self.slip_for(voltage, h, start + elapsed)?
                 }
+                Mode::LuGre => {
+                    let h = (period / self.substeps as f64).min(remaining);
+                    self.lugre_for(voltage, h, start + elapsed)?
+                }
             };
             if used.switched {
                 events += 1;
@@ -343,6 +364,47 @@ impl FullOrderPlant {
             return Ok(Advance { duration: h, switched: false });
         }
         self.slip_event(voltage, h, time, sign, reaching, &x0, &x1)
+    }
+
+    /// LuGre friction: one SDIRK3 step of [θ, ω, iq, z], cut short where the current reaches its
+    /// limit or a held current is released (the only events of the smooth model).
+    fn lugre_for(&mut self, voltage: f64, h: f64, time: f64) -> Result<Advance> {
+        let lugre = self.lugre.expect("LuGre mode has the LuGre parameters");
+        let rhs = LuGreArmatureRhs { p: &self.params, lugre: &lugre, inv: &self.inv, voltage, current_held: self.current_held };
+        let s = self.state;
+        let x0 = Vector4::new(s.motor_angle, s.motor_speed, s.current, s.bristle);
+        let x1 = Sdirk3.step(&rhs, time, &x0, h)?;
+        let limit = self.params.i_max;
+        let reaching = (self.current_held.is_none() && x1[2].abs() > limit).then(|| x1[2].signum());
+        if reaching.is_none() && self.current_held.is_none() {
+            self.set_lugre(&x1);
+            return Ok(Advance { duration: h, switched: false });
+        }
+        let events = SlipEvents { p: &self.params, voltage, slip_sign: None, reaching, held: self.current_held, scale: 1.0 + x0[1].abs() };
+        let margin = |x: &Vector4<f64>| events.margin(&x.fixed_rows::<3>(0).into_owned());
+        if margin(&x1) >= 0.0 {
+            self.set_lugre(&x1);
+            return Ok(Advance { duration: h, switched: false });
+        }
+        let tolerance = 1e-9 * (1.0 + x0[1].abs());
+        let (tau, x_event) = locate_event(&Sdirk3, &rhs, time, &x0, &x1, h, margin, tolerance)?;
+        let event = events.first(&x_event.fixed_rows::<3>(0).into_owned(), &x1.fixed_rows::<3>(0).into_owned());
+        self.set_lugre(&x_event);
+        self.state.current = self.state.current.clamp(-limit, limit);
+        match event {
+            SlipEvent::LimitReached(c) => {
+                self.state.current = c * limit;
+                self.current_held = Some(c);
+            }
+            SlipEvent::LimitReleased => self.current_held = None,
+            SlipEvent::SpeedZero(_) => {} // not watched in a LuGre step (no slip sign)
+        }
+        Ok(Advance { duration: tau, switched: true })
+    }
+
+    fn set_lugre(&mut self, x: &Vector4<f64>) {
+        self.set_armature(&x.fixed_rows::<3>(0).into_owned());
+        self.state.bristle = x[3];
     }
 
     fn slip_events(&self, voltage: f64, slip_sign: Option<f64>, reaching: Option<f64>, x0: &Vector3<f64>) -> SlipEvents<'_> {

@@ -79,6 +79,9 @@ pub fn simulate_open_loop<'py>(
     out.set_item("clamp_force", PyArray1::from_vec(py, trajectory.clamp_force))?;
     out.set_item("motor_torque", PyArray1::from_vec(py, trajectory.motor_torque))?;
     out.set_item("torque_reference", PyArray1::from_vec(py, trajectory.torque_reference))?;
+    if let Some(bristle) = trajectory.bristle {
+        out.set_item("bristle", PyArray1::from_vec(py, bristle))?;
+    }
     if let Some(current) = trajectory.current {
         out.set_item("current", PyArray1::from_vec(py, current))?;
     }
@@ -143,6 +146,9 @@ impl PyPlant {
         if let (Some(c), Some(v)) = (s.current, s.voltage) {
             out.set_item("current", c)?;
             out.set_item("voltage", v)?;
+        }
+        if let Some(z) = s.bristle {
+            out.set_item("bristle", z)?;
         }
         Ok(out)
     }

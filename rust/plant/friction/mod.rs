@@ -1,8 +1,59 @@
-//! Friction: the Karnopp stick–slip model (3.9)–(3.11) used by the simulation model and the
-//! smooth model (3.12) used by the control-oriented model and every model-based design.
+//! Friction: the thesis' Karnopp stick–slip model (3.9)–(3.11) used by the simulation model and
+//! its smooth form (3.12) used by the control-oriented model and every model-based design; or the
+//! LuGre model with a bristle state ([`lugre`]), whose steady state gives the controllers' smooth
+//! friction in its place.
+
+pub mod lugre;
 
 use super::stiffness::clamp_force;
+use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
+
+/// Which friction model the calliper has. Both share TC, Ts0, mu_s, omega_s and the viscous
+/// coefficient Tv (LuGre's σ2).
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub enum Friction {
+    /// (3.9)–(3.12): Karnopp or smooth, as the simulation chooses.
+    #[default]
+    Thesis,
+    /// LuGre: bristle stiffness σ0 [N·m/rad] and damping σ1 [N·m·s/rad] ([`lugre`]).
+    LuGre { sigma0: f64, sigma1: f64 },
+}
+
+impl Friction {
+    /// σ0 > 0 and σ1 ≥ 0, finite; LuGre's level g also needs TC > 0 and Ts0 > 0 (checked with
+    /// the other parameters).
+    pub fn validate(&self, tc: f64, ts0: f64) -> Result<()> {
+        let Friction::LuGre { sigma0, sigma1 } = *self else {
+            return Ok(());
+        };
+        let bad = |name: &'static str, value: f64, allowed: &str| Err(EmbError::InvalidParameter { name, value, allowed: allowed.into() });
+        if !(sigma0.is_finite() && sigma0 > 0.0) {
+            return bad("friction.sigma0", sigma0, "finite and > 0 [N·m/rad]");
+        }
+        if !(sigma1.is_finite() && sigma1 >= 0.0) {
+            return bad("friction.sigma1", sigma1, "finite and ≥ 0 [N·m·s/rad]");
+        }
+        if tc <= 0.0 {
+            return bad("TC", tc, "> 0 for LuGre friction (its level g ≥ min(TC, Ts) divides)");
+        }
+        if ts0 <= 0.0 {
+            return bad("Ts0", ts0, "> 0 for LuGre friction (its level g ≥ min(TC, Ts) divides)");
+        }
+        Ok(())
+    }
+
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Friction::Thesis => "thesis",
+            Friction::LuGre { .. } => "lugre",
+        }
+    }
+
+    pub fn is_lugre(&self) -> bool {
+        matches!(self, Friction::LuGre { .. })
+    }
+}
 
 /// Load-dependent static friction Ts = Ts0 + mu_s·Fcl(θ) (3.11) [N·m].
 #[inline]
@@ -10,11 +61,15 @@ pub fn static_friction(p: &EmbParams, motor_angle: f64) -> f64 {
     p.ts0 + p.mu_s * clamp_force(p, motor_angle)
 }
 
-/// Stribeck level TC + (Ts − TC)/(1 + (ω/ωs)²), the speed-dependent dry-friction magnitude.
+/// Stribeck level, the speed-dependent dry-friction magnitude: TC + (Ts − TC)/(1 + (ω/ωs)²) for
+/// the thesis' model, LuGre's steady state TC + (Ts − TC)·exp(−(ω/ωs)²) for LuGre.
 #[inline]
 pub fn stribeck_level(p: &EmbParams, static_friction: f64, motor_speed: f64) -> f64 {
     let r = motor_speed / p.omega_s;
-    p.tc + (static_friction - p.tc) / (1.0 + r * r)
+    match p.friction {
+        Friction::Thesis => p.tc + (static_friction - p.tc) / (1.0 + r * r),
+        Friction::LuGre { .. } => p.tc + (static_friction - p.tc) * (-r * r).exp(),
+    }
 }
 
 /// Karnopp friction (3.9)–(3.10): slip friction outside the band |ω| ≤ eps_v; inside it the
@@ -54,10 +109,19 @@ pub fn friction_partials(
 ) -> (f64, f64) {
     let ts = static_friction(p, motor_angle);
     let r = motor_speed / p.omega_s;
-    let inv_denom = 1.0 / (1.0 + r * r);
-    let level = p.tc + (ts - p.tc) * inv_denom;
-    let dlevel_dtheta = p.mu_s * super::stiffness::clamp_force_slope(p, motor_angle) * inv_denom;
-    let dlevel_domega = -(ts - p.tc) * 2.0 * r / p.omega_s * inv_denom * inv_denom;
+    let slope = super::stiffness::clamp_force_slope(p, motor_angle);
+    // The level TC + (Ts − TC)·w(r): w = 1/(1 + r²) (thesis) or exp(−r²) (LuGre steady state).
+    let (level, dlevel_dtheta, dlevel_domega) = match p.friction {
+        Friction::Thesis => {
+            let inv_denom = 1.0 / (1.0 + r * r);
+            let level = p.tc + (ts - p.tc) * inv_denom;
+            (level, p.mu_s * slope * inv_denom, -(ts - p.tc) * 2.0 * r / p.omega_s * inv_denom * inv_denom)
+        }
+        Friction::LuGre { .. } => {
+            let e = (-r * r).exp();
+            (p.tc + (ts - p.tc) * e, p.mu_s * slope * e, -(ts - p.tc) * 2.0 * r / p.omega_s * e)
+        }
+    };
     (
         dlevel_dtheta * direction,
         p.tv + dlevel_domega * direction + level * direction_slope,

@@ -1,0 +1,90 @@
+//! LuGre friction with the bristle deflection z [rad] as a state, generic over the scalar:
+//!
+//! ```text
+//! g(θ, ω) = TC + (Ts(θ) − TC)·exp(−(ω/ωs)²),   Ts = Ts0 + mu_s·Fcl(θ)   (3.11)
+//! ż = ω − σ0·|ω|·z/g
+//! Tf = σ0·z + σ1·ż + σ2·ω,                       σ2 = Tv
+//! ```
+//!
+//! Stiff (σ0 ~ 10³–10⁵ N·m/rad against J ≈ 3e-4 kg·m²), so the plants integrate it with their
+//! implicit schemes, with the Jacobian of these functions by forward-mode AD. In steady sliding
+//! (ż = 0) it is Tf = g·sgn ω + σ2·ω: the controllers' smooth friction uses that level
+//! ([`super::stribeck_level`]).
+
+use crate::params::EmbParams;
+use crate::plant::scalar::{exp, Scalar};
+
+/// The LuGre parameters of a calliper (σ0, σ1 and the shared TC, Ts0, mu_s, omega_s, Tv).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LuGre {
+    pub sigma0: f64,
+    pub sigma1: f64,
+    tc: f64,
+    ts0: f64,
+    mu_s: f64,
+    inv_omega_s: f64,
+    tv: f64,
+}
+
+impl LuGre {
+    /// The LuGre model of `p`, None when its friction is the thesis'.
+    pub fn of(p: &EmbParams) -> Option<Self> {
+        match p.friction {
+            super::Friction::LuGre { sigma0, sigma1 } => Some(Self {
+                sigma0,
+                sigma1,
+                tc: p.tc,
+                ts0: p.ts0,
+                mu_s: p.mu_s,
+                inv_omega_s: 1.0 / p.omega_s,
+                tv: p.tv,
+            }),
+            super::Friction::Thesis => None,
+        }
+    }
+
+    /// g(θ, ω) from the clamp force: the level the bristles saturate at [N·m].
+    #[inline]
+    pub fn level<S: Scalar>(&self, clamp_force: S, omega: S) -> S {
+        let r = omega * self.inv_omega_s;
+        (clamp_force * self.mu_s + (self.ts0 - self.tc)) * exp(-(r * r)) + self.tc
+    }
+
+    /// (ż [rad/s], Tf [N·m]) at the bristle deflection z, speed ω and clamp force.
+    #[inline]
+    pub fn rate_and_torque<S: Scalar>(&self, clamp_force: S, omega: S, bristle: S) -> (S, S) {
+        let g = self.level(clamp_force, omega);
+        let rate = omega - omega.abs() * bristle * self.sigma0 / g;
+        (rate, bristle * self.sigma0 + rate * self.sigma1 + omega * self.tv)
+    }
+
+    /// The deflection of steady sliding at ω (ż = 0): z = g·sgn ω/σ0; 0 at rest.
+    pub fn steady_bristle(&self, clamp_force: f64, omega: f64) -> f64 {
+        if omega == 0.0 {
+            0.0
+        } else {
+            self.level(clamp_force, omega) * omega.signum() / self.sigma0
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::plant::friction::Friction;
+
+    #[test]
+    fn steady_sliding_gives_the_stribeck_curve() {
+        let p = EmbParams { friction: Friction::LuGre { sigma0: 1e4, sigma1: 0.5 }, ..EmbParams::optimised() };
+        let lugre = LuGre::of(&p).unwrap();
+        for omega in [-200.0, -3.0, 0.5, 11.7, 150.0] {
+            let z = lugre.steady_bristle(12e3, omega);
+            let (rate, torque) = lugre.rate_and_torque(12e3, omega, z);
+            assert!(rate.abs() < 1e-12 * omega.abs().max(1.0), "{omega}: ż = {rate}");
+            let ts = p.ts0 + p.mu_s * 12e3;
+            let expected = p.tv * omega + (p.tc + (ts - p.tc) * (-(omega / p.omega_s).powi(2)).exp()) * omega.signum();
+            assert!((torque - expected).abs() < 1e-12, "{omega}: {torque} vs {expected}");
+        }
+        assert!(LuGre::of(&EmbParams::optimised()).is_none());
+    }
+}
