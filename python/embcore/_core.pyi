@@ -203,6 +203,7 @@ __all__ = [
     "brake_torque",
     "check_mpc_settings",
     "check_params",
+    "check_stiffness",
     "clamp_force",
     "clamp_force_slope",
     "closed_loop_gains",
@@ -228,6 +229,8 @@ __all__ = [
     "simulate_vehicle_judder",
     "smooth_friction",
     "static_friction",
+    "stiffness_curve",
+    "stiffness_inverse",
     "switching_curve",
     "time_controller_steps",
     "time_optimal_arc",
@@ -241,6 +244,9 @@ def check_params(params: Any) -> None: ...
 def clamp_force(params: Any, motor_angle: _F64) -> _F64: ...
 def clamp_force_slope(params: Any, motor_angle: _F64) -> _F64: ...
 def motor_angle(params: Any, clamp_force: _F64) -> _F64: ...
+def stiffness_curve(stiffness: Any, motor_angle: _F64, order: Literal[0, 1, 2]) -> _F64: ...
+def stiffness_inverse(stiffness: Any, clamp_force: _F64) -> _F64: ...
+def check_stiffness(stiffness: Any) -> tuple[float, float]: ...
 def static_friction(params: Any, motor_angle: _F64) -> _F64: ...
 def smooth_friction(
     params: Any, motor_angle: _F64, motor_speed: _F64, eps: float | None = None

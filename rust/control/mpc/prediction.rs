@@ -278,8 +278,10 @@ mod tests {
         let force: Vec<f64> = angle.iter().map(|&a| cubic.stiffness.clamp_force(a * 1.3)).collect();
         let table = Stiffness::Table(crate::plant::stiffness::Table::new(&angle, &force).unwrap());
         let poly = Stiffness::Polynomial(crate::plant::stiffness::Polynomial::new(&[150.0, 25.0, 0.2, -0.003]).unwrap());
-        for stiffness in [cubic.stiffness, table, poly] {
-            let p = EmbParams { stiffness, ..cubic };
+        let lugre = crate::plant::friction::Friction::LuGre { sigma0: 1e4, sigma1: 0.3 };
+        let models = [(cubic.stiffness, cubic.friction), (table, cubic.friction), (poly, cubic.friction), (table, lugre)];
+        for (stiffness, friction) in models {
+            let p = EmbParams { stiffness, friction, ..cubic };
             let s = MpcSettings::default();
             let m = Prediction::new(&p, &s);
             let state = MpcState { reference: 12e3, motor_angle: 12.0, motor_speed: 40.0, previous_torque: 0.4 };
@@ -293,7 +295,7 @@ mod tests {
             let at = |a: f64, b: f64| m.cost(&state, &[a, b]).0;
             let g0 = (at(u[0] + h, u[1]) - at(u[0] - h, u[1])) / (2.0 * h);
             let g1 = (at(u[0], u[1] + h) - at(u[0], u[1] - h)) / (2.0 * h);
-            let kind = stiffness.kind();
+            let kind = format!("{} + {}", stiffness.kind(), friction.kind());
             assert!((g[0] - g0).abs() <= 1e-6 * g0.abs().max(1.0), "{kind}: {} vs {g0}", g[0]);
             assert!((g[1] - g1).abs() <= 1e-6 * g1.abs().max(1.0), "{kind}: {} vs {g1}", g[1]);
             let h = 1e-4;
