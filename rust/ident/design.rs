@@ -7,13 +7,13 @@
 //! samples before it are shared), each difference being exactly what [`DesignProblem::evaluate`]
 //! gives at the shifted levels.
 
-use nalgebra::{Cholesky, SMatrix};
+use nalgebra::{Cholesky, DMatrix};
 
-use super::sensitivity::{SensitivityStepper, N_PARAMS, OUTPUT_SCALE};
+use super::sensitivity::{SensitivityStepper, OUTPUT_SCALE};
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
 
-type Information = SMatrix<f64, N_PARAMS, N_PARAMS>;
+type Information = DMatrix<f64>;
 
 /// The design criterion.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -33,12 +33,12 @@ pub const PENALTY: f64 = 1e4;
 pub const INFEASIBLE_COST: f64 = 1e12;
 
 /// Problem 4.1 for piecewise-constant torque: `hold` samples per level, from rest at contact, on
-/// the model with parameters p̄·p_nom (the other fields from `base`).
-#[derive(Debug, Clone, Copy)]
+/// the model with parameters p̄·p_nom (the other fields from `base`; any model structure).
+#[derive(Debug, Clone)]
 pub struct DesignProblem {
     pub base: EmbParams,
-    pub p_bar: [f64; N_PARAMS],
-    pub p_nom: [f64; N_PARAMS],
+    pub p_bar: Vec<f64>,
+    pub p_nom: Vec<f64>,
     pub hold: usize,
     pub sample_time: f64,
     pub substeps: usize,
@@ -75,13 +75,14 @@ impl DesignPoint {
 }
 
 /// The accumulated quantities at a hold boundary: where a perturbed run resumes.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone)]
 struct Partial {
     stepper: SensitivityStepper,
     information: Information,
     peak_force: f64,
     peak_speed: f64,
     penalty: f64,
+    rows: Vec<f64>, // the current sample's ∂h̄/∂p̄, 2 × np
 }
 
 impl DesignProblem {
@@ -105,7 +106,15 @@ impl DesignProblem {
 
     fn start(&self) -> Result<Partial> {
         let stepper = SensitivityStepper::new(&self.base, &self.p_bar, &self.p_nom, [0.0, 0.0], self.sample_time, self.substeps)?;
-        let mut partial = Partial { stepper, information: Information::zeros(), peak_force: 0.0, peak_speed: 0.0, penalty: 0.0 };
+        let np = stepper.parameters();
+        let mut partial = Partial {
+            stepper,
+            information: Information::zeros(np, np),
+            peak_force: 0.0,
+            peak_speed: 0.0,
+            penalty: 0.0,
+            rows: vec![0.0; 2 * np],
+        };
         self.record(&mut partial);
         Ok(partial)
     }
@@ -113,12 +122,14 @@ impl DesignProblem {
     /// Add the current sample to M, the peaks and the penalty: for each output in turn, the outer
     /// product of its weighted sensitivity row, entry by entry (a fixed order of summation).
     fn record(&self, partial: &mut Partial) {
-        let (h, dp, _) = partial.stepper.outputs();
+        let (h, _) = partial.stepper.outputs(&mut partial.rows);
+        let np = partial.information.nrows();
         for o in 0..2 {
             let w = OUTPUT_SCALE[o] * self.output_noise_std[o];
-            let row: [f64; N_PARAMS] = std::array::from_fn(|i| dp[(o, i)] / w);
-            for i in 0..N_PARAMS {
-                for j in 0..N_PARAMS {
+            let row = &mut partial.rows[o * np..(o + 1) * np];
+            row.iter_mut().for_each(|v| *v /= w);
+            for i in 0..np {
+                for j in 0..np {
                     partial.information[(i, j)] += row[i] * row[j];
                 }
             }
@@ -135,7 +146,7 @@ impl DesignProblem {
     fn run(&self, partial: &mut Partial, levels: &[f64], mut boundaries: Option<&mut Vec<Partial>>) -> Result<()> {
         for &level in levels {
             if let Some(b) = boundaries.as_deref_mut() {
-                b.push(*partial);
+                b.push(partial.clone());
             }
             for _ in 0..self.hold {
                 partial.stepper.step(level)?;
@@ -146,11 +157,11 @@ impl DesignProblem {
     }
 
     fn finish(&self, partial: &Partial) -> DesignPoint {
-        let Some(factor) = Cholesky::new(partial.information) else {
+        let Some(factor) = Cholesky::new(partial.information.clone()) else {
             return DesignPoint { peak_force: partial.peak_force, peak_speed: partial.peak_speed, ..DesignPoint::FAILED };
         };
         let l = factor.l_dirty();
-        let log_det = 2.0 * (0..N_PARAMS).map(|i| l[(i, i)].ln()).sum::<f64>();
+        let log_det = 2.0 * (0..l.nrows()).map(|i| l[(i, i)].ln()).sum::<f64>();
         let value = match self.criterion {
             Criterion::D => -log_det,
             Criterion::A => factor.inverse().trace(),
@@ -199,7 +210,7 @@ impl DesignProblem {
         let mut shifted = levels.clone();
         let cost_at = |j: usize, level: f64, shifted: &mut Vec<f64>| -> Result<f64> {
             shifted[j] = level;
-            let mut branch = boundaries[j];
+            let mut branch = boundaries[j].clone();
             let result = self.run(&mut branch, &shifted[j..], None);
             shifted[j] = levels[j];
             match result {
@@ -225,15 +236,17 @@ impl DesignProblem {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::ident::sensitivity::{identified, simulate_with_sensitivities};
+    use crate::ident::model::identified;
+    use crate::ident::sensitivity::simulate_with_sensitivities;
+    use nalgebra::RowDVector;
 
     fn problem(criterion: Criterion) -> DesignProblem {
         let mut base = EmbParams::nominal();
         base.eps = 10.0;
         DesignProblem {
             base,
-            p_bar: [0.9, 1.0, 1.1, 1.0, 1.2, 0.95, 1.0],
-            p_nom: identified(&EmbParams::nominal()).unwrap(),
+            p_bar: vec![0.9, 1.0, 1.1, 1.0, 1.2, 0.95, 1.0],
+            p_nom: identified(&EmbParams::nominal()),
             hold: 20,
             sample_time: 1e-3,
             substeps: 4,
@@ -250,10 +263,11 @@ mod tests {
     fn reference_information(p: &DesignProblem, levels: &[f64]) -> Information {
         let torque: Vec<f64> = levels.iter().flat_map(|u| std::iter::repeat_n(*u, p.hold)).collect();
         let run = simulate_with_sensitivities(&p.base, &p.p_bar, &p.p_nom, [0.0, 0.0], &torque, p.sample_time, p.substeps).unwrap();
-        let mut m = Information::zeros();
-        for rows in &run.output_parameter {
+        let np = run.parameters;
+        let mut m = Information::zeros(np, np);
+        for k in 0..run.outputs.len() {
             for o in 0..2 {
-                let r = SMatrix::<f64, 1, N_PARAMS>::from_row_slice(&rows[o]) / (OUTPUT_SCALE[o] * p.output_noise_std[o]);
+                let r = RowDVector::from_fn(np, |_, i| run.parameter_sensitivity(k, o, i)) / (OUTPUT_SCALE[o] * p.output_noise_std[o]);
                 m += r.transpose() * r;
             }
         }
@@ -312,7 +326,7 @@ mod tests {
         let (_, gradient) = p.evaluate_with_gradient(&[-3.0, -3.0], 1e-5).unwrap();
         assert_eq!(gradient, vec![0.0, 0.0]);
         assert!(p.evaluate(&[f64::NAN]).is_err());
-        assert!(DesignProblem { hold: 0, ..p }.evaluate(&[1.0]).is_err());
+        assert!(DesignProblem { hold: 0, ..p.clone() }.evaluate(&[1.0]).is_err());
         assert!(DesignProblem { output_noise_std: [0.0, 1.0], ..p }.evaluate(&[1.0]).is_err());
     }
 }

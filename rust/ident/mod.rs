@@ -3,4 +3,5 @@
 
 pub mod design;
 pub mod ekf;
+pub mod model;
 pub mod sensitivity;

@@ -7,21 +7,29 @@ use pyo3::prelude::*;
 use super::errors::{guarded, InputError};
 use super::params::params_from;
 use crate::ident::design::{Criterion, DesignProblem};
-use crate::ident::ekf::{ekf_cost, run_ekf, EkfParameters, EkfProblem};
-use crate::ident::sensitivity::{simulate_with_sensitivities, N_PARAMS};
+use crate::ident::ekf::{ekf_cost, run_ekf, EkfParameters, EkfProblem, N_PARAMS};
+use crate::ident::model::{identified, parameter_names};
+use crate::ident::sensitivity::simulate_with_sensitivities;
 use crate::params::EmbParams;
 
 type Arrays<'py> = (Bound<'py, PyAny>, Bound<'py, PyAny>, Bound<'py, PyAny>);
 
-/// Outputs h̄ (n+1, 2), ∂h̄/∂p̄ (n+1, 2, 7) and ∂h̄/∂x0 (n+1, 2, 2) of the identification model.
+/// The names and values of the identified parameters of `params`' model structure.
+#[pyfunction]
+pub fn ident_structure(params: &Bound<'_, PyAny>) -> PyResult<(Vec<String>, Vec<f64>)> {
+    let p = params_from(params)?;
+    Ok((parameter_names(&p), identified(&p)))
+}
+
+/// Outputs h̄ (n+1, 2), ∂h̄/∂p̄ (n+1, 2, np) and ∂h̄/∂x0 (n+1, 2, 2) of the identification model.
 #[pyfunction]
 #[pyo3(signature = (params, p_bar, p_nom, x0, torque, sample_time=1e-3, substeps=4))]
 #[allow(clippy::too_many_arguments)]
 pub fn ident_sensitivities<'py>(
     py: Python<'py>,
     params: &Bound<'py, PyAny>,
-    p_bar: [f64; N_PARAMS],
-    p_nom: [f64; N_PARAMS],
+    p_bar: Vec<f64>,
+    p_nom: Vec<f64>,
     x0: [f64; 2],
     torque: PyReadonlyArray1<'py, f64>,
     sample_time: f64,
@@ -34,11 +42,11 @@ pub fn ident_sensitivities<'py>(
     let run = py.detach(|| guarded(|| simulate_with_sensitivities(&base, &p_bar, &p_nom, x0, torque, sample_time, substeps)))?;
     let rows = run.outputs.len();
     let outputs: Vec<f64> = run.outputs.iter().flatten().copied().collect();
-    let d_params: Vec<f64> = run.output_parameter.iter().flatten().flatten().copied().collect();
+    let np = run.parameters;
     let d_x0: Vec<f64> = run.output_initial.iter().flatten().flatten().copied().collect();
     Ok((
         PyArray1::from_vec(py, outputs).reshape([rows, 2])?.into_any(),
-        PyArray1::from_vec(py, d_params).reshape([rows, 2, N_PARAMS])?.into_any(),
+        PyArray1::from_vec(py, run.output_parameter).reshape([rows, 2, np])?.into_any(),
         PyArray1::from_vec(py, d_x0).reshape([rows, 2, 2])?.into_any(),
     ))
 }
@@ -47,8 +55,8 @@ pub fn ident_sensitivities<'py>(
 #[derive(FromPyObject)]
 pub struct DesignArg<'py> {
     params: Bound<'py, PyAny>,
-    p_bar: [f64; N_PARAMS],
-    p_nom: [f64; N_PARAMS],
+    p_bar: Vec<f64>,
+    p_nom: Vec<f64>,
     hold: usize,
     sample_time: f64,
     noise: [f64; 2],

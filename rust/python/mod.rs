@@ -47,6 +47,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(io::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(io::recover_log, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_sensitivities, m)?)?;
+    m.add_function(wrap_pyfunction!(ident::ident_structure, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_design, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_ekf, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_ekf_cost, m)?)?;

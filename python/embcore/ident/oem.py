@@ -22,7 +22,7 @@ from embcore._arrays import as_float_array, as_vector
 from embcore.errors import InputError
 from embcore.params import Params
 
-from .model import IDENTIFIED, parameter_table, simulate_identification_model
+from .model import parameter_names, parameter_values, parameter_table, simulate_identification_model, with_parameter_values
 
 if TYPE_CHECKING:
     import polars as pl
@@ -39,9 +39,9 @@ class OemResult:
 
     Attributes
     ----------
-    p_bar : ndarray (7,)
-        Normalised estimate (relative to ``nominal``), order :data:`IDENTIFIED`.
-    standard_error : ndarray (7,)
+    p_bar : ndarray (np,)
+        Normalised estimate (relative to ``nominal``), order :attr:`names`.
+    standard_error : ndarray (np,)
         Cramér–Rao standard errors of p̄ at the estimate.
     x0 : ndarray (2,)
         Estimated initial state [rad, rad/s].
@@ -56,6 +56,12 @@ class OemResult:
     iterations : int
         Relaxation iterations.
     warnings : list of str
+    names : tuple of str
+        The identified parameters (:func:`~embcore.ident.parameter_names` of the structure).
+    cost : float
+        (n/2)·log det R at the estimate (the OEM criterion with R eliminated).
+    samples : int
+        Samples fitted (n + 1 per record).
     """
 
     p_bar: FloatArray
@@ -67,6 +73,9 @@ class OemResult:
     condition_number: float
     iterations: int
     warnings: list[str] = field(default_factory=list)
+    names: tuple[str, ...] = ()
+    cost: float = float("nan")
+    samples: int = 0
 
     def to_polars(self) -> pl.DataFrame:
         """One row per parameter: normalised estimate, its standard error, the physical value."""
@@ -89,6 +98,10 @@ def estimate_oem(
 ) -> OemResult:
     """Estimate the friction and stiffness parameters from one experiment.
 
+    The parameters are those of ``nominal``'s model structure (:func:`~embcore.ident.parameter_names`):
+    the thesis' seven by default, a table's forces or a polynomial's coefficients and LuGre's σ's
+    for another calliper.
+
     Parameters
     ----------
     torque : array_like (n,)
@@ -96,8 +109,8 @@ def estimate_oem(
     measurements : array_like (n + 1, 2)
         Measured [clamp force N, motor speed rad/s] at the n + 1 sample instants.
     nominal : Params, optional
-        Table 3.1 by default: the normalisation and the known J, N.
-    initial : array_like (7,), optional
+        Table 3.1 by default: the model structure, the normalisation and the known J, N.
+    initial : array_like (np,), optional
         Starting p̄ (default ones: the nominal set).
     x0 : array_like (2,)
         Initial state (or its starting guess with ``estimate_initial_state``).
@@ -111,6 +124,8 @@ def estimate_oem(
         tanh slope of the model's friction [s/rad].
     """
     base = nominal if nominal is not None else Params.nominal()
+    names = parameter_names(base)
+    npar = len(names)
     u = as_vector("torque", torque)
     y = as_float_array("measurements", measurements)
     if y.shape != (u.size + 1, 2):
@@ -118,23 +133,23 @@ def estimate_oem(
     if not np.all(np.isfinite(y)):
         raise InputError("input `measurements` holds NaN or inf")
     target = y * _SCALE
-    start = np.ones(7) if initial is None else as_vector("initial", initial)
+    start = np.ones(npar) if initial is None else as_vector("initial", initial)
     lo, hi = bounds
     if not (0 < lo < 1 < hi):
         raise InputError(f"input `bounds` = {bounds}; allowed 0 < lower < 1 < upper")
     guess = as_vector("x0", x0)
     theta = np.concatenate([np.clip(start, lo * 1.0001, hi * 0.9999), guess])
-    lower = np.concatenate([np.full(7, lo), [-10.0, -500.0] if estimate_initial_state else guess - 1e-12])
-    upper = np.concatenate([np.full(7, hi), [60.0, 500.0] if estimate_initial_state else guess + 1e-12])
+    lower = np.concatenate([np.full(npar, lo), [-10.0, -500.0] if estimate_initial_state else guess - 1e-12])
+    upper = np.concatenate([np.full(npar, hi), [60.0, 500.0] if estimate_initial_state else guess + 1e-12])
 
     cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
 
     def model(t: FloatArray) -> tuple[FloatArray, FloatArray]:
         key = t.tobytes()  # least_squares asks for the residual and the Jacobian at each point
         if key not in cache:
-            run = simulate_identification_model(base, u, p_bar=t[:7], nominal=base, x0=t[7:], sample_time=sample_time, substeps=substeps, eps=eps)
+            run = simulate_identification_model(base, u, p_bar=t[:npar], nominal=base, x0=t[npar:], sample_time=sample_time, substeps=substeps, eps=eps)
             cache.clear()
-            cache[key] = (run.outputs, np.concatenate([run.d_params, run.d_initial], axis=2))  # (n+1, 2, 9)
+            cache[key] = (run.outputs, np.concatenate([run.d_params, run.d_initial], axis=2))  # (n+1, 2, np + 2)
         return cache[key]
 
     covariance = np.diag(np.var(target - model(theta)[0], axis=0) + 1e-18)
@@ -147,7 +162,7 @@ def estimate_oem(
             return np.asarray(((target - model(t)[0]) @ whiten.T).ravel(), dtype=np.float64)
 
         def jacobian(t: FloatArray) -> FloatArray:
-            return np.asarray(-np.einsum("ij,kjp->kip", whiten, model(t)[1]).reshape(-1, 9), dtype=np.float64)
+            return np.asarray(-np.einsum("ij,kjp->kip", whiten, model(t)[1]).reshape(-1, npar + 2), dtype=np.float64)
 
         fit = least_squares(residual, theta, jac=jacobian, bounds=(lower, upper), x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-10, max_nfev=200)
         theta = fit.x
@@ -159,9 +174,9 @@ def estimate_oem(
         previous = cost
     outputs, jac = model(theta)
     whiten = np.linalg.inv(np.linalg.cholesky(covariance))
-    j = np.einsum("ij,kjp->kip", whiten, jac).reshape(-1, 9)
+    j = np.einsum("ij,kjp->kip", whiten, jac).reshape(-1, npar + 2)
     if not estimate_initial_state:
-        j = j[:, :7]
+        j = j[:, :npar]
     information = j.T @ j
     notes: list[str] = []
     eig = np.linalg.eigvalsh(information)
@@ -169,17 +184,16 @@ def estimate_oem(
     if condition > 1e12:
         notes.append(f"Fisher information is ill-conditioned (condition number {condition:.2e})")
     covariance_theta = np.linalg.pinv(information)
-    standard_error = np.sqrt(np.maximum(np.diag(covariance_theta)[:7], 0.0))
-    at_bound = [n for n, v in zip(IDENTIFIED, theta[:7]) if v <= lo * 1.001 or v >= hi * 0.999]
+    standard_error = np.sqrt(np.maximum(np.diag(covariance_theta)[:npar], 0.0))
+    at_bound = [n for n, v in zip(names, theta[:npar]) if v <= lo * 1.001 or v >= hi * 0.999]
     if at_bound:
         notes.append("estimate at a bound: " + ", ".join(at_bound))
     for note in notes:
         warnings.warn(note, RuntimeWarning, stacklevel=2)
-    values = {n: float(theta[i] * getattr(base, n)) for i, n in enumerate(IDENTIFIED)}
     try:
-        params = base.replace(**values)
+        params = with_parameter_values(base, theta[:npar] * parameter_values(base))
     except ValueError as error:
         notes.append(f"estimated parameters are not a valid parameter set: {error}")
         params = base
-    return OemResult(theta[:7].copy(), standard_error, theta[7:].copy(), params, covariance / np.outer(_SCALE, _SCALE),
-                     at_bound, condition, iterations, notes)  # fmt: skip
+    return OemResult(theta[:npar].copy(), standard_error, theta[npar:].copy(), params, covariance / np.outer(_SCALE, _SCALE),
+                     at_bound, condition, iterations, notes, names, cost, r.shape[0])  # fmt: skip

@@ -3,11 +3,11 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use super::model::{inverse, Model};
-use super::{EkfProblem, EkfRun};
-use crate::plant::scalar::Scalar;
+use super::{EkfProblem, EkfRun, N_PARAMS};
 use crate::error::{EmbError, Result};
-use crate::ident::sensitivity::{implicit_step, N_PARAMS, OUTPUT_SCALE};
+use crate::ident::model::{inverse2 as inverse, IdentModel};
+use crate::ident::sensitivity::{implicit_step, OUTPUT_SCALE};
+use crate::plant::scalar::Scalar;
 use crate::params::EmbParams;
 
 fn symmetrise<T: Scalar>(m: &Matrix2<T>) -> Matrix2<T> {
@@ -30,7 +30,7 @@ pub(super) fn filter<T: Scalar>(
     r: [T; 2],
     mut record: Option<&mut EkfRun>,
 ) -> Result<T> {
-    let model = Model::new(&problem.base, p_bar, &problem.p_nom);
+    let model = IdentModel::normalised(&problem.base, p_bar, &problem.p_nom)?;
     let model_re = model.real();
     let h = problem.sample_time / problem.substeps as f64;
     let h_t = T::from(h);
@@ -82,17 +82,17 @@ pub(super) fn filter<T: Scalar>(
                 EmbError::Integration { reason, .. } => EmbError::Integration { time, reason },
                 other => other,
             })?;
-            let newton = inverse(&(Matrix2::identity() - model_re.jacobian(&y) * h))
+            let newton = inverse(&(Matrix2::identity() - model_re.jacobian2(&y) * h))
                 .ok_or_else(|| EmbError::Integration { time, reason: "singular Newton matrix".into() })?;
             // One Newton correction in T: exact ∂y/∂θ at convergence (implicit-function theorem).
             let y_t = Vector2::new(T::from(y[0]), T::from(y[1]));
-            let residual = y_t - x - model.rhs(&y_t, torque) * h_t;
+            let residual = y_t - x - model.rhs2(&y_t, torque) * h_t;
             let correction = Vector2::new(
                 residual[0] * newton[(0, 0)] + residual[1] * newton[(0, 1)],
                 residual[0] * newton[(1, 0)] + residual[1] * newton[(1, 1)],
             );
             x = y_t - correction;
-            let step = inverse(&(identity - model.jacobian(&x) * h_t))
+            let step = inverse(&(identity - model.jacobian2(&x) * h_t))
                 .ok_or_else(|| EmbError::Integration { time, reason: "singular step Jacobian".into() })?;
             transition = step * transition;
             noise_gain = step * (noise_gain + noise_input);

@@ -27,21 +27,24 @@
 //! exact too. In the f64 path the same correction is one more Newton step, so both paths give
 //! the same cost to round-off.
 //!
-//! Files: the generic model (`model.rs`), the filter pass (`filter.rs`); here the problem, the
+//! Files: the filter pass (`filter.rs`) on the generic model of [`super::model`]; here the problem, the
 //! estimated parameters θ, the recorded run, the input checks and the entry points.
 
 use nalgebra::{Const, U1};
 use num_dual::DualSVec64;
 
-use super::sensitivity::{with_parameters, N_PARAMS};
+use super::model::with_parameters;
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
 use filter::filter;
 
 mod filter;
-mod model;
 #[cfg(test)]
 mod tests;
+
+/// The identified parameters of the filter's model: the thesis' structure, [k1, k2, TC, Ts0,
+/// Tv, mu_s, omega_s] (the filter is written for its two states and Appendix B's Jacobian).
+pub const N_PARAMS: usize = 7;
 
 /// Length of the gradient: p̄ (7), x0 (2), log Q, log r1, log r2.
 pub const N_GRADIENT: usize = N_PARAMS + 5;
@@ -183,9 +186,9 @@ fn validate(problem: &EkfProblem, theta: &EkfParameters) -> Result<EmbParams> {
         return Err(invalid("substeps", format!("{substeps}; allowed 1..=10000")));
     }
     problem.base.validate()?;
-    problem.base.cubic_stiffness("the identification model (4.8)")?;
-    problem.base.thesis_friction("the identification model (4.8)")?;
-    let p = with_parameters(&problem.base, &theta.p_bar, &problem.p_nom);
+    problem.base.cubic_stiffness("the EKF of the prediction-error method (4.13)")?;
+    problem.base.thesis_friction("the EKF of the prediction-error method (4.13)")?;
+    let p = with_parameters(&problem.base, &theta.p_bar, &problem.p_nom)?;
     // As in `simulate_with_sensitivities`: no full validation of a trial point, only the divisors.
     if p.omega_s.is_nan() || p.omega_s <= 0.0 {
         return Err(EmbError::InvalidParameter { name: "omega_s", value: p.omega_s, allowed: "> 0 rad/s".into() });

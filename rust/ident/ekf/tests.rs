@@ -3,9 +3,9 @@
 
 use nalgebra::Vector2;
 
-use super::model::Model;
 use super::*;
-use crate::ident::sensitivity::{identified, implicit_step, simulate_with_sensitivities, OUTPUT_SCALE};
+use crate::ident::model::{identified, with_parameters, IdentModel};
+use crate::ident::sensitivity::{implicit_step, simulate_with_sensitivities, OUTPUT_SCALE};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
@@ -28,8 +28,8 @@ struct Data {
 fn data(seed: u64) -> Data {
     let mut base = EmbParams::nominal();
     base.eps = 10.0;
-    let p_nom = identified(&EmbParams::nominal()).unwrap();
-    let optimised = identified(&EmbParams::optimised()).unwrap();
+    let p_nom: [f64; N_PARAMS] = identified(&EmbParams::nominal()).try_into().unwrap();
+    let optimised = identified(&EmbParams::optimised());
     let truth: [f64; N_PARAMS] = std::array::from_fn(|i| optimised[i] / p_nom[i]);
     let torque: Vec<f64> =
         (0..300).map(|k| if k < 60 { 2.9 } else if k < 100 { -2.0 } else if k < 200 { 0.8 } else { -2.9 }).collect();
@@ -105,7 +105,7 @@ fn random_case(d: &Data, rng: &mut ChaCha8Rng) -> (EkfParameters, [[f64; 2]; 2])
 /// is not smooth across a stencil that moves one of these states over the contact point.
 fn contact_pattern(problem: &EkfProblem, parameters: &EkfParameters) -> Vec<bool> {
     let run = run_ekf(problem, parameters, false).unwrap();
-    let p = with_parameters(&problem.base, &parameters.p_bar, &problem.p_nom);
+    let p = with_parameters(&problem.base, &parameters.p_bar, &problem.p_nom).unwrap();
     let h = problem.sample_time / problem.substeps as f64;
     let mut pattern = Vec::new();
     for (k, x) in run.filtered_states.iter().enumerate() {
@@ -296,16 +296,16 @@ fn theta_round_trips() {
 fn generic_model_matches_the_plant_functions() {
     use crate::plant::reduced::reduced_rhs;
     let d = data(0);
-    let p = with_parameters(&d.base, &d.truth, &d.p_nom);
-    let model = Model::new(&d.base, &d.truth, &d.p_nom);
+    let p = with_parameters(&d.base, &d.truth, &d.p_nom).unwrap();
+    let model = IdentModel::normalised(&d.base, &d.truth, &d.p_nom).unwrap();
     for (theta, omega) in [(-1.0, 3.0), (0.3, -40.0), (12.0, 0.01), (25.0, 250.0), (30.0, -1e-4)] {
         let x = Vector2::new(theta, omega);
-        let a = model.rhs(&x, 1.3);
+        let a = model.rhs2(&x, 1.3);
         let b = reduced_rhs(&p, &x, 1.3);
         assert!((a - b).abs().max() <= 1e-12 * b.abs().max(), "{a} vs {b}");
         let t = (p.eps * omega).tanh();
         let (dtheta, domega) = crate::plant::friction::friction_partials(&p, theta, omega, t, p.eps * (1.0 - t * t));
-        let jac = model.jacobian(&x);
+        let jac = model.jacobian2(&x);
         let slope = crate::plant::stiffness::clamp_force_slope(&p, theta);
         let expected = -(p.n * slope + dtheta) / p.j;
         assert!((jac[(1, 0)] - expected).abs() <= 1e-12 * expected.abs().max(1.0));

@@ -11,53 +11,57 @@
 //! (ż = 0) it is Tf = g·sgn ω + σ2·ω: the controllers' smooth friction uses that level
 //! ([`super::stribeck_level`]).
 
+use num_traits::NumOps;
+
 use crate::params::EmbParams;
 use crate::plant::scalar::{exp, Scalar};
 
-/// The LuGre parameters of a calliper (σ0, σ1 and the shared TC, Ts0, mu_s, omega_s, Tv).
+/// The LuGre parameters of a calliper (σ0, σ1 and the shared TC, Ts0, mu_s, omega_s, Tv), of
+/// type `C` (f64, or a dual number when they are identified).
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LuGre {
-    pub sigma0: f64,
-    pub sigma1: f64,
-    tc: f64,
-    ts0: f64,
-    mu_s: f64,
-    inv_omega_s: f64,
-    tv: f64,
+pub struct LuGre<C: Copy = f64> {
+    pub sigma0: C,
+    pub sigma1: C,
+    tc: C,
+    ts0: C,
+    mu_s: C,
+    inv_omega_s: C,
+    tv: C,
 }
 
 impl LuGre {
     /// The LuGre model of `p`, None when its friction is the thesis'.
     pub fn of(p: &EmbParams) -> Option<Self> {
         match p.friction {
-            super::Friction::LuGre { sigma0, sigma1 } => Some(Self {
-                sigma0,
-                sigma1,
-                tc: p.tc,
-                ts0: p.ts0,
-                mu_s: p.mu_s,
-                inv_omega_s: 1.0 / p.omega_s,
-                tv: p.tv,
-            }),
+            super::Friction::LuGre { sigma0, sigma1 } => Some(Self::new([sigma0, sigma1], p.tc, p.ts0, p.mu_s, p.omega_s, p.tv)),
             super::Friction::Thesis => None,
         }
+    }
+}
+
+impl<C: Scalar> LuGre<C> {
+    /// From [σ0, σ1] and the shared TC, Ts0, mu_s, omega_s, Tv (= σ2).
+    pub fn new(sigma: [C; 2], tc: C, ts0: C, mu_s: C, omega_s: C, tv: C) -> Self {
+        Self { sigma0: sigma[0], sigma1: sigma[1], tc, ts0, mu_s, inv_omega_s: omega_s.recip(), tv }
     }
 
     /// g(θ, ω) from the clamp force: the level the bristles saturate at [N·m].
     #[inline]
-    pub fn level<S: Scalar>(&self, clamp_force: S, omega: S) -> S {
+    pub fn level<S: Scalar + NumOps<C>>(&self, clamp_force: S, omega: S) -> S {
         let r = omega * self.inv_omega_s;
         (clamp_force * self.mu_s + (self.ts0 - self.tc)) * exp(-(r * r)) + self.tc
     }
 
     /// (ż [rad/s], Tf [N·m]) at the bristle deflection z, speed ω and clamp force.
     #[inline]
-    pub fn rate_and_torque<S: Scalar>(&self, clamp_force: S, omega: S, bristle: S) -> (S, S) {
+    pub fn rate_and_torque<S: Scalar + NumOps<C>>(&self, clamp_force: S, omega: S, bristle: S) -> (S, S) {
         let g = self.level(clamp_force, omega);
         let rate = omega - omega.abs() * bristle * self.sigma0 / g;
         (rate, bristle * self.sigma0 + rate * self.sigma1 + omega * self.tv)
     }
+}
 
+impl LuGre {
     /// The deflection of steady sliding at ω (ż = 0): z = g·sgn ω/σ0; 0 at rest.
     pub fn steady_bristle(&self, clamp_force: f64, omega: f64) -> f64 {
         if omega == 0.0 {

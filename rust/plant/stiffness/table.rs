@@ -32,6 +32,25 @@ impl<C: Scalar> Table<C> {
     /// strictly increasing and finite; the error names the offending point.
     pub fn new(angle: &[f64], force: &[C]) -> Result<Self> {
         let n = angle.len();
+        Self::check_points(angle, force)?;
+        for i in 1..n {
+            if force[i].re() <= force[i - 1].re() {
+                let allowed = format!("> {} N, the previous force (the curve must increase)", force[i - 1].re());
+                return Err(bad_point("stiffness.clamp_force", i, force[i].re(), allowed));
+            }
+        }
+        Ok(Self::build(angle, force))
+    }
+
+    /// As [`Table::new`] but the forces need not increase: scipy's PCHIP of any data (flat where
+    /// the secants change sign). An estimator's trial point can be such a curve.
+    pub fn through(angle: &[f64], force: &[C]) -> Result<Self> {
+        Self::check_points(angle, force)?;
+        Ok(Self::build(angle, force))
+    }
+
+    fn check_points(angle: &[f64], force: &[C]) -> Result<()> {
+        let n = angle.len();
         if force.len() != n {
             return Err(EmbError::InvalidParameter {
                 name: "stiffness.clamp_force",
@@ -66,11 +85,12 @@ impl<C: Scalar> Table<C> {
                 let allowed = format!("> {} rad, the previous angle (angles strictly increasing)", angle[i - 1]);
                 return Err(bad_point("stiffness.motor_angle", i, angle[i], allowed));
             }
-            if force[i].re() <= force[i - 1].re() {
-                let allowed = format!("> {} N, the previous force (the curve must increase)", force[i - 1].re());
-                return Err(bad_point("stiffness.clamp_force", i, force[i].re(), allowed));
-            }
         }
+        Ok(())
+    }
+
+    fn build(angle: &[f64], force: &[C]) -> Self {
+        let n = angle.len();
         let zero = C::from(0.0);
         let mut table = Self {
             len: n,
@@ -88,10 +108,15 @@ impl<C: Scalar> Table<C> {
             table.slope[0] = secant(0);
             table.slope[1] = secant(0);
         } else {
-            // Interior: the weighted harmonic mean of the neighbouring secants (all positive here).
+            // Interior: the weighted harmonic mean of the neighbouring secants; 0 where they
+            // differ in sign or one is 0 (a local extremum of the data).
             for k in 1..n - 1 {
+                let (m0, m1) = (secant(k - 1), secant(k));
+                if m0.re().signum() != m1.re().signum() || m0.re() == 0.0 || m1.re() == 0.0 {
+                    continue;
+                }
                 let (w1, w2) = (2.0 * h(k) + h(k - 1), h(k) + 2.0 * h(k - 1));
-                table.slope[k] = C::from(w1 + w2) / (secant(k - 1).recip() * w1 + secant(k).recip() * w2);
+                table.slope[k] = C::from(w1 + w2) / (m0.recip() * w1 + m1.recip() * w2);
             }
             table.slope[0] = edge_slope(h(0), h(1), secant(0), secant(1));
             table.slope[n - 1] = edge_slope(h(n - 2), h(n - 3), secant(n - 2), secant(n - 3));
@@ -101,7 +126,7 @@ impl<C: Scalar> Table<C> {
             table.c2[i] = (s * 3.0 - d0 * 2.0 - d1) / h(i);
             table.c3[i] = (d0 + d1 - s * 2.0) / (h(i) * h(i));
         }
-        Ok(table)
+        table
     }
 
     /// The same interpolant with the real parts of the coefficients.
