@@ -4,11 +4,53 @@
 //! gives values, gradients and Hessians (the model functions of [`super::stiffness`] and
 //! [`super::friction`], the MPC prediction, the identification model).
 
-use num_dual::DualNum;
+use num_dual::{Dual2SVec64, Dual2_64, Dual64, DualNum, DualSVec64};
 
 /// What a model function needs from its scalar.
-pub trait Scalar: DualNum<f64> + Copy + nalgebra::Scalar {}
-impl<T> Scalar for T where T: DualNum<f64> + Copy + nalgebra::Scalar {}
+pub trait Scalar: DualNum<f64> + Copy + nalgebra::Scalar + Chain {}
+impl<T> Scalar for T where T: DualNum<f64> + Copy + nalgebra::Scalar + Chain {}
+
+/// φ(x) from φ, φ′, φ″ at the real part of x, in one pass over the derivatives (num-dual's own
+/// chain rule is private): what [`tanh`] and [`exp`] use, so that a second-order number costs
+/// one gradient scaling and one rank-one Hessian update instead of two full products.
+pub trait Chain: Sized {
+    fn chain(&self, f0: f64, f1: f64, f2: f64) -> Self;
+}
+
+impl Chain for f64 {
+    #[inline]
+    fn chain(&self, f0: f64, _: f64, _: f64) -> f64 {
+        f0
+    }
+}
+
+impl Chain for Dual64 {
+    #[inline]
+    fn chain(&self, f0: f64, f1: f64, _: f64) -> Self {
+        Dual64::new(f0, self.eps * f1)
+    }
+}
+
+impl Chain for Dual2_64 {
+    #[inline]
+    fn chain(&self, f0: f64, f1: f64, f2: f64) -> Self {
+        Dual2_64::new(f0, self.v1 * f1, self.v2 * f1 + self.v1 * self.v1 * f2)
+    }
+}
+
+impl<const N: usize> Chain for DualSVec64<N> {
+    #[inline]
+    fn chain(&self, f0: f64, f1: f64, _: f64) -> Self {
+        DualSVec64::new(f0, &self.eps * f1)
+    }
+}
+
+impl<const N: usize> Chain for Dual2SVec64<N> {
+    #[inline]
+    fn chain(&self, f0: f64, f1: f64, f2: f64) -> Self {
+        Dual2SVec64::new(f0, &self.v1 * f1, &self.v2 * f1 + self.v1.tr_mul(&self.v1) * f2)
+    }
+}
 
 /// Newton corrections an implicit solve must take in `S`'s arithmetic, from the converged real
 /// root, for the derivatives of the root to be exact (implicit-function theorem): each
@@ -49,30 +91,18 @@ pub fn tanh_fast<S: Scalar>(x: S) -> S {
     tanh_from(x, fast_tanh(x.re()))
 }
 
-/// tanh(x) from its real value t by the second-order Taylor composition around the real part,
-/// t + δ·(1 − t²) − δ²·t·(1 − t²) with δ = x − re(x): exact for derivatives up to second order.
+/// tanh(x) from its real value t: derivatives 1 − t² and −2t·(1 − t²) by the chain rule.
 #[inline]
 fn tanh_from<S: Scalar>(x: S, t: f64) -> S {
-    if S::NDERIV == 0 {
-        return S::from(t);
-    }
     let d1 = 1.0 - t * t;
-    let delta = x - x.re();
-    if S::NDERIV == 1 {
-        return S::from(t) + delta * d1;
-    }
-    S::from(t) + delta * (delta * (-t * d1) + d1)
+    x.chain(t, d1, -2.0 * t * d1)
 }
 
 /// exp on any scalar with libm's exp for the real part, derivatives by the chain rule.
 #[inline]
 pub fn exp<S: Scalar>(x: S) -> S {
     let e = x.re().exp();
-    if S::NDERIV == 0 {
-        return S::from(e);
-    }
-    let delta = x - x.re();
-    S::from(e) + delta * (delta * (0.5 * e) + e)
+    x.chain(e, e, e)
 }
 
 #[cfg(test)]

@@ -8,11 +8,21 @@ from __future__ import annotations
 from collections.abc import Callable
 
 from .classic import ClassicResult, ClassicSchedule, ExperimentTime, classic_procedure, fit_friction_curve
+from .compare import StructureComparison, StructureScore, compare_structures
 from .design import DesignStudy, ExperimentDesign, design_experiment, design_study
 from .experiment import Experiment, SensorNoise, experiment_from_log, model_experiment, run_experiment
-from .model import IDENTIFIED, IdentificationRun, fisher_information, simulate_identification_model
+from .model import (
+    IDENTIFIED,
+    IdentificationRun,
+    default_nominal,
+    fisher_information,
+    parameter_names,
+    parameter_values,
+    simulate_identification_model,
+    with_parameter_values,
+)
 from .ekf import EkfRun, ekf_cost, run_ekf
-from .oem import OemResult, estimate_oem
+from .oem import OemResult, estimate_oem, estimate_oem_pooled
 from .pem import PemResult, estimate_pem, estimate_pem_pooled
 from .study import Identifiability, Study, identifiability, run_study
 
@@ -30,12 +40,17 @@ __all__ = [
     "OemResult",
     "PemResult",
     "SensorNoise",
+    "StructureComparison",
+    "StructureScore",
     "Study",
     "classic_procedure",
+    "compare_structures",
+    "default_nominal",
     "design_experiment",
     "design_study",
     "ekf_cost",
     "estimate_oem",
+    "estimate_oem_pooled",
     "estimate_pem",
     "estimate_pem_pooled",
     "estimators",
@@ -44,10 +59,13 @@ __all__ = [
     "fit_friction_curve",
     "identifiability",
     "model_experiment",
+    "parameter_names",
+    "parameter_values",
     "run_ekf",
     "run_experiment",
     "run_study",
     "simulate_identification_model",
+    "with_parameter_values",
 ]
 
 

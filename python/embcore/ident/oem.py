@@ -11,7 +11,8 @@ estimate.
 from __future__ import annotations
 
 import warnings
-from dataclasses import dataclass, field
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -19,7 +20,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares  # type: ignore[import-untyped]
 
 from embcore._arrays import as_float_array, as_vector
-from embcore.errors import InputError
+from embcore.errors import InputError, IntegrationError
 from embcore.params import Params
 
 from .model import parameter_names, parameter_values, parameter_table, simulate_identification_model, with_parameter_values
@@ -27,7 +28,7 @@ from .model import parameter_names, parameter_values, parameter_table, simulate_
 if TYPE_CHECKING:
     import polars as pl
 
-__all__ = ["OemResult", "estimate_oem"]
+__all__ = ["OemResult", "estimate_oem", "estimate_oem_pooled"]
 
 FloatArray = NDArray[np.float64]
 _SCALE = np.array([1e-4, 1e-2])
@@ -43,8 +44,8 @@ class OemResult:
         Normalised estimate (relative to ``nominal``), order :attr:`names`.
     standard_error : ndarray (np,)
         Cramér–Rao standard errors of p̄ at the estimate.
-    x0 : ndarray (2,)
-        Estimated initial state [rad, rad/s].
+    x0 : ndarray (2,) or (records, 2)
+        Estimated initial state [rad, rad/s]; one row per record when pooled.
     params : Params
         ``nominal`` with the estimate substituted.
     residual_covariance : ndarray (2, 2)
@@ -123,34 +124,116 @@ def estimate_oem(
     eps : float
         tanh slope of the model's friction [s/rad].
     """
+    return _fit([(torque, measurements)], nominal, initial, [x0], estimate_initial_state, bounds, sample_time, substeps, eps, max_relaxations)
+
+
+def estimate_oem_pooled(
+    records: Sequence[tuple[ArrayLike, ArrayLike]],
+    *,
+    nominal: Params | None = None,
+    initial: ArrayLike | None = None,
+    x0: ArrayLike = (0.0, 0.0),
+    estimate_initial_state: bool = True,
+    bounds: tuple[float, float] = (0.1, 10.0),
+    sample_time: float = 1e-3,
+    substeps: int = 8,
+    eps: float = 10.0,
+    max_relaxations: int = 20,
+) -> OemResult:
+    """One output-error estimate from several experiments: one parameter set and one R for all
+    records, an initial state per record (``OemResult.x0`` has one row per record).
+
+    ``records`` are (torque (n_r,), measurements (n_r + 1, 2)) pairs; ``x0`` (2,) or
+    (records, 2) is the initial state or its guess; the rest as :func:`estimate_oem`.
+    """
+    if len(records) == 0:
+        raise InputError("input `records` is empty; allowed one or more (torque, measurements) pairs")
+    starts = as_float_array("x0", x0)
+    if starts.shape == (2,):
+        starts = np.tile(starts, (len(records), 1))
+    if starts.shape != (len(records), 2):
+        raise InputError(f"input `x0` has shape {starts.shape}; allowed (2,) or ({len(records)}, 2)")
+    result = _fit(list(records), nominal, initial, list(starts), estimate_initial_state, bounds, sample_time, substeps, eps, max_relaxations)
+    return replace(result, x0=result.x0.reshape(len(records), 2))
+
+
+def _fit(
+    records: list[tuple[ArrayLike, ArrayLike]],
+    nominal: Params | None,
+    initial: ArrayLike | None,
+    x0: list[ArrayLike],
+    estimate_initial_state: bool,
+    bounds: tuple[float, float],
+    sample_time: float,
+    substeps: int,
+    eps: float,
+    max_relaxations: int,
+) -> OemResult:
+    """The relaxation of (4.12) over the stacked residuals of ``records``: θ = [p̄, x0 per record]."""
     base = nominal if nominal is not None else Params.nominal()
     names = parameter_names(base)
-    npar = len(names)
-    u = as_vector("torque", torque)
-    y = as_float_array("measurements", measurements)
-    if y.shape != (u.size + 1, 2):
-        raise InputError(f"input `measurements` has shape {y.shape}; allowed ({u.size + 1}, 2): n + 1 samples of [Fcl, ω]")
-    if not np.all(np.isfinite(y)):
-        raise InputError("input `measurements` holds NaN or inf")
-    target = y * _SCALE
+    npar, count = len(names), len(records)
+    inputs, targets = [], []
+    for i, (torque, measurements) in enumerate(records):
+        label = "" if count == 1 else f" (record {i})"
+        u = as_vector("torque", torque)
+        y = as_float_array("measurements", measurements)
+        if y.shape != (u.size + 1, 2):
+            raise InputError(f"input `measurements`{label} has shape {y.shape}; allowed ({u.size + 1}, 2): n + 1 samples of [Fcl, ω]")
+        if not np.all(np.isfinite(y)):
+            raise InputError(f"input `measurements`{label} holds NaN or inf")
+        inputs.append(u)
+        targets.append(y * _SCALE)
+    target = np.concatenate(targets)
     start = np.ones(npar) if initial is None else as_vector("initial", initial)
+    if start.shape != (npar,):
+        raise InputError(f"input `initial` has shape {start.shape}; allowed ({npar},) in the order {names}")
     lo, hi = bounds
     if not (0 < lo < 1 < hi):
         raise InputError(f"input `bounds` = {bounds}; allowed 0 < lower < 1 < upper")
-    guess = as_vector("x0", x0)
+    guesses = [as_vector("x0", g) for g in x0]
+    guess = np.concatenate(guesses)
     theta = np.concatenate([np.clip(start, lo * 1.0001, hi * 0.9999), guess])
-    lower = np.concatenate([np.full(npar, lo), [-10.0, -500.0] if estimate_initial_state else guess - 1e-12])
-    upper = np.concatenate([np.full(npar, hi), [60.0, 500.0] if estimate_initial_state else guess + 1e-12])
+    state_lower, state_upper = np.tile([-10.0, -500.0], count), np.tile([60.0, 500.0], count)
+    lower = np.concatenate([np.full(npar, lo), state_lower if estimate_initial_state else guess - 1e-12])
+    upper = np.concatenate([np.full(npar, hi), state_upper if estimate_initial_state else guess + 1e-12])
+    width = npar + 2 * count
+    start_key = theta.tobytes()
 
-    cache: dict[bytes, tuple[FloatArray, FloatArray]] = {}
+    cache: dict[bytes, tuple[FloatArray, list[FloatArray]]] = {}
 
-    def model(t: FloatArray) -> tuple[FloatArray, FloatArray]:
+    def model(t: FloatArray) -> tuple[FloatArray, list[FloatArray]]:
         key = t.tobytes()  # least_squares asks for the residual and the Jacobian at each point
         if key not in cache:
-            run = simulate_identification_model(base, u, p_bar=t[:npar], nominal=base, x0=t[npar:], sample_time=sample_time, substeps=substeps, eps=eps)
+            outputs, blocks = [], []
+            try:
+                for i, u in enumerate(inputs):
+                    run = simulate_identification_model(base, u, p_bar=t[:npar], nominal=base, x0=t[npar + 2 * i:npar + 2 * i + 2],
+                                                        sample_time=sample_time, substeps=substeps, eps=eps)  # fmt: skip
+                    outputs.append(run.outputs)
+                    blocks.append(np.concatenate([run.d_params, run.d_initial], axis=2))  # (n+1, 2, np + 2)
+            except IntegrationError:
+                if key == start_key:
+                    raise
+                # A trial point the implicit steps cannot follow (e.g. far too stiff bristles): a
+                # non-finite residual makes the trust region shrink back towards the last point.
+                outputs = [np.full((u.size + 1, 2), np.nan) for u in inputs]
+                blocks = [np.zeros((u.size + 1, 2, npar + 2)) for u in inputs]
             cache.clear()
-            cache[key] = (run.outputs, np.concatenate([run.d_params, run.d_initial], axis=2))  # (n+1, 2, np + 2)
+            cache[key] = (np.concatenate(outputs), blocks)
         return cache[key]
+
+    def stacked_jacobian(whiten: FloatArray, blocks: list[FloatArray]) -> FloatArray:
+        if count == 1:
+            return np.asarray(np.einsum("ij,kjp->kip", whiten, blocks[0]).reshape(-1, width), dtype=np.float64)
+        rows = []
+        for i, block in enumerate(blocks):
+            w = np.einsum("ij,kjp->kip", whiten, block).reshape(-1, npar + 2)
+            full = np.zeros((w.shape[0], width))
+            full[:, :npar] = w[:, :npar]
+            full[:, npar + 2 * i:npar + 2 * i + 2] = w[:, npar:]
+            rows.append(full)
+        return np.concatenate(rows)
 
     covariance = np.diag(np.var(target - model(theta)[0], axis=0) + 1e-18)
     previous = np.inf
@@ -162,7 +245,7 @@ def estimate_oem(
             return np.asarray(((target - model(t)[0]) @ whiten.T).ravel(), dtype=np.float64)
 
         def jacobian(t: FloatArray) -> FloatArray:
-            return np.asarray(-np.einsum("ij,kjp->kip", whiten, model(t)[1]).reshape(-1, npar + 2), dtype=np.float64)
+            return -stacked_jacobian(whiten, model(t)[1])
 
         fit = least_squares(residual, theta, jac=jacobian, bounds=(lower, upper), x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-10, max_nfev=200)
         theta = fit.x
@@ -172,9 +255,8 @@ def estimate_oem(
         if abs(previous - cost) <= 1e-9 * max(1.0, abs(cost)):
             break
         previous = cost
-    outputs, jac = model(theta)
     whiten = np.linalg.inv(np.linalg.cholesky(covariance))
-    j = np.einsum("ij,kjp->kip", whiten, jac).reshape(-1, npar + 2)
+    j = stacked_jacobian(whiten, model(theta)[1])
     if not estimate_initial_state:
         j = j[:, :npar]
     information = j.T @ j
@@ -189,7 +271,7 @@ def estimate_oem(
     if at_bound:
         notes.append("estimate at a bound: " + ", ".join(at_bound))
     for note in notes:
-        warnings.warn(note, RuntimeWarning, stacklevel=2)
+        warnings.warn(note, RuntimeWarning, stacklevel=3)
     try:
         params = with_parameter_values(base, theta[:npar] * parameter_values(base))
     except ValueError as error:

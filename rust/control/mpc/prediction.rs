@@ -25,8 +25,8 @@
 //! be influenced except through the move term.
 //!
 //! The root is found in f64 by Newton from below on the concave branch (monotone, quadratic);
-//! for derivative-carrying scalars two Newton corrections in their arithmetic make the
-//! gradient and Hessian of the root exact (implicit-function theorem).
+//! for derivative-carrying scalars its gradient and Hessian in (a, c) come from the
+//! implicit-function theorem ([`implicit_speed_of`]).
 //!
 //! **Cost (5.42)** over the torque levels u_i = Tm(k+i) (held over the i-th step, u_i = u_Hu
 //! beyond Hu, u_0 = Tm(k) the previous command, ΔTm(k+i) = u_i − u_{i−1}):
@@ -41,7 +41,7 @@
 
 use super::MpcSettings;
 use crate::params::EmbParams;
-use crate::plant::scalar::{exp, fast_tanh, newton_corrections, tanh_fast, Scalar};
+use crate::plant::scalar::{exp, fast_tanh, Scalar};
 use crate::plant::stiffness::Stiffness;
 
 /// The state the MPC starts from and the reference it tracks (SI units).
@@ -100,7 +100,7 @@ pub struct Prediction {
 /// the root is bracketed from the start; Halley steps (cubic convergence; 2–4 iterations,
 /// against Newton's 6–8 at the breakaway transition |c| ≈ a) fall back to Newton and then to
 /// bisection when they leave the bracket.
-#[inline]
+#[inline(always)]
 pub fn implicit_speed(a: f64, c: f64, eps: f64) -> f64 {
     let s = c.abs();
     if s == 0.0 || a == 0.0 || eps == 0.0 {
@@ -144,6 +144,36 @@ pub fn implicit_speed(a: f64, c: f64, eps: f64) -> f64 {
     w.copysign(c)
 }
 
+/// The root w(a, c) of w + a·tanh(eps·w) = c in `T`'s arithmetic: the real root
+/// ([`implicit_speed`]) and its derivatives in (a, c) to second order by the implicit-function
+/// theorem (F_w = 1 + a·T′, w_a = −T/F_w, w_c = 1/F_w, and
+/// w_xy = −(F_xy + F_xw·w_y + F_yw·w_x + F_ww·w_x·w_y)/F_w with F_aw = T′, F_ww = a·T″), composed
+/// as the second-order Taylor polynomial in the derivative parts of a and c: exact for first-
+/// and second-order scalars, and three products where Newton corrections in dual arithmetic
+/// take eight and two divisions.
+#[inline(always)]
+fn implicit_speed_of<T: Scalar>(a: T, c: T, eps: f64) -> T {
+    let (a0, c0) = (a.re(), c.re());
+    let w = implicit_speed(a0, c0, eps);
+    if T::NDERIV == 0 {
+        return T::from(w);
+    }
+    let t = fast_tanh(eps * w);
+    let d1 = eps * (1.0 - t * t); // T′
+    let inv_fw = 1.0 / (1.0 + a0 * d1);
+    let (wa, wc) = (-t * inv_fw, inv_fw);
+    let (da, dc) = (a - a0, c - c0);
+    let linear = da * wa + dc * wc + w;
+    if T::NDERIV == 1 {
+        return linear;
+    }
+    let aw = a0 * (-2.0 * eps * t * d1); // F_ww = a·T″
+    let waa = -(2.0 * d1 * wa + aw * wa * wa) * inv_fw;
+    let wac = -(d1 * wc + aw * wa * wc) * inv_fw;
+    let wcc = -(aw * wc * wc) * inv_fw;
+    linear + (da * da * waa + da * dc * (2.0 * wac) + dc * dc * wcc) * 0.5
+}
+
 impl Prediction {
     /// `params` must be validated; `settings` too.
     pub fn new(p: &EmbParams, s: &MpcSettings) -> Self {
@@ -173,15 +203,15 @@ impl Prediction {
     }
 
     /// Fcl(θ), zero in the air gap.
-    #[inline]
+    #[inline(always)]
     fn clamp_force<T: Scalar>(&self, theta: T) -> T {
         self.stiffness.clamp_force(theta)
     }
 
-    /// One step of the prediction model with the torque held: (θ, ω) → (θ', ω').
-    #[inline]
-    pub fn step<T: Scalar>(&self, theta: T, omega: T, torque: T) -> (T, T) {
-        let force = self.clamp_force(theta);
+    /// One step of the prediction model with the torque held: (θ, ω) → (θ', ω'), given
+    /// `force` = Fcl(θ) (the cost has it from the previous step's output).
+    #[inline(always)]
+    pub fn step<T: Scalar>(&self, theta: T, omega: T, force: T, torque: T) -> (T, T) {
         let r = omega * self.inv_omega_s;
         let static_friction = force * self.mu_s + self.ts0; // (3.11)
         let level = if self.lugre {
@@ -191,14 +221,7 @@ impl Prediction {
         };
         let a = level * self.gain;
         let c = omega * self.inv_damping + (torque - force * self.gear) * self.gain;
-        let mut w = T::from(implicit_speed(a.re(), c.re(), self.eps));
-        for _ in 0..newton_corrections::<T>() {
-            let t = tanh_fast(w * self.eps);
-            let residual = w + a * t - c;
-            let slope = a * (-(t * t) + 1.0) * self.eps + 1.0;
-            w = w - residual / slope;
-        }
-        (theta + omega * self.ts, w)
+        (theta + omega * self.ts, implicit_speed_of(a, c, self.eps))
     }
 
     /// The cost (5.42) with the state-constraint penalty for the levels `u` (N = Hu), and the
@@ -214,11 +237,12 @@ impl Prediction {
         }
         let mut theta = T::from(state.motor_angle);
         let mut omega = T::from(state.motor_speed);
+        let mut force = self.clamp_force(theta);
         let mut excess = Excess { force: f64::NEG_INFINITY, speed: f64::NEG_INFINITY };
         for i in 1..=self.hp {
             let torque = u[i.min(N) - 1];
-            (theta, omega) = self.step(theta, omega, torque);
-            let force = self.clamp_force(theta);
+            (theta, omega) = self.step(theta, omega, force, torque);
+            force = self.clamp_force(theta);
             let e = (force - state.reference) * self.inv_scale;
             let weight = if i == self.hp { self.w_p } else { self.w_q };
             total = total + e * e * weight;
@@ -265,7 +289,7 @@ mod tests {
         let theta0 = crate::plant::stiffness::motor_angle(&p, 30e3).unwrap();
         let (mut theta, mut omega) = (theta0, 0.0_f64);
         for _ in 0..250 {
-            (theta, omega) = m.step(theta, omega, 0.0);
+            (theta, omega) = m.step(theta, omega, m.clamp_force(theta), 0.0);
             assert!(omega.abs() < 0.2, "{omega}");
         }
         assert!((theta - theta0).abs() < 0.12, "drift {}", theta - theta0);

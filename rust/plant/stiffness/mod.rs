@@ -29,7 +29,7 @@ pub enum Stiffness<C: Copy = f64> {
 
 impl<C: Scalar> Stiffness<C> {
     /// Fcl(θ) [N].
-    #[inline]
+    #[inline(always)]
     pub fn clamp_force<S: Scalar + NumOps<C>>(&self, theta: S) -> S {
         match self {
             Self::Cubic { k1, k2 } => {
@@ -39,13 +39,12 @@ impl<C: Scalar> Stiffness<C> {
                     theta * theta * (theta * *k1 + *k2) // (3.8)
                 }
             }
-            Self::Polynomial(poly) => poly.evaluate(theta).0,
-            Self::Table(table) => table.evaluate(theta).0,
+            other => other.evaluate_curve(theta).0,
         }
     }
 
     /// dFcl/dθ [N/rad].
-    #[inline]
+    #[inline(always)]
     pub fn slope<S: Scalar + NumOps<C>>(&self, theta: S) -> S {
         match self {
             Self::Cubic { k1, k2 } => {
@@ -55,13 +54,12 @@ impl<C: Scalar> Stiffness<C> {
                     theta * (theta * (*k1 * 3.0) + *k2 * 2.0)
                 }
             }
-            Self::Polynomial(poly) => poly.evaluate(theta).1,
-            Self::Table(table) => table.evaluate(theta).1,
+            other => other.evaluate_curve(theta).1,
         }
     }
 
     /// d²Fcl/dθ² [N/rad²] (one-sided at the table's points, 0 in the air gap).
-    #[inline]
+    #[inline(always)]
     pub fn curvature<S: Scalar + NumOps<C>>(&self, theta: S) -> S {
         match self {
             Self::Cubic { k1, k2 } => {
@@ -71,8 +69,18 @@ impl<C: Scalar> Stiffness<C> {
                     theta * (*k1 * 6.0) + *k2 * 2.0
                 }
             }
-            Self::Polynomial(poly) => poly.evaluate(theta).2,
-            Self::Table(table) => table.evaluate(theta).2,
+            other => other.evaluate_curve(theta).2,
+        }
+    }
+
+    /// (F, F', F'') of a polynomial or a table, out of line so that the cubic's expressions stay
+    /// small enough to inline into the plants' right-hand sides (the default model's speed).
+    #[inline(never)]
+    fn evaluate_curve<S: Scalar + NumOps<C>>(&self, theta: S) -> (S, S, S) {
+        match self {
+            Self::Cubic { .. } => unreachable!("the cubic is evaluated inline"),
+            Self::Polynomial(poly) => poly.evaluate(theta),
+            Self::Table(table) => table.evaluate(theta),
         }
     }
 
