@@ -26,7 +26,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 from numpy.typing import NDArray
 
-from embcore.errors import InputError
+from embcore.errors import InputError, IntegrationError
 from embcore.params import Params
 
 from .experiment import Experiment
@@ -109,9 +109,14 @@ class StructureComparison:
 
 
 def _validation_errors(params: Params, records: Sequence[Experiment], substeps: int, eps: float) -> tuple[float, float, float]:
+    """RMSE of force [N], speed [rad/s] and both scaled (4.9) on ``records``; ∞ where the fitted
+    model cannot be simulated on them."""
     residuals = []
     for e in records:
-        run = simulate_identification_model(params, e.torque, nominal=params, sample_time=e.sample_time, substeps=substeps, eps=eps)
+        try:
+            run = simulate_identification_model(params, e.torque, nominal=params, sample_time=e.sample_time, substeps=substeps, eps=eps)
+        except IntegrationError:
+            return math.inf, math.inf, math.inf
         residuals.append(e.measurements - run.outputs / _SCALE)
     r = np.concatenate(residuals)
     scaled = r * _SCALE
@@ -182,7 +187,7 @@ def compare_structures(
             warnings.simplefilter("always", RuntimeWarning)
             fit = estimate_oem_pooled([(e.torque, e.measurements) for e in records], nominal=nominal, substeps=substeps,
                                       eps=eps, sample_time=records[0].sample_time, **options)  # fmt: skip
-        k = len(parameter_names(nominal)) + 2 * len(records)
+        k = len(parameter_names(nominal)) + (2 * len(records) if options.get("estimate_initial_state", True) else 0)
         force, speed, scaled = _validation_errors(fit.params, held_out, substeps, eps)
         fit_term = samples * math.log(float(np.linalg.det(fit.residual_covariance * np.outer(_SCALE, _SCALE))))
         scores.append(StructureScore(name, fit, k, force, speed, scaled, fit_term + 2 * k, fit_term + k * math.log(samples)))

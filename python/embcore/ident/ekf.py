@@ -26,10 +26,10 @@ from numpy.typing import ArrayLike, NDArray
 
 from embcore import _core
 from embcore._arrays import as_float_array, as_vector
-from embcore.errors import InputError
+from embcore.errors import InputError, ParameterError
 from embcore.params import Params
 
-from .model import IDENTIFIED, model_inputs
+from .model import IDENTIFIED, model_inputs, parameter_names
 
 __all__ = ["GRADIENT_ORDER", "EkfRun", "ekf_cost", "run_ekf"]
 
@@ -124,6 +124,13 @@ def _arguments(
     eps: float,
 ) -> _CoreArguments:
     """Validate the inputs (errors name the argument) and turn them into the core's arguments."""
+    for model in (params, nominal if nominal is not None else params):
+        if parameter_names(model) != IDENTIFIED:
+            raise ParameterError(
+                f"the prediction-error method's EKF (4.13) is written for the thesis' structure (cubic stiffness, "
+                f"the thesis' friction), not {model.stiffness_curve.kind} stiffness with {model.friction_model.kind} "
+                "friction; identify this calliper with estimate_oem or estimate_oem_pooled"
+            )
     base, bar, p_nom, start = model_inputs(params, p_bar, nominal, x0, eps)
     p0 = as_float_array("initial_covariance", initial_covariance)
     if p0.shape != (2, 2):

@@ -29,6 +29,7 @@ if TYPE_CHECKING:
 
 __all__ = [
     "IDENTIFIED",
+    "WEAK_RELATIVE_BOUND",
     "IdentificationRun",
     "default_nominal",
     "fisher_information",
@@ -40,6 +41,9 @@ __all__ = [
 
 #: The identified parameters of the thesis' structure, in the order of p̄ (J and N are known).
 IDENTIFIED = ("k1", "k2", "TC", "Ts0", "Tv", "mu_s", "omega_s")
+
+#: A parameter whose Cramér–Rao std exceeds this share of its value is flagged weak (SPEC §6).
+WEAK_RELATIVE_BOUND = 0.15
 
 FloatArray = NDArray[np.float64]
 

@@ -23,7 +23,7 @@ from embcore._arrays import as_float_array, as_vector
 from embcore.errors import InputError, IntegrationError
 from embcore.params import Params
 
-from .model import parameter_names, parameter_values, parameter_table, simulate_identification_model, with_parameter_values
+from .model import WEAK_RELATIVE_BOUND, parameter_names, parameter_values, parameter_table, simulate_identification_model, with_parameter_values
 
 if TYPE_CHECKING:
     import polars as pl
@@ -77,6 +77,17 @@ class OemResult:
     names: tuple[str, ...] = ()
     cost: float = float("nan")
     samples: int = 0
+
+    @property
+    def relative_bound(self) -> FloatArray:
+        """Cramér–Rao standard error relative to the estimate, per parameter."""
+        return np.asarray(self.standard_error / np.abs(self.p_bar), dtype=np.float64)
+
+    @property
+    def weak(self) -> list[str]:
+        """Parameters these data barely determine: relative bound above
+        :data:`~embcore.ident.model.WEAK_RELATIVE_BOUND`, or ended on a bound."""
+        return [n for n, r in zip(self.names, self.relative_bound) if not r <= WEAK_RELATIVE_BOUND or n in self.at_bound]
 
     def to_polars(self) -> pl.DataFrame:
         """One row per parameter: normalised estimate, its standard error, the physical value."""
@@ -267,6 +278,10 @@ def _fit(
         notes.append(f"Fisher information is ill-conditioned (condition number {condition:.2e})")
     covariance_theta = np.linalg.pinv(information)
     standard_error = np.sqrt(np.maximum(np.diag(covariance_theta)[:npar], 0.0))
+    unexcited = np.linalg.norm(j[:, :npar], axis=0) == 0.0
+    if np.any(unexcited):  # no information at all: unbounded, not the pseudo-inverse's 0
+        standard_error[unexcited] = np.inf
+        notes.append("not excited by these data: " + ", ".join(n for n, u in zip(names, unexcited) if u))
     at_bound = [n for n, v in zip(names, theta[:npar]) if v <= lo * 1.001 or v >= hi * 0.999]
     if at_bound:
         notes.append("estimate at a bound: " + ", ".join(at_bound))

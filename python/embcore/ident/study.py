@@ -18,7 +18,7 @@ from embcore._arrays import as_vector
 from embcore.params import Params
 
 from .experiment import Experiment
-from .model import IDENTIFIED, fisher_information, simulate_identification_model
+from .model import IDENTIFIED, WEAK_RELATIVE_BOUND, fisher_information, simulate_identification_model
 
 if TYPE_CHECKING:
     import polars as pl
@@ -26,9 +26,6 @@ if TYPE_CHECKING:
 __all__ = ["Identifiability", "Study", "identifiability", "normalised", "run_study"]
 
 FloatArray = NDArray[np.float64]
-
-#: A parameter whose Cramér–Rao std exceeds this share of its value is flagged weak (SPEC §6).
-WEAK_RELATIVE_BOUND = 0.15
 
 
 class Estimate(Protocol):

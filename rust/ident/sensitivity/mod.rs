@@ -173,35 +173,57 @@ impl SensitivityStepper {
     /// Advance one sample with the torque `u` (limited to ±Tm_max) held.
     pub fn step(&mut self, u: f64) -> Result<()> {
         let u = u.clamp(-self.p.tm_max, self.p.tm_max);
-        let singular = || EmbError::Integration { time: 0.0, reason: "singular sensitivity matrix".into() };
         for _ in 0..self.substeps {
-            let y = model_step(&self.p, &self.lugre, &self.x, u, self.h)?;
-            match &mut self.derivatives {
-                Derivatives::ClosedForm { s_p, s_x } => {
-                    let scale_p = SMatrix::<f64, THESIS_PARAMS, THESIS_PARAMS>::from_diagonal(
-                        &SMatrix::<f64, THESIS_PARAMS, 1>::from_column_slice(&self.p_nom),
-                    );
-                    let (jx, jp) = closed_form::partials(&self.p, &Vector2::new(y[0], y[1]));
-                    let lhs = (Matrix2::identity() - jx * self.h).try_inverse().ok_or_else(singular)?;
-                    *s_p = lhs * (*s_p + jp * scale_p * self.h);
-                    *s_x = lhs * *s_x;
-                }
-                Derivatives::Dual { models, s_p, s_x } => {
-                    let at = |j: usize| Vector3::from_fn(|i, _| Dual64::new(y[i], if i == j { 1.0 } else { 0.0 }));
-                    let mut dx = Matrix3::zeros(); // ∂f/∂x; z does not enter the thesis' friction
-                    for j in 0..if self.lugre.is_some() { 3 } else { 2 } {
-                        dx.set_column(j, &models[0].rhs(&at(j), u).map(|v| v.eps));
-                    }
-                    let lhs = (Matrix3::identity() - dx * self.h).try_inverse().ok_or_else(singular)?;
-                    let y_dual = at(3);
-                    for (i, s) in s_p.iter_mut().enumerate() {
-                        let dp = models[i + 1].rhs(&y_dual, u).map(|v| v.eps); // ∂f/∂p̄_i
-                        *s = lhs * (*s + dp * self.h);
-                    }
-                    *s_x = lhs * *s_x;
-                }
+            self.advance(u, self.h, 0)?;
+        }
+        Ok(())
+    }
+
+    /// One implicit step of `h`, or, where its Newton iteration fails (LuGre's bristles at a
+    /// speed reversal far from the last state), two of h/2, down to h/64: the map and its
+    /// sensitivities stay those of the steps actually taken.
+    fn advance(&mut self, u: f64, h: f64, depth: u32) -> Result<()> {
+        match model_step(&self.p, &self.lugre, &self.x, u, h) {
+            Ok(y) => {
+                self.propagate(&y, u, h)?;
+                self.x = y;
+                Ok(())
             }
-            self.x = y;
+            Err(EmbError::Integration { .. }) if depth < 6 => {
+                self.advance(u, 0.5 * h, depth + 1)?;
+                self.advance(u, 0.5 * h, depth + 1)
+            }
+            Err(other) => Err(other),
+        }
+    }
+
+    /// The sensitivities after the implicit step of `h` from the current state to `y`.
+    fn propagate(&mut self, y: &Vector3<f64>, u: f64, h: f64) -> Result<()> {
+        let singular = || EmbError::Integration { time: 0.0, reason: "singular sensitivity matrix".into() };
+        match &mut self.derivatives {
+            Derivatives::ClosedForm { s_p, s_x } => {
+                let scale_p = SMatrix::<f64, THESIS_PARAMS, THESIS_PARAMS>::from_diagonal(
+                    &SMatrix::<f64, THESIS_PARAMS, 1>::from_column_slice(&self.p_nom),
+                );
+                let (jx, jp) = closed_form::partials(&self.p, &Vector2::new(y[0], y[1]));
+                let lhs = (Matrix2::identity() - jx * h).try_inverse().ok_or_else(singular)?;
+                *s_p = lhs * (*s_p + jp * scale_p * h);
+                *s_x = lhs * *s_x;
+            }
+            Derivatives::Dual { models, s_p, s_x } => {
+                let at = |j: usize| Vector3::from_fn(|i, _| Dual64::new(y[i], if i == j { 1.0 } else { 0.0 }));
+                let mut dx = Matrix3::zeros(); // ∂f/∂x; z does not enter the thesis' friction
+                for j in 0..if self.lugre.is_some() { 3 } else { 2 } {
+                    dx.set_column(j, &models[0].rhs(&at(j), u).map(|v| v.eps));
+                }
+                let lhs = (Matrix3::identity() - dx * h).try_inverse().ok_or_else(singular)?;
+                let y_dual = at(3);
+                for (i, s) in s_p.iter_mut().enumerate() {
+                    let dp = models[i + 1].rhs(&y_dual, u).map(|v| v.eps); // ∂f/∂p̄_i
+                    *s = lhs * (*s + dp * h);
+                }
+                *s_x = lhs * *s_x;
+            }
         }
         Ok(())
     }
