@@ -114,3 +114,21 @@ def test_nmpc_on_the_press_curve_has_exact_derivatives_and_converges(plant: Para
     # The cubic's optimum differs: the prediction uses the curve in force.
     cubic = nmpc_solve(Params.optimised(), settings, 12e3, **state)
     assert np.max(np.abs(cubic.torque - solution.torque)) > 1e-3
+
+
+def test_explicit_mpc_table_and_judder_corner_use_the_calliper_in_use() -> None:
+    from embcore.control.mpc import build_nmpc_table
+    from embcore.judder.corner import BrakeCorner
+    from test_mpc_table import small_layout
+
+    def build(params: Params):  # type: ignore[no-untyped-def]
+        return build_nmpc_table(params, MpcSettings(), layout=small_layout(), progress=False)
+
+    table, thesis = build(PRESS_LUGRE), build(Params.optimised())
+    assert table.parameter_hash != thesis.parameter_hash  # the hash carries the curve and the friction
+    # the tabulated law differs from the thesis calliper's where the curves differ
+    assert np.max(np.abs(table.values - thesis.values)) > 0.1
+    corner = BrakeCorner.from_ntoc(PRESS_LUGRE)
+    force = float(PRESS_LUGRE.clamp_force(corner.operating_angle))
+    assert abs(corner.k_bar - force / corner.operating_angle) < 1e-9 * corner.k_bar  # (6.3): the secant
+    assert abs(force - 100.0 / (2 * corner.mu_hat * corner.disc_radius)) < 1e-6 * force  # (6.17)

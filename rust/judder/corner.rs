@@ -3,7 +3,7 @@
 //!
 //! State x = [θ, ω] (motor angle and speed) of the clamp-force loop linearised as (6.1):
 //! θ̈ = −kp·θ − kd·ω + (kp/k̄)·Fcl_r, Fcl = k̄·θ, with the secant stiffness
-//! k̄ = k1·θ̄² + k2·θ̄ (6.3) at the angle θ̄ where Fcl(θ̄) = Fcl_ff = Tb_r/(2·μ̂·rd) (6.17).
+//! k̄ = Fcl(θ̄)/θ̄ (6.3; k1·θ̄² + k2·θ̄ for the cubic, the secant of any stiffness curve) at the angle θ̄ where Fcl(θ̄) = Fcl_ff = Tb_r/(2·μ̂·rd) (6.17).
 //!
 //! **kp, kd from the NTOC gains (5.37).** In its boundary layer the simplified NTOC (5.30) with
 //! φa(e2) ≈ ξ(0)·e2 is Tm = hold − Tm_max·(ks/s_sat·(e1 − ξ(0)·e2) + e2/ω_sat), so
@@ -94,7 +94,7 @@ impl BrakeCorner {
         }
         let force = torque_reference / (2.0 * mu_hat * disc_radius); // (6.17)
         let theta = motor_angle(params, force)?;
-        let k_bar = clamp_force(params, theta) / theta; // (6.3): k1·θ̄² + k2·θ̄
+        let k_bar = clamp_force(params, theta) / theta; // (6.3), the secant of the curve in use
         Ok(Self { kp, kd, torque_reference, mu_hat, disc_radius, operating_angle: theta, k_bar })
     }
 

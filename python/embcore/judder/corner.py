@@ -2,7 +2,7 @@
 
 State x = [θ, ω] of the clamp-force loop linearised as (6.1)::
 
-    θ̈ = −kp·θ − kd·ω + (kp/k̄)·Fcl_r,    Fcl = k̄·θ,    k̄ = k1·θ̄² + k2·θ̄  (6.3)
+    θ̈ = −kp·θ − kd·ω + (kp/k̄)·Fcl_r,    Fcl = k̄·θ,    k̄ = Fcl(θ̄)/θ̄ (6.3: k1·θ̄² + k2·θ̄ for the cubic)
 
 with θ̄ the angle where Fcl(θ̄) = Fcl_ff = Tb_r/(2·μ̂·rd) (6.17) (k̄ is a secant stiffness; it
 cancels between Fcl_r and Fcl). kp and kd come from the NTOC gains by (5.37): linearising the

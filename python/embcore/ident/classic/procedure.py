@@ -12,7 +12,7 @@ from embcore.control.controllers import Ntoc, friction_eps_for
 from embcore.errors import InputError
 from embcore.params import Params
 
-from ..model import IDENTIFIED
+from ..model import IDENTIFIED, parameter_names
 from .breakaway import air_gap_test, clamped_test
 from .result import ClassicResult
 from .rig import GAP_MARGIN, Rig
@@ -61,7 +61,8 @@ def classic_procedure(
     Parameters
     ----------
     truth : Params, optional
-        The simulated brake (default ``Params.optimised()``, Table 4.3), with Karnopp friction.
+        The simulated brake (default ``Params.optimised()``, Table 4.3), with Karnopp friction; any
+        calliper (another stiffness curve: its k1, k2 truth is NaN; LuGre: simulated as such).
     schedule : ClassicSchedule, optional
         Levels, trials, increments, holds and dead times; default :meth:`ClassicSchedule.full`
         (≈ 7.5 h of experiment, ≈ 10 s of computation), or :meth:`ClassicSchedule.quick` with
@@ -108,6 +109,12 @@ def classic_procedure(
     base = Params.nominal() if nominal is None else nominal
     if not isinstance(base, Params):
         raise InputError(f"input `nominal` = {base!r} is invalid: allowed a Params")
+    if parameter_names(base) != IDENTIFIED:
+        raise InputError(
+            "input `nominal` is invalid: Procedure 3.1 fits the cubic stiffness (3.8) and the thesis' friction, "
+            f"not {base.stiffness_curve.describe()} with {base.friction_model.kind} friction; identify that "
+            "structure with estimate_oem_pooled"
+        )
     if schedule is not None and not isinstance(schedule, ClassicSchedule):
         raise InputError(f"input `schedule` = {schedule!r} is invalid: allowed a ClassicSchedule")
     s = schedule if schedule is not None else (ClassicSchedule.quick() if quick else ClassicSchedule.full())
@@ -182,7 +189,8 @@ def classic_procedure(
     return ClassicResult(
         estimate=estimate,
         p_bar=estimate / nominal_vector,
-        truth=np.array([getattr(truth, n) for n in IDENTIFIED]),
+        # a unit under test with another stiffness curve has no true k1, k2
+        truth=np.array([np.nan if n in ("k1", "k2") and truth.stiffness is not None else getattr(truth, n) for n in IDENTIFIED]),
         nominal=nominal_vector,
         params=params,
         stiffness=stiffness,
