@@ -213,6 +213,7 @@ __all__ = [
     "ident_ekf",
     "ident_ekf_cost",
     "ident_sensitivities",
+    "ident_structure",
     "karnopp_friction",
     "motor_angle",
     "mpc_settings_defaults",
@@ -467,6 +468,7 @@ def ident_sensitivities(
     sample_time: float = 1e-3,
     substeps: int = 4,
 ) -> tuple[_F64, _F64, _F64]: ...
+def ident_structure(params: Any) -> tuple[list[str], list[float]]: ...
 def ident_design(
     problem: _DesignProblem,
     levels: _F64,

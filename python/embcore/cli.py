@@ -162,7 +162,8 @@ def _identify(args: argparse.Namespace) -> int:
     from embcore.errors import InputError
     from embcore.ident import IDENTIFIED, estimate_pem_pooled, estimators
     from embcore.ident.experiment import experiment_from_log, simulate_experiment_logs
-    from embcore.ident.study import WEAK_RELATIVE_BOUND, run_study
+    from embcore.ident.model import WEAK_RELATIVE_BOUND
+    from embcore.ident.study import run_study
 
     paths = list(args.logs)
     if args.simulate:

@@ -23,8 +23,8 @@ __all__ = ["Params", "clamp_force", "motor_angle"]
 
 # The thesis' parameter sets, written once in the Rust core. ``i_max`` is left out: None (the
 # default) means Tm_max/Kt, which is what the tables give.
-_TABLE_3_1 = {name: value for name, value in _core.parameter_set("nominal") if name != "i_max"}
-_TABLE_4_3 = {name: value for name, value in _core.parameter_set("optimised") if name != "i_max"}
+_TABLE_3_1: dict[str, Any] = {name: value for name, value in _core.parameter_set("nominal") if name != "i_max"}
+_TABLE_4_3: dict[str, Any] = {name: value for name, value in _core.parameter_set("optimised") if name != "i_max"}
 
 
 @dataclass(frozen=True)
@@ -177,6 +177,8 @@ class Params:
                 f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(names))}"
             )
         curve = changes.get("stiffness", self.stiffness)
+        if curve is not None and not isinstance(curve, Stiffness):
+            raise ParameterError(f"parameter `stiffness` = {curve!r} is invalid: allowed an embcore.Stiffness or None")
         if isinstance(curve, Stiffness) and curve.kind == "cubic":
             if {"k1", "k2"} & set(changes):
                 raise ParameterError("give either k1, k2 or stiffness=Stiffness.cubic(k1, k2), not both")

@@ -169,7 +169,7 @@ class Stiffness:
         flat, shape = vectorised("clamp_force", clamp_force)
         return restore(_core.stiffness_inverse(self, flat), shape)
 
-    def _curve(self, motor_angle: ArrayLike, order: int) -> Any:
+    def _curve(self, motor_angle: ArrayLike, order: Literal[0, 1, 2]) -> Any:
         flat, shape = vectorised("motor_angle", motor_angle)
         return restore(_core.stiffness_curve(self, flat, order), shape)
 
