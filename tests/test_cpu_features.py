@@ -5,12 +5,15 @@ them, and AVX2/FMA) with OpenBLAS on its Haswell kernels — agree within stated
 
 - the experiment design's criterion to 1e-6 relative (it is computed without BLAS, so in fact
   bit for bit), and its levels;
-- OEM and PEM estimates from the same design and data: OEM to 1e-6 relative; PEM, whose
-  L-BFGS-B stops at a projected gradient of 1e-7 along a path that BLAS rounding changes (p̄
-  moved by up to 7e-6 relative under the Sandybridge kernels), to 1e-3 of its standard errors;
+- OEM and PEM estimates from the same design and data, to 1e-3 of their standard errors: the
+  trust-region (OEM) and L-BFGS-B (PEM) paths change with BLAS rounding, and a weakly determined
+  parameter ends where the stopping rule lets it (the OEM's Ts0, p̄ ≈ 0.15, moved by 2e-5
+  relative, 6e-5 of its standard error, with the dispatched SIMD off on a 2026-12 machine; PEM's
+  p̄ by up to 7e-6 relative under the Sandybridge kernels);
 - bitwise where all the work is in Rust: an open-loop simulation and a closed-loop run;
 - the quick fig4.1 and table4.1 reproductions: every item's pass/fail identical and every
-  number within 1e-6 relative (the timing item excepted).
+  number within 1e-6 relative, PEM's within 1e-4 (TC's mean error moved by 4e-6 relative with
+  the SIMD off), the timing item excepted.
 
 OPENBLAS_CORETYPE=Haswell is what OpenBLAS picks on most AVX2 machines (this one included), where
 that setting changes numpy's kernels only; so a third child, without the reproductions, also runs
@@ -64,7 +67,7 @@ for identifier in filter(None, sys.argv[2].split(",")):
 print(json.dumps({
     "simd": [f for f in umath.__cpu_dispatch__ if umath.__cpu_features__.get(f)],
     "design_value": design.value, "design_levels": design.levels.tolist(),
-    "oem": oem.p_bar.tolist(), "pem": pem.p_bar.tolist(), "pem_standard_error": pem.standard_error.tolist(),
+    "oem": oem.p_bar.tolist(), "oem_standard_error": oem.standard_error.tolist(), "pem": pem.p_bar.tolist(), "pem_standard_error": pem.standard_error.tolist(),
     "open_loop": digest(open_loop.columns()), "closed_loop": digest(closed_loop.columns()),
     "reproductions": reproductions,
 }))
@@ -122,9 +125,9 @@ def test_same_results_with_and_without_the_dispatched_cpu_features(tmp_path: Pat
     for other in (reduced, sandybridge):
         assert _close(default["design_value"], other["design_value"])
         assert all(_close(a, b) for a, b in zip(default["design_levels"], other["design_levels"], strict=True))
-        assert all(_close(a, b) for a, b in zip(default["oem"], other["oem"], strict=True))
-        shift = [abs(a - b) / s for a, b, s in zip(default["pem"], other["pem"], default["pem_standard_error"], strict=True)]
-        assert max(shift) <= 1e-3, shift
+        for method in ("oem", "pem"):
+            shift = [abs(a - b) / s for a, b, s in zip(default[method], other[method], default[f"{method}_standard_error"], strict=True)]
+            assert max(shift) <= 1e-3, (method, shift)
         assert default["open_loop"] == other["open_loop"]
         assert default["closed_loop"] == other["closed_loop"]
     for identifier, items in default["reproductions"].items():
@@ -133,7 +136,9 @@ def test_same_results_with_and_without_the_dispatched_cpu_features(tmp_path: Pat
         for a, b in zip(items, others):
             assert a["pass"] == b["pass"], (identifier, a, b)
             if isinstance(a["ours"], float):
-                assert _close(a["ours"], b["ours"]), (identifier, a, b)
+                # PEM's summary numbers inherit its BLAS-dependent L-BFGS-B path (see above)
+                rtol = 1e-4 if a["name"].startswith("PEM") else 1e-6
+                assert _close(a["ours"], b["ours"], rtol), (identifier, a, b)
             elif "seconds" not in a["name"]:
                 assert a["ours"] == b["ours"], (identifier, a, b)
         assert not [i["name"] for i in items if i["pass"] is False], identifier
