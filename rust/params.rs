@@ -2,8 +2,8 @@
 //! ("optimised", the simulation truth used by every controller chapter), with validation.
 
 use crate::error::{EmbError, Result};
-use crate::plant::friction::Friction;
-use crate::plant::stiffness::Stiffness;
+use crate::plant::friction::model::Friction;
+use crate::plant::stiffness::curve::Stiffness;
 
 /// Physical, friction, current-loop and limit parameters of the EMB (SPEC §1.1).
 ///
