@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from embcore import Friction, Params, Stiffness
-from embcore.errors import InputError
+from embcore.errors import InputError, ParameterError
 from embcore.ident import (
     Experiment,
     OemResult,
@@ -25,6 +25,8 @@ from embcore.ident import (
     design_experiment,
     estimate_oem,
     estimate_oem_pooled,
+    estimate_pem,
+    estimate_pem_pooled,
     model_experiment,
     parameter_names,
     parameter_values,
@@ -112,6 +114,24 @@ def test_the_true_structure_ranks_first(records: list[Experiment]) -> None:
     # the cubic cannot follow the press curve: its validation force error is many times the noise
     by_name = {s.name: s for s in comparison.scores}
     assert by_name["cubic+lugre"].rmse_force > 5.0 * by_name["table+lugre"].rmse_force
+
+
+def test_pem_identifies_the_press_table_with_the_thesis_friction() -> None:
+    # The EKF has the two states of (3.22): any stiffness curve, the thesis' friction.
+    truth, guess = TRUTH.replace(friction=None), GUESS.replace(friction=None)
+    design = design_experiment(guess, 0.3, seed=0, starts=2, max_iterations=60, candidates=64)
+    reference = designed_force(design, guess)
+    records = [run_experiment(truth, reference, seed=s) for s in range(10)]
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        fit = estimate_pem_pooled([(e.torque, e.measurements) for e in records], nominal=guess, output_noise_std=(20.0, 1.0))
+    assert fit.names == parameter_names(truth) and fit.names[0] == "F1"
+    standard_error = fit.standard_error * parameter_values(guess)
+    for name, t, e, se in zip(fit.names, parameter_values(truth), parameter_values(fit.params), standard_error):
+        assert abs(e - t) <= max(0.05 * abs(t), 3.0 * se), (name, t, e, se)
+    assert 1 / 1.5 < fit.torque_noise_std / 0.014 < 1.5, fit.torque_noise_std
+    with pytest.raises(ParameterError, match="EKF"):
+        estimate_pem(records[0].torque, records[0].measurements, nominal=GUESS)  # LuGre: the OEM's
 
 
 def test_a_polynomial_structure_is_recovered_from_its_own_model_data() -> None:

@@ -337,10 +337,10 @@ def test_lugre_parameters_and_their_errors() -> None:
         simulate_open_loop(P.replace(friction=LUGRE), np.zeros(5), 1e-3, model="discrete")
     from embcore.ident import run_ekf, simulate_identification_model
 
-    for plant in (P.replace(friction=LUGRE), P.replace(stiffness=CURVES["table"])):
-        run = simulate_identification_model(plant, np.full(5, 1.0))  # any structure: see test_ident_structures
-        with pytest.raises(ParameterError, match="EKF .* estimate_oem"):
-            run_ekf(plant, np.zeros(5), run.outputs / [1e-4, 1e-2], torque_noise_variance=1e-4, output_noise_std=(20.0, 1.0))
+    plant = P.replace(friction=LUGRE)
+    run = simulate_identification_model(plant, np.full(5, 1.0))  # any structure: see test_ident_structures
+    with pytest.raises(ParameterError, match="EKF .* estimate_oem"):
+        run_ekf(plant, np.zeros(5), run.outputs / [1e-4, 1e-2], torque_noise_variance=1e-4, output_noise_std=(20.0, 1.0))
 
 
 def test_a_scenario_names_its_friction() -> None:

@@ -7,7 +7,7 @@ use pyo3::prelude::*;
 use super::errors::{guarded, InputError};
 use super::params::params_from;
 use crate::ident::design::{Criterion, DesignProblem};
-use crate::ident::ekf::{ekf_cost, run_ekf, EkfParameters, EkfProblem, N_PARAMS};
+use crate::ident::ekf::{ekf_cost, run_ekf, EkfParameters, EkfProblem};
 use crate::ident::model::{identified, parameter_names};
 use crate::ident::sensitivity::simulate_with_sensitivities;
 use crate::params::EmbParams;
@@ -132,7 +132,7 @@ fn ekf_data<'a>(
 #[allow(clippy::too_many_arguments)]
 fn ekf_problem<'a>(
     base: EmbParams,
-    p_nom: [f64; N_PARAMS],
+    p_nom: &'a [f64],
     p0: [[f64; 2]; 2],
     torque: &'a [f64],
     measurements: &'a [[f64; 2]],
@@ -144,16 +144,16 @@ fn ekf_problem<'a>(
 
 /// One pass of the extended Kalman filter of the prediction-error method (4.13)–(4.18) on the
 /// identification model: predictions ŷ (n+1, 2), innovations (n+1, 2), S (n+1, 2, 2), filtered
-/// states (n+1, 2), filtered covariances (n+1, 2, 2), the cost V and, with `gradient`, ∂V/∂θ (12)
-/// for θ = [p̄ (7), x0 (2), log q, log r1, log r2] (else None). Outputs in scaled units (4.9).
+/// states (n+1, 2), filtered covariances (n+1, 2, 2), the cost V and, with `gradient`, ∂V/∂θ
+/// (np + 5) for θ = [p̄ (np), x0 (2), log q, log r1, log r2] (else None). Outputs in scaled units (4.9).
 #[pyfunction]
 #[pyo3(signature = (params, p_bar, p_nom, x0, p0, q, r, torque, measurements_scaled, sample_time=1e-3, substeps=4, gradient=true))]
 #[allow(clippy::too_many_arguments)]
 pub fn ident_ekf<'py>(
     py: Python<'py>,
     params: &Bound<'py, PyAny>,
-    p_bar: [f64; N_PARAMS],
-    p_nom: [f64; N_PARAMS],
+    p_bar: Vec<f64>,
+    p_nom: Vec<f64>,
     x0: [f64; 2],
     p0: [[f64; 2]; 2],
     q: f64,
@@ -166,13 +166,13 @@ pub fn ident_ekf<'py>(
 ) -> PyResult<EkfArrays<'py>> {
     let base = params_from(params)?;
     let (torque, measurements) = ekf_data(&torque, &measurements_scaled)?;
-    let problem = ekf_problem(base, p_nom, p0, torque, &measurements, sample_time, substeps);
+    let problem = ekf_problem(base, &p_nom, p0, torque, &measurements, sample_time, substeps);
     let parameters = EkfParameters { p_bar, x0, torque_noise_variance: q, output_noise_variance: r };
     let run = py.detach(|| guarded(|| run_ekf(&problem, &parameters, gradient)))?;
     let rows = run.predictions.len();
     let pairs = |v: &[[f64; 2]]| -> Vec<f64> { v.iter().flatten().copied().collect() };
     let matrices = |v: &[[[f64; 2]; 2]]| -> Vec<f64> { v.iter().flatten().flatten().copied().collect() };
-    let gradient = run.gradient.map(|g| PyArray1::from_vec(py, g.to_vec()).into_any());
+    let gradient = run.gradient.map(|g| PyArray1::from_vec(py, g).into_any());
     Ok((
         PyArray1::from_vec(py, pairs(&run.predictions)).reshape([rows, 2])?.into_any(),
         PyArray1::from_vec(py, pairs(&run.innovations)).reshape([rows, 2])?.into_any(),
@@ -191,8 +191,8 @@ pub fn ident_ekf<'py>(
 pub fn ident_ekf_cost<'py>(
     py: Python<'py>,
     params: &Bound<'py, PyAny>,
-    p_bar: [f64; N_PARAMS],
-    p_nom: [f64; N_PARAMS],
+    p_bar: Vec<f64>,
+    p_nom: Vec<f64>,
     x0: [f64; 2],
     p0: [[f64; 2]; 2],
     q: f64,
@@ -204,7 +204,7 @@ pub fn ident_ekf_cost<'py>(
 ) -> PyResult<f64> {
     let base = params_from(params)?;
     let (torque, measurements) = ekf_data(&torque, &measurements_scaled)?;
-    let problem = ekf_problem(base, p_nom, p0, torque, &measurements, sample_time, substeps);
+    let problem = ekf_problem(base, &p_nom, p0, torque, &measurements, sample_time, substeps);
     let parameters = EkfParameters { p_bar, x0, torque_noise_variance: q, output_noise_variance: r };
     py.detach(|| guarded(|| ekf_cost(&problem, &parameters)))
 }

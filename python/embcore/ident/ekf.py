@@ -12,7 +12,9 @@ filtered covariances symmetric positive semi-definite. The PEM cost is
 
 over the n + 1 innovations ε_k of the scaled outputs, and its exact gradient (forward-mode
 automatic differentiation through the filter and the implicit steps) is with respect to
-θ = [p̄ (7), x0 (2), log Q, log r1, log r2], see :data:`GRADIENT_ORDER`. Since log r of the scaled
+θ = [p̄ (np), x0 (2), log Q, log r1, log r2], see :func:`gradient_order` (:data:`GRADIENT_ORDER` for
+the thesis' structure). Any stiffness curve; the thesis' friction only (the filter has the two
+states of (3.22), not LuGre's bristles). Since log r of the scaled
 and of the physical variance differ by a constant, the last two entries are the same in either
 unit. :func:`ekf_cost` is the cost alone, the fast path for line searches.
 """
@@ -31,21 +33,32 @@ from embcore.params import Params
 
 from .model import IDENTIFIED, model_inputs, parameter_names
 
-__all__ = ["GRADIENT_ORDER", "EkfRun", "ekf_cost", "run_ekf"]
+__all__ = ["GRADIENT_ORDER", "EkfRun", "ekf_cost", "gradient_order", "run_ekf"]
 
 FloatArray = NDArray[np.float64]
 _SCALE = np.array([1e-4, 1e-2])
 
-#: The coordinates θ of :attr:`EkfRun.gradient`: p̄ (order :data:`IDENTIFIED`), the initial
-#: state [rad, rad/s], the logs of Q and of the two output-noise variances.
-GRADIENT_ORDER = (
-    *IDENTIFIED,
-    "motor_angle_0",
-    "motor_speed_0",
-    "log_torque_noise_variance",
-    "log_force_noise_variance",
-    "log_speed_noise_variance",
-)
+_NOISE_ORDER = ("motor_angle_0", "motor_speed_0", "log_torque_noise_variance", "log_force_noise_variance", "log_speed_noise_variance")
+
+#: The coordinates θ of :attr:`EkfRun.gradient` for the thesis' structure: p̄ (order
+#: :data:`IDENTIFIED`), the initial state [rad, rad/s], the logs of Q and of the two
+#: output-noise variances.
+GRADIENT_ORDER = (*IDENTIFIED, *_NOISE_ORDER)
+
+
+def check_filter_structure(model: Params) -> None:
+    """Errors unless the filter can run on ``model``: any stiffness curve, the thesis' friction."""
+    if model.friction_model.kind != "thesis":
+        raise ParameterError(
+            "the prediction-error method's EKF (4.13) has the two states of (3.22) and the thesis' friction, "
+            f"not {model.friction_model.kind} friction with its bristle state; identify this calliper with "
+            "estimate_oem or estimate_oem_pooled"
+        )
+
+
+def gradient_order(params: Params) -> tuple[str, ...]:
+    """The coordinates θ of :attr:`EkfRun.gradient` for ``params``' model structure."""
+    return (*parameter_names(params), *_NOISE_ORDER)
 
 
 @dataclass(frozen=True)
@@ -66,8 +79,8 @@ class EkfRun:
         P_k⁺ [rad², rad²/s, rad²/s²].
     cost : float
         The PEM cost V (4.18).
-    gradient : ndarray, shape (12,), or None
-        ∂V/∂θ in the order of :data:`GRADIENT_ORDER` (None unless asked for).
+    gradient : ndarray, shape (np + 5,), or None
+        ∂V/∂θ in the order of :func:`gradient_order` (None unless asked for).
     """
 
     predictions: FloatArray
@@ -125,12 +138,7 @@ def _arguments(
 ) -> _CoreArguments:
     """Validate the inputs (errors name the argument) and turn them into the core's arguments."""
     for model in (params, nominal if nominal is not None else params):
-        if parameter_names(model) != IDENTIFIED:
-            raise ParameterError(
-                f"the prediction-error method's EKF (4.13) is written for the thesis' structure (cubic stiffness, "
-                f"the thesis' friction), not {model.stiffness_curve.kind} stiffness with {model.friction_model.kind} "
-                "friction; identify this calliper with estimate_oem or estimate_oem_pooled"
-            )
+        check_filter_structure(model)
     base, bar, p_nom, start = model_inputs(params, p_bar, nominal, x0, eps)
     p0 = as_float_array("initial_covariance", initial_covariance)
     if p0.shape != (2, 2):
@@ -191,10 +199,11 @@ def run_ekf(
         model of the output-error method; the noise enters after the limit).
     measurements : array_like, shape (n + 1, 2)
         Measured [clamp force N, motor speed rad/s] at the n + 1 sample instants.
-    p_bar : array_like, shape (7,), optional
+    p_bar : array_like, shape (np,), optional
         Normalised parameters; default: those of ``params`` relative to ``nominal``.
     nominal : Params, optional
-        The normalisation p_nom (default Table 3.1).
+        The normalisation p_nom, of ``params``' structure (default
+        :func:`~embcore.ident.default_nominal`: Table 3.1 for the thesis' structure).
     x0 : array_like, shape (2,)
         Prior state at sample 0 [rad, rad/s].
     initial_covariance : array_like, shape (2, 2)

@@ -23,8 +23,8 @@ from embcore._arrays import as_float_array, as_vector
 from embcore.errors import InputError
 from embcore.params import Params
 
-from .ekf import run_ekf
-from .model import IDENTIFIED, parameter_table
+from .ekf import check_filter_structure, run_ekf
+from .model import parameter_names, parameter_table, parameter_values, with_parameter_values
 from .oem import estimate_oem
 
 if TYPE_CHECKING:
@@ -44,9 +44,9 @@ class PemResult:
 
     Attributes
     ----------
-    p_bar : ndarray (7,)
-        Normalised estimate (relative to ``nominal``), order :data:`IDENTIFIED`.
-    standard_error : ndarray (7,)
+    p_bar : ndarray (np,)
+        Normalised estimate (relative to ``nominal``), order :attr:`names`.
+    standard_error : ndarray (np,)
         Standard errors of p̄ from the observed information at the optimum.
     x0 : ndarray (2,) or (records, 2)
         Estimated (or given) initial state [rad, rad/s]; one row per record when pooled.
@@ -65,6 +65,8 @@ class PemResult:
     iterations : int
         L-BFGS-B iterations.
     warnings : list of str
+    names : tuple of str
+        The identified parameters (:func:`~embcore.ident.parameter_names` of the structure).
     """
 
     p_bar: FloatArray
@@ -78,6 +80,7 @@ class PemResult:
     condition_number: float
     iterations: int
     warnings: list[str] = field(default_factory=list)
+    names: tuple[str, ...] = ()
 
     @property
     def torque_noise_std(self) -> float:
@@ -106,6 +109,9 @@ def estimate_pem(
     max_iterations: int = 300,
 ) -> PemResult:
     """Estimate the friction and stiffness parameters and the torque noise from one experiment.
+
+    The parameters are those of ``nominal``'s structure (any stiffness curve: a table's forces,
+    a polynomial's coefficients; the thesis' friction, since the filter has two states).
 
     From one 0.3 s record Q is barely identifiable (its Cramér–Rao std in log Q is ≈ 1.3 at
     20 N / 1 rad/s sensor noise) and the parameters absorb much of the noise-driven drift, so
@@ -189,6 +195,9 @@ def _estimate(
     max_iterations: int,
 ) -> PemResult:
     base = nominal if nominal is not None else Params.nominal()
+    check_filter_structure(base)
+    names = parameter_names(base)
+    k = len(names)
     data = []
     for j, (torque, measurements) in enumerate(records):
         u = as_vector("torque", torque)
@@ -211,28 +220,29 @@ def _estimate(
         start = estimate_oem(data[0][0], data[0][1], nominal=base, x0=x0, estimate_initial_state=estimate_initial_state,
                              bounds=bounds, sample_time=sample_time, substeps=substeps, eps=eps)  # fmt: skip
     r0 = known_r if known_r is not None else np.diag(start.residual_covariance)
-    # θ = [p̄ (7), log Q, log r1, log r2, x0 of each record (2m)]; `estimated` picks the free ones.
+    # θ = [p̄ (k), log Q, log r1, log r2, x0 of each record (2m)]; `estimated` picks the free ones.
     x0_start = np.tile(start.x0 if estimate_initial_state else as_vector("x0", x0), m)
     theta0 = np.concatenate([np.clip(start.p_bar, lo * 1.0001, hi * 0.9999), [np.log(torque_noise_std**2)], np.log(r0), x0_start])
-    estimated = np.array([True] * 7 + [estimate_torque_noise] + [known_r is None] * 2 + [estimate_initial_state] * (2 * m))
+    estimated = np.array([True] * k + [estimate_torque_noise] + [known_r is None] * 2 + [estimate_initial_state] * (2 * m))
     all_scale = np.concatenate([np.maximum(start.standard_error, 1e-4), [1.0, 1.0, 1.0], np.tile([1e-3, 0.1], m)])
     x0_lower = np.tile([b[0] for b in _X0_BOUNDS], m)
     x0_upper = np.tile([b[1] for b in _X0_BOUNDS], m)
-    all_lower = np.concatenate([np.full(7, lo), theta0[7:10] - _LOG_VARIANCE_RANGE, x0_lower])
-    all_upper = np.concatenate([np.full(7, hi), theta0[7:10] + _LOG_VARIANCE_RANGE, x0_upper])
+    all_lower = np.concatenate([np.full(k, lo), theta0[k:k + 3] - _LOG_VARIANCE_RANGE, x0_lower])
+    all_upper = np.concatenate([np.full(k, hi), theta0[k:k + 3] + _LOG_VARIANCE_RANGE, x0_upper])
 
     def cost_and_gradient(theta: FloatArray) -> tuple[float, FloatArray]:
         total, gradient = 0.0, np.zeros(theta.size)
         for j, (u, y) in enumerate(data):
-            run = run_ekf(base, u, y, p_bar=theta[:7], nominal=base, x0=theta[10 + 2 * j : 12 + 2 * j],
-                          torque_noise_variance=float(np.exp(theta[7])), output_noise_variance=np.exp(theta[8:10]),
+            first = k + 3 + 2 * j
+            run = run_ekf(base, u, y, p_bar=theta[:k], nominal=base, x0=theta[first : first + 2],
+                          torque_noise_variance=float(np.exp(theta[k])), output_noise_variance=np.exp(theta[k + 1:k + 3]),
                           sample_time=sample_time, substeps=substeps, eps=eps)  # fmt: skip
             assert run.gradient is not None
             g = np.asarray(run.gradient)  # order: p̄, x0, log Q, log r1, log r2
             total += float(run.cost)
-            gradient[:7] += g[:7]
-            gradient[7:10] += g[9:12]
-            gradient[10 + 2 * j : 12 + 2 * j] = g[7:9]
+            gradient[:k] += g[:k]
+            gradient[k:k + 3] += g[k + 2:k + 5]
+            gradient[first : first + 2] = g[k:k + 2]
         return total, gradient
 
     def solve(theta_start: FloatArray, free: NDArray[np.bool_]) -> tuple[FloatArray, Any]:
@@ -265,25 +275,25 @@ def _estimate(
     if eig.min() <= 0 or condition > 1e12:
         notes.append(f"observed information is ill-conditioned or indefinite (condition number {condition:.2e})")
     covariance = np.linalg.pinv(information) * np.outer(scale, scale)
-    standard_error = np.sqrt(np.maximum(np.diag(covariance)[:7], 0.0))
-    at_bound = [n for n, v in zip(IDENTIFIED, theta[:7]) if v <= lo * 1.001 or v >= hi * 0.999]
+    standard_error = np.sqrt(np.maximum(np.diag(covariance)[:k], 0.0))
+    at_bound = [n for n, v in zip(names, theta[:k]) if v <= lo * 1.001 or v >= hi * 0.999]
     if at_bound:
         notes.append("estimate at a bound: " + ", ".join(at_bound))
-    if estimate_torque_noise and theta[7] <= all_lower[7] + 1e-6:
+    if estimate_torque_noise and theta[k] <= all_lower[k] + 1e-6:
         notes.append("torque-noise variance Q at its lower bound: not identifiable from these data")
     if not fit.success:
         notes.append(f"L-BFGS-B stopped: {fit.message}")
     for note in notes:
         warnings.warn(note, RuntimeWarning, stacklevel=3)
-    values = {n: float(theta[i] * getattr(base, n)) for i, n in enumerate(IDENTIFIED)}
     try:
-        params = base.replace(**values)
+        params = with_parameter_values(base, theta[:k] * parameter_values(base))
     except ValueError as error:
         notes.append(f"estimated parameters are not a valid parameter set: {error}")
         params = base
-    initial = theta[10:].reshape(m, 2)
-    return PemResult(theta[:7].copy(), standard_error, initial[0].copy() if m == 1 else initial.copy(), params,
-                     float(np.exp(theta[7])), np.exp(theta[8:10]), float(fit.fun), at_bound, condition, int(fit.nit), notes)  # fmt: skip
+    initial = theta[k + 3:].reshape(m, 2)
+    return PemResult(theta[:k].copy(), standard_error, initial[0].copy() if m == 1 else initial.copy(), params,
+                     float(np.exp(theta[k])), np.exp(theta[k + 1:k + 3]), float(fit.fun), at_bound, condition, int(fit.nit), notes,
+                     names)  # fmt: skip
 
 
 def _observed_information(gradient: object, z: FloatArray, step: float = 1e-3) -> FloatArray:

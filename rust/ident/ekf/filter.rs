@@ -3,7 +3,7 @@
 
 use nalgebra::{Matrix2, Vector2};
 
-use super::{EkfProblem, EkfRun, N_PARAMS};
+use super::{EkfProblem, EkfRun};
 use crate::error::{EmbError, Result};
 use crate::ident::model::{inverse2 as inverse, IdentModel};
 use crate::ident::sensitivity::{implicit_step, OUTPUT_SCALE};
@@ -24,13 +24,13 @@ fn real_matrix<T: Scalar>(m: &Matrix2<T>) -> [[f64; 2]; 2] {
 pub(super) fn filter<T: Scalar>(
     problem: &EkfProblem,
     physical: &EmbParams,
-    p_bar: &[T; N_PARAMS],
+    p_bar: &[T],
     x0: [T; 2],
     q: T,
     r: [T; 2],
     mut record: Option<&mut EkfRun>,
 ) -> Result<T> {
-    let model = IdentModel::normalised(&problem.base, p_bar, &problem.p_nom)?;
+    let model = IdentModel::normalised(&problem.base, p_bar, problem.p_nom)?;
     let model_re = model.real();
     let h = problem.sample_time / problem.substeps as f64;
     let h_t = T::from(h);

@@ -33,7 +33,7 @@
 use nalgebra::{Const, U1};
 use num_dual::DualSVec64;
 
-use super::model::with_parameters;
+use super::model::{check_count, with_parameters, MAX_IDENTIFIED};
 use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
 use filter::filter;
@@ -42,24 +42,17 @@ mod filter;
 #[cfg(test)]
 mod tests;
 
-/// The identified parameters of the filter's model: the thesis' structure, [k1, k2, TC, Ts0,
-/// Tv, mu_s, omega_s] (the filter is written for its two states and Appendix B's Jacobian).
-pub const N_PARAMS: usize = 7;
-
-/// Length of the gradient: p̄ (7), x0 (2), log Q, log r1, log r2.
-pub const N_GRADIENT: usize = N_PARAMS + 5;
-
-/// The forward-mode dual number that carries ∂/∂θ.
-pub type Dual = DualSVec64<N_GRADIENT>;
-
+/// The coordinates of θ after p̄: x0 (2), log Q, log r1, log r2.
+pub const N_NOISE: usize = 5;
 
 /// What the filter is run on: the data and the settings that are not estimated.
 #[derive(Debug, Clone, Copy)]
 pub struct EkfProblem<'a> {
     /// J, N, eps, Tm_max and the parameters not identified.
     pub base: EmbParams,
-    /// The normalisation p_nom of p̄ (4.8).
-    pub p_nom: [f64; N_PARAMS],
+    /// The normalisation p_nom of p̄ (4.8), one value per identified parameter of `base`'s
+    /// structure (any stiffness curve; the thesis' friction: the filter has two states).
+    pub p_nom: &'a [f64],
     /// Measured motor torque u_k, held over sample k [N·m]: n values.
     pub torque: &'a [f64],
     /// Measured scaled outputs y_k = [Fcl/10⁴, ω/10²] at the n + 1 sample instants.
@@ -73,10 +66,10 @@ pub struct EkfProblem<'a> {
 }
 
 /// The filter parameters θ that the PEM estimates.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, PartialEq)]
 pub struct EkfParameters {
-    /// Normalised parameters p̄ = [k1, k2, TC, Ts0, Tv, mu_s, omega_s] / p_nom.
-    pub p_bar: [f64; N_PARAMS],
+    /// Normalised parameters p̄ = p / p_nom (the thesis': [k1, k2, TC, Ts0, Tv, mu_s, omega_s]).
+    pub p_bar: Vec<f64>,
     /// Prior state at sample 0 [rad, rad/s].
     pub x0: [f64; 2],
     /// Q: variance of the torque noise v_k [N·m²], > 0.
@@ -87,23 +80,22 @@ pub struct EkfParameters {
 
 impl EkfParameters {
     /// θ = [p̄, x0, log Q, log r1, log r2], the coordinates of [`EkfRun::gradient`].
-    pub fn to_theta(&self) -> [f64; N_GRADIENT] {
-        let mut theta = [0.0; N_GRADIENT];
-        theta[..N_PARAMS].copy_from_slice(&self.p_bar);
-        theta[N_PARAMS..N_PARAMS + 2].copy_from_slice(&self.x0);
-        theta[N_PARAMS + 2] = self.torque_noise_variance.ln();
-        theta[N_PARAMS + 3] = self.output_noise_variance[0].ln();
-        theta[N_PARAMS + 4] = self.output_noise_variance[1].ln();
+    pub fn to_theta(&self) -> Vec<f64> {
+        let mut theta = self.p_bar.clone();
+        theta.extend_from_slice(&self.x0);
+        theta.push(self.torque_noise_variance.ln());
+        theta.extend(self.output_noise_variance.map(f64::ln));
         theta
     }
 
-    /// The inverse of [`EkfParameters::to_theta`].
-    pub fn from_theta(theta: &[f64; N_GRADIENT]) -> Self {
+    /// The inverse of [`EkfParameters::to_theta`] (θ has np + 5 entries).
+    pub fn from_theta(theta: &[f64]) -> Self {
+        let np = theta.len().saturating_sub(N_NOISE);
         Self {
-            p_bar: std::array::from_fn(|i| theta[i]),
-            x0: [theta[N_PARAMS], theta[N_PARAMS + 1]],
-            torque_noise_variance: theta[N_PARAMS + 2].exp(),
-            output_noise_variance: [theta[N_PARAMS + 3].exp(), theta[N_PARAMS + 4].exp()],
+            p_bar: theta[..np].to_vec(),
+            x0: [theta[np], theta[np + 1]],
+            torque_noise_variance: theta[np + 2].exp(),
+            output_noise_variance: [theta[np + 3].exp(), theta[np + 4].exp()],
         }
     }
 }
@@ -123,8 +115,8 @@ pub struct EkfRun {
     pub filtered_covariances: Vec<[[f64; 2]; 2]>,
     /// The PEM cost V (4.18).
     pub cost: f64,
-    /// ∂V/∂θ, θ = [p̄ (7), x0 (2), log Q, log r1, log r2], when asked for.
-    pub gradient: Option<[f64; N_GRADIENT]>,
+    /// ∂V/∂θ, θ = [p̄ (np), x0 (2), log Q, log r1, log r2], when asked for.
+    pub gradient: Option<Vec<f64>>,
 }
 
 impl EkfRun {
@@ -148,7 +140,9 @@ fn invalid(name: &'static str, reason: String) -> EmbError {
 /// Check every input; the parameters with p̄ substituted (for the f64 Newton solves).
 fn validate(problem: &EkfProblem, theta: &EkfParameters) -> Result<EmbParams> {
     check_finite("p_bar", &theta.p_bar)?;
-    check_finite("p_nom", &problem.p_nom)?;
+    check_finite("p_nom", problem.p_nom)?;
+    check_count(&problem.base, "p_bar", &theta.p_bar)?;
+    check_count(&problem.base, "p_nom", problem.p_nom)?;
     check_finite("x0", &theta.x0)?;
     check_finite("torque", problem.torque)?;
     let q = theta.torque_noise_variance;
@@ -186,9 +180,8 @@ fn validate(problem: &EkfProblem, theta: &EkfParameters) -> Result<EmbParams> {
         return Err(invalid("substeps", format!("{substeps}; allowed 1..=10000")));
     }
     problem.base.validate()?;
-    problem.base.cubic_stiffness("the EKF of the prediction-error method (4.13)")?;
     problem.base.thesis_friction("the EKF of the prediction-error method (4.13)")?;
-    let p = with_parameters(&problem.base, &theta.p_bar, &problem.p_nom)?;
+    let p = with_parameters(&problem.base, &theta.p_bar, problem.p_nom)?;
     // As in `simulate_with_sensitivities`: no full validation of a trial point, only the divisors.
     if p.omega_s.is_nan() || p.omega_s <= 0.0 {
         return Err(EmbError::InvalidParameter { name: "omega_s", value: p.omega_s, allowed: "> 0 rad/s".into() });
@@ -196,31 +189,40 @@ fn validate(problem: &EkfProblem, theta: &EkfParameters) -> Result<EmbParams> {
     Ok(p)
 }
 
-/// Run the filter: the trajectory, the cost V and, with `gradient`, ∂V/∂θ (forward-mode AD).
+/// The filter in `DualSVec64<G>` (G ≥ np + 5): the cost and ∂V/∂θ.
+fn gradient_pass<const G: usize>(problem: &EkfProblem, physical: &EmbParams, parameters: &EkfParameters, out: &mut EkfRun) -> Result<(f64, Vec<f64>)> {
+    let theta = parameters.to_theta();
+    let np = parameters.p_bar.len();
+    // θ_i + dθ_i; Q = exp(log Q) gets derivative Q with its value kept exactly as given.
+    let seed = |i: usize, value: f64, slope: f64| DualSVec64::<G>::from(value) + DualSVec64::<G>::from_re(0.0).derivative(i) * slope;
+    let p_bar: Vec<DualSVec64<G>> = (0..np).map(|i| seed(i, theta[i], 1.0)).collect();
+    let x0 = [seed(np, theta[np], 1.0), seed(np + 1, theta[np + 1], 1.0)];
+    let q = parameters.torque_noise_variance;
+    let [r1, r2] = parameters.output_noise_variance;
+    let cost = filter(problem, physical, &p_bar, x0, seed(np + 2, q, q), [seed(np + 3, r1, r1), seed(np + 4, r2, r2)], Some(out))?;
+    let g = cost.eps.unwrap_generic(Const::<G>, U1);
+    Ok((cost.re, (0..np + N_NOISE).map(|i| g[i]).collect()))
+}
+
+/// Run the filter: the trajectory, the cost V and, with `gradient`, ∂V/∂θ (forward-mode AD in a
+/// dual number just wide enough: 12 entries for the thesis' seven parameters).
 pub fn run_ekf(problem: &EkfProblem, parameters: &EkfParameters, gradient: bool) -> Result<EkfRun> {
     let physical = validate(problem, parameters)?;
     let rows = crate::sim::resources::check_rows("measurements", problem.measurements.len() as u64, 8 * 24)?;
     let mut out = EkfRun::with_capacity(rows);
     if gradient {
-        let theta = parameters.to_theta();
-        // θ_i + dθ_i; Q = exp(log Q) gets derivative Q with its value kept exactly as given.
-        let seed = |i: usize, value: f64, slope: f64| Dual::from(value) + Dual::from_re(0.0).derivative(i) * slope;
-        let p_bar: [Dual; N_PARAMS] = std::array::from_fn(|i| seed(i, theta[i], 1.0));
-        let x0 = [seed(N_PARAMS, theta[N_PARAMS], 1.0), seed(N_PARAMS + 1, theta[N_PARAMS + 1], 1.0)];
-        let q = parameters.torque_noise_variance;
-        let [r1, r2] = parameters.output_noise_variance;
-        let cost = filter(
-            problem,
-            &physical,
-            &p_bar,
-            x0,
-            seed(N_PARAMS + 2, q, q),
-            [seed(N_PARAMS + 3, r1, r1), seed(N_PARAMS + 4, r2, r2)],
-            Some(&mut out),
-        )?;
-        out.cost = cost.re;
-        let g = cost.eps.unwrap_generic(Const::<N_GRADIENT>, U1);
-        out.gradient = Some(std::array::from_fn(|i| g[i]));
+        let width = parameters.p_bar.len() + N_NOISE;
+        let (cost, g) = if width <= 12 {
+            gradient_pass::<12>(problem, &physical, parameters, &mut out)?
+        } else if width <= 24 {
+            gradient_pass::<24>(problem, &physical, parameters, &mut out)?
+        } else if width <= 40 {
+            gradient_pass::<40>(problem, &physical, parameters, &mut out)?
+        } else {
+            gradient_pass::<{ MAX_IDENTIFIED + N_NOISE }>(problem, &physical, parameters, &mut out)?
+        };
+        out.cost = cost;
+        out.gradient = Some(g);
     } else {
         out.cost = filter(
             problem,
@@ -232,7 +234,7 @@ pub fn run_ekf(problem: &EkfProblem, parameters: &EkfParameters, gradient: bool)
             Some(&mut out),
         )?;
     }
-    if !out.cost.is_finite() || out.gradient.is_some_and(|g| g.iter().any(|v| !v.is_finite())) {
+    if !out.cost.is_finite() || out.gradient.as_ref().is_some_and(|g| g.iter().any(|v| !v.is_finite())) {
         return Err(EmbError::Integration { time: 0.0, reason: format!("the PEM cost or its gradient is not finite ({})", out.cost) });
     }
     Ok(out)

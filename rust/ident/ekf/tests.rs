@@ -14,6 +14,9 @@ use rand_distr::{Distribution, StandardNormal};
 const TORQUE_NOISE: f64 = 0.014;
 const OUTPUT_NOISE: [f64; 2] = [20.0, 1.0];
 
+const N_PARAMS: usize = 7;
+const N_GRADIENT: usize = N_PARAMS + N_NOISE;
+
 struct Data {
     base: EmbParams,
     p_nom: [f64; N_PARAMS],
@@ -48,7 +51,7 @@ fn data(seed: u64) -> Data {
 fn problem(d: &Data, p0: [[f64; 2]; 2]) -> EkfProblem<'_> {
     EkfProblem {
         base: d.base,
-        p_nom: d.p_nom,
+        p_nom: &d.p_nom,
         torque: &d.torque,
         measurements: &d.measurements,
         initial_covariance: p0,
@@ -59,7 +62,7 @@ fn problem(d: &Data, p0: [[f64; 2]; 2]) -> EkfProblem<'_> {
 
 fn true_parameters(d: &Data) -> EkfParameters {
     EkfParameters {
-        p_bar: d.truth,
+        p_bar: d.truth.to_vec(),
         x0: [0.0, 0.0],
         torque_noise_variance: TORQUE_NOISE * TORQUE_NOISE,
         output_noise_variance: std::array::from_fn(|o| (OUTPUT_NOISE[o] * OUTPUT_SCALE[o]).powi(2)),
@@ -72,10 +75,10 @@ fn true_parameters(d: &Data) -> EkfParameters {
 const STEPS: [f64; N_GRADIENT] = [3e-6, 3e-6, 1e-5, 1e-5, 1e-5, 1e-5, 1e-5, 1e-4, 1e-3, 1e-4, 1e-4, 1e-4];
 
 /// Fourth-order central differences of the f64 cost along each entry of θ.
-fn cost_differences(problem: &EkfProblem, theta: &[f64; N_GRADIENT]) -> [f64; N_GRADIENT] {
+fn cost_differences(problem: &EkfProblem, theta: &[f64]) -> [f64; N_GRADIENT] {
     std::array::from_fn(|i| {
         let at = |s: f64| {
-            let mut t = *theta;
+            let mut t = theta.to_vec();
             t[i] += s * STEPS[i];
             ekf_cost(problem, &EkfParameters::from_theta(&t)).unwrap()
         };
@@ -105,7 +108,7 @@ fn random_case(d: &Data, rng: &mut ChaCha8Rng) -> (EkfParameters, [[f64; 2]; 2])
 /// is not smooth across a stencil that moves one of these states over the contact point.
 fn contact_pattern(problem: &EkfProblem, parameters: &EkfParameters) -> Vec<bool> {
     let run = run_ekf(problem, parameters, false).unwrap();
-    let p = with_parameters(&problem.base, &parameters.p_bar, &problem.p_nom).unwrap();
+    let p = with_parameters(&problem.base, &parameters.p_bar, problem.p_nom).unwrap();
     let h = problem.sample_time / problem.substeps as f64;
     let mut pattern = Vec::new();
     for (k, x) in run.filtered_states.iter().enumerate() {
@@ -239,7 +242,7 @@ fn bad_inputs_are_errors_naming_the_input() {
         other => panic!("expected an input error, got {other:?}"),
     };
     let with = |f: &dyn Fn(&mut EkfParameters)| {
-        let mut t = good;
+        let mut t = good.clone();
         f(&mut t);
         name_of(run_ekf(&pr, &t, true))
     };
@@ -253,7 +256,7 @@ fn bad_inputs_are_errors_naming_the_input() {
     let run_with = |p0: [[f64; 2]; 2], measurements: &[[f64; 2]], torque: &[f64], substeps: usize| {
         let problem = EkfProblem {
             base: d.base,
-            p_nom: d.p_nom,
+            p_nom: &d.p_nom,
             torque,
             measurements,
             initial_covariance: p0,
