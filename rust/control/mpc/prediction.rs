@@ -149,7 +149,7 @@ pub fn implicit_speed(a: f64, c: f64, eps: f64) -> f64 {
 /// theorem (F_w = 1 + a·T′, w_a = −T/F_w, w_c = 1/F_w, and
 /// w_xy = −(F_xy + F_xw·w_y + F_yw·w_x + F_ww·w_x·w_y)/F_w with F_aw = T′, F_ww = a·T″), composed
 /// as the second-order Taylor polynomial in the derivative parts of a and c: exact for first-
-/// and second-order scalars, and three products where Newton corrections in dual arithmetic
+/// and second-order scalars, and two products where Newton corrections in dual arithmetic
 /// take eight and two divisions.
 #[inline(always)]
 fn implicit_speed_of<T: Scalar>(a: T, c: T, eps: f64) -> T {
@@ -171,7 +171,7 @@ fn implicit_speed_of<T: Scalar>(a: T, c: T, eps: f64) -> T {
     let waa = -(2.0 * d1 * wa + aw * wa * wa) * inv_fw;
     let wac = -(d1 * wc + aw * wa * wc) * inv_fw;
     let wcc = -(aw * wc * wc) * inv_fw;
-    linear + (da * da * waa + da * dc * (2.0 * wac) + dc * dc * wcc) * 0.5
+    linear + (da * (da * (0.5 * waa) + dc * wac) + dc * (dc * (0.5 * wcc)))
 }
 
 impl Prediction {
