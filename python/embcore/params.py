@@ -177,13 +177,11 @@ class Params:
                 f"unknown parameter(s) {', '.join(unknown)}; allowed: {', '.join(sorted(names))}"
             )
         curve = changes.get("stiffness", self.stiffness)
-        if curve is not None and not isinstance(curve, Stiffness):
-            raise ParameterError(f"parameter `stiffness` = {curve!r} is invalid: allowed an embcore.Stiffness or None")
         if isinstance(curve, Stiffness) and curve.kind == "cubic":
             if {"k1", "k2"} & set(changes):
                 raise ParameterError("give either k1, k2 or stiffness=Stiffness.cubic(k1, k2), not both")
             changes = {**changes, "k1": curve.coefficients[0], "k2": curve.coefficients[1], "stiffness": None}
-        elif curve is not None and {"k1", "k2"} & set(changes):
+        elif isinstance(curve, Stiffness) and {"k1", "k2"} & set(changes):
             raise ParameterError(
                 f"k1, k2 have no effect with a {curve.kind} stiffness; replace(stiffness=Stiffness.cubic(k1, k2)) "
                 "returns to the cubic"

@@ -52,18 +52,6 @@ impl<const N: usize> Chain for Dual2SVec64<N> {
     }
 }
 
-/// Newton corrections an implicit solve must take in `S`'s arithmetic, from the converged real
-/// root, for the derivatives of the root to be exact (implicit-function theorem): each
-/// correction doubles the number of correct derivative orders, 0 → 1 → 3.
-pub const fn newton_corrections<S: Scalar>() -> usize {
-    match S::NDERIV {
-        0 => 0,
-        1 => 1,
-        2 | 3 => 2,
-        _ => 3,
-    }
-}
-
 /// tanh(x) = (1 − e^{−2|x|})/(1 + e^{−2|x|})·sgn x: half the cost of libm's tanh, within 1e-16
 /// absolute (what a friction level times it needs). Beyond |x| = 19 it is ±1 to the last bit;
 /// returning that directly also keeps exp off its underflow path (errno handling), which
@@ -78,22 +66,12 @@ pub fn fast_tanh(x: f64) -> f64 {
     ((1.0 - e) / (1.0 + e)).copysign(x)
 }
 
-/// tanh on any scalar with libm's tanh for the real part (what the f64 plant computes).
-/// num-dual's own tanh, sinh/cosh, overflows to NaN for |x| > 710 (eps·ω reaches 3000).
+/// tanh on any scalar with libm's tanh for the real part (what the f64 plant computes), its
+/// derivatives 1 − t² and −2t·(1 − t²) by the chain rule. num-dual's own tanh, sinh/cosh,
+/// overflows to NaN for |x| > 710 (eps·ω reaches 3000).
 #[inline]
 pub fn tanh<S: Scalar>(x: S) -> S {
-    tanh_from(x, x.re().tanh())
-}
-
-/// tanh on any scalar with [`fast_tanh`] for the real part (the MPC's prediction model).
-#[inline]
-pub fn tanh_fast<S: Scalar>(x: S) -> S {
-    tanh_from(x, fast_tanh(x.re()))
-}
-
-/// tanh(x) from its real value t: derivatives 1 − t² and −2t·(1 − t²) by the chain rule.
-#[inline]
-fn tanh_from<S: Scalar>(x: S, t: f64) -> S {
+    let t = x.re().tanh();
     let d1 = 1.0 - t * t;
     x.chain(t, d1, -2.0 * t * d1)
 }
@@ -126,8 +104,5 @@ mod tests {
             assert!((e2 - (x0 / 10.0).exp()).abs() < 1e-14 * e.re);
         }
         assert!((fast_tanh(0.3) - 0.3_f64.tanh()).abs() < 1e-16);
-        assert_eq!(newton_corrections::<f64>(), 0);
-        assert_eq!(newton_corrections::<DualSVec64<3>>(), 1);
-        assert_eq!(newton_corrections::<Dual2SVec64<3>>(), 2);
     }
 }

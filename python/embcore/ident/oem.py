@@ -235,8 +235,6 @@ def _fit(
         return cache[key]
 
     def stacked_jacobian(whiten: FloatArray, blocks: list[FloatArray]) -> FloatArray:
-        if count == 1:
-            return np.asarray(np.einsum("ij,kjp->kip", whiten, blocks[0]).reshape(-1, width), dtype=np.float64)
         rows = []
         for i, block in enumerate(blocks):
             w = np.einsum("ij,kjp->kip", whiten, block).reshape(-1, npar + 2)

@@ -380,7 +380,7 @@ impl FullOrderPlant {
             self.set_lugre(&x1);
             return Ok(Advance { duration: h, switched: false });
         }
-        let events = SlipEvents { p: &self.params, voltage, slip_sign: None, reaching, held: self.current_held, scale: 1.0 + x0[1].abs() };
+        let events = self.slip_events(voltage, None, reaching, &x0.fixed_rows::<3>(0).into_owned());
         let margin = |x: &Vector4<f64>| events.margin(&x.fixed_rows::<3>(0).into_owned());
         if margin(&x1) >= 0.0 {
             self.set_lugre(&x1);
@@ -390,15 +390,7 @@ impl FullOrderPlant {
         let (tau, x_event) = locate_event(&Sdirk3, &rhs, time, &x0, &x1, h, margin, tolerance)?;
         let event = events.first(&x_event.fixed_rows::<3>(0).into_owned(), &x1.fixed_rows::<3>(0).into_owned());
         self.set_lugre(&x_event);
-        self.state.current = self.state.current.clamp(-limit, limit);
-        match event {
-            SlipEvent::LimitReached(c) => {
-                self.state.current = c * limit;
-                self.current_held = Some(c);
-            }
-            SlipEvent::LimitReleased => self.current_held = None,
-            SlipEvent::SpeedZero(_) => {} // not watched in a LuGre step (no slip sign)
-        }
+        self.take_current_event(event); // ω = 0 is not watched in a LuGre step (no slip sign)
         Ok(Advance { duration: tau, switched: true })
     }
 
@@ -426,34 +418,40 @@ impl FullOrderPlant {
         x0: &Vector3<f64>,
         x1: &Vector3<f64>,
     ) -> Result<Advance> {
-        let limit = self.params.i_max;
         let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign, current_held: self.current_held };
         let events = self.slip_events(voltage, sign, reaching, x0);
         let tolerance = 1e-9 * (1.0 + x0[1].abs());
         let (tau, x_event) = locate_event(&Hybrid(self.explicit), &rhs, time, x0, x1, h, |x| events.margin(x), tolerance)?;
         let event = events.first(&x_event, x1);
         self.set_armature(&x_event);
-        // Two events within the tolerance of each other: whichever is taken, iq stays in range.
+        if let Some(s) = self.take_current_event(event) {
+            self.state.motor_speed = 0.0;
+            self.mode = match self.mode_at_rest() {
+                // Crossing means the net torque opposes s; re-slipping the same way is round-off.
+                Mode::Slip(again) if again == s => Mode::Stick,
+                other => other,
+            };
+        }
+        Ok(Advance { duration: tau, switched: true })
+    }
+
+    /// Apply a current-limit event at the event state (iq kept in range whichever of two events
+    /// within the tolerance of each other is taken); a speed zero is returned to the caller.
+    fn take_current_event(&mut self, event: SlipEvent) -> Option<f64> {
+        let limit = self.params.i_max;
         self.state.current = self.state.current.clamp(-limit, limit);
         match event {
             SlipEvent::LimitReached(c) => {
                 self.state.current = c * limit;
                 self.current_held = Some(c);
+                None
             }
-            SlipEvent::LimitReleased => self.current_held = None,
-            SlipEvent::SpeedZero(s) => {
-                self.state.motor_speed = 0.0;
-                self.mode = match self.mode_at_rest() {
-                    // Crossing means the net torque opposes s; re-slipping the same way is round-off.
-                    Mode::Slip(again) if again == s => {
-                        self.state.motor_speed = 0.0;
-                        Mode::Stick
-                    }
-                    other => other,
-                };
+            SlipEvent::LimitReleased => {
+                self.current_held = None;
+                None
             }
+            SlipEvent::SpeedZero(s) => Some(s),
         }
-        Ok(Advance { duration: tau, switched: true })
     }
 
     fn set_armature(&mut self, x: &Vector3<f64>) {
