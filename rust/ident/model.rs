@@ -170,9 +170,14 @@ impl<T: Scalar> IdentModel<T> {
         self.stiffness.clamp_force(theta)
     }
 
-    /// dFcl/dθ.
+    /// dFcl/dθ. The thesis' cubic in the filter's own operation order, θ·(k1·θ·3 + k2·2), which
+    /// rounds differently from the plant's θ·(θ·3k1 + 2k2): the default's PEM estimates stay
+    /// the same to the bit.
     pub fn clamp_force_slope(&self, theta: T) -> T {
-        self.stiffness.slope(theta)
+        match self.stiffness {
+            Stiffness::Cubic { k1, k2 } if theta.re() > 0.0 => theta * (k1 * theta * 3.0 + k2 * 2.0),
+            _ => self.stiffness.slope(theta),
+        }
     }
 
     /// f(x, Tm) = [ω, (Tm − N·Fcl − Tf)/J, ż] (3.22): the smooth friction (3.11)–(3.12) with
