@@ -11,7 +11,7 @@
 //! bristle state; x = [θ, ω, z] (z stays 0 with the thesis' friction). Its operations are those
 //! of the plant's `reduced_rhs` and `LuGreReducedRhs`, so the f64 model is the plant to the bit.
 
-use nalgebra::{Matrix2, Vector2, Vector3};
+use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
@@ -230,6 +230,32 @@ impl<T: Scalar> IdentModel<T> {
     }
 }
 
+impl<T: Scalar> IdentModel<T> {
+    /// ∂f/∂x of the three-state model (LuGre's bristles; with the thesis' friction z does not
+    /// enter and the upper 2×2 block is [`Self::jacobian2`]).
+    pub fn jacobian3(&self, x: &Vector3<T>) -> Matrix3<T> {
+        let Some(lugre) = &self.lugre else {
+            let j = self.jacobian2(&Vector2::new(x[0], x[1]));
+            return Matrix3::new(j[(0, 0)], j[(0, 1)], T::zero(), j[(1, 0)], j[(1, 1)], T::zero(), T::zero(), T::zero(), T::zero());
+        };
+        let (theta, omega) = (x[0], x[1]);
+        let slope = self.stiffness.slope(theta);
+        let d = lugre.partials(self.clamp_force(theta), slope, omega, x[2]);
+        let inv_j = 1.0 / self.inertia;
+        Matrix3::new(
+            T::zero(),
+            T::one(),
+            T::zero(),
+            -(slope * self.gear + d.torque[0]) * inv_j,
+            -d.torque[1] * inv_j,
+            -d.torque[2] * inv_j,
+            d.rate[0],
+            d.rate[1],
+            d.rate[2],
+        )
+    }
+}
+
 /// Closed-form inverse of a 2×2 matrix; None when singular or not finite.
 pub fn inverse2<T: Scalar>(m: &Matrix2<T>) -> Option<Matrix2<T>> {
     let det = m[(0, 0)] * m[(1, 1)] - m[(0, 1)] * m[(1, 0)];
@@ -238,6 +264,21 @@ pub fn inverse2<T: Scalar>(m: &Matrix2<T>) -> Option<Matrix2<T>> {
     }
     let inv = det.recip();
     Some(Matrix2::new(m[(1, 1)] * inv, -m[(0, 1)] * inv, -m[(1, 0)] * inv, m[(0, 0)] * inv))
+}
+
+/// Inverse of a 3×3 matrix by its cofactors; None when singular or not finite.
+pub fn inverse3<T: Scalar>(m: &Matrix3<T>) -> Option<Matrix3<T>> {
+    let c = |i: usize, j: usize| {
+        let (r0, r1) = ((i + 1) % 3, (i + 2) % 3);
+        let (c0, c1) = ((j + 1) % 3, (j + 2) % 3);
+        m[(r0, c0)] * m[(r1, c1)] - m[(r0, c1)] * m[(r1, c0)]
+    };
+    let det = m[(0, 0)] * c(0, 0) + m[(0, 1)] * c(0, 1) + m[(0, 2)] * c(0, 2);
+    if !(det.re().is_finite() && det.re() != 0.0) {
+        return None;
+    }
+    let inv = det.recip();
+    Some(Matrix3::from_fn(|i, j| c(j, i) * inv))
 }
 
 #[cfg(test)]
@@ -250,6 +291,23 @@ mod tests {
         let angles: Vec<f64> = (0..12).map(|i| i as f64 * 2.5).collect();
         let forces: Vec<f64> = angles.iter().map(|a| a * a * (14.0 * a + 24.0)).collect();
         EmbParams { stiffness: Stiffness::Table(Table::new(&angles, &forces).unwrap()), ..EmbParams::optimised() }
+    }
+
+    /// The closed-form three-state Jacobian is forward-mode AD of the right-hand side.
+    #[test]
+    fn jacobian3_is_the_derivative_of_the_rhs() {
+        use num_dual::{jacobian, DualSVec64};
+        let p = EmbParams { friction: Friction::LuGre { sigma0: 1e4, sigma1: 0.3 }, ..press() };
+        let model = IdentModel::new(&p, &identified(&p)).unwrap();
+        let values: Vec<DualSVec64<3>> = identified(&p).iter().map(|&v| DualSVec64::from(v)).collect();
+        let dual = IdentModel::new(&p, &values).unwrap();
+        for x in [Vector3::new(11.0, 25.0, 1e-4), Vector3::new(4.0, -3.0, -2e-5), Vector3::new(-0.2, 0.5, 1e-6), Vector3::new(20.0, 1e-3, 3e-5)] {
+            let (_, expected) = jacobian(|x| dual.rhs(&x, 0.7), &x);
+            let got = model.jacobian3(&x);
+            for (a, b) in got.iter().zip(expected.iter()) {
+                assert!((a - b).abs() <= 1e-12 * b.abs().max(1.0), "{x}: {got} vs {expected}");
+            }
+        }
     }
 
     #[test]

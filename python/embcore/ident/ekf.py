@@ -13,8 +13,9 @@ filtered covariances symmetric positive semi-definite. The PEM cost is
 over the n + 1 innovations ε_k of the scaled outputs, and its exact gradient (forward-mode
 automatic differentiation through the filter and the implicit steps) is with respect to
 θ = [p̄ (np), x0 (2), log Q, log r1, log r2], see :func:`gradient_order` (:data:`GRADIENT_ORDER` for
-the thesis' structure). Any stiffness curve; the thesis' friction only (the filter has the two
-states of (3.22), not LuGre's bristles). Since log r of the scaled
+the thesis' structure). Any model structure: with LuGre friction the filter carries the bristle
+deflection z as a third state (prior z = 0 with zero variance; not measured, and not among the
+recorded filtered states, which are [θ, ω]). Since log r of the scaled
 and of the physical variance differ by a constant, the last two entries are the same in either
 unit. :func:`ekf_cost` is the cost alone, the fast path for line searches.
 """
@@ -44,16 +45,6 @@ _NOISE_ORDER = ("motor_angle_0", "motor_speed_0", "log_torque_noise_variance", "
 #: :data:`IDENTIFIED`), the initial state [rad, rad/s], the logs of Q and of the two
 #: output-noise variances.
 GRADIENT_ORDER = (*IDENTIFIED, *_NOISE_ORDER)
-
-
-def check_filter_structure(model: Params) -> None:
-    """Errors unless the filter can run on ``model``: any stiffness curve, the thesis' friction."""
-    if model.friction_model.kind != "thesis":
-        raise ParameterError(
-            "the prediction-error method's EKF (4.13) has the two states of (3.22) and the thesis' friction, "
-            f"not {model.friction_model.kind} friction with its bristle state; identify this calliper with "
-            "estimate_oem or estimate_oem_pooled"
-        )
 
 
 def gradient_order(params: Params) -> tuple[str, ...]:
@@ -137,8 +128,6 @@ def _arguments(
     eps: float,
 ) -> _CoreArguments:
     """Validate the inputs (errors name the argument) and turn them into the core's arguments."""
-    for model in (params, nominal if nominal is not None else params):
-        check_filter_structure(model)
     base, bar, p_nom, start = model_inputs(params, p_bar, nominal, x0, eps)
     p0 = as_float_array("initial_covariance", initial_covariance)
     if p0.shape != (2, 2):

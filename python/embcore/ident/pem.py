@@ -23,7 +23,7 @@ from embcore._arrays import as_float_array, as_vector
 from embcore.errors import InputError
 from embcore.params import Params
 
-from .ekf import check_filter_structure, run_ekf
+from .ekf import run_ekf
 from .model import parameter_names, parameter_table, parameter_values, with_parameter_values
 from .oem import estimate_oem
 
@@ -195,7 +195,6 @@ def _estimate(
     max_iterations: int,
 ) -> PemResult:
     base = nominal if nominal is not None else Params.nominal()
-    check_filter_structure(base)
     names = parameter_names(base)
     k = len(names)
     data = []

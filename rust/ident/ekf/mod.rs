@@ -180,7 +180,6 @@ fn validate(problem: &EkfProblem, theta: &EkfParameters) -> Result<EmbParams> {
         return Err(invalid("substeps", format!("{substeps}; allowed 1..=10000")));
     }
     problem.base.validate()?;
-    problem.base.thesis_friction("the EKF of the prediction-error method (4.13)")?;
     let p = with_parameters(&problem.base, &theta.p_bar, problem.p_nom)?;
     // As in `simulate_with_sensitivities`: no full validation of a trial point, only the divisors.
     if p.omega_s.is_nan() || p.omega_s <= 0.0 {
@@ -199,9 +198,24 @@ fn gradient_pass<const G: usize>(problem: &EkfProblem, physical: &EmbParams, par
     let x0 = [seed(np, theta[np], 1.0), seed(np + 1, theta[np + 1], 1.0)];
     let q = parameters.torque_noise_variance;
     let [r1, r2] = parameters.output_noise_variance;
-    let cost = filter(problem, physical, &p_bar, x0, seed(np + 2, q, q), [seed(np + 3, r1, r1), seed(np + 4, r2, r2)], Some(out))?;
+    let (q, r) = (seed(np + 2, q, q), [seed(np + 3, r1, r1), seed(np + 4, r2, r2)]);
+    let cost = if problem.base.friction.is_lugre() {
+        filter::<_, 3>(problem, physical, &p_bar, x0, q, r, Some(out))?
+    } else {
+        filter::<_, 2>(problem, physical, &p_bar, x0, q, r, Some(out))?
+    };
     let g = cost.eps.unwrap_generic(Const::<G>, U1);
     Ok((cost.re, (0..np + N_NOISE).map(|i| g[i]).collect()))
+}
+
+/// The filter in f64: the cost, and the trajectory into `record`.
+fn cost_pass(problem: &EkfProblem, physical: &EmbParams, parameters: &EkfParameters, record: Option<&mut EkfRun>) -> Result<f64> {
+    let (p_bar, x0, q, r) = (&parameters.p_bar, parameters.x0, parameters.torque_noise_variance, parameters.output_noise_variance);
+    if problem.base.friction.is_lugre() {
+        filter::<f64, 3>(problem, physical, p_bar, x0, q, r, record)
+    } else {
+        filter::<f64, 2>(problem, physical, p_bar, x0, q, r, record)
+    }
 }
 
 /// Run the filter: the trajectory, the cost V and, with `gradient`, ∂V/∂θ (forward-mode AD in a
@@ -224,15 +238,7 @@ pub fn run_ekf(problem: &EkfProblem, parameters: &EkfParameters, gradient: bool)
         out.cost = cost;
         out.gradient = Some(g);
     } else {
-        out.cost = filter(
-            problem,
-            &physical,
-            &parameters.p_bar,
-            parameters.x0,
-            parameters.torque_noise_variance,
-            parameters.output_noise_variance,
-            Some(&mut out),
-        )?;
+        out.cost = cost_pass(problem, &physical, parameters, Some(&mut out))?;
     }
     if !out.cost.is_finite() || out.gradient.as_ref().is_some_and(|g| g.iter().any(|v| !v.is_finite())) {
         return Err(EmbError::Integration { time: 0.0, reason: format!("the PEM cost or its gradient is not finite ({})", out.cost) });
@@ -243,15 +249,7 @@ pub fn run_ekf(problem: &EkfProblem, parameters: &EkfParameters, gradient: bool)
 /// The cost V alone, in f64 and without recording the trajectory: for line searches.
 pub fn ekf_cost(problem: &EkfProblem, parameters: &EkfParameters) -> Result<f64> {
     let physical = validate(problem, parameters)?;
-    let cost = filter(
-        problem,
-        &physical,
-        &parameters.p_bar,
-        parameters.x0,
-        parameters.torque_noise_variance,
-        parameters.output_noise_variance,
-        None,
-    )?;
+    let cost = cost_pass(problem, &physical, parameters, None)?;
     if !cost.is_finite() {
         return Err(EmbError::Integration { time: 0.0, reason: format!("the PEM cost is not finite ({cost})") });
     }

@@ -19,8 +19,8 @@ const N_GRADIENT: usize = N_PARAMS + N_NOISE;
 
 struct Data {
     base: EmbParams,
-    p_nom: [f64; N_PARAMS],
-    truth: [f64; N_PARAMS],
+    p_nom: Vec<f64>,
+    truth: Vec<f64>,
     torque: Vec<f64>,
     measurements: Vec<[f64; 2]>,
 }
@@ -31,9 +31,20 @@ struct Data {
 fn data(seed: u64) -> Data {
     let mut base = EmbParams::nominal();
     base.eps = 10.0;
-    let p_nom: [f64; N_PARAMS] = identified(&EmbParams::nominal()).try_into().unwrap();
-    let optimised = identified(&EmbParams::optimised());
-    let truth: [f64; N_PARAMS] = std::array::from_fn(|i| optimised[i] / p_nom[i]);
+    data_of(base, EmbParams::optimised(), seed)
+}
+
+/// The same with LuGre friction (σ0 = 1e4 N·m/rad, σ1 = 0.3 N·m·s/rad) on the cubic: nine
+/// parameters, three states.
+fn lugre_data(seed: u64) -> Data {
+    let lugre = |p: EmbParams| EmbParams { friction: crate::plant::friction::Friction::LuGre { sigma0: 1e4, sigma1: 0.3 }, ..p };
+    data_of(lugre(EmbParams::nominal()), lugre(EmbParams::optimised()), seed)
+}
+
+/// Data of `truth` in the structure of `base`, normalised by `base`'s values.
+fn data_of(base: EmbParams, truth: EmbParams, seed: u64) -> Data {
+    let p_nom = identified(&base);
+    let truth: Vec<f64> = identified(&truth).iter().zip(&p_nom).map(|(t, n)| t / n).collect();
     let torque: Vec<f64> =
         (0..300).map(|k| if k < 60 { 2.9 } else if k < 100 { -2.0 } else if k < 200 { 0.8 } else { -2.9 }).collect();
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
@@ -316,3 +327,81 @@ fn generic_model_matches_the_plant_functions() {
     }
 }
 
+
+/// A random θ of any structure around the truth, as [`random_case`].
+fn random_theta(d: &Data, rng: &mut ChaCha8Rng) -> (EkfParameters, [[f64; 2]; 2]) {
+    use rand::Rng;
+    let mut theta = true_parameters(d);
+    for v in theta.p_bar.iter_mut() {
+        *v *= rng.random_range(0.9..1.1);
+    }
+    theta.x0 = [rng.random_range(-0.5..0.5), rng.random_range(-5.0..5.0)];
+    theta.torque_noise_variance *= rng.random_range(-2.0_f64..2.0).exp();
+    let (a, b) = (rng.random_range(0.0_f64..1e-2), rng.random_range(0.0_f64..1.0));
+    let c = rng.random_range(-0.9..0.9) * (a * b).sqrt();
+    (theta, [[a, c], [c, b]])
+}
+
+/// LuGre's three states: the dual gradient (∂f/∂x itself a dual number over θ) against
+/// fourth-order central differences, 8 random θ over 300 samples with speed reversals. The
+/// bristle rate has a kink at ω = 0 (|ω|) besides the contact point's, and the filtered z is
+/// not recorded, so instead of tracing the visited states an entry counts as smooth where the
+/// differences at the step and at half of it agree to the gate; fewer than 10 % may not.
+#[test]
+fn lugre_gradient_matches_central_differences_of_the_cost() {
+    let mut rng = ChaCha8Rng::seed_from_u64(17);
+    let (mut checked, mut skipped) = (0, 0);
+    for seed in 0..2 {
+        let d = lugre_data(seed);
+        for case in 0..4 {
+            let (theta, p0) = random_theta(&d, &mut rng);
+            let pr = problem(&d, p0);
+            let g = run_ekf(&pr, &theta, true).unwrap().gradient.unwrap();
+            let base = theta.to_theta();
+            assert_eq!(g.len(), 9 + N_NOISE);
+            let largest = g.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+            for i in 0..g.len() {
+                let step = if i < 2 { 3e-6 } else if i < 9 { 1e-5 } else if i == 10 { 1e-3 } else { 1e-4 };
+                let differences = |step: f64| {
+                    let at = |s: f64| {
+                        let mut t = base.clone();
+                        t[i] += s * step;
+                        ekf_cost(&pr, &EkfParameters::from_theta(&t)).unwrap()
+                    };
+                    (8.0 * (at(1.0) - at(-1.0)) - (at(2.0) - at(-2.0))) / (12.0 * step)
+                };
+                let (fd, fd_half) = (differences(step), differences(0.5 * step));
+                let gate = 1e-6 * g[i].abs() + 1e-9 * largest;
+                if (fd - fd_half).abs() > gate {
+                    skipped += 1;
+                    continue;
+                }
+                checked += 1;
+                assert!((fd - g[i]).abs() <= gate, "seed {seed} case {case} entry {i}: dual {} vs differences {fd} (gate {gate})", g[i]);
+            }
+        }
+    }
+    assert!(skipped * 10 < checked + skipped, "{skipped} of {} entries are not smooth", checked + skipped);
+}
+
+/// LuGre: the f64 and dual paths agree, and with Q → 0, P0 = 0 the predictions are the
+/// three-state open-loop map of `simulate_with_sensitivities`, bristles included.
+#[test]
+fn lugre_filter_runs_the_open_loop_map_without_noise() {
+    let d = lugre_data(2);
+    let mut theta = true_parameters(&d);
+    theta.p_bar[7] *= 0.7; // σ0 off the truth
+    theta.x0 = [0.1, 2.0];
+    let pr = problem(&d, [[1e-4, 0.0], [0.0, 1e-2]]);
+    let (dual, cost) = (run_ekf(&pr, &theta, true).unwrap(), ekf_cost(&pr, &theta).unwrap());
+    assert!((dual.cost - cost).abs() <= 1e-11 * cost.abs(), "{} vs {cost}", dual.cost);
+    theta.torque_noise_variance = 1e-30;
+    let pr = problem(&d, [[0.0, 0.0], [0.0, 0.0]]);
+    let open = simulate_with_sensitivities(&d.base, &theta.p_bar, &d.p_nom, theta.x0, &d.torque, 1e-3, 4).unwrap();
+    let run = run_ekf(&pr, &theta, false).unwrap();
+    for (k, (a, b)) in run.predictions.iter().zip(&open.outputs).enumerate() {
+        for o in 0..2 {
+            assert!((a[o] - b[o]).abs() <= 1e-12, "sample {k} output {o}: {} vs {}", a[o], b[o]);
+        }
+    }
+}

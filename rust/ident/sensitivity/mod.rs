@@ -58,7 +58,7 @@ pub(crate) fn implicit_step(p: &EmbParams, x: &Vector2<f64>, torque: f64, h: f64
 }
 
 /// The same step on x = [θ, ω, z]: LuGre's three states, or the thesis' two with z = 0.
-fn model_step(p: &EmbParams, lugre: &Option<LuGre>, x: &Vector3<f64>, torque: f64, h: f64) -> Result<Vector3<f64>> {
+pub(crate) fn model_step(p: &EmbParams, lugre: &Option<LuGre>, x: &Vector3<f64>, torque: f64, h: f64) -> Result<Vector3<f64>> {
     match lugre {
         Some(lugre) => BackwardEuler.step(&LuGreReducedRhs { p, lugre, torque }, 0.0, x, h),
         None => implicit_step(p, &Vector2::new(x[0], x[1]), torque, h).map(|y| Vector3::new(y[0], y[1], 0.0)),

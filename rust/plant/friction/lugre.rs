@@ -61,6 +61,31 @@ impl<C: Scalar> LuGre<C> {
     }
 }
 
+/// ∂/∂[θ, ω, z] of LuGre's bristle rate ż and friction torque Tf.
+pub struct LuGrePartials<S> {
+    pub rate: [S; 3],
+    pub torque: [S; 3],
+}
+
+impl<C: Scalar> LuGre<C> {
+    /// The partials of [`Self::rate_and_torque`] in [θ, ω, z], given Fcl(θ) and its slope.
+    #[inline]
+    pub fn partials<S: Scalar + NumOps<C>>(&self, clamp_force: S, slope: S, omega: S, bristle: S) -> LuGrePartials<S> {
+        let r = omega * self.inv_omega_s;
+        let weight = exp(-(r * r));
+        let rise = clamp_force * self.mu_s + (self.ts0 - self.tc);
+        let g = rise * weight + self.tc;
+        let dg_dtheta = slope * self.mu_s * weight;
+        let dg_domega = rise * weight * r * self.inv_omega_s * -2.0;
+        let speed = omega.abs();
+        let sink = bristle * self.sigma0 / g; // ż = ω − |ω|·sink
+        let pull = speed * sink / g; // ∂ż/∂g
+        let rate = [pull * dg_dtheta, -(sink * omega.re().signum()) + pull * dg_domega + 1.0, -(speed * self.sigma0 / g)];
+        let torque = [rate[0] * self.sigma1, rate[1] * self.sigma1 + self.tv, rate[2] * self.sigma1 + self.sigma0];
+        LuGrePartials { rate, torque }
+    }
+}
+
 impl LuGre {
     /// The deflection of steady sliding at ω (ż = 0): z = g·sgn ω/σ0; 0 at rest.
     pub fn steady_bristle(&self, clamp_force: f64, omega: f64) -> f64 {
