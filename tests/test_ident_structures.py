@@ -17,7 +17,7 @@ import numpy as np
 import pytest
 
 from embcore import Friction, Params, Stiffness
-from embcore.errors import InputError, ParameterError
+from embcore.errors import InputError
 from embcore.ident import (
     Experiment,
     OemResult,
@@ -117,7 +117,7 @@ def test_the_true_structure_ranks_first(records: list[Experiment]) -> None:
 
 
 def test_pem_identifies_the_press_table_with_the_thesis_friction() -> None:
-    # The EKF has the two states of (3.22): any stiffness curve, the thesis' friction.
+    # The two-state filter of (3.22) on a table.
     truth, guess = TRUTH.replace(friction=None), GUESS.replace(friction=None)
     design = design_experiment(guess, 0.3, seed=0, starts=2, max_iterations=60, candidates=64)
     reference = designed_force(design, guess)
@@ -130,8 +130,25 @@ def test_pem_identifies_the_press_table_with_the_thesis_friction() -> None:
     for name, t, e, se in zip(fit.names, parameter_values(truth), parameter_values(fit.params), standard_error):
         assert abs(e - t) <= max(0.05 * abs(t), 3.0 * se), (name, t, e, se)
     assert 1 / 1.5 < fit.torque_noise_std / 0.014 < 1.5, fit.torque_noise_std
-    with pytest.raises(ParameterError, match="EKF"):
-        estimate_pem(records[0].torque, records[0].measurements, nominal=GUESS)  # LuGre: the OEM's
+
+
+def test_pem_identifies_the_press_table_and_lugre_friction(records: list[Experiment]) -> None:
+    # The EKF carries the bristle deflection as a third state. Five of the records: the table
+    # forces and TC, Ts0, Tv, mu_s, omega_s within 5 % or 3 standard errors; σ0 and σ1 with
+    # their standard errors (σ1, the bristle damping, ends on its bound and is reported so).
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        fit = estimate_pem_pooled([(e.torque, e.measurements) for e in records[:5]], nominal=GUESS, output_noise_std=(20.0, 1.0))
+    assert fit.names == parameter_names(TRUTH) and fit.names[-2:] == ("sigma0", "sigma1")
+    assert fit.params.friction_model.kind == "lugre"
+    standard_error = fit.standard_error * parameter_values(GUESS)
+    for name, t, e, se in zip(fit.names, parameter_values(TRUTH), parameter_values(fit.params), standard_error):
+        if name in ("sigma0", "sigma1"):
+            assert np.isfinite(se), (name, se)
+            continue
+        assert abs(e - t) <= max(0.05 * abs(t), 3.0 * se), (name, t, e, se)
+    assert "sigma1" in fit.at_bound
+    assert 1 / 1.5 < fit.torque_noise_std / 0.014 < 1.5, fit.torque_noise_std
 
 
 def test_a_polynomial_structure_is_recovered_from_its_own_model_data() -> None:

@@ -336,11 +336,13 @@ def test_lugre_parameters_and_their_errors() -> None:
     with pytest.raises(ParameterError, match="discrete model"):
         simulate_open_loop(P.replace(friction=LUGRE), np.zeros(5), 1e-3, model="discrete")
     from embcore.ident import run_ekf, simulate_identification_model
+    from embcore.ident.ekf import gradient_order
 
     plant = P.replace(friction=LUGRE)
     run = simulate_identification_model(plant, np.full(5, 1.0))  # any structure: see test_ident_structures
-    with pytest.raises(ParameterError, match="EKF .* estimate_oem"):
-        run_ekf(plant, np.zeros(5), run.outputs / [1e-4, 1e-2], torque_noise_variance=1e-4, output_noise_std=(20.0, 1.0))
+    ekf = run_ekf(plant, np.full(5, 1.0), run.outputs / [1e-4, 1e-2], torque_noise_variance=1e-4, output_noise_std=(20.0, 1.0), gradient=True)
+    assert ekf.gradient is not None and ekf.gradient.shape == (len(gradient_order(plant)),)
+    assert np.all(np.isfinite(ekf.gradient)) and gradient_order(plant)[7:9] == ("sigma0", "sigma1")
 
 
 def test_a_scenario_names_its_friction() -> None:

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from embcore import _core
 from embcore._arrays import as_float_array, as_vector
-from embcore.errors import InputError, ParameterError
+from embcore.errors import InputError
 from embcore.params import Params
 
 from .model import IDENTIFIED, model_inputs, parameter_names

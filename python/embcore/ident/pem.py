@@ -111,7 +111,8 @@ def estimate_pem(
     """Estimate the friction and stiffness parameters and the torque noise from one experiment.
 
     The parameters are those of ``nominal``'s structure (any stiffness curve: a table's forces,
-    a polynomial's coefficients; the thesis' friction, since the filter has two states).
+    a polynomial's coefficients; with LuGre friction also σ0, σ1, the filter then carrying the
+    bristle deflection as a third state).
 
     From one 0.3 s record Q is barely identifiable (its Cramér–Rao std in log Q is ≈ 1.3 at
     20 N / 1 rad/s sensor noise) and the parameters absorb much of the noise-driven drift, so

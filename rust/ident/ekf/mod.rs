@@ -1,7 +1,8 @@
 //! The extended Kalman filter of the prediction-error method (Procedure 4.2, (4.13)–(4.18)) on
 //! the identification model of [`super::sensitivity`], with the exact gradient of the PEM cost.
 //!
-//! Model. x = [θ, ω]; x_{k+1} = fd(x_k, sat(u_k) + v_k; p̄) is the backward-Euler map of
+//! Model. x = [θ, ω], or [θ, ω, z] with LuGre's bristle deflection z (prior 0, variance 0;
+//! not measured); x_{k+1} = fd(x_k, sat(u_k) + v_k; p̄) is the backward-Euler map of
 //! `sensitivity.rs` (same substeps, same Newton), u_k the measured torque held over sample k,
 //! v_k ~ N(0, Q) torque noise [N·m²]; y_k = h̄(x_k) + e_k, e_k ~ N(0, R), R = diag(r1, r2) in the
 //! scaled outputs h̄ = [Fcl/10⁴, ω/10²] (4.9). The measured torque is limited to ±Tm_max like
@@ -18,8 +19,8 @@
 //! Cost V = ½ Σ_k ε_kᵀ S_k⁻¹ ε_k + ½ Σ_k log det S_k (4.18, with the log-det term per sample).
 //!
 //! Gradient. The same filter code is generic over the scalar: f64 for the cost alone, and a
-//! forward-mode dual number (num-dual `DualSVec64<12>`) carrying ∂/∂θ for θ = [p̄ (7), x0 (2),
-//! log Q, log r1, log r2]. The implicit steps are solved by Newton in f64, then ONE Newton
+//! forward-mode dual number (num-dual `DualSVec64<G>`, G = 12 for the thesis' seven parameters,
+//! wider for other structures) carrying ∂/∂θ for θ = [p̄ (np), x0 (2), log Q, log r1, log r2]. The implicit steps are solved by Newton in f64, then ONE Newton
 //! correction is taken in dual arithmetic, y_D = y − M⁻¹(y − x_D − h·f(y, θ_D)) with
 //! M = I − h·∂f/∂x(y) in f64: at convergence this carries the exact derivative
 //! M⁻¹(∂x/∂θ + h·∂f/∂θ) (implicit-function theorem). A and Γ are then formed in dual arithmetic
@@ -51,7 +52,7 @@ pub struct EkfProblem<'a> {
     /// J, N, eps, Tm_max and the parameters not identified.
     pub base: EmbParams,
     /// The normalisation p_nom of p̄ (4.8), one value per identified parameter of `base`'s
-    /// structure (any stiffness curve; the thesis' friction: the filter has two states).
+    /// structure (any stiffness curve and friction).
     pub p_nom: &'a [f64],
     /// Measured motor torque u_k, held over sample k [N·m]: n values.
     pub torque: &'a [f64],
