@@ -10,7 +10,10 @@ On the 1 s ``clamp_release_cycle`` and ``clamp_hold_cycle`` at 1 ms (``benchmark
   press table (PCHIP), with a quartic polynomial, and with LuGre friction (σ0 = 10⁴ N·m/rad) on
   the cubic and on the table;
 * one NMPC solve (Problem 5.3, ``MpcSettings()``) over 200 random states for the cubic, the
-  table and the table with LuGre.
+  table and the table with LuGre;
+* one pass of the prediction-error method's EKF with its exact gradient (``run_ekf(...,
+  gradient=True)``) over 0.3 s of the clamp/release profile, each model on its own structure:
+  the cubic's 7 parameters, the table's 20, the table with LuGre's 22 and its third state.
 
 Every case is timed in interleaved rounds (baseline, case, baseline, case, …) and the figure is
 the median over rounds of each one's best of ``--repeats``; the printed factor is case/baseline
@@ -41,6 +44,7 @@ import numpy as np  # noqa: E402
 
 from embcore import Friction, Params, Stiffness, simulate_open_loop  # noqa: E402
 from embcore.control import MpcSettings, nmpc_solve  # noqa: E402
+from embcore.ident import run_ekf, simulate_identification_model  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from profiles import clamp_hold_cycle, clamp_release_cycle  # noqa: E402
@@ -127,6 +131,18 @@ def main(argv: list[str] | None = None) -> int:
         key = f"nmpc.{name}"
         out[key] = {"baseline_us": base_s / 200 * 1e6, "case_us": case_s / 200 * 1e6, "factor": case_s / base_s}
         print(f"{key:44s} {base_s / 200 * 1e6:8.1f}µs {case_s / 200 * 1e6:8.1f}µs {case_s / base_s:7.2f}")
+    pem_torque = clamp_release_cycle(1.0)[:300]
+    noise = np.random.default_rng(2).standard_normal((301, 2)) * [20.0, 1.0]
+
+    def filter_pass(p: Params) -> Callable[[], object]:
+        measured = simulate_identification_model(p, pem_torque).outputs / [1e-4, 1e-2] + noise
+        return lambda: run_ekf(p, pem_torque, measured, torque_noise_variance=0.014**2, output_noise_std=(20.0, 1.0), gradient=True)
+
+    for name in ("table", "table+lugre"):
+        base_s, case_s = interleaved(filter_pass(BASE), filter_pass(MODELS[name]), rounds, args.repeats)
+        key = f"pem_filter.{name}"
+        out[key] = {"baseline_ms": base_s * 1e3, "case_ms": case_s * 1e3, "factor": case_s / base_s}
+        print(f"{key:44s} {base_s * 1e3:9.3f}ms {case_s * 1e3:9.3f}ms {case_s / base_s:7.2f}")
     print(json.dumps({"benchmark": "models", "rounds": rounds, "cases": out}))
     return 0
 
