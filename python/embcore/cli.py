@@ -82,10 +82,41 @@ def _run(args: argparse.Namespace) -> int:
 
 def _info(args: argparse.Namespace) -> int:
     from embcore.io import log_info
+    from embcore.io.recording import channel_summary, load_channel_map
+    from embcore.io.recording.sources import is_embcore_log
 
-    for line in log_info(args.log).lines():
-        print(line)
+    if is_embcore_log(args.log):
+        for line in log_info(args.log).lines():
+            print(line)
+        return 0
+    cmap = load_channel_map(args.map) if args.map is not None else None
+    source, rows = channel_summary(args.log, cmap.csv if cmap else None, cmap.time_source if cmap else None, cmap.time_unit if cmap else "s")
+    print(f"{args.log}: {source.format} recording, {len(rows)} channels")
+    for key, value in source.metadata.items():
+        if key != "format":
+            print(f"  {key}: {value}")
+    width = max((len(str(r["name"])) for r in rows), default=4)
+    print(f"  {'channel':{width}s}  {'unit':8s} {'group':>5s} {'rate [Hz]':>10s} {'samples':>8s} {'start [s]':>10s} {'end [s]':>10s} {'gaps':>4s}")
+    for r in rows:
+        group = "" if r["group"] is None else str(r["group"])
+        print(f"  {str(r['name']):{width}s}  {str(r['unit']):8s} {group:>5s} {r['rate']:10.6g} {r['samples']:8d} "
+              f"{r['start']:10.6g} {r['end']:10.6g} {r['gaps']:4d}")  # fmt: skip
     return 0
+
+
+def _map_suggest(args: argparse.Namespace) -> int:
+    from embcore.io import suggest_map
+
+    print(suggest_map(args.recording), end="")
+    return 0
+
+
+def _segment(text: str) -> tuple[float, float]:
+    try:
+        start, end = (float(v) for v in text.split(":"))
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}; expected T0:T1 in seconds, e.g. 1.5:1.8") from None
+    return start, end
 
 
 def _log_recover(args: argparse.Namespace) -> int:
@@ -151,6 +182,17 @@ def _reproduce_all(args: argparse.Namespace) -> int:
     return 1 if failed else 0
 
 
+def _experiment(path: Path, args: argparse.Namespace):  # type: ignore[no-untyped-def]
+    """An identification experiment from an embcore log, or from a recording through --map."""
+    from embcore.ident.experiment import experiment_from_log, experiment_from_recording
+    from embcore.io import read_recording
+    from embcore.io.recording.sources import is_embcore_log
+
+    if args.map is None and is_embcore_log(path) and args.segment is None:
+        return experiment_from_log(path, torque_noise_std=args.torque_noise)
+    return experiment_from_recording(read_recording(path, args.map), segment=args.segment, name=path.name)
+
+
 def _identify(args: argparse.Namespace) -> int:
     import json
     import warnings
@@ -161,7 +203,7 @@ def _identify(args: argparse.Namespace) -> int:
 
     from embcore.errors import InputError
     from embcore.ident import IDENTIFIED, estimate_pem_pooled, estimators
-    from embcore.ident.experiment import experiment_from_log, simulate_experiment_logs
+    from embcore.ident.experiment import simulate_experiment_logs
     from embcore.ident.model import WEAK_RELATIVE_BOUND
     from embcore.ident.study import run_study
 
@@ -170,7 +212,7 @@ def _identify(args: argparse.Namespace) -> int:
         paths += simulate_experiment_logs(args.simulate, args.out, seed=args.seed)
     if not paths:
         raise InputError("give one or more experiment logs, or --simulate N")
-    experiments = [experiment_from_log(p, torque_noise_std=args.torque_noise) for p in paths]
+    experiments = [_experiment(p, args) for p in paths]
     notes: list[str] = []
     pooled_noise = None
     if args.method == "pem" and len(experiments) > 1:
@@ -299,9 +341,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     rep.add_argument("--quick", action="store_true", help="smaller sweeps (for CI)")
     rep.add_argument("--out", type=Path, default=Path("logs/report"), help="report folder (default logs/report)")
     rep.set_defaults(handler=_reproduce)
-    info = commands.add_parser("info", help="summarise an MCAP log")
-    info.add_argument("log", type=Path)
+    info = commands.add_parser("info", help="summarise an MCAP log, or a recording's channels, rates, units and gaps")
+    info.add_argument("log", type=Path, help="an embcore log or a recording (MDF, CSV, parquet, MCAP)")
+    info.add_argument("--map", type=Path, default=None, help="channel map (for a CSV's delimiter, decimal mark and time column)")
     info.set_defaults(handler=_info)
+    mapping = commands.add_parser("map", help="channel maps of rig recordings (suggest)")
+    map_commands = mapping.add_subparsers(dest="map_command", required=True)
+    suggest = map_commands.add_parser("suggest", help="print a starting channel map from a recording's channel names and units")
+    suggest.add_argument("recording", type=Path)
+    suggest.set_defaults(handler=_map_suggest)
     analyze = commands.add_parser("analyze", help="metrics of a log (optionally against another), PNG plots")
     analyze.add_argument("log", type=Path)
     analyze.add_argument("--against", type=Path, default=None, help="second log: normalised RMSE of one against the other")
@@ -314,7 +362,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     recover.add_argument("-o", "--out", type=Path, required=True, help="the new log (must not exist)")
     recover.set_defaults(handler=_log_recover)
     ident = commands.add_parser("identify", help="estimate friction and stiffness parameters from experiment logs (Ch. 4)")
-    ident.add_argument("logs", nargs="*", type=Path, help="closed-loop MCAP logs of identification experiments")
+    ident.add_argument("logs", nargs="*", type=Path, help="closed-loop MCAP logs of identification experiments, or recordings with --map")
+    ident.add_argument("--map", type=Path, default=None, help="channel map (TOML) of the recordings (MDF, CSV, parquet, MCAP)")
+    ident.add_argument("--segment", type=_segment, default=None, metavar="T0:T1", help="identify from this stretch [s] of each recording")
     ident.add_argument("--method", choices=["oem", "pem"], default="oem", help="output-error (4.12) or prediction-error (4.18)")
     ident.add_argument("--simulate", type=int, default=0, metavar="N",
                        help="first simulate N seeded experiments (0.3 s D-optimal design, Table 4.3 truth) into --out")

@@ -14,6 +14,7 @@ __all__ = [
     "IntegrationError",
     "LogError",
     "LogExistsError",
+    "RecordingError",
     "TableFileError",
     "TableMismatchError",
 ]
@@ -45,6 +46,11 @@ class LogError(EmbcoreError, ValueError):
 
 class LogExistsError(LogError, FileExistsError):
     """A log would overwrite an existing file: logs are created exclusively, never overwritten."""
+
+
+class RecordingError(InputError):
+    """A rig recording or its channel map cannot be read as asked: a mapped channel missing, a
+    unit that is not the quantity's, time that does not increase, an unreadable file."""
 
 
 class TableFileError(EmbcoreError, ValueError):

@@ -10,7 +10,7 @@ from collections.abc import Callable
 from .classic import ClassicResult, ClassicSchedule, ExperimentTime, classic_procedure, fit_friction_curve
 from .compare import StructureComparison, StructureScore, compare_structures
 from .design import DesignStudy, ExperimentDesign, design_experiment, design_study
-from .experiment import Experiment, SensorNoise, experiment_from_log, model_experiment, run_experiment
+from .experiment import Experiment, SensorNoise, experiment_from_log, experiment_from_recording, model_experiment, run_experiment
 from .model import (
     IDENTIFIED,
     IdentificationRun,
@@ -55,6 +55,7 @@ __all__ = [
     "estimate_pem_pooled",
     "estimators",
     "experiment_from_log",
+    "experiment_from_recording",
     "fisher_information",
     "fit_friction_curve",
     "identifiability",

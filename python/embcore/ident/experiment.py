@@ -25,22 +25,25 @@ from embcore._arrays import as_vector
 from embcore.control import Ntoc, Sensors, friction_eps_for, start_run
 from embcore.control.controllers import ClampForceController
 from embcore.control.reference import Samples
-from embcore.errors import InputError, LogExistsError
+from embcore.errors import InputError, LogExistsError, RecordingError
 from embcore.params import Params
 
 from .design import ExperimentDesign
 from .model import simulate_identification_model
 
 if TYPE_CHECKING:
+    from embcore.io.recording import Recording
     import polars as pl
 
 __all__ = [
-    "Experiment", "SensorNoise", "designed_force", "experiment_from_log", "model_experiment", "run_experiment",
+    "Experiment", "SensorNoise", "designed_force", "experiment_from_log", "experiment_from_recording", "model_experiment", "run_experiment",
     "simulate_experiment_logs", "step_force",
 ]
 
 FloatArray = NDArray[np.float64]
 _CURRENT_LOOP_RATE = 5000
+#: The fewest samples a recording must hold to be identified from.
+_MIN_SAMPLES = 50
 
 
 @dataclass(frozen=True)
@@ -257,6 +260,53 @@ def experiment_from_log(
     noise = torque_noise_std if torque_noise_std is not None else float(meta.get("ident.torque_noise_std", "0"))
     s = seed if seed is not None else int(meta.get("ident.seed", "0"))
     return _sampled(meta.get("ident.experiment", os.path.basename(os.fspath(path))), columns, ts, noise, s)
+
+
+def experiment_from_recording(
+    recording: Recording,
+    *,
+    sample_time: float = 1e-3,
+    segment: tuple[float, float] | None = None,
+    name: str | None = None,
+) -> Experiment:
+    """An experiment from a rig recording (:func:`embcore.io.read_recording`): the mapped
+    ``motor_torque`` (or Kt·current), ``clamp_force`` and ``motor_speed`` as the measurements,
+    ``clamp_force_reference`` where mapped.
+
+    The torque of each sample is the trapezoidal mean over the sample, as for logs, so the
+    recording's rate must be a whole multiple of 1/``sample_time``. ``segment`` = (t0, t1) [s]
+    keeps that stretch (from t0 on, re-zeroed). A gap inside the segment is an error: choose a
+    segment without one.
+    """
+    frame = recording.frame
+    missing = [c for c in ("clamp_force", "motor_speed", "motor_torque") if c not in frame.columns]
+    if missing:
+        raise RecordingError(f"the recording lacks {', '.join(missing)} (map them, or current for the torque); "
+                             f"it has {', '.join(frame.columns)}")  # fmt: skip
+    time = frame["time"].to_numpy()
+    if segment is not None:
+        t0, t1 = segment
+        if not (0.0 <= t0 < t1):
+            raise RecordingError(f"segment {t0}:{t1} s; allowed 0 ≤ T0 < T1")
+        if t1 > time[-1] + 1e-9:
+            raise RecordingError(f"segment {t0}:{t1} s ends after the recording ({time[-1]:.6g} s)")
+        keep = (time >= t0 - 1e-9) & (time <= t1 + 1e-9)
+        frame = frame.filter(keep)
+        time = frame["time"].to_numpy()
+    columns = {c: frame[c].to_numpy() for c in ("clamp_force", "motor_speed", "motor_torque")}
+    for c, v in columns.items():
+        if np.any(~np.isfinite(v)):
+            at = time[np.flatnonzero(~np.isfinite(v))[0]]
+            raise RecordingError(f"channel {c} has no value at {at:.6g} s (a gap in the recording); choose a --segment without it")
+    if time.size < 2 or (time[-1] - time[0]) < _MIN_SAMPLES * sample_time:
+        span = time[-1] - time[0] if time.size else 0.0
+        raise RecordingError(f"the recording{' segment' if segment else ''} is too short: {span:.4g} s; "
+                             f"identification needs ≥ {_MIN_SAMPLES} samples of {sample_time:g} s")  # fmt: skip
+    reference = frame["clamp_force_reference"].to_numpy() if "clamp_force_reference" in frame.columns else np.full(time.size, np.nan)
+    sampled = {"time": time, "motor_torque": columns["motor_torque"], "clamp_force_reference": reference,
+               "measured_clamp_force": columns["clamp_force"], "clamp_force": columns["clamp_force"],
+               "measured_motor_speed": columns["motor_speed"], "motor_speed": columns["motor_speed"]}  # fmt: skip
+    return _sampled(name or recording.metadata.get("file", "recording"), sampled, sample_time, 0.0, 0)
 
 
 def model_experiment(

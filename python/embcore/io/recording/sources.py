@@ -1,0 +1,286 @@
+"""The formats a recording comes in, recognised by content, each read into named channels with
+their own time base and unit: ASAM MDF 3/4 (asammdf), CSV/TSV and parquet (polars), MCAP with
+JSON or protobuf messages (the ``mcap`` package and its protobuf decoder), and embcore's own logs
+(the Rust reader).
+"""
+
+from __future__ import annotations
+
+import difflib
+import json
+import os
+import re
+from collections.abc import Iterator, Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+from mcap.decoder import DecoderFactory as McapDecoderFactory
+from numpy.typing import NDArray
+
+from embcore.errors import RecordingError
+
+from .channel_map import ChannelSpec, CsvOptions
+
+__all__ = ["RawChannel", "Source", "is_embcore_log", "open_source"]
+
+FloatArray = NDArray[np.float64]
+
+_MDF_MAGIC = (b"MDF     ", b"UnFinMF ")
+_MCAP_MAGIC = b"\x89MCAP0\r\n"
+_PARQUET_MAGIC = b"PAR1"
+_TIME_COLUMNS = ("time", "t", "timestamp", "timestamps", "zeit")
+
+
+@dataclass(frozen=True)
+class RawChannel:
+    """One recorded channel: its name, sample times [s] from the recording's clock, values, unit."""
+
+    name: str
+    time: FloatArray
+    values: FloatArray
+    unit: str = ""
+    group: int | None = None
+
+
+@dataclass
+class Source:
+    """An opened recording: its format, the channels it holds (name, unit, group) and metadata."""
+
+    path: str
+    format: str
+    names: Sequence[tuple[str, str, int | None]]
+    metadata: dict[str, str] = field(default_factory=dict)
+    _read: Any = None
+    _close: Any = None
+    #: Other names a channel answers to (a CSV header "EMB_Fcl [kN]" for EMB_Fcl).
+    aliases: dict[str, str] = field(default_factory=dict)
+
+    def close(self) -> None:
+        """Release the file (MDF keeps it open while channels are read)."""
+        if self._close is not None:
+            self._close()
+            self._close = None
+
+    def __enter__(self) -> Source:
+        return self
+
+    def __exit__(self, *_: object) -> None:
+        self.close()
+
+    def read(self, spec: ChannelSpec, time_unit_factor: float = 1.0) -> RawChannel:
+        """The channel ``spec`` names; errors name the close matches when it is missing."""
+        wanted = self.aliases.get(spec.source, spec.source)
+        matches = [(n, u, g) for n, u, g in self.names if n == wanted and (spec.group is None or g == spec.group)]
+        if not matches:
+            close = difflib.get_close_matches(spec.source, sorted({n for n, _, _ in self.names}), n=4, cutoff=0.5)
+            hint = f"; close matches: {', '.join(close)}" if close else ""
+            raise RecordingError(f"recording {self.path!r} has no channel {spec.source!r}"
+                                 f"{'' if spec.group is None else f' in group {spec.group}'}{hint}")  # fmt: skip
+        if len(matches) > 1:
+            groups = ", ".join(str(g) for _, _, g in matches)
+            raise RecordingError(f"recording {self.path!r}: channel {spec.source!r} is in groups {groups}; choose one with group = N in the map")
+        name, unit, group = matches[0]
+        raw: RawChannel = self._read(name, group)
+        return RawChannel(raw.name, raw.time * time_unit_factor, raw.values, raw.unit, raw.group)
+
+
+def is_embcore_log(path: str | os.PathLike[str]) -> bool:
+    """Whether ``path`` is an embcore MCAP log (its blocks topic), not someone else's recording."""
+    try:
+        with open(path, "rb") as f:
+            if f.read(8) != _MCAP_MAGIC:
+                return False
+            from mcap.reader import make_reader
+
+            f.seek(0)
+            summary = make_reader(f).get_summary()
+    except Exception:  # unreadable: not a log either way; the caller's reader says why
+        return False
+    return summary is not None and any(c.topic == "/embcore/blocks" for c in summary.channels.values())
+
+
+def open_source(path: str | os.PathLike[str], csv: CsvOptions, time_source: str | None = None) -> Source:
+    """Open a recording, its format recognised by its first bytes (not its extension)."""
+    name = os.fspath(path)
+    try:
+        with open(name, "rb") as f:
+            head = f.read(8)
+    except OSError as error:
+        raise RecordingError(f"recording {name!r}: {error.strerror}") from None
+    if not head:
+        raise RecordingError(f"recording {name!r} is empty")
+    if head in _MDF_MAGIC:
+        return _mdf(name)
+    if head == _MCAP_MAGIC:
+        return _mcap(name)
+    if head[:4] == _PARQUET_MAGIC:
+        import polars as pl
+
+        return _table(name, "parquet", pl.read_parquet(name), time_source)
+    return _csv(name, csv, time_source)
+
+
+def _mdf(path: str) -> Source:
+    try:
+        from asammdf import MDF
+    except ImportError:
+        raise RecordingError(f"recording {path!r} is ASAM MDF; reading it needs asammdf: pip install 'embcore[recordings]'") from None
+    handle = open(path, "rb")  # noqa: SIM115 (closed by Source.close, or here on failure)
+    try:
+        mdf = MDF(handle)
+    except Exception as error:  # asammdf raises bare Exceptions on damaged files
+        handle.close()
+        raise RecordingError(f"recording {path!r}: not a readable MDF file ({error})") from None
+    masters = {g: i for g, i in mdf.masters_db.items()}
+    names = []
+    for g, group in enumerate(mdf.groups):
+        for i, channel in enumerate(getattr(group, "channels")):
+            if masters.get(g) != i:
+                names.append((channel.name, channel.unit or "", g))
+
+    def read(name: str, group: int | None) -> RawChannel:
+        signal = mdf.get(name, group=group)
+        samples = np.asarray(signal.samples)
+        if samples.dtype.kind not in "biuf":  # a value-to-text table: the raw values
+            samples = np.asarray(mdf.get(name, group=group, raw=True).samples)
+        return RawChannel(name, np.asarray(signal.timestamps, dtype=np.float64), samples.astype(np.float64), signal.unit or "", group)
+
+    def close() -> None:
+        mdf.close()
+        handle.close()
+
+    meta = {"format": "mdf", "mdf.version": str(mdf.version), "start_time": str(mdf.header.start_time)}
+    return Source(path, "mdf", names, meta, read, close)
+
+
+_UNIT_IN_HEADER = re.compile(r"^(.*?)\s*[\[(]([^\])]*)[\])]\s*$")
+
+
+def _csv(path: str, options: CsvOptions, time_source: str | None) -> Source:
+    import polars as pl
+
+    try:
+        frame = pl.read_csv(path, separator=options.delimiter, decimal_comma=options.decimal == ",", skip_rows=options.header_row,
+                            comment_prefix=options.comment, infer_schema_length=10_000)  # fmt: skip
+    except (pl.exceptions.PolarsError, UnicodeDecodeError, OSError) as error:
+        raise RecordingError(f"recording {path!r}: not readable as CSV with delimiter {options.delimiter!r} "
+                             f"and decimal {options.decimal!r} ({str(error).splitlines()[0]})") from None  # fmt: skip
+    return _table(path, "csv", frame, time_source)
+
+
+def _stripped(header: str) -> str:
+    """A header without its "[unit]" or "(unit)" suffix."""
+    match = _UNIT_IN_HEADER.match(header)
+    return match.group(1) if match else header
+
+
+def _table(path: str, kind: str, frame: Any, time_source: str | None) -> Source:
+    """CSV or parquet: one time column, every other numeric column a channel ("name [unit]" headers)."""
+    import polars as pl
+
+    columns = list(frame.columns)
+    if time_source is None:
+        time_source = next((c for c in columns if _stripped(c).lower() in _TIME_COLUMNS), None)
+        if time_source is None:
+            raise RecordingError(f"recording {path!r} ({kind}) has no time column ({', '.join(_TIME_COLUMNS[:3])}); "
+                                 f"name it in the map: [time] source = \"...\"; columns: {', '.join(columns[:12])}")  # fmt: skip
+    elif time_source not in columns:
+        close = difflib.get_close_matches(time_source, columns, n=3, cutoff=0.5)
+        raise RecordingError(f"recording {path!r} has no time column {time_source!r}" + (f"; close matches: {', '.join(close)}" if close else ""))
+
+    def numeric(column: str) -> FloatArray:
+        try:
+            return np.asarray(frame[column].cast(pl.Float64, strict=True).to_numpy(), dtype=np.float64)
+        except pl.exceptions.PolarsError:
+            raise RecordingError(f"recording {path!r}: column {column!r} is not numeric") from None
+
+    time = numeric(time_source)
+    names, headers, aliases = [], {}, {}
+    for column in columns:
+        if column == time_source or not frame[column].dtype.is_numeric():
+            continue
+        match = _UNIT_IN_HEADER.match(column)
+        name, unit = (match.group(1), match.group(2)) if match else (column, "")
+        headers[name] = (column, unit)
+        names.append((name, unit, None))
+        aliases[column] = name
+
+    def read(name: str, group: int | None) -> RawChannel:
+        column, unit = headers[name]
+        return RawChannel(name, time, numeric(column), unit)
+
+    return Source(path, kind, names, {"format": kind, "time_column": time_source}, read, aliases=aliases)
+
+
+def _flatten(message: Any, prefix: str) -> Iterator[tuple[str, float]]:
+    """(field path, value) of every number in a decoded message (dict or protobuf)."""
+    if isinstance(message, Mapping):
+        items: Any = message.items()
+    elif hasattr(message, "ListFields"):
+        items = ((f.name, v) for f, v in message.ListFields())
+    else:
+        return
+    for key, value in items:
+        path = f"{prefix}.{key}"
+        if isinstance(value, bool):
+            yield path, float(value)
+        elif isinstance(value, (int, float)):
+            yield path, float(value)
+        else:
+            yield from _flatten(value, path)
+
+
+def _mcap(path: str) -> Source:
+    from mcap.reader import make_reader
+
+    try:
+        with open(path, "rb") as f:
+            summary = make_reader(f).get_summary()
+    except Exception as error:  # the mcap package raises its own and struct errors on damage
+        raise RecordingError(f"recording {path!r}: not a readable MCAP file ({error})") from None
+    topics = {c.topic for c in summary.channels.values()} if summary is not None else set()
+    if "/embcore/blocks" in topics:
+        return _embcore_log(path)
+    series: dict[str, tuple[list[float], list[float]]] = {}
+    from mcap_protobuf.decoder import DecoderFactory
+
+    factories: list[McapDecoderFactory] = [DecoderFactory(), _JsonDecoderFactory()]
+    try:
+        with open(path, "rb") as f:
+            for _, channel, message, decoded in make_reader(f, decoder_factories=factories).iter_decoded_messages():
+                for name, value in _flatten(decoded, channel.topic):
+                    times, values = series.setdefault(name, ([], []))
+                    times.append(message.log_time * 1e-9)
+                    values.append(value)
+    except Exception as error:
+        raise RecordingError(f"recording {path!r}: cannot decode its messages ({error})") from None
+    names = [(n, "", None) for n in series]
+
+    def read(name: str, group: int | None) -> RawChannel:
+        times, values = series[name]
+        return RawChannel(name, np.asarray(times), np.asarray(values))
+
+    return Source(path, "mcap", names, {"format": "mcap"}, read)
+
+
+class _JsonDecoderFactory(McapDecoderFactory):
+    """The ``mcap`` decoder interface for JSON messages (schemaless or jsonschema)."""
+
+    def decoder_for(self, message_encoding: str, schema: Any) -> Any:
+        if message_encoding != "json":
+            return None
+        return lambda data: json.loads(data)
+
+
+def _embcore_log(path: str) -> Source:
+    from embcore.io.mcap import log_info, read_log
+
+    info = log_info(path)
+    frame = read_log(path)
+    names = [(c, "", None) for c in frame.columns if c != "time"]
+
+    def read(name: str, group: int | None) -> RawChannel:
+        return RawChannel(name, frame["time"].to_numpy(), frame[name].to_numpy())
+
+    return Source(path, "embcore", names, {"format": "embcore", **info.metadata}, read)

@@ -1,0 +1,202 @@
+"""Rig recordings in: each format written by its real writer, read through a channel map, gives
+the same identification as the embcore log of the same experiment; bad recordings and maps get
+errors that say what is wrong."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from embcore.errors import RecordingError
+from embcore.ident import OemResult, estimate_oem, experiment_from_log, experiment_from_recording
+from embcore.io import read_recording, suggest_map
+from embcore.io.recording import ChannelMap, ImplausibleChannelWarning, channel_summary
+
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from recordings import MDF_MAP, write_recordings  # noqa: E402
+
+FORMATS = ("mdf", "csv", "parquet", "mcap")
+
+
+@pytest.fixture(scope="module")
+def files(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Path]:
+    return write_recordings(tmp_path_factory.mktemp("rig"))
+
+
+def fit(torque: np.ndarray, measurements: np.ndarray) -> OemResult:
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        return estimate_oem(torque, measurements)
+
+
+@pytest.fixture(scope="module")
+def from_log(files: dict[str, Path]) -> OemResult:
+    # The rig's torque is what it measured: the log's exact torque, no re-drawn sensor noise.
+    experiment = experiment_from_log(files["log"], torque_noise_std=0.0)
+    return fit(experiment.torque, experiment.measurements)
+
+
+@pytest.mark.parametrize("kind", FORMATS)
+def test_every_format_identifies_as_the_embcore_log(kind: str, files: dict[str, Path], from_log: OemResult) -> None:
+    recording = read_recording(files[kind], files[f"{kind}_map"])
+    assert recording.format == kind and not recording.gaps
+    assert recording.frame["time"][0] == 0.0 and abs(recording.rate - 5000.0) < 1e-6
+    experiment = experiment_from_recording(recording)
+    estimate = fit(experiment.torque, experiment.measurements)
+    for name, a, b, se in zip(estimate.names, from_log.p_bar, estimate.p_bar, from_log.standard_error):
+        assert abs(b - a) <= max(0.005 * abs(a), 0.3 * se), (kind, name, a, b, se)
+
+
+def test_channels_at_three_rates_and_their_units(files: dict[str, Path]) -> None:
+    recording = read_recording(files["mdf"], files["mdf_map"])
+    rates = {k: round(v) for k, v in recording.rates.items()}
+    assert rates == {"clamp_force": 1000, "motor_speed": 1000, "current": 5000, "clamp_force_reference": 100}
+    log = experiment_from_log(files["log"], torque_noise_std=0.0)
+    experiment = experiment_from_recording(recording)
+    # int16 raw values: 1 N, 0.1 rpm and 10 mA steps.
+    assert np.max(np.abs(experiment.measurements[:, 0] - log.measurements[:, 0])) <= 0.5 + 1e-9
+    assert np.max(np.abs(experiment.measurements[:, 1] - log.measurements[:, 1])) <= 0.1 * np.pi / 60 + 1e-9
+    assert np.max(np.abs(experiment.torque - log.torque)) <= 0.005 * 0.0465 * 1.01
+    assert "Iq_act [mA] ×(−1)" in recording.metadata["channel.current"]
+
+
+def test_suggested_map_reads_the_recording(files: dict[str, Path], tmp_path: Path) -> None:
+    text = suggest_map(files["mdf"])
+    assert 'clamp_force = { source = "EMB_Fcl", unit = "kN"' in text
+    assert 'clamp_force_reference = { source = "EMB_FclReq"' in text and 'source = "nMot"' in text
+    path = tmp_path / "suggested.toml"
+    path.write_text(text)
+    recording = read_recording(files["mdf"], path)
+    assert {"clamp_force", "motor_speed", "current", "motor_torque"} <= set(recording.frame.columns)
+
+
+def test_channel_summary_lists_rates_and_units(files: dict[str, Path]) -> None:
+    source, rows = channel_summary(files["mcap"])
+    by_name = {r["name"]: r for r in rows}
+    assert source.format == "mcap" and "/emb/state.status" not in by_name
+    assert round(float(by_name["/emb/state.motor.speed"]["rate"])) == 1000  # type: ignore[arg-type]
+    assert round(float(by_name["/emb/request.force"]["rate"])) == 100  # type: ignore[arg-type]
+
+
+def test_a_gap_is_reported_and_never_bridged(files: dict[str, Path], tmp_path: Path) -> None:
+    import polars as pl
+
+    frame = pl.read_parquet(files["parquet"])
+    holed = frame.filter((pl.col("t_s") < 0.1) | (pl.col("t_s") > 0.12))
+    holed.write_parquet(tmp_path / "holed.parquet")
+    with pytest.warns(RuntimeWarning, match="no samples from"):
+        recording = read_recording(tmp_path / "holed.parquet", files["parquet_map"])
+    assert recording.gaps and abs(recording.gaps[0].start - 0.1) < 1e-3
+    force = recording.frame["clamp_force"].to_numpy()
+    time = recording.frame["time"].to_numpy()
+    assert np.all(np.isnan(force[(time > 0.1005) & (time < 0.1195)]))
+    with pytest.raises(RecordingError, match="gap"):
+        experiment_from_recording(recording)
+    part = experiment_from_recording(recording, segment=(0.13, 0.29))
+    assert part.torque.size == 160
+
+
+def test_implausible_magnitudes_warn_naming_the_channel(files: dict[str, Path]) -> None:
+    wrong = ChannelMap.from_toml(MDF_MAP.replace('{ source = "EMB_Fcl", unit = "kN" }', '{ source = "EMB_Fcl", unit = "MN" }'))
+    with pytest.warns(ImplausibleChannelWarning, match="clamp_force .*EMB_Fcl.* 3× Fcl_max"):
+        read_recording(files["mdf"], wrong)
+    with warnings.catch_warnings():
+        warnings.simplefilter("error", ImplausibleChannelWarning)
+        read_recording(files["mdf"], files["mdf_map"])
+
+
+def _write(tmp_path: Path, name: str, content: bytes | str) -> Path:
+    path = tmp_path / name
+    path.write_bytes(content if isinstance(content, bytes) else content.encode())
+    return path
+
+
+BAD_MAPS = [
+    ("unknown channel", MDF_MAP.replace("clamp_force = {", "clamp_forse = {"), r"clamp_forse is not an embcore channel \(did you mean clamp_force"),
+    ("unknown key", MDF_MAP + "\n[filter]\norder = 2\n", r"unknown key filter"),
+    ("unknown entry key", MDF_MAP.replace('unit = "mA"', 'unit = "mA", scale = 2'), r"unknown key channels.motor_current.scale"),
+    ("bad sign", MDF_MAP.replace("sign = -1", "sign = 2"), r"motor_current.sign = 2; allowed 1 or -1"),
+    ("bad rate", MDF_MAP.replace("rate = 5000.0", "rate = -1.0"), r"resample.rate = -1.0; allowed a finite number > 0"),
+    ("no source", MDF_MAP.replace('{ source = "EMB_Fcl", unit = "kN" }', '{ unit = "kN" }'), r"channels.clamp_force needs source"),
+    ("mapped twice", MDF_MAP.replace('= "EMB_FclReq"', '= "EMB_FclReq"\ncurrent = "Iq_act"'), r"maps current a second time"),
+    ("not TOML", "[channels\nclamp_force = 1", r"not valid TOML"),
+    ("bad decimal", MDF_MAP + '\n[csv]\ndecimal = ";"\n', r"csv.decimal = ';'"),
+    ("empty channels", "[channels]\n", r"\[channels\] is empty"),
+]
+
+
+@pytest.mark.parametrize(("case", "text", "message"), BAD_MAPS, ids=[c for c, _, _ in BAD_MAPS])
+def test_bad_maps_are_errors_naming_the_key(case: str, text: str, message: str) -> None:
+    with pytest.raises(RecordingError, match=message):
+        ChannelMap.from_toml(text)
+
+
+def test_bad_recordings_are_errors_saying_what_is_wrong(files: dict[str, Path], tmp_path: Path) -> None:
+    import polars as pl
+
+    frame = pl.read_parquet(files["parquet"])
+    repeated = pl.concat([frame.head(10), frame.slice(9, 1), frame.slice(10)])
+    backwards = frame.with_columns(pl.when(pl.int_range(pl.len()) == 20).then(0.0).otherwise(pl.col("t_s")).alias("t_s"))
+    cases: list[tuple[str, Path, str | ChannelMap | Path | None, str]] = [
+        ("missing channel", files["mdf"], MDF_MAP.replace('"EMB_Fcl"', '"EMB_Fc"'), r"no channel 'EMB_Fc'; close matches: EMB_Fcl"),
+        ("not a force unit", files["mdf"], MDF_MAP.replace('unit = "kN" }', 'unit = "A" }', 1), r"unit 'A' of EMB_Fcl is not a force unit"),
+        ("unit pint cannot read", files["mdf"], MDF_MAP.replace('unit = "1/min"', 'unit = "furlongz"'), r"unit 'furlongz' of nMot: pint cannot read it"),
+        ("repeated time", _parquet(tmp_path, "repeated", repeated), files["parquet_map"], r"time repeats at sample 10"),
+        ("backward time", _parquet(tmp_path, "backwards", backwards), files["parquet_map"], r"time goes backwards at sample 20"),
+        ("no map", files["mdf"], None, r"needs a channel map .*embcore map suggest"),
+        ("empty file", _write(tmp_path, "empty.mf4", b""), MDF_MAP, r"is empty"),
+        ("truncated MCAP", _write(tmp_path, "cut.mcap", files["mcap"].read_bytes()[:300]), files["mcap_map"], r"not a readable MCAP|cannot decode"),
+        ("damaged MDF", _write(tmp_path, "bad.mf4", b"MDF     " + b"\x00" * 64), MDF_MAP, r"not a readable MDF"),
+        ("CSV without time", _write(tmp_path, "notime.csv", "a;b\n1;2\n3;4\n"), '[channels]\nclamp_force = "a"\n[csv]\ndelimiter = ";"\n', r"no time column"),
+        ("text column", _write(tmp_path, "text.csv", "time,f\n0,a\n1,b\n"), '[channels]\nclamp_force = "f"\n', r"no channel 'f'"),
+        ("no common span", _write(tmp_path, "span.csv", "time,f,w\n0,1,\n0.001,2,\n"), '[channels]\nclamp_force = "f"\nmotor_speed = "w"\n', r"no channel 'w'|sample|common"),
+    ]
+    for case, path, mapping, message in cases:
+        cmap = ChannelMap.from_toml(mapping) if isinstance(mapping, str) else mapping
+        with pytest.raises(RecordingError, match=message):
+            read_recording(path, cmap)
+    short = read_recording(files["parquet"], files["parquet_map"])
+    with pytest.raises(RecordingError, match="too short"):
+        experiment_from_recording(short, segment=(0.0, 0.02))
+    with pytest.raises(RecordingError, match="ends after the recording"):
+        experiment_from_recording(short, segment=(0.1, 5.0))
+
+
+def _parquet(tmp_path: Path, name: str, frame: object) -> Path:
+    path = tmp_path / f"{name}.parquet"
+    frame.write_parquet(path)  # type: ignore[attr-defined]
+    return path
+
+
+def test_mdf_without_asammdf_names_the_extra(files: dict[str, Path]) -> None:
+    code = ("import sys; sys.modules['asammdf'] = None\n"
+            "from embcore.io import read_recording\n"
+            f"read_recording({str(files['mdf'])!r}, {str(files['mdf_map'])!r})\n")  # fmt: skip
+    result = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True)
+    assert result.returncode != 0 and "embcore[recordings]" in result.stderr, result.stderr[-500:]
+
+
+def test_commands_on_recordings(files: dict[str, Path], from_log: OemResult, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from embcore.cli import main
+
+    assert main(["info", str(files["mdf"])]) == 0
+    out = capsys.readouterr().out
+    assert "mdf recording, 4 channels" in out and "Iq_act" in out and "5000" in out
+    assert main(["map", "suggest", str(files["csv"])]) == 0
+    suggested = capsys.readouterr().out
+    assert 'delimiter = ";"' in suggested and 'source = "Zeit"' in suggested and "ms?" in suggested
+    assert main(["identify", str(files["mdf"]), "--map", str(files["mdf_map"]), "--json"]) == 0
+    estimate = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["estimates"][0]["p_bar"]
+    for name, a, se in zip(from_log.names, from_log.p_bar, from_log.standard_error):
+        assert abs(estimate[name] - a) <= max(0.005 * abs(a), 0.3 * se), (name, estimate[name], a)
+    assert main(["identify", str(files["csv"])]) == 2
+    assert "needs a channel map" in capsys.readouterr().err
+    assert main(["identify", str(files["parquet"]), "--map", str(files["parquet_map"]), "--segment", "0.2:0.1"]) == 2
+    assert "segment" in capsys.readouterr().err
