@@ -86,18 +86,22 @@ class Source:
 
 
 def is_embcore_log(path: str | os.PathLike[str]) -> bool:
-    """Whether ``path`` is an embcore MCAP log (its blocks topic), not someone else's recording."""
+    """Whether ``path`` is an embcore MCAP log — complete, killed or damaged (its header names
+    the embcore writer, or is itself unreadable) — rather than someone else's recording."""
+    from mcap.records import Header
+    from mcap.stream_reader import StreamReader
+
     try:
         with open(path, "rb") as f:
             if f.read(8) != _MCAP_MAGIC:
                 return False
-            from mcap.reader import make_reader
-
             f.seek(0)
-            summary = make_reader(f).get_summary()
-    except Exception:  # unreadable: not a log either way; the caller's reader says why
+            header = next(iter(StreamReader(f).records), None)
+    except OSError:
         return False
-    return summary is not None and any(c.topic == "/embcore/blocks" for c in summary.channels.values())
+    except Exception:  # damaged right after the magic: embcore's log reader reports how
+        return True
+    return not isinstance(header, Header) or header.library.startswith("embcore")
 
 
 def open_source(path: str | os.PathLike[str], csv: CsvOptions, time_source: str | None = None) -> Source:
@@ -234,13 +238,7 @@ def _flatten(message: Any, prefix: str) -> Iterator[tuple[str, float]]:
 def _mcap(path: str) -> Source:
     from mcap.reader import make_reader
 
-    try:
-        with open(path, "rb") as f:
-            summary = make_reader(f).get_summary()
-    except Exception as error:  # the mcap package raises its own and struct errors on damage
-        raise RecordingError(f"recording {path!r}: not a readable MCAP file ({error})") from None
-    topics = {c.topic for c in summary.channels.values()} if summary is not None else set()
-    if "/embcore/blocks" in topics:
+    if is_embcore_log(path):
         return _embcore_log(path)
     series: dict[str, tuple[list[float], list[float]]] = {}
     from mcap_protobuf.decoder import DecoderFactory
@@ -253,8 +251,8 @@ def _mcap(path: str) -> Source:
                     times, values = series.setdefault(name, ([], []))
                     times.append(message.log_time * 1e-9)
                     values.append(value)
-    except Exception as error:
-        raise RecordingError(f"recording {path!r}: cannot decode its messages ({error})") from None
+    except Exception as error:  # the mcap package raises its own and struct errors on damage
+        raise RecordingError(f"recording {path!r}: not a readable MCAP file, or its messages cannot be decoded ({error})") from None
     names = [(n, "", None) for n in series]
 
     def read(name: str, group: int | None) -> RawChannel:

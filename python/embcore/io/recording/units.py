@@ -1,14 +1,15 @@
 """Units of recorded channels, converted with pint to embcore's SI units.
 
 Automotive tools write a few units that pint would read as something else: ``Nm`` (pint: a
-"number-metre") and ``U/min`` (``U`` is pint's enzyme unit); both are defined here as what a
-calibration tool means by them. A speed written in ``1/min`` or ``1/s`` (how CANape and INCA
+"number-metre") and ``U/min`` (``U`` is pint's enzyme unit); they are rewritten as ``N*m`` and
+``rpm`` before pint parses them. A speed written in ``1/min`` or ``1/s`` (how CANape and INCA
 write revolutions per minute or second) is read as revolutions where an angular quantity is
 expected: a unit that names no angle counts turns.
 """
 
 from __future__ import annotations
 
+import re
 from dataclasses import dataclass
 from functools import lru_cache
 
@@ -51,21 +52,26 @@ QUANTITIES: dict[str, Quantity] = {
 }
 
 #: pint's angle units (with any prefix): a unit without one of them counts turns.
-_ANGLE_UNITS = frozenset({"radian", "degree", "turn", "arcminute", "arcsecond", "gradian", "revolutions_per_minute", "revolutions_per_second", "steradian", "U"})
+_ANGLE_UNITS = frozenset({"radian", "degree", "turn", "arcminute", "arcsecond", "gradian", "revolutions_per_minute", "revolutions_per_second", "steradian"})
+
+
+#: Spellings of calibration tools that pint reads as something else, rewritten before parsing.
+_SPELLINGS = ((re.compile(r"(?<![A-Za-z])([kmµu]?)Nm(?![A-Za-z])"), r"\1N*m"), (re.compile(r"(?<![A-Za-z])U/min"), "rpm"), (re.compile(r"(?<![A-Za-z])U/s"), "rps"))
 
 
 @lru_cache(maxsize=1)
 def registry() -> pint.UnitRegistry[float]:
-    """pint's registry with the calibration tools' spellings ``Nm`` and ``U`` (a turn)."""
+    """pint's registry (one per process: building it takes a moment)."""
     ureg: pint.UnitRegistry[float] = pint.UnitRegistry()
-    ureg.define("Nm = newton * meter")
-    ureg.define("U = turn")
     return ureg
 
 
 def _parse(unit: str, channel: str) -> pint.Unit:
+    text = unit.strip().replace("²", "^2").replace("³", "^3")
+    for pattern, replacement in _SPELLINGS:
+        text = pattern.sub(replacement, text)
     try:
-        return registry().parse_units(unit.strip().replace("²", "^2").replace("³", "^3"))
+        return registry().parse_units(text)
     except (pint.errors.UndefinedUnitError, pint.errors.DefinitionSyntaxError, ValueError, AttributeError, TypeError) as error:
         raise RecordingError(f"unit {unit!r} of {channel}: pint cannot read it ({error})") from None
 
