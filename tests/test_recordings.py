@@ -200,3 +200,90 @@ def test_commands_on_recordings(files: dict[str, Path], from_log: OemResult, cap
     assert "needs a channel map" in capsys.readouterr().err
     assert main(["identify", str(files["parquet"]), "--map", str(files["parquet_map"]), "--segment", "0.2:0.1"]) == 2
     assert "segment" in capsys.readouterr().err
+
+
+def test_convert_gives_an_embcore_log_that_identifies_alike(files: dict[str, Path], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from embcore.cli import main
+    from embcore.io import read_log
+
+    out, rrd = tmp_path / "rig-converted.mcap", tmp_path / "rig.rrd"
+    assert main(["convert", str(files["mdf"]), "--map", str(files["mdf_map"]), "-o", str(out), "--rerun", "save", str(rrd)]) == 0
+    assert "1501 rows at 5000 Hz" in capsys.readouterr().out and rrd.stat().st_size > 0
+    log = read_log(out)
+    recording = read_recording(files["mdf"], files["mdf_map"])
+    assert np.array_equal(log["measured_clamp_force"].to_numpy(), recording.frame["clamp_force"].to_numpy())
+    assert np.array_equal(log["motor_torque"].to_numpy(), recording.frame["motor_torque"].to_numpy())
+    a = experiment_from_log(out, torque_noise_std=0.0)
+    b = experiment_from_recording(recording)
+    assert np.array_equal(a.torque, b.torque) and np.array_equal(a.measurements, b.measurements)
+    assert main(["convert", str(files["mdf"]), "--map", str(files["mdf_map"]), "-o", str(out)]) == 2
+    assert "exists already" in capsys.readouterr().err
+
+
+def test_validate_replays_the_12_kN_step_as_fig_4_6(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    import polars as pl
+
+    from embcore import Params
+    from embcore.cli import main
+    from embcore.ident.replay import replay
+    from embcore.reproduce.ch4 import _validation_runs
+
+    step = _validation_runs()["step"]  # the record of Fig. 4.6
+    # What a rig logs at the 1 kHz control rate: the torque command held over each sample.
+    held = np.append(step.torque, step.torque[-1])
+    pl.DataFrame({"t": step.time, "F": step.measurements[:, 0], "w": step.measurements[:, 1], "u": held}).write_parquet(tmp_path / "step.parquet")
+    (tmp_path / "step.toml").write_text('[time]\nsource = "t"\n[channels]\nclamp_force = "F"\nmotor_speed = "w"\nmotor_torque = "u"\n')
+    args = ["validate", str(tmp_path / "step.parquet"), "--map", str(tmp_path / "step.toml"), "--torque", "held",
+            "--params", "nominal", "--params", "optimised", "--json", "--plot", str(tmp_path / "step.png")]  # fmt: skip
+    assert main(args) == 0
+    fits = {r["parameters"]: r for r in json.loads(capsys.readouterr().out)["replays"]}
+    for name, params in (("nominal", Params.nominal()), ("optimised", Params.optimised())):
+        expected = replay(step, params)  # what fig4.6 computes for Table 3.1 and the truth
+        assert abs(fits[name]["rmse_force_N"] - expected.rmse_force) <= 1e-9 * expected.rmse_force, (name, fits[name], expected)
+    assert fits["optimised"]["rmse_force_N"] < 0.2 * fits["nominal"]["rmse_force_N"]
+    assert (tmp_path / "step.png").stat().st_size > 0
+
+
+def test_analyze_a_recording_against_its_log(files: dict[str, Path], capsys: pytest.CaptureFixture[str]) -> None:
+    from embcore.analysis import analyze_recording
+
+    report = analyze_recording(files["mdf"], files["mdf_map"], against=files["log"])
+    figures = report.figures
+    assert {"rmse_N", "peak_speed_rad/s", "clamp_force_rmse_vs_other_N"} <= set(figures)
+    # The recording is the log's measurement; against the log's true force it differs by the
+    # 20 N sensor noise, interpolated from 1 kHz to the 5 kHz base (variance 2/3: ≈ 16 N).
+    assert 10.0 < figures["clamp_force_rmse_vs_other_N"] < 20.0
+    assert "energy_J" not in figures  # no voltage recorded
+    from embcore.cli import main
+
+    assert main(["analyze", str(files["csv"]), "--map", str(files["csv_map"])]) == 0
+    assert "rmse_N" in capsys.readouterr().out
+
+
+def test_judder_amplitude_at_wheel_orders(tmp_path: Path) -> None:
+    import polars as pl
+
+    from embcore.analysis import analyze_recording
+
+    t = np.arange(20000) * 1e-3
+    wheel = 2 * np.pi * 5.0  # rad/s: orders at 5 and 10 Hz
+    force = 8e3 + 120.0 * np.sin(wheel * t) + 40.0 * np.sin(2 * wheel * t + 0.3)
+    pl.DataFrame({"time": t, "fcl": force, "nw": np.full(t.size, 300.0)}).write_parquet(tmp_path / "judder.parquet")
+    (tmp_path / "judder.toml").write_text('[channels]\nclamp_force = "fcl"\nwheel_speed = { source = "nw", unit = "1/min" }\n')
+    figures = analyze_recording(tmp_path / "judder.parquet", tmp_path / "judder.toml").figures
+    assert abs(figures["mean_wheel_speed_rad/s"] - wheel) < 1e-9
+    assert abs(figures["clamp_force_order1_N"] - 120.0) < 3.0 and abs(figures["clamp_force_order2_N"] - 40.0) < 3.0
+
+
+def test_parameter_files_for_validate(tmp_path: Path) -> None:
+    from embcore.scenario import ScenarioError, load_params
+
+    (tmp_path / "p.toml").write_text('[plant]\npreset = "nominal"\noverrides = { TC = 0.2 }\n')
+    assert load_params(tmp_path / "p.toml").TC == 0.2
+    (tmp_path / "bad.toml").write_text('[plnt]\npreset = "nominal"\n')
+    with pytest.raises(ScenarioError, match="unknown key plnt"):
+        load_params(tmp_path / "bad.toml")
+    with pytest.raises(ScenarioError, match="preset: nominal, optimised"):
+        load_params("Table-9")

@@ -161,29 +161,96 @@ def analyze_log(path: str | os.PathLike[str], *, against: str | os.PathLike[str]
     """
     notes: list[str] = []
     frame = _read_intact(path, notes)
-    t = frame["time"].to_numpy()
-    force, ref = frame["clamp_force"].to_numpy(), frame["clamp_force_reference"].to_numpy()
-    voltage, current = frame["voltage"].to_numpy(), frame["current"].to_numpy()
-    figures = {
-        "duration_s": float(t[-1] - t[0]) if t.size else 0.0,
-        "rmse_N": rmse(force, ref),
-        "rmse_without_offset_N": rmse_without_offset(force, ref),
-        "peak_speed_rad/s": float(np.max(np.abs(frame["motor_speed"].to_numpy()))),
-        "torque_chatter_/s": metrics.chatter_rate(t, frame["torque_reference"].to_numpy()) if t.size > 2 else 0.0,
-    }
-    if np.mean(ref) > 0 and t.size > 2:
-        figures["nIAE_%"] = metrics.niae(t, ref, force)
-    if np.all(np.isfinite(voltage)):
-        mean_p, peak_p = electrical_power(voltage, current)
-        figures.update({"power_mean_W": mean_p, "power_peak_W": peak_p, "energy_J": metrics.energy(t, voltage, current)})
+    other = _read_intact(against, notes) if against is not None else None
+    return analyze_frame(frame, os.fspath(path), against=other, plot=Path(path).with_suffix(".png") if plot else None, notes=notes)
+
+
+def analyze_recording(
+    path: str | os.PathLike[str],
+    mapping: object,
+    *,
+    against: str | os.PathLike[str] | None = None,
+    plot: bool = False,
+) -> LogReport:
+    """:func:`analyze_log` for a rig recording read through its channel map (``against``: an
+    embcore log, or another recording with the same map)."""
+    from embcore.io import read_recording
+    from embcore.io.recording.sources import is_embcore_log
+
+    frame = read_recording(path, mapping).frame  # type: ignore[arg-type]
+    notes: list[str] = []
+    other = None
     if against is not None:
-        other = _read_intact(against, notes)
-        figures["normalised_rmse_vs_other"] = normalised_rmse(force - ref, other["clamp_force"].to_numpy() - other["clamp_force_reference"].to_numpy())
-    plots = _plots(Path(path), frame) if plot else []
-    return LogReport(os.fspath(path), figures, plots, notes)
+        other = _read_intact(against, notes) if is_embcore_log(against) else read_recording(against, mapping).frame  # type: ignore[arg-type]
+    return analyze_frame(frame, os.fspath(path), against=other, plot=Path(path).with_suffix(".png") if plot else None, notes=notes)
 
 
-def _plots(path: Path, frame: object) -> list[str]:
+def _judder(frame: pl.DataFrame, figures: dict[str, float]) -> None:
+    """Amplitude of the clamp force (and brake torque) at wheel orders 1 and 2, where the wheel
+    speed (or the disc angle, differentiated) is known."""
+    t = frame["time"].to_numpy()
+    if "wheel_speed" in frame.columns:
+        speed = float(np.nanmean(frame["wheel_speed"].to_numpy()))
+    elif "disc_angle" in frame.columns:
+        angle = frame["disc_angle"].to_numpy()
+        speed = float((angle[-1] - angle[0]) / (t[-1] - t[0]))
+    else:
+        return
+    figures["mean_wheel_speed_rad/s"] = speed
+    for channel, unit in (("clamp_force", "N"), ("brake_torque", "N·m")):
+        if channel not in frame.columns or abs(speed) <= 0 or t.size < 16:
+            continue
+        values = frame[channel].to_numpy()
+        if not np.all(np.isfinite(values)):
+            continue
+        f, a = amplitude_spectrum(t, values - np.mean(values))
+        for order in (1, 2):
+            figures[f"{channel}_order{order}_{unit}"] = peak_at_order(f, a, abs(speed), order)
+
+
+def analyze_frame(
+    frame: pl.DataFrame,
+    name: str,
+    *,
+    against: pl.DataFrame | None = None,
+    plot: Path | None = None,
+    notes: list[str] | None = None,
+) -> LogReport:
+    """The figures of a frame of embcore channels (a log's or a recording's): each figure whose
+    channels are there — tracking RMSE against the reference, peak speed, chatter, nIAE, power
+    and energy, judder amplitude at wheel orders 1 and 2; against another frame, the normalised
+    tracking RMSE and the clamp-force RMSE between the two on this frame's time base."""
+    t = frame["time"].to_numpy()
+    has = set(frame.columns)
+    figures: dict[str, float] = {"duration_s": float(t[-1] - t[0]) if t.size else 0.0}
+    force = frame["clamp_force"].to_numpy() if "clamp_force" in has else None
+    ref = frame["clamp_force_reference"].to_numpy() if "clamp_force_reference" in has else None
+    if force is not None and ref is not None:
+        figures["rmse_N"] = rmse(force, ref)
+        figures["rmse_without_offset_N"] = rmse_without_offset(force, ref)
+        if np.mean(ref) > 0 and t.size > 2:
+            figures["nIAE_%"] = metrics.niae(t, ref, force)
+    if "motor_speed" in has:
+        figures["peak_speed_rad/s"] = float(np.nanmax(np.abs(frame["motor_speed"].to_numpy())))
+    if "torque_reference" in has and t.size > 2:
+        figures["torque_chatter_/s"] = metrics.chatter_rate(t, frame["torque_reference"].to_numpy())
+    if {"voltage", "current"} <= has:
+        voltage, current = frame["voltage"].to_numpy(), frame["current"].to_numpy()
+        if np.all(np.isfinite(voltage)) and np.all(np.isfinite(current)):
+            mean_p, peak_p = electrical_power(voltage, current)
+            figures.update({"power_mean_W": mean_p, "power_peak_W": peak_p, "energy_J": metrics.energy(t, voltage, current)})
+    _judder(frame, figures)
+    if against is not None and force is not None and "clamp_force" in against.columns:
+        other_t, other_force = against["time"].to_numpy(), against["clamp_force"].to_numpy()
+        if ref is not None and "clamp_force_reference" in against.columns:
+            figures["normalised_rmse_vs_other"] = normalised_rmse(force - ref, other_force - against["clamp_force_reference"].to_numpy())
+        inside = (t >= other_t[0]) & (t <= other_t[-1])
+        figures["clamp_force_rmse_vs_other_N"] = rmse(force[inside], np.interp(t[inside], other_t, other_force))
+    plots = _plots(plot, frame) if plot is not None else []
+    return LogReport(name, figures, plots, notes or [])
+
+
+def _plots(out: Path, frame: object) -> list[str]:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -193,19 +260,19 @@ def _plots(path: Path, frame: object) -> list[str]:
     assert isinstance(frame, pl.DataFrame)
     t = frame["time"].to_numpy()
     fig, axes = plt.subplots(3, 1, sharex=True, figsize=(9, 7))
-    axes[0].plot(t, frame["clamp_force_reference"].to_numpy(), label="reference")
-    axes[0].plot(t, frame["clamp_force"].to_numpy(), label="clamp force")
-    axes[0].set_ylabel("Fcl [N]")
-    axes[0].legend()
-    axes[1].plot(t, frame["motor_speed"].to_numpy())
-    axes[1].set_ylabel("ω [rad/s]")
-    axes[2].plot(t, frame["torque_reference"].to_numpy(), label="Tm_ref")
-    axes[2].plot(t, frame["motor_torque"].to_numpy(), label="Kt·iq")
-    axes[2].set_ylabel("Tm [N·m]")
+    rows = (
+        (0, "clamp_force_reference", "reference"), (0, "clamp_force", "clamp force"), (1, "motor_speed", None),
+        (2, "torque_reference", "Tm_ref"), (2, "motor_torque", "Kt·iq"),
+    )  # fmt: skip
+    for axis, channel, label in rows:
+        if channel in frame.columns:
+            axes[axis].plot(t, frame[channel].to_numpy(), label=label)
+    for axis, unit in zip(axes, ("Fcl [N]", "ω [rad/s]", "Tm [N·m]")):
+        axis.set_ylabel(unit)
+        if axis.get_legend_handles_labels()[0]:
+            axis.legend()
     axes[2].set_xlabel("t [s]")
-    axes[2].legend()
     fig.tight_layout()
-    out = path.with_suffix(".png")
     fig.savefig(out, dpi=110)
     plt.close(fig)
     return [str(out)]

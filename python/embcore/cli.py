@@ -104,6 +104,45 @@ def _info(args: argparse.Namespace) -> int:
     return 0
 
 
+def _convert(args: argparse.Namespace) -> int:
+    from embcore.io import read_recording
+    from embcore.io.recording.convert import convert_recording
+
+    recording = read_recording(args.recording, args.map)
+    rows = convert_recording(recording, args.out, scenario=args.recording.stem)
+    print(f"{args.out}: {rows} rows at {recording.rate:g} Hz, channels {', '.join(c for c in recording.frame.columns if c != 'time')}")
+    rerun = _rerun_sink(args.rerun, args.recording.stem)
+    if rerun is not None:
+        columns = {c: recording.frame[c].to_numpy() for c in recording.frame.columns}
+        rerun.send(columns)  # type: ignore[attr-defined]
+        rerun.close()  # type: ignore[attr-defined]
+    return 0
+
+
+def _validate(args: argparse.Namespace) -> int:
+    import json
+
+    from embcore.ident.experiment import experiment_from_recording
+    from embcore.ident.replay import plot_replays, replay, replay_table
+    from embcore.io import read_recording
+    from embcore.scenario import load_params
+
+    experiment = experiment_from_recording(read_recording(args.recording, args.map), segment=args.segment, torque=args.torque)
+    specs = args.params or ["nominal"]
+    replays = [replay(experiment, load_params(spec), name=str(spec)) for spec in specs]
+    if args.json:
+        print(json.dumps({"recording": str(args.recording), "replays": replay_table(replays).to_dicts()}))
+    else:
+        print(f"{args.recording}: open-loop replay of the recorded torque ({experiment.torque.size} samples of {experiment.sample_time:g} s)")
+        for r in replays:
+            print(f"  {r.name}: clamp-force RMSE {r.rmse_force:.1f} N, speed RMSE {r.rmse_speed:.3g} rad/s")
+    if args.plot is not None:
+        plot_replays(experiment, replays, args.plot)
+        if not args.json:
+            print(f"  plot: {args.plot}")
+    return 0
+
+
 def _map_suggest(args: argparse.Namespace) -> int:
     from embcore.io import suggest_map
 
@@ -128,9 +167,12 @@ def _log_recover(args: argparse.Namespace) -> int:
 
 
 def _analyze(args: argparse.Namespace) -> int:
-    from embcore.analysis import analyze_log
+    from embcore.analysis import analyze_log, analyze_recording
 
-    report = analyze_log(args.log, against=args.against, plot=args.plot)
+    if args.map is not None:
+        report = analyze_recording(args.log, args.map, against=args.against, plot=args.plot)
+    else:
+        report = analyze_log(args.log, against=args.against, plot=args.plot)
     for line in report.lines():
         print(line)
     return 0
@@ -345,6 +387,23 @@ def main(argv: Sequence[str] | None = None) -> int:
     info.add_argument("log", type=Path, help="an embcore log or a recording (MDF, CSV, parquet, MCAP)")
     info.add_argument("--map", type=Path, default=None, help="channel map (for a CSV's delimiter, decimal mark and time column)")
     info.set_defaults(handler=_info)
+    convert = commands.add_parser("convert", help="a rig recording as an embcore MCAP log (and a rerun .rrd)")
+    convert.add_argument("recording", type=Path)
+    convert.add_argument("--map", type=Path, required=True, help="channel map (TOML)")
+    convert.add_argument("-o", "--out", type=Path, required=True, help="the embcore log to write (must not exist)")
+    convert.add_argument("--rerun", nargs="+", default=None, metavar="MODE", help="also send to rerun: save PATH, spawn, connect URL")
+    convert.set_defaults(handler=_convert)
+    validate = commands.add_parser("validate", help="replay a recording's torque through the model (open loop, Figs. 4.6-4.7); fit per channel")
+    validate.add_argument("recording", type=Path)
+    validate.add_argument("--map", type=Path, required=True, help="channel map (TOML)")
+    validate.add_argument("--params", action="append", default=None, metavar="P",
+                          help="preset (nominal, optimised) or TOML with a [plant] table; repeat to compare (default nominal)")
+    validate.add_argument("--segment", type=_segment, default=None, metavar="T0:T1", help="replay this stretch [s]")
+    validate.add_argument("--torque", choices=["mean", "held"], default="mean",
+                          help="torque per sample: mean over the sample (fast channel) or the value held from its instant")
+    validate.add_argument("--plot", type=Path, default=None, help="write the measured and replayed traces to this PNG")
+    validate.add_argument("--json", action="store_true", help="print the fits as JSON")
+    validate.set_defaults(handler=_validate)
     mapping = commands.add_parser("map", help="channel maps of rig recordings (suggest)")
     map_commands = mapping.add_subparsers(dest="map_command", required=True)
     suggest = map_commands.add_parser("suggest", help="print a starting channel map from a recording's channel names and units")
@@ -352,7 +411,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     suggest.set_defaults(handler=_map_suggest)
     analyze = commands.add_parser("analyze", help="metrics of a log (optionally against another), PNG plots")
     analyze.add_argument("log", type=Path)
-    analyze.add_argument("--against", type=Path, default=None, help="second log: normalised RMSE of one against the other")
+    analyze.add_argument("--against", type=Path, default=None, help="second log or recording: normalised RMSE of one against the other")
+    analyze.add_argument("--map", type=Path, default=None, help="channel map: LOG is a rig recording (MDF, CSV, parquet, MCAP)")
     analyze.add_argument("--plot", action="store_true", help="write PNG plots next to the log")
     analyze.set_defaults(handler=_analyze)
     log = commands.add_parser("log", help="repair MCAP logs (recover)")

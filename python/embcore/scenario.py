@@ -46,6 +46,7 @@ __all__ = [
     "SensorSpec",
     "StiffnessSpec",
     "WheelSpec",
+    "load_params",
     "load_scenario",
 ]
 
@@ -522,3 +523,21 @@ def load_scenario(path: str | Path) -> Scenario:
         object.__setattr__(stiffness, "file", str(p.parent / stiffness.file))
     return scenario
 
+
+
+def load_params(spec: str | Path) -> Params:
+    """A parameter set from a preset name (``nominal``: Table 3.1, ``optimised``: Table 4.3) or
+    a TOML file holding a scenario's ``[plant]`` table (preset, overrides, stiffness, friction)."""
+    if str(spec) in ("nominal", "optimised"):
+        return Params.nominal() if str(spec) == "nominal" else Params.optimised()
+    path = Path(spec)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except OSError as error:
+        raise ScenarioError(f"parameter file {str(path)!r}: {error.strerror}; or give a preset: nominal, optimised") from None
+    except tomllib.TOMLDecodeError as error:
+        raise ScenarioError(f"parameter file {str(path)!r}: not valid TOML ({error})") from None
+    unknown = set(data) - {"plant"}
+    if unknown:
+        raise ScenarioError(f"parameter file {str(path)!r}: unknown key {sorted(unknown)[0]}; allowed: plant")
+    return _build(PlantSpec, data.get("plant", {}), "plant").params()

@@ -2,6 +2,7 @@
 
 use std::collections::BTreeMap;
 
+use numpy::PyReadonlyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 
@@ -11,7 +12,7 @@ use crate::error::Result;
 use crate::io::mcap::{LogOptions, LogWriter};
 use crate::io::read::read_log as read_mcap;
 use crate::io::recover::recover_log as recover;
-use crate::io::schema::LogLayout;
+use crate::io::schema::{LogLayout, CLOSED_LOOP, DRIVE};
 
 /// Where and how a run logs (the bindings' log arguments).
 pub struct LogArguments<'a> {
@@ -64,4 +65,48 @@ pub fn read_log<'py>(
 pub fn recover_log(py: Python<'_>, src: &str, dst: &str) -> PyResult<(u64, u64, Option<String>)> {
     let recovered = py.detach(|| guarded(|| recover(src, dst)))?;
     Ok((recovered.rows, recovered.messages, recovered.problem))
+}
+
+/// Write `columns` (name → values, `time` among them, all of one length) as a complete embcore
+/// log of the closed-loop layout (or the drive-cycle one with `drive`), the channels not given
+/// left out of the blocks (NaN in the preview): returns the rows written. The file must not exist.
+#[pyfunction]
+#[pyo3(signature = (path, columns, metadata, scenario="", drive=false))]
+pub fn write_log(
+    py: Python<'_>,
+    path: &str,
+    columns: BTreeMap<String, PyReadonlyArray1<'_, f64>>,
+    metadata: BTreeMap<String, String>,
+    scenario: &str,
+    drive: bool,
+) -> PyResult<u64> {
+    let layout = if drive { DRIVE } else { CLOSED_LOOP };
+    let given: BTreeMap<String, Vec<f64>> = columns.iter().map(|(k, v)| Ok((k.clone(), v.as_slice()?.to_vec()))).collect::<PyResult<_>>()?;
+    py.detach(|| guarded(|| write_columns(path, &given, &metadata, scenario, layout)))
+}
+
+fn write_columns(path: &str, given: &BTreeMap<String, Vec<f64>>, metadata: &BTreeMap<String, String>, scenario: &str, layout: LogLayout) -> Result<u64> {
+    use crate::error::EmbError;
+    let invalid = |reason: String| EmbError::InvalidInput { name: "columns", reason };
+    let time = given.get("time").ok_or_else(|| invalid("no `time` column".into()))?;
+    let rows = time.len();
+    if let Some((name, values)) = given.iter().find(|(_, v)| v.len() != rows) {
+        return Err(invalid(format!("{name} has {} rows, time {rows}", values.len())));
+    }
+    if let Some(name) = given.keys().find(|k| !layout.channels.contains(&k.as_str())) {
+        return Err(invalid(format!("unknown channel {name:?}; allowed: {}", layout.channels.join(", "))));
+    }
+    let names: Vec<String> = given.keys().filter(|k| k.as_str() != "time").cloned().collect();
+    let options = LogOptions::default().with_channels(&names)?;
+    let missing = vec![f64::NAN; rows];
+    let data: Vec<&[f64]> = layout.channels.iter().map(|c| given.get(*c).map_or(missing.as_slice(), |v| v.as_slice())).collect();
+    let mut writer = LogWriter::create_with_layout(path, scenario, metadata, options, layout)?;
+    const STRIDE: usize = 10_000;
+    for start in (0..rows).step_by(STRIDE) {
+        let end = (start + STRIDE).min(rows);
+        let slices: Vec<&[f64]> = data.iter().map(|c| &c[start..end]).collect();
+        writer.append_columns(&slices)?;
+    }
+    writer.finish()?;
+    Ok(writer.rows())
 }

@@ -46,6 +46,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_class::<sim::PyClosedLoopRun>()?;
     m.add_function(wrap_pyfunction!(io::read_log, m)?)?;
     m.add_function(wrap_pyfunction!(io::recover_log, m)?)?;
+    m.add_function(wrap_pyfunction!(io::write_log, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_sensitivities, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_structure, m)?)?;
     m.add_function(wrap_pyfunction!(ident::ident_design, m)?)?;

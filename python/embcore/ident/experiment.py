@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -267,16 +267,19 @@ def experiment_from_recording(
     *,
     sample_time: float = 1e-3,
     segment: tuple[float, float] | None = None,
+    torque: str = "mean",
     name: str | None = None,
 ) -> Experiment:
     """An experiment from a rig recording (:func:`embcore.io.read_recording`): the mapped
     ``motor_torque`` (or Kt·current), ``clamp_force`` and ``motor_speed`` as the measurements,
     ``clamp_force_reference`` where mapped.
 
-    The torque of each sample is the trapezoidal mean over the sample, as for logs, so the
-    recording's rate must be a whole multiple of 1/``sample_time``. ``segment`` = (t0, t1) [s]
-    keeps that stretch (from t0 on, re-zeroed). A gap inside the segment is an error: choose a
-    segment without one.
+    ``torque = "mean"``: the torque of each sample is the trapezoidal mean over the sample, as
+    for logs (a torque or current recorded faster than the samples); ``"held"``: the value
+    recorded at the sample instant, held over the sample (a controller's command logged at its
+    own rate). The recording's rate must be a whole multiple of 1/``sample_time``.
+    ``segment`` = (t0, t1) [s] keeps that stretch (from t0 on, re-zeroed). A gap inside the
+    segment is an error: choose a segment without one.
     """
     frame = recording.frame
     missing = [c for c in ("clamp_force", "motor_speed", "motor_torque") if c not in frame.columns]
@@ -306,7 +309,13 @@ def experiment_from_recording(
     sampled = {"time": time, "motor_torque": columns["motor_torque"], "clamp_force_reference": reference,
                "measured_clamp_force": columns["clamp_force"], "clamp_force": columns["clamp_force"],
                "measured_motor_speed": columns["motor_speed"], "motor_speed": columns["motor_speed"]}  # fmt: skip
-    return _sampled(name or recording.metadata.get("file", "recording"), sampled, sample_time, 0.0, 0)
+    if torque not in ("mean", "held"):
+        raise RecordingError(f"input `torque` = {torque!r}; allowed mean, held")
+    experiment = _sampled(name or recording.metadata.get("file", "recording"), sampled, sample_time, 0.0, 0)
+    if torque == "mean":
+        return experiment
+    held = np.interp(experiment.time[:-1], time - time[0], columns["motor_torque"])
+    return replace(experiment, torque=held, true_torque=held.copy())
 
 
 def model_experiment(

@@ -104,6 +104,8 @@ class RerunSink:
             return
         index = [rr.TimeColumn("sim_time", duration=time)]
         for entity, channel in self._entities.items():
+            if channel not in columns:
+                continue  # a recording without the channel
             self._rec.send_columns(entity, indexes=index, columns=rr.Scalars.columns(scalars=columns[channel][keep]))
 
     def close(self) -> None:

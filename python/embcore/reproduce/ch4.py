@@ -14,6 +14,7 @@ import numpy as np
 from embcore.ident import IDENTIFIED, PemResult, estimate_oem, estimate_pem, estimate_pem_pooled, simulate_identification_model
 from embcore.ident.design import DesignStudy, ExperimentDesign, design_experiment, design_study
 from embcore.ident.experiment import Experiment, SensorNoise, designed_force, run_experiment, step_force
+from embcore.ident.replay import replay
 from embcore.ident.study import Identifiability, Study, identifiability, normalised, run_study
 from embcore.params import Params
 
@@ -212,16 +213,15 @@ def _validate(rep: Reproduction, folder: Path, quick: bool, which: str) -> dict[
     experiment = _validation_runs()[which]
     sets = {"Table 3.1": NOMINAL, "estimated (OEM mean)": _mean_params(c.optimal), "estimated (PEM mean)": _mean_params(c.pem), "Table 4.3 (truth)": TRUTH}
     x0 = (float(TRUTH.motor_angle(max(experiment.measurements[0, 0], 0.0))), float(experiment.measurements[0, 1]))
-    rmse: dict[str, float] = {}
+    replays = {name: replay(experiment, p, name=name, x0=x0) for name, p in sets.items()}
+    rmse = {name: r.rmse_force for name, r in replays.items()}
     with figure(folder, f"{rep.id}.png", rep) as fig:
         axes = fig.subplots(2, 1, sharex=True)
         axes[0].plot(experiment.time, experiment.measurements[:, 0] / 1e3, color="0.6", label="measured")
         axes[1].plot(experiment.time, experiment.measurements[:, 1], color="0.6")
-        for name, p in sets.items():
-            out = simulate_identification_model(p, experiment.torque, x0=x0, substeps=8).outputs / np.array([1e-4, 1e-2])
-            rmse[name] = float(np.sqrt(np.mean((out[:, 0] - experiment.measurements[:, 0]) ** 2)))
-            axes[0].plot(experiment.time, out[:, 0] / 1e3, label=f"{name}: RMSE {rmse[name]:.0f} N")
-            axes[1].plot(experiment.time, out[:, 1])
+        for name, r in replays.items():
+            axes[0].plot(experiment.time, r.simulated[:, 0] / 1e3, label=f"{name}: RMSE {rmse[name]:.0f} N")
+            axes[1].plot(experiment.time, r.simulated[:, 1])
         axes[0].set_ylabel("Fcl [kN]")
         axes[1].set_ylabel("ω [rad/s]")
         axes[1].set_xlabel("time [s]")
