@@ -101,8 +101,10 @@ def main(argv: list[str] | None = None) -> int:
                 return read_recording(path, cmap)
 
         def baseline() -> object:
-            with MDF(path) as mdf:
-                return mdf.to_dataframe()
+            with warnings.catch_warnings():
+                warnings.simplefilter("ignore")  # asammdf 8.8 on pandas 3 warns of a deprecated keyword
+                with MDF(path) as mdf:
+                    return mdf.to_dataframe()
 
         frame = ours().frame  # type: ignore[attr-defined]
         assert frame.height == n and frame.width == 11, frame.shape

@@ -18,7 +18,7 @@ from embcore.io import read_recording, suggest_map
 from embcore.io.recording import ChannelMap, ImplausibleChannelWarning, channel_summary
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from recordings import MDF_MAP, write_recordings  # noqa: E402
+from rig_recordings import MDF_MAP, write_recordings  # noqa: E402
 
 FORMATS = ("mdf", "csv", "parquet", "mcap")
 
@@ -287,3 +287,15 @@ def test_parameter_files_for_validate(tmp_path: Path) -> None:
         load_params(tmp_path / "bad.toml")
     with pytest.raises(ScenarioError, match="preset: nominal, optimised"):
         load_params("Table-9")
+
+
+def test_the_reading_benchmark_runs(capsys: pytest.CaptureFixture[str]) -> None:
+    # The smoke version of benchmarks/recordings.py (the hour-long one: benchmarks/README.md).
+    import json
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from recordings import main as benchmark  # type: ignore[import-not-found]
+
+    assert benchmark(["--minutes", "0.05", "--repeats", "1"]) == 0
+    result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert result["samples"] == 30000 and result["ours_msamples_per_s"] > 0 and result["ratio"] > 0

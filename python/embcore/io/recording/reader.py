@@ -127,12 +127,16 @@ def _read(source: Source, path: str | os.PathLike[str], cmap: ChannelMap | None,
     p = params if params is not None else Params.nominal()
     channels, metadata = {}, dict(source.metadata)
     metadata["file"] = os.path.basename(os.fspath(path))
-    for name, spec in cmap.channels.items():
-        raw = source.read(spec, time_factor)
-        check_time(f"{name} ({spec.source})", raw.time)
+    checked: set[int] = set()
+    for (name, spec), raw in zip(cmap.channels.items(), source.read_all(list(cmap.channels.values()), time_factor)):
+        if id(raw.time) not in checked:
+            check_time(f"{name} ({spec.source})", raw.time)
+            checked.add(id(raw.time))
         unit = spec.unit if spec.unit is not None else raw.unit
         factor, offset = conversion(unit, name, f"{spec.source}")
-        values = spec.sign * (factor * raw.values + offset)
+        values = raw.values * (spec.sign * factor)  # a new array: the resampling may write NaN into it
+        if offset:
+            values += spec.sign * offset
         _plausibility(name, spec.source, values, p)
         channels[name] = (raw.time, values)
         metadata[f"channel.{name}"] = f"{spec.source} [{unit or 'SI'}]" + (" ×(−1)" if spec.sign < 0 else "")

@@ -53,15 +53,21 @@ def check_time(name: str, time: FloatArray) -> None:
                              "time must increase strictly")  # fmt: skip
 
 
+def _period(step: FloatArray) -> float:
+    """The median sample period, of at most 65536 evenly spread steps (a long recording's full
+    median costs a sort of millions for no better answer)."""
+    return float(np.median(step[:: max(1, step.size // 65536)]))
+
+
 def median_rate(time: FloatArray) -> float:
     """The channel's rate [Hz] from its median sample period."""
-    return float(1.0 / np.median(np.diff(time)))
+    return 1.0 / _period(np.diff(time))
 
 
 def gaps(name: str, time: FloatArray) -> list[Gap]:
     """Where more than 2.5 median periods pass between two samples."""
     step = np.diff(time)
-    where = np.flatnonzero(step > _GAP * np.median(step))
+    where = np.flatnonzero(step > _GAP * _period(step))
     return [Gap(name, float(time[k]), float(time[k + 1])) for k in where]
 
 
@@ -80,7 +86,11 @@ def _low_pass(time: FloatArray, values: FloatArray, rate: float, target: float, 
 def on_time_base(channels: dict[str, tuple[FloatArray, FloatArray]], rate: float | None) -> tuple[FloatArray, dict[str, FloatArray], list[Gap], dict[str, float]]:
     """(time from 0, values per channel, gaps, each channel's own rate) on one base at ``rate``
     [Hz] (the fastest channel's by default) over the span every channel covers."""
-    rates = {name: median_rate(t) for name, (t, _) in channels.items()}
+    bases: dict[int, tuple[float, list[Gap]]] = {}  # per distinct time array (an MDF group's, shared)
+    for t, _ in channels.values():
+        if id(t) not in bases:
+            bases[id(t)] = (median_rate(t), gaps("", t))
+    rates = {name: bases[id(t)][0] for name, (t, _) in channels.items()}
     base_rate = rate if rate is not None else max(rates.values())
     start = max(float(t[0]) for t, _ in channels.values())
     end = min(float(t[-1]) for t, _ in channels.values())
@@ -91,11 +101,14 @@ def on_time_base(channels: dict[str, tuple[FloatArray, FloatArray]], rate: float
     base = start + np.arange(count) / base_rate
     out: dict[str, FloatArray] = {}
     found: list[Gap] = []
+    on_base: dict[int, bool] = {}
     for name, (t, v) in channels.items():
-        holes = gaps(name, t)
+        holes = [Gap(name, g.start, g.end) for g in bases[id(t)][1]]
         found.extend(holes)
+        if id(t) not in on_base:  # recorded at the base's instants already: no interpolation
+            on_base[id(t)] = t.size == base.size and bool(np.max(np.abs(t - base)) <= 1e-9 / base_rate)
         smooth = _low_pass(t, v, rates[name], base_rate, holes) if rates[name] > 1.01 * base_rate else v
-        values = np.interp(base, t, smooth)
+        values = smooth if on_base[id(t)] else np.interp(base, t, smooth)  # smooth: the caller's converted copy
         for g in holes:
             values[(base > g.start) & (base < g.end)] = np.nan
         out[name] = values

@@ -53,6 +53,7 @@ class Source:
     metadata: dict[str, str] = field(default_factory=dict)
     _read: Any = None
     _close: Any = None
+    _read_many: Any = None
     #: Other names a channel answers to (a CSV header "EMB_Fcl [kN]" for EMB_Fcl).
     aliases: dict[str, str] = field(default_factory=dict)
 
@@ -70,6 +71,21 @@ class Source:
 
     def read(self, spec: ChannelSpec, time_unit_factor: float = 1.0) -> RawChannel:
         """The channel ``spec`` names; errors name the close matches when it is missing."""
+        return self.read_all([spec], time_unit_factor)[0]
+
+    def read_all(self, specs: Sequence[ChannelSpec], time_unit_factor: float = 1.0) -> list[RawChannel]:
+        """The channels ``specs`` name, in one pass where the format allows (MDF: one read of
+        each channel group, the groups' time arrays shared between their channels)."""
+        found = [self._resolve(spec) for spec in specs]
+        raws: list[RawChannel] = self._read_many(found) if self._read_many is not None else [self._read(n, g) for n, _, g in found]
+        scaled: dict[int, FloatArray] = {}
+        out = []
+        for raw in raws:
+            time = raw.time if time_unit_factor == 1.0 else scaled.setdefault(id(raw.time), raw.time * time_unit_factor)
+            out.append(RawChannel(raw.name, time, raw.values, raw.unit, raw.group))
+        return out
+
+    def _resolve(self, spec: ChannelSpec) -> tuple[str, str, int | None]:
         wanted = self.aliases.get(spec.source, spec.source)
         matches = [(n, u, g) for n, u, g in self.names if n == wanted and (spec.group is None or g == spec.group)]
         if not matches:
@@ -80,9 +96,7 @@ class Source:
         if len(matches) > 1:
             groups = ", ".join(str(g) for _, _, g in matches)
             raise RecordingError(f"recording {self.path!r}: channel {spec.source!r} is in groups {groups}; choose one with group = N in the map")
-        name, unit, group = matches[0]
-        raw: RawChannel = self._read(name, group)
-        return RawChannel(raw.name, raw.time * time_unit_factor, raw.values, raw.unit, raw.group)
+        return matches[0]
 
 
 def is_embcore_log(path: str | os.PathLike[str]) -> bool:
@@ -150,12 +164,17 @@ def _mdf(path: str) -> Source:
             samples = np.asarray(mdf.get(name, group=group, raw=True).samples)
         return RawChannel(name, np.asarray(signal.timestamps, dtype=np.float64), samples.astype(np.float64), signal.unit or "", group)
 
+    def read_many(found: Sequence[tuple[str, str, int | None]]) -> list[RawChannel]:
+        signals = mdf.select([(name, group or 0) for name, _, group in found], copy_master=False, ignore_value2text_conversions=True)
+        return [RawChannel(name, np.asarray(s.timestamps, dtype=np.float64), np.asarray(s.samples, dtype=np.float64), s.unit or "", group)
+                for (name, _, group), s in zip(found, signals)]  # fmt: skip
+
     def close() -> None:
         mdf.close()
         handle.close()
 
     meta = {"format": "mdf", "mdf.version": str(mdf.version), "start_time": str(mdf.header.start_time)}
-    return Source(path, "mdf", names, meta, read, close)
+    return Source(path, "mdf", names, meta, read, close, read_many)
 
 
 _UNIT_IN_HEADER = re.compile(r"^(.*?)\s*[\[(]([^\])]*)[\])]\s*$")
