@@ -66,6 +66,13 @@ clamp_force_reference = { source = "/emb/request.force", unit = "kN" }
 rate = 5000.0
 """
 
+PROTOBUF_MAP = """
+[channels]
+clamp_force = { source = "/rig/force.value", unit = "kN" }
+motor_speed = { source = "/rig/speed.value", unit = "rad/s" }
+motor_torque = { source = "/rig/torque.value", unit = "N*m" }
+"""
+
 
 def write_recordings(folder: Path) -> dict[str, Path]:
     """The embcore log and the four recordings of one experiment, with their maps."""
@@ -86,7 +93,8 @@ def write_recordings(folder: Path) -> dict[str, Path]:
     paths["parquet"] = folder / "rig.parquet"
     pl.DataFrame({"t_s": t, "fcl_n": force, "w_mot": speed, "tq_mot": torque}).write_parquet(paths["parquet"])
     paths["mcap"] = _mcap(folder / "rig.mcap", t, force, speed, torque, request)
-    for kind, text in (("mdf", MDF_MAP), ("csv", CSV_MAP), ("parquet", PARQUET_MAP), ("mcap", MCAP_MAP)):
+    paths["protobuf"] = _protobuf(folder / "rig-protobuf.mcap", t, force, speed, torque)
+    for kind, text in (("mdf", MDF_MAP), ("csv", CSV_MAP), ("parquet", PARQUET_MAP), ("mcap", MCAP_MAP), ("protobuf", PROTOBUF_MAP)):
         paths[f"{kind}_map"] = folder / f"{kind}.toml"
         paths[f"{kind}_map"].write_text(text)
     return paths
@@ -129,4 +137,20 @@ def _mcap(path: Path, t: np.ndarray, force: np.ndarray, speed: np.ndarray, torqu
             if k % 50 == 0:
                 writer.add_message(request_topic, log_time=stamp, publish_time=stamp, data=json.dumps({"force": request[k] / 1e3}).encode())
         writer.finish()
+    return path
+
+
+def _protobuf(path: Path, t: np.ndarray, force: np.ndarray, speed: np.ndarray, torque: np.ndarray) -> Path:
+    """Protobuf messages (``google.protobuf.DoubleValue``, schema in the file) at 1 kHz and 5 kHz,
+    written by mcap-protobuf-support's writer."""
+    from google.protobuf.wrappers_pb2 import DoubleValue
+    from mcap_protobuf.writer import Writer
+
+    with open(path, "wb") as f, Writer(f) as writer:
+        for k, time in enumerate(t):
+            stamp = int(round(time * 1e9))
+            writer.write_message("/rig/torque", DoubleValue(value=torque[k]), log_time=stamp, publish_time=stamp)
+            if k % 5 == 0:
+                writer.write_message("/rig/force", DoubleValue(value=force[k] / 1e3), log_time=stamp, publish_time=stamp)
+                writer.write_message("/rig/speed", DoubleValue(value=speed[k]), log_time=stamp, publish_time=stamp)
     return path

@@ -20,7 +20,7 @@ from embcore.io.recording import ChannelMap, ImplausibleChannelWarning, channel_
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from rig_recordings import MDF_MAP, write_recordings  # noqa: E402
 
-FORMATS = ("mdf", "csv", "parquet", "mcap")
+FORMATS = ("mdf", "csv", "parquet", "mcap", "protobuf")
 
 
 @pytest.fixture(scope="module")
@@ -44,7 +44,7 @@ def from_log(files: dict[str, Path]) -> OemResult:
 @pytest.mark.parametrize("kind", FORMATS)
 def test_every_format_identifies_as_the_embcore_log(kind: str, files: dict[str, Path], from_log: OemResult) -> None:
     recording = read_recording(files[kind], files[f"{kind}_map"])
-    assert recording.format == kind and not recording.gaps
+    assert recording.format == ("mcap" if kind == "protobuf" else kind) and not recording.gaps
     assert recording.frame["time"][0] == 0.0 and abs(recording.rate - 5000.0) < 1e-6
     experiment = experiment_from_recording(recording)
     estimate = fit(experiment.torque, experiment.measurements)
@@ -108,6 +108,16 @@ def test_implausible_magnitudes_warn_naming_the_channel(files: dict[str, Path]) 
     with warnings.catch_warnings():
         warnings.simplefilter("error", ImplausibleChannelWarning)
         read_recording(files["mdf"], files["mdf_map"])
+    import polars as pl
+
+    from embcore import Params
+
+    angle = np.degrees(float(Params.nominal().motor_angle(20e3)))  # 20 kN's angle written in degrees
+    frame = pl.DataFrame({"time": [0.0, 0.001, 0.002], "phi": [0.0, angle / 2, angle]})
+    path = files["parquet"].parent / "angle.parquet"
+    frame.write_parquet(path)
+    with pytest.warns(ImplausibleChannelWarning, match="motor_angle .*phi.* degrees or turns"):
+        read_recording(path, ChannelMap.from_toml('[channels]\nmotor_angle = { source = "phi", unit = "rad" }\n'))
 
 
 def _write(tmp_path: Path, name: str, content: bytes | str) -> Path:

@@ -57,7 +57,7 @@ class Recording:
 
 
 def _plausibility(name: str, source: str, values: np.ndarray, params: Params) -> None:
-    """Warn where a force (or the force an angle implies) exceeds 3·Fcl_max: a likely unit slip."""
+    """Warn where a force exceeds 3·Fcl_max, or an angle 3× that of Fcl_max: a likely unit slip."""
     finite = values[np.isfinite(values)]
     if finite.size == 0:
         return
@@ -69,9 +69,10 @@ def _plausibility(name: str, source: str, values: np.ndarray, params: Params) ->
                           f"is its unit right (kN read as N gives 1000×)?", ImplausibleChannelWarning, stacklevel=3)  # fmt: skip
     elif name == "motor_angle":
         peak = float(np.max(finite))
-        if peak > 0 and float(params.clamp_force(peak)) > limit:
-            warnings.warn(f"channel motor_angle ({source}) reaches {peak:.4g} rad, which implies "
-                          f"{float(params.clamp_force(peak)):.4g} N > 3× Fcl_max: is it in degrees or turns?",
+        full = float(params.motor_angle(params.Fcl_max))  # the angle of Fcl_max; 3× it implies far more than 3× the force
+        if peak > 3.0 * full:
+            warnings.warn(f"channel motor_angle ({source}) reaches {peak:.4g} rad, over 3× the {full:.3g} rad of Fcl_max: "
+                          f"it implies a force far above 3× Fcl_max; is it in degrees or turns?",
                           ImplausibleChannelWarning, stacklevel=3)  # fmt: skip
 
 

@@ -236,12 +236,24 @@ def _table(path: str, kind: str, frame: Any, time_source: str | None) -> Source:
     return Source(path, kind, names, {"format": kind, "time_column": time_source}, read, aliases=aliases)
 
 
+def _protobuf_fields(message: Any) -> Iterator[tuple[str, Any]]:
+    """A protobuf message's singular fields: every scalar, zeros included (proto3 does not store
+    a default, but 0 N is a measurement), and the sub-messages that are set."""
+    for f in message.DESCRIPTOR.fields:
+        if f.is_repeated:
+            continue
+        if f.message_type is None:
+            yield f.name, getattr(message, f.name)
+        elif message.HasField(f.name):
+            yield f.name, getattr(message, f.name)
+
+
 def _flatten(message: Any, prefix: str) -> Iterator[tuple[str, float]]:
     """(field path, value) of every number in a decoded message (dict or protobuf)."""
     if isinstance(message, Mapping):
         items: Any = message.items()
-    elif hasattr(message, "ListFields"):
-        items = ((f.name, v) for f, v in message.ListFields())
+    elif hasattr(message, "DESCRIPTOR"):
+        items = _protobuf_fields(message)
     else:
         return
     for key, value in items:
