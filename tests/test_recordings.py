@@ -170,6 +170,8 @@ def test_bad_recordings_are_errors_saying_what_is_wrong(files: dict[str, Path], 
         cmap = ChannelMap.from_toml(mapping) if isinstance(mapping, str) else mapping
         with pytest.raises(RecordingError, match=message):
             read_recording(path, cmap)
+    with pytest.raises(RecordingError, match="time.source applies to CSV and parquet"):
+        read_recording(files["mdf"], ChannelMap.from_toml('[time]\nsource = "t"\n' + MDF_MAP))
     short = read_recording(files["parquet"], files["parquet_map"])
     with pytest.raises(RecordingError, match="too short"):
         experiment_from_recording(short, segment=(0.0, 0.02))
@@ -309,3 +311,20 @@ def test_the_reading_benchmark_runs(capsys: pytest.CaptureFixture[str]) -> None:
     assert benchmark(["--minutes", "0.05", "--repeats", "1"]) == 0
     result = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
     assert result["samples"] == 30000 and result["ours_msamples_per_s"] > 0 and result["ratio"] > 0
+
+
+def test_mdf_3_and_value_tables(tmp_path: Path) -> None:
+    # An MDF 3 file (unit in the conversion block) with a value-to-text channel: read as numbers.
+    from asammdf import MDF, Signal
+
+    t = np.arange(0, 0.2, 1e-3)
+    states = {"val_0": 0, "text_0": b"idle", "val_1": 1, "text_1": b"clamp", "val_2": 2, "text_2": b"release", "default": b"?"}
+    mdf = MDF(version="3.30")
+    mdf.append([Signal((np.arange(t.size) % 3).astype(np.uint8), t, name="EMB_State", conversion=states),
+                Signal(np.arange(t.size).astype(np.int16), t, name="EMB_Fcl", unit="kN", conversion={"a": 0.01, "b": 0.5})])  # fmt: skip
+    Path(mdf.save(tmp_path / "rig.mdf")).rename(tmp_path / "rig.dat")  # INCA's extension: recognised by content
+    source, rows = channel_summary(tmp_path / "rig.dat")
+    assert source.metadata["mdf.version"].startswith("3.") and {r["name"]: r["unit"] for r in rows}["EMB_Fcl"] == "kN"
+    recording = read_recording(tmp_path / "rig.dat", ChannelMap.from_toml('[channels]\nclamp_force = "EMB_Fcl"\nvoltage = { source = "EMB_State", unit = "V" }\n'))
+    assert np.allclose(recording.frame["clamp_force"].to_numpy(), (0.01 * np.arange(t.size) + 0.5) * 1e3)
+    assert recording.frame["voltage"].to_list()[:4] == [0.0, 1.0, 2.0, 0.0]

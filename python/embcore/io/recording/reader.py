@@ -116,6 +116,9 @@ def read_recording(
                              f"`embcore map suggest {os.fspath(path)}` prints a starting one")  # fmt: skip
     csv = cmap.csv if cmap is not None else CsvOptions()
     with open_source(path, csv, cmap.time_source if cmap is not None else None) as source:
+        if cmap is not None and cmap.time_source is not None and source.format not in ("csv", "parquet"):
+            raise RecordingError(f"channel map: time.source applies to CSV and parquet; {source.format} recordings keep "
+                                 "their own clock (MDF: each group's master channel; MCAP: the log time)")  # fmt: skip
         return _read(source, path, cmap, params)
 
 

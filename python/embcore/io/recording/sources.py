@@ -154,8 +154,9 @@ def _mdf(path: str) -> Source:
     names = []
     for g, group in enumerate(mdf.groups):
         for i, channel in enumerate(getattr(group, "channels")):
-            if masters.get(g) != i:
-                names.append((channel.name, channel.unit or "", g))
+            if masters.get(g) != i:  # MDF 3 keeps the unit in the conversion block
+                unit = channel.unit or getattr(channel.conversion, "unit", "") or ""
+                names.append((channel.name, unit, g))
 
     def read(name: str, group: int | None) -> RawChannel:
         signal = mdf.get(name, group=group)
