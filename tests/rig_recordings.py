@@ -21,6 +21,8 @@ from embcore.ident.experiment import designed_force, run_experiment
 from embcore.io import read_log
 
 KT = Params.nominal().Kt
+#: The MCAP recordings' clock: nanoseconds since the epoch, as a rig's logger stamps them.
+EPOCH_NS = 1_766_400_000_123_456_789
 
 MDF_MAP = """
 [channels]
@@ -129,7 +131,7 @@ def _mcap(path: Path, t: np.ndarray, force: np.ndarray, speed: np.ndarray, torqu
         drive = writer.register_channel(topic="/emb/drive", message_encoding="json", schema_id=schema)
         request_topic = writer.register_channel(topic="/emb/request", message_encoding="json", schema_id=schema)
         for k, time in enumerate(t):
-            stamp = int(round(time * 1e9))
+            stamp = EPOCH_NS + int(round(time * 1e9))
             writer.add_message(drive, log_time=stamp, publish_time=stamp, data=json.dumps({"torque": torque[k]}).encode())
             if k % 5 == 0:
                 message = {"clamp_force": force[k], "motor": {"speed": speed[k] * 60 / (2 * np.pi)}, "status": "ok"}
@@ -148,7 +150,7 @@ def _protobuf(path: Path, t: np.ndarray, force: np.ndarray, speed: np.ndarray, t
 
     with open(path, "wb") as f, Writer(f) as writer:
         for k, time in enumerate(t):
-            stamp = int(round(time * 1e9))
+            stamp = EPOCH_NS + int(round(time * 1e9))
             writer.write_message("/rig/torque", DoubleValue(value=torque[k]), log_time=stamp, publish_time=stamp)
             if k % 5 == 0:
                 writer.write_message("/rig/force", DoubleValue(value=force[k] / 1e3), log_time=stamp, publish_time=stamp)

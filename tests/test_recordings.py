@@ -18,7 +18,7 @@ from embcore.io import read_recording, suggest_map
 from embcore.io.recording import ChannelMap, ImplausibleChannelWarning, channel_summary
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from rig_recordings import MDF_MAP, write_recordings  # noqa: E402
+from rig_recordings import CSV_MAP, MDF_MAP, PARQUET_MAP, write_recordings  # noqa: E402
 
 FORMATS = ("mdf", "csv", "parquet", "mcap", "protobuf")
 
@@ -163,20 +163,33 @@ def test_bad_recordings_are_errors_saying_what_is_wrong(files: dict[str, Path], 
         ("truncated MCAP", _write(tmp_path, "cut.mcap", files["mcap"].read_bytes()[:300]), files["mcap_map"], r"not a readable MCAP|cannot decode"),
         ("damaged MDF", _write(tmp_path, "bad.mf4", b"MDF     " + b"\x00" * 64), MDF_MAP, r"not a readable MDF"),
         ("CSV without time", _write(tmp_path, "notime.csv", "a;b\n1;2\n3;4\n"), '[channels]\nclamp_force = "a"\n[csv]\ndelimiter = ";"\n', r"no time column"),
-        ("text column", _write(tmp_path, "text.csv", "time,f\n0,a\n1,b\n"), '[channels]\nclamp_force = "f"\n', r"no channel 'f'"),
-        ("no common span", _write(tmp_path, "span.csv", "time,f,w\n0,1,\n0.001,2,\n"), '[channels]\nclamp_force = "f"\nmotor_speed = "w"\n', r"no channel 'w'|sample|common"),
+        ("text column", _write(tmp_path, "text.csv", "time,f\n0,a\n1,b\n"), '[channels]\nclamp_force = "f"\n', r"column 'f' is not numeric"),
+        ("no common span", _disjoint_mdf(tmp_path), '[channels]\nclamp_force = "A"\nmotor_speed = "B"\n', r"no common time span \(clamp_force 0–0.099 s, motor_speed 1–1.099 s\)"),
+        ("empty channel", _write(tmp_path, "sparse.csv", "time,f,w\n0,1,\n0.001,2,\n0.002,3,\n"), '[channels]\nclamp_force = "f"\nmotor_speed = "w"\n', r"motor_speed \(w\) has 0 sample"),
+        ("time unit", files["csv"], CSV_MAP.replace('unit = "ms"', 'unit = "kN"'), r"unit 'kN' of time column 'Zeit' is not a time unit"),
+        ("damaged parquet", _write(tmp_path, "bad.parquet", b"PAR1" + b"\x00" * 64), PARQUET_MAP, r"not a readable parquet file"),
     ]
     for case, path, mapping, message in cases:
         cmap = ChannelMap.from_toml(mapping) if isinstance(mapping, str) else mapping
         with pytest.raises(RecordingError, match=message):
             read_recording(path, cmap)
-    with pytest.raises(RecordingError, match="time.source applies to CSV and parquet"):
+    with pytest.raises(RecordingError, match="time.source and time.unit apply to CSV and parquet"):
         read_recording(files["mdf"], ChannelMap.from_toml('[time]\nsource = "t"\n' + MDF_MAP))
     short = read_recording(files["parquet"], files["parquet_map"])
     with pytest.raises(RecordingError, match="too short"):
         experiment_from_recording(short, segment=(0.0, 0.02))
     with pytest.raises(RecordingError, match="ends after the recording"):
         experiment_from_recording(short, segment=(0.1, 5.0))
+
+
+def _disjoint_mdf(tmp_path: Path) -> Path:
+    from asammdf import MDF, Signal
+
+    t = np.arange(100) * 1e-3
+    mdf = MDF(version="4.10")
+    mdf.append([Signal(np.ones(100), t, name="A", unit="N")])
+    mdf.append([Signal(np.ones(100), t + 1.0, name="B", unit="rad/s")])
+    return Path(mdf.save(tmp_path / "disjoint.mf4"))
 
 
 def _parquet(tmp_path: Path, name: str, frame: object) -> Path:
@@ -251,9 +264,14 @@ def test_validate_replays_the_12_kN_step_as_fig_4_6(tmp_path: Path, capsys: pyte
             "--params", "nominal", "--params", "optimised", "--json", "--plot", str(tmp_path / "step.png")]  # fmt: skip
     assert main(args) == 0
     fits = {r["parameters"]: r for r in json.loads(capsys.readouterr().out)["replays"]}
-    for name, params in (("nominal", Params.nominal()), ("optimised", Params.optimised())):
-        expected = replay(step, params)  # what fig4.6 computes for Table 3.1 and the truth
-        assert abs(fits[name]["rmse_force_N"] - expected.rmse_force) <= 1e-9 * expected.rmse_force, (name, fits[name], expected)
+    # Fig. 4.6 maps the measured initial force (27 N of noise here) to an angle on the truth's
+    # curve for every set; a rig has no truth, so validate uses each set's own curve. For the
+    # truth the two are the same replay; for Table 3.1 they differ by 0.26 %.
+    truth = Params.optimised()
+    x0 = (float(truth.motor_angle(max(step.measurements[0, 0], 0.0))), float(step.measurements[0, 1]))
+    for name, params, tolerance in (("nominal", Params.nominal(), 5e-3), ("optimised", truth, 1e-12)):
+        fig_4_6 = replay(step, params, x0=x0).rmse_force
+        assert abs(fits[name]["rmse_force_N"] - fig_4_6) <= tolerance * fig_4_6, (name, fits[name], fig_4_6)
     assert fits["optimised"]["rmse_force_N"] < 0.2 * fits["nominal"]["rmse_force_N"]
     assert (tmp_path / "step.png").stat().st_size > 0
 
@@ -328,3 +346,69 @@ def test_mdf_3_and_value_tables(tmp_path: Path) -> None:
     recording = read_recording(tmp_path / "rig.dat", ChannelMap.from_toml('[channels]\nclamp_force = "EMB_Fcl"\nvoltage = { source = "EMB_State", unit = "V" }\n'))
     assert np.allclose(recording.frame["clamp_force"].to_numpy(), (0.01 * np.arange(t.size) + 0.5) * 1e3)
     assert recording.frame["voltage"].to_list()[:4] == [0.0, 1.0, 2.0, 0.0]
+
+
+def test_what_tools_write_for_time_units_and_missing_values(tmp_path: Path) -> None:
+    import polars as pl
+    from asammdf import MDF, Signal
+
+    # A "time [ms]" header carries its unit; an empty cell is a missing sample of that channel
+    # only, and several in a row are a gap.
+    t = np.arange(200) * 1.0
+    speed = np.where((t > 50) & (t < 60), np.nan, 1.0)
+    pl.DataFrame({"time [ms]": t, "F [kN]": np.full(200, 2.0), "w [rad/s]": speed}).write_csv(tmp_path / "ms.csv")
+    with pytest.warns(RuntimeWarning, match="motor_speed: no samples from 0.05 s to 0.06 s"):
+        recording = read_recording(tmp_path / "ms.csv", ChannelMap.from_toml('[channels]\nclamp_force = "F"\nmotor_speed = "w"\n'))
+    assert recording.rate == 1000.0 and recording.frame["clamp_force"][0] == 2000.0
+    assert recording.rates["motor_speed"] == pytest.approx(1000.0) and len(recording.gaps) == 1
+    # A datetime column counts from its first value.
+    stamps = pl.datetime_range(pl.datetime(2026, 12, 22, 6, 0, 0), pl.datetime(2026, 12, 22, 6, 0, 1), interval="5ms", eager=True)
+    pl.DataFrame({"timestamp": stamps, "fcl": np.ones(stamps.len())}).write_parquet(tmp_path / "dt.parquet")
+    recording = read_recording(tmp_path / "dt.parquet", ChannelMap.from_toml('[channels]\nclamp_force = "fcl"\n'))
+    assert recording.rate == 200.0 and recording.frame["time"][-1] == pytest.approx(1.0)
+    # "-" is how MDF writes "no unit": the values are taken as SI; names are quoted in TOML.
+    mdf = MDF(version="4.10")
+    mdf.append([Signal(np.full(50, 3.0), np.arange(50) * 1e-3, name="nMot\\XCP:1", unit="-")])
+    path = Path(mdf.save(tmp_path / "dash.mf4"))
+    text = suggest_map(path)
+    assert 'motor_speed = { source = "nMot\\\\XCP:1", unit = "-"' in text, text
+    assert read_recording(path, ChannelMap.from_toml(text)).frame["motor_speed"][0] == 3.0
+
+
+def test_an_mcap_topic_without_a_decoder_is_skipped(tmp_path: Path) -> None:
+    from mcap.writer import Writer
+
+    from rig_recordings import EPOCH_NS
+
+    path = tmp_path / "mixed.mcap"
+    with open(path, "wb") as f:
+        writer = Writer(f)
+        writer.start(profile="ros2", library="rig-logger")
+        cdr = writer.register_schema(name="sensor_msgs/msg/Image", encoding="ros2msg", data=b"uint8[] data")
+        camera = writer.register_channel(topic="/camera", message_encoding="cdr", schema_id=cdr)
+        schema = writer.register_schema(name="object", encoding="jsonschema", data=b'{"type": "object"}')
+        state = writer.register_channel(topic="/emb/state", message_encoding="json", schema_id=schema)
+        for k in range(100):
+            stamp = EPOCH_NS + k * 1_000_000
+            writer.add_message(camera, log_time=stamp, publish_time=stamp, data=b"\x00\x01")
+            writer.add_message(state, log_time=stamp, publish_time=stamp, data=b'{"clamp_force": %d}' % (10 * k))
+        writer.finish()
+    recording = read_recording(path, ChannelMap.from_toml('[channels]\nclamp_force = "/emb/state.clamp_force"\n'))
+    assert recording.metadata["not_decodable"] == "/camera" and recording.rate == 1000.0
+    # The epoch clock keeps its resolution: 1 ms steps exactly, the values where they were.
+    assert np.array_equal(recording.frame["clamp_force"].to_numpy(), 10.0 * np.arange(100))
+
+
+def test_identify_a_segment_of_an_embcore_log(files: dict[str, Path], capsys: pytest.CaptureFixture[str]) -> None:
+    import json
+
+    from embcore.cli import main
+    from embcore.ident.experiment import segment_experiment
+
+    assert main(["identify", str(files["log"]), "--segment", "0.05:0.3", "--torque-noise", "0", "--json"]) == 0
+    estimate = json.loads(capsys.readouterr().out.strip().splitlines()[-1])["estimates"][0]["p_bar"]
+    part = segment_experiment(experiment_from_log(files["log"], torque_noise_std=0.0), 0.05, 0.3)
+    assert part.torque.size == 250 and part.time[0] == 0.0
+    expected = fit(part.torque, part.measurements)  # the measured channels, as for the whole log
+    for name, value in zip(expected.names, expected.p_bar):
+        assert estimate[name] == pytest.approx(value, rel=1e-12), name

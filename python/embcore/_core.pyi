@@ -236,6 +236,7 @@ __all__ = [
     "time_controller_steps",
     "time_optimal_arc",
     "toc_controller",
+    "write_log",
 ]
 
 __version__: str

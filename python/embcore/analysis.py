@@ -192,7 +192,7 @@ def _judder(frame: pl.DataFrame, figures: dict[str, float]) -> None:
     if "wheel_speed" in frame.columns:
         speed = float(np.nanmean(frame["wheel_speed"].to_numpy()))
     elif "disc_angle" in frame.columns:
-        angle = frame["disc_angle"].to_numpy()
+        angle = np.unwrap(frame["disc_angle"].to_numpy())  # an angle recorded modulo 2π
         speed = float((angle[-1] - angle[0]) / (t[-1] - t[0]))
     else:
         return
@@ -220,6 +220,7 @@ def analyze_frame(
     channels are there — tracking RMSE against the reference, peak speed, chatter, nIAE, power
     and energy, judder amplitude at wheel orders 1 and 2; against another frame, the normalised
     tracking RMSE and the clamp-force RMSE between the two on this frame's time base."""
+    notes = notes if notes is not None else []
     t = frame["time"].to_numpy()
     has = set(frame.columns)
     figures: dict[str, float] = {"duration_s": float(t[-1] - t[0]) if t.size else 0.0}
@@ -245,9 +246,12 @@ def analyze_frame(
         if ref is not None and "clamp_force_reference" in against.columns:
             figures["normalised_rmse_vs_other"] = normalised_rmse(force - ref, other_force - against["clamp_force_reference"].to_numpy())
         inside = (t >= other_t[0]) & (t <= other_t[-1])
-        figures["clamp_force_rmse_vs_other_N"] = rmse(force[inside], np.interp(t[inside], other_t, other_force))
+        if np.count_nonzero(inside) >= 2:
+            figures["clamp_force_rmse_vs_other_N"] = rmse(force[inside], np.interp(t[inside], other_t, other_force))
+        else:
+            warnings.warn("the two runs share no time span: no clamp-force RMSE between them", RuntimeWarning, stacklevel=2)
     plots = _plots(plot, frame) if plot is not None else []
-    return LogReport(name, figures, plots, notes or [])
+    return LogReport(name, figures, plots, notes)
 
 
 def _plots(out: Path, frame: object) -> list[str]:

@@ -109,9 +109,9 @@ def _convert(args: argparse.Namespace) -> int:
     from embcore.io.recording.convert import convert_recording
 
     recording = read_recording(args.recording, args.map)
+    rerun = _rerun_sink(args.rerun, args.recording.stem)  # a bad --rerun fails before anything is written
     rows = convert_recording(recording, args.out, scenario=args.recording.stem)
     print(f"{args.out}: {rows} rows at {recording.rate:g} Hz, channels {', '.join(c for c in recording.frame.columns if c != 'time')}")
-    rerun = _rerun_sink(args.rerun, args.recording.stem)
     if rerun is not None:
         columns = {c: recording.frame[c].to_numpy() for c in recording.frame.columns}
         rerun.send(columns)  # type: ignore[attr-defined]
@@ -226,12 +226,13 @@ def _reproduce_all(args: argparse.Namespace) -> int:
 
 def _experiment(path: Path, args: argparse.Namespace):  # type: ignore[no-untyped-def]
     """An identification experiment from an embcore log, or from a recording through --map."""
-    from embcore.ident.experiment import experiment_from_log, experiment_from_recording
+    from embcore.ident.experiment import experiment_from_log, experiment_from_recording, segment_experiment
     from embcore.io import read_recording
     from embcore.io.recording.sources import is_embcore_log
 
-    if args.map is None and is_embcore_log(path) and args.segment is None:
-        return experiment_from_log(path, torque_noise_std=args.torque_noise)
+    if args.map is None and is_embcore_log(path):
+        experiment = experiment_from_log(path, torque_noise_std=args.torque_noise)
+        return experiment if args.segment is None else segment_experiment(experiment, *args.segment)
     return experiment_from_recording(read_recording(path, args.map), segment=args.segment, name=path.name)
 
 
@@ -393,7 +394,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     convert.add_argument("-o", "--out", type=Path, required=True, help="the embcore log to write (must not exist)")
     convert.add_argument("--rerun", nargs="+", default=None, metavar="MODE", help="also send to rerun: save PATH, spawn, connect URL")
     convert.set_defaults(handler=_convert)
-    validate = commands.add_parser("validate", help="replay a recording's torque through the model (open loop, Figs. 4.6-4.7); fit per channel")
+    validate = commands.add_parser("validate", help="replay a recording's torque through the model (open loop, Figs. 4.6-4.7): force and speed RMSE per parameter set")
     validate.add_argument("recording", type=Path)
     validate.add_argument("--map", type=Path, required=True, help="channel map (TOML)")
     validate.add_argument("--params", action="append", default=None, metavar="P",

@@ -524,20 +524,22 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario
 
 
-
 def load_params(spec: str | Path) -> Params:
     """A parameter set from a preset name (``nominal``: Table 3.1, ``optimised``: Table 4.3) or
     a TOML file holding a scenario's ``[plant]`` table (preset, overrides, stiffness, friction)."""
     if str(spec) in ("nominal", "optimised"):
         return Params.nominal() if str(spec) == "nominal" else Params.optimised()
     path = Path(spec)
+    if not path.exists():
+        raise ScenarioError(f"parameter file `{path}` does not exist; or give a preset: nominal, optimised")
     try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise ScenarioError(f"parameter file {str(path)!r}: {error.strerror}; or give a preset: nominal, optimised") from None
+        data = tomllib.loads(read_scenario_file(path))
     except tomllib.TOMLDecodeError as error:
-        raise ScenarioError(f"parameter file {str(path)!r}: not valid TOML ({error})") from None
+        raise ScenarioError(f"parameter file `{path}`: not valid TOML ({error})") from None
     unknown = set(data) - {"plant"}
     if unknown:
-        raise ScenarioError(f"parameter file {str(path)!r}: unknown key {sorted(unknown)[0]}; allowed: plant")
-    return _build(PlantSpec, data.get("plant", {}), "plant").params()
+        raise ScenarioError(f"parameter file `{path}`: unknown key {sorted(unknown)[0]}; allowed: plant")
+    plant = _build(PlantSpec, data.get("plant", {}), "plant")
+    if plant.stiffness.file and not Path(plant.stiffness.file).is_absolute():  # beside the file, as in load_scenario
+        object.__setattr__(plant.stiffness, "file", str(path.parent / plant.stiffness.file))
+    return plant.params()

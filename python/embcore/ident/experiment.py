@@ -36,7 +36,7 @@ if TYPE_CHECKING:
     import polars as pl
 
 __all__ = [
-    "Experiment", "SensorNoise", "designed_force", "experiment_from_log", "experiment_from_recording", "model_experiment", "run_experiment",
+    "Experiment", "SensorNoise", "designed_force", "experiment_from_log", "experiment_from_recording", "model_experiment", "run_experiment", "segment_experiment",
     "simulate_experiment_logs", "step_force",
 ]
 
@@ -260,6 +260,23 @@ def experiment_from_log(
     noise = torque_noise_std if torque_noise_std is not None else float(meta.get("ident.torque_noise_std", "0"))
     s = seed if seed is not None else int(meta.get("ident.seed", "0"))
     return _sampled(meta.get("ident.experiment", os.path.basename(os.fspath(path))), columns, ts, noise, s)
+
+
+def segment_experiment(experiment: Experiment, start: float, end: float) -> Experiment:
+    """The samples of ``experiment`` from ``start`` to ``end`` [s], time re-zeroed (the torque of
+    the last kept sample's interval dropped, as a record has n torques for n + 1 outputs)."""
+    time = experiment.time
+    if not (0.0 <= start < end):
+        raise InputError(f"segment {start}:{end} s; allowed 0 ≤ T0 < T1")
+    if end > time[-1] + 1e-9:
+        raise InputError(f"segment {start}:{end} s ends after the record ({time[-1]:.6g} s)")
+    keep = np.flatnonzero((time >= start - 1e-9) & (time <= end + 1e-9))
+    first, last = int(keep[0]), int(keep[-1])
+    if last - first < _MIN_SAMPLES:
+        raise InputError(f"segment {start}:{end} s holds {last - first} samples; identification needs ≥ {_MIN_SAMPLES}")
+    rows = slice(first, last + 1)
+    return replace(experiment, time=time[rows] - time[first], torque=experiment.torque[first:last], measurements=experiment.measurements[rows],
+                   clamp_force_reference=experiment.clamp_force_reference[rows], true_torque=experiment.true_torque[first:last], true_outputs=experiment.true_outputs[rows])  # fmt: skip
 
 
 def experiment_from_recording(

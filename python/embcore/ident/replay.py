@@ -4,9 +4,8 @@ from its measured initial state, against the measured force and speed."""
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -19,7 +18,7 @@ from .model import simulate_identification_model
 if TYPE_CHECKING:
     import polars as pl
 
-__all__ = ["Replay", "replay", "replay_table", "plot_replays"]
+__all__ = ["Replay", "draw_replays", "plot_replays", "replay", "replay_table"]
 
 FloatArray = NDArray[np.float64]
 
@@ -67,24 +66,28 @@ def replay_table(replays: list[Replay]) -> pl.DataFrame:
                          "rmse_speed_rad_s": [r.rmse_speed for r in replays]})  # fmt: skip
 
 
-def plot_replays(experiment: Experiment, replays: list[Replay], path: str | os.PathLike[str], labels: Mapping[str, str] | None = None) -> None:
-    """Measured and replayed force and speed over time, one PNG."""
+def draw_replays(axes: Any, experiment: Experiment, replays: list[Replay]) -> None:
+    """Measured and replayed force (``axes[0]``) and speed (``axes[1]``) over time."""
+    axes[0].plot(experiment.time, experiment.measurements[:, 0] / 1e3, color="0.6", label="measured")
+    axes[1].plot(experiment.time, experiment.measurements[:, 1], color="0.6")
+    for r in replays:
+        axes[0].plot(experiment.time, r.simulated[:, 0] / 1e3, label=f"{r.name}: RMSE {r.rmse_force:.0f} N")
+        axes[1].plot(experiment.time, r.simulated[:, 1])
+    axes[0].set_ylabel("Fcl [kN]")
+    axes[1].set_ylabel("ω [rad/s]")
+    axes[1].set_xlabel("time [s]")
+    axes[0].legend(fontsize=8)
+
+
+def plot_replays(experiment: Experiment, replays: list[Replay], path: str | os.PathLike[str]) -> None:
+    """:func:`draw_replays` into a PNG at ``path``."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     fig, axes = plt.subplots(2, 1, sharex=True, figsize=(8, 5))
-    axes[0].plot(experiment.time, experiment.measurements[:, 0] / 1e3, color="0.6", label="measured")
-    axes[1].plot(experiment.time, experiment.measurements[:, 1], color="0.6")
-    for r in replays:
-        label = (labels or {}).get(r.name, r.name)
-        axes[0].plot(experiment.time, r.simulated[:, 0] / 1e3, label=f"{label}: RMSE {r.rmse_force:.0f} N")
-        axes[1].plot(experiment.time, r.simulated[:, 1])
-    axes[0].set_ylabel("Fcl [kN]")
-    axes[1].set_ylabel("ω [rad/s]")
-    axes[1].set_xlabel("time [s]")
-    axes[0].legend(fontsize=8)
+    draw_replays(axes, experiment, replays)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)

@@ -14,7 +14,7 @@ import numpy as np
 from embcore.ident import IDENTIFIED, PemResult, estimate_oem, estimate_pem, estimate_pem_pooled, simulate_identification_model
 from embcore.ident.design import DesignStudy, ExperimentDesign, design_experiment, design_study
 from embcore.ident.experiment import Experiment, SensorNoise, designed_force, run_experiment, step_force
-from embcore.ident.replay import replay
+from embcore.ident.replay import draw_replays, replay
 from embcore.ident.study import Identifiability, Study, identifiability, normalised, run_study
 from embcore.params import Params
 
@@ -216,16 +216,7 @@ def _validate(rep: Reproduction, folder: Path, quick: bool, which: str) -> dict[
     replays = {name: replay(experiment, p, name=name, x0=x0) for name, p in sets.items()}
     rmse = {name: r.rmse_force for name, r in replays.items()}
     with figure(folder, f"{rep.id}.png", rep) as fig:
-        axes = fig.subplots(2, 1, sharex=True)
-        axes[0].plot(experiment.time, experiment.measurements[:, 0] / 1e3, color="0.6", label="measured")
-        axes[1].plot(experiment.time, experiment.measurements[:, 1], color="0.6")
-        for name, r in replays.items():
-            axes[0].plot(experiment.time, r.simulated[:, 0] / 1e3, label=f"{name}: RMSE {rmse[name]:.0f} N")
-            axes[1].plot(experiment.time, r.simulated[:, 1])
-        axes[0].set_ylabel("Fcl [kN]")
-        axes[1].set_ylabel("ω [rad/s]")
-        axes[1].set_xlabel("time [s]")
-        axes[0].legend(fontsize=8)
+        draw_replays(fig.subplots(2, 1, sharex=True), experiment, list(replays.values()))
     for name, value in rmse.items():
         rep.add(f"clamp-force RMSE, {name} [N]", None, value, "reported", None)
     for method in ("OEM", "PEM"):

@@ -2,9 +2,9 @@
 
 A map is TOML (or the same structure as a dict)::
 
-    [time]                 # MDF: the master channel by default; MCAP: the log time;
-    source = "t"           # CSV/parquet: this column
-    unit = "ms"
+    [time]                 # CSV/parquet only (MDF: each group's master channel; MCAP: the
+    source = "t"           # log time): the time column, and its unit (default: the
+    unit = "ms"            # header's, as in "t [ms]", else s)
 
     [channels]             # embcore name = recorded name, or a table
     clamp_force = { source = "EMB_Fcl", unit = "kN" }
@@ -75,7 +75,7 @@ class ChannelMap:
 
     channels: Mapping[str, ChannelSpec]
     time_source: str | None = None
-    time_unit: str = "s"
+    time_unit: str | None = None
     rate: float | None = None
     csv: CsvOptions = field(default_factory=CsvOptions)
     torque_constant: float = field(default_factory=lambda: Params.nominal().Kt)
@@ -107,7 +107,7 @@ class ChannelMap:
         torque_constant = data.get("torque_constant")
         csv = _csv(_table(data, "csv"))
         return cls(
-            channels, _string(time.get("source"), "time.source", optional=True), _string(time.get("unit", "s"), "time.unit"),
+            channels, _string(time.get("source"), "time.source", optional=True), _string(time.get("unit"), "time.unit", optional=True),
             rate, csv,
             Params.nominal().Kt if torque_constant is None else _positive(torque_constant, "torque_constant", "N·m/A"),
         )  # fmt: skip

@@ -44,5 +44,6 @@ def convert_recording(recording: Recording, path: str | os.PathLike[str], *, sce
     metadata = {f"recording.{k}": v for k, v in recording.metadata.items()}
     metadata["recording.format"] = recording.format
     metadata["recording.rate"] = repr(recording.rate)
-    metadata["recording.measured"] = "clamp_force and motor_speed are the recorded measurements (true = measured)"
+    metadata["recording.measured"] = ("the recorded clamp_force and motor_speed, written as both the true and the measured_* channels"
+                                      if not drive else "the recorded channels (the drive layout has no measured_* force or speed)")
     return int(_core.write_log(target, columns, metadata, scenario, drive))

@@ -14,9 +14,9 @@ from embcore.errors import RecordingError
 from embcore.params import Params
 
 from .channel_map import ChannelMap, ChannelSpec, CsvOptions, load_channel_map
-from .resample import Gap, check_time, gaps, median_rate, on_time_base
+from .resample import Gap, check_time, gaps, median_rate, nice_rate, on_time_base
 from .sources import Source, is_embcore_log, open_source
-from .units import QUANTITIES, conversion, registry
+from .units import QUANTITIES, conversion, seconds_per
 
 if TYPE_CHECKING:
     import polars as pl
@@ -68,7 +68,7 @@ def _plausibility(name: str, source: str, values: np.ndarray, params: Params) ->
             warnings.warn(f"channel {name} ({source}) reaches {peak:.4g} N, over 3× Fcl_max = {limit:.4g} N: "
                           f"is its unit right (kN read as N gives 1000×)?", ImplausibleChannelWarning, stacklevel=3)  # fmt: skip
     elif name == "motor_angle":
-        peak = float(np.max(finite))
+        peak = float(np.max(np.abs(finite)))
         full = float(params.motor_angle(params.Fcl_max))  # the angle of Fcl_max; 3× it implies far more than 3× the force
         if peak > 3.0 * full:
             warnings.warn(f"channel motor_angle ({source}) reaches {peak:.4g} rad, over 3× the {full:.3g} rad of Fcl_max: "
@@ -108,7 +108,7 @@ def read_recording(
     Warns
     -----
     ImplausibleChannelWarning
-        A force above 3·Fcl_max, or an angle implying one.
+        A force above 3·Fcl_max, or an angle over 3× that of Fcl_max.
     """
     cmap = load_channel_map(mapping) if isinstance(mapping, (str, os.PathLike)) else mapping
     if cmap is None and os.path.exists(path) and not is_embcore_log(path):
@@ -116,9 +116,9 @@ def read_recording(
                              f"`embcore map suggest {os.fspath(path)}` prints a starting one")  # fmt: skip
     csv = cmap.csv if cmap is not None else CsvOptions()
     with open_source(path, csv, cmap.time_source if cmap is not None else None) as source:
-        if cmap is not None and cmap.time_source is not None and source.format not in ("csv", "parquet"):
-            raise RecordingError(f"channel map: time.source applies to CSV and parquet; {source.format} recordings keep "
-                                 "their own clock (MDF: each group's master channel; MCAP: the log time)")  # fmt: skip
+        if cmap is not None and (cmap.time_source, cmap.time_unit) != (None, None) and source.format not in ("csv", "parquet"):
+            raise RecordingError(f"channel map: time.source and time.unit apply to CSV and parquet; {source.format} recordings "
+                                 "keep their own clock (MDF: each group's master channel, in s; MCAP: the log time)")  # fmt: skip
         return _read(source, path, cmap, params)
 
 
@@ -152,30 +152,31 @@ def _read(source: Source, path: str | os.PathLike[str], cmap: ChannelMap | None,
         warnings.warn(f"channel {g.channel}: no samples from {g.start:.6g} s to {g.end:.6g} s ({g.duration:.3g} s); left NaN",
                       RuntimeWarning, stacklevel=2)  # fmt: skip
     frame = pl.DataFrame({"time": time, **columns})
-    return Recording(frame, source.format, rates, float(cmap.rate or max(rates.values())), holes, metadata)
+    return Recording(frame, source.format, rates, float(cmap.rate or nice_rate(max(rates.values()))), holes, metadata)
 
 
 def channel_summary(
-    path: str | os.PathLike[str], csv: CsvOptions | None = None, time_source: str | None = None, time_unit: str = "s"
+    path: str | os.PathLike[str], csv: CsvOptions | None = None, time_source: str | None = None, time_unit: str | None = None
 ) -> tuple[Source, list[dict[str, Any]]]:
     """Every channel of a recording: name, unit, group, rate [Hz], samples, start and end [s], gaps."""
     with open_source(path, csv or CsvOptions(), time_source) as source:
         return source, _summary_rows(source, _time_factor(source, time_unit))
 
 
-def _time_factor(source: Source, time_unit: str) -> float:
-    """Seconds per unit of a CSV/parquet time column (MDF and MCAP clocks are in seconds)."""
-    return float(registry().Quantity(1.0, time_unit).to("s").magnitude) if source.format in ("csv", "parquet") else 1.0
+def _time_factor(source: Source, time_unit: str | None) -> float:
+    """Seconds per unit of a CSV/parquet time column: the map's unit, else its header's, else s
+    (MDF and MCAP clocks are in seconds)."""
+    if source.format not in ("csv", "parquet"):
+        return 1.0
+    unit = time_unit or source.metadata.get("time_unit") or "s"
+    return seconds_per(unit, f"time column {source.metadata.get('time_column', '')!r}")
 
 
 def _summary_rows(source: Source, time_factor: float) -> list[dict[str, Any]]:
     rows: list[dict[str, Any]] = []
-    seen = set()
-    for name, unit, group in source.names:
-        if (name, group) in seen:
-            continue
-        seen.add((name, group))
-        raw = source.read(ChannelSpec(name, group=group), time_factor)
+    listed = list(dict.fromkeys((name, unit, group) for name, unit, group in source.names))
+    raws = source.read_all([ChannelSpec(name, group=group) for name, _, group in listed], time_factor)  # one pass
+    for (name, unit, group), raw in zip(listed, raws):
         t = raw.time
         ok = t.size >= 2 and bool(np.all(np.diff(t) > 0))
         rows.append({"name": name, "unit": unit, "group": group, "samples": int(t.size),

@@ -4,7 +4,8 @@ Each channel's time must increase strictly (a repeated or backward step is an er
 channel and the sample). The common base runs over the span every channel covers, from 0, at
 the chosen rate. A channel recorded slower than the base is interpolated linearly; one recorded
 faster is low-pass filtered first (zero-phase FIR at 0.8 of the base's Nyquist frequency,
-``scipy.signal.firwin`` and ``filtfilt``), so decimation does not alias. A gap — a step longer
+``scipy.signal.firwin`` and ``filtfilt``), so decimation does not alias (a stretch between
+gaps shorter than three filter lengths is too short to filter and is taken as it is). A gap — a step longer
 than 2.5 of the channel's median periods, i.e. at least two samples missing — is reported and
 left as NaN on the base, never bridged.
 """
@@ -19,7 +20,7 @@ from scipy import signal  # type: ignore[import-untyped]
 
 from embcore.errors import RecordingError
 
-__all__ = ["Gap", "check_time", "median_rate", "on_time_base"]
+__all__ = ["Gap", "check_time", "gaps", "median_rate", "nice_rate", "on_time_base"]
 
 FloatArray = NDArray[np.float64]
 _GAP = 2.5
@@ -64,11 +65,17 @@ def median_rate(time: FloatArray) -> float:
     return 1.0 / _period(np.diff(time))
 
 
-def gaps(name: str, time: FloatArray) -> list[Gap]:
+def gaps(name: str, time: FloatArray, period: float | None = None) -> list[Gap]:
     """Where more than 2.5 median periods pass between two samples."""
     step = np.diff(time)
-    where = np.flatnonzero(step > _GAP * _period(step))
+    where = np.flatnonzero(step > _GAP * (period if period is not None else _period(step)))
     return [Gap(name, float(time[k]), float(time[k + 1])) for k in where]
+
+
+def nice_rate(rate: float) -> float:
+    """A measured rate rounded to whole Hz where it is within 0.1 % of them (999.98 → 1000)."""
+    whole = round(rate)
+    return float(whole) if whole > 0 and abs(rate - whole) <= 1e-3 * rate else rate
 
 
 def _low_pass(time: FloatArray, values: FloatArray, rate: float, target: float, breaks: list[Gap]) -> FloatArray:
@@ -85,13 +92,15 @@ def _low_pass(time: FloatArray, values: FloatArray, rate: float, target: float, 
 
 def on_time_base(channels: dict[str, tuple[FloatArray, FloatArray]], rate: float | None) -> tuple[FloatArray, dict[str, FloatArray], list[Gap], dict[str, float]]:
     """(time from 0, values per channel, gaps, each channel's own rate) on one base at ``rate``
-    [Hz] (the fastest channel's by default) over the span every channel covers."""
+    [Hz] (by default the fastest channel's, rounded to whole Hz within 0.1 %) over the span every
+    channel covers."""
     bases: dict[int, tuple[float, list[Gap]]] = {}  # per distinct time array (an MDF group's, shared)
     for t, _ in channels.values():
         if id(t) not in bases:
-            bases[id(t)] = (median_rate(t), gaps("", t))
+            period = _period(np.diff(t))
+            bases[id(t)] = (1.0 / period, gaps("", t, period))
     rates = {name: bases[id(t)][0] for name, (t, _) in channels.items()}
-    base_rate = rate if rate is not None else max(rates.values())
+    base_rate = rate if rate is not None else nice_rate(max(rates.values()))
     start = max(float(t[0]) for t, _ in channels.values())
     end = min(float(t[-1]) for t, _ in channels.values())
     if not end > start:

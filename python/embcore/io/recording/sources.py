@@ -7,15 +7,12 @@ JSON or protobuf messages (the ``mcap`` package and its protobuf decoder), and e
 from __future__ import annotations
 
 import difflib
-import json
 import os
-import re
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
-from mcap.decoder import DecoderFactory as McapDecoderFactory
 from numpy.typing import NDArray
 
 from embcore.errors import RecordingError
@@ -29,7 +26,6 @@ FloatArray = NDArray[np.float64]
 _MDF_MAGIC = (b"MDF     ", b"UnFinMF ")
 _MCAP_MAGIC = b"\x89MCAP0\r\n"
 _PARQUET_MAGIC = b"PAR1"
-_TIME_COLUMNS = ("time", "t", "timestamp", "timestamps", "zeit")
 
 
 @dataclass(frozen=True)
@@ -131,12 +127,14 @@ def open_source(path: str | os.PathLike[str], csv: CsvOptions, time_source: str 
     if head in _MDF_MAGIC:
         return _mdf(name)
     if head == _MCAP_MAGIC:
-        return _mcap(name)
-    if head[:4] == _PARQUET_MAGIC:
-        import polars as pl
+        from .messages import open_mcap
 
-        return _table(name, "parquet", pl.read_parquet(name), time_source)
-    return _csv(name, csv, time_source)
+        return open_mcap(name)
+    from .tables import open_csv, open_parquet
+
+    if head[:4] == _PARQUET_MAGIC:
+        return open_parquet(name, time_source)
+    return open_csv(name, csv, time_source)
 
 
 def _mdf(path: str) -> Source:
@@ -158,13 +156,6 @@ def _mdf(path: str) -> Source:
                 unit = channel.unit or getattr(channel.conversion, "unit", "") or ""
                 names.append((channel.name, unit, g))
 
-    def read(name: str, group: int | None) -> RawChannel:
-        signal = mdf.get(name, group=group)
-        samples = np.asarray(signal.samples)
-        if samples.dtype.kind not in "biuf":  # a value-to-text table: the raw values
-            samples = np.asarray(mdf.get(name, group=group, raw=True).samples)
-        return RawChannel(name, np.asarray(signal.timestamps, dtype=np.float64), samples.astype(np.float64), signal.unit or "", group)
-
     def read_many(found: Sequence[tuple[str, str, int | None]]) -> list[RawChannel]:
         signals = mdf.select([(name, group or 0) for name, _, group in found], copy_master=False, ignore_value2text_conversions=True)
         return [RawChannel(name, np.asarray(s.timestamps, dtype=np.float64), np.asarray(s.samples, dtype=np.float64), s.unit or "", group)
@@ -175,142 +166,6 @@ def _mdf(path: str) -> Source:
         handle.close()
 
     meta = {"format": "mdf", "mdf.version": str(mdf.version), "start_time": str(mdf.header.start_time)}
-    return Source(path, "mdf", names, meta, read, close, read_many)
+    return Source(path, "mdf", names, meta, None, close, read_many)
 
 
-_UNIT_IN_HEADER = re.compile(r"^(.*?)\s*[\[(]([^\])]*)[\])]\s*$")
-
-
-def _csv(path: str, options: CsvOptions, time_source: str | None) -> Source:
-    import polars as pl
-
-    try:
-        frame = pl.read_csv(path, separator=options.delimiter, decimal_comma=options.decimal == ",", skip_rows=options.header_row,
-                            comment_prefix=options.comment, infer_schema_length=10_000)  # fmt: skip
-    except (pl.exceptions.PolarsError, UnicodeDecodeError, OSError) as error:
-        raise RecordingError(f"recording {path!r}: not readable as CSV with delimiter {options.delimiter!r} "
-                             f"and decimal {options.decimal!r} ({str(error).splitlines()[0]})") from None  # fmt: skip
-    return _table(path, "csv", frame, time_source)
-
-
-def _stripped(header: str) -> str:
-    """A header without its "[unit]" or "(unit)" suffix."""
-    match = _UNIT_IN_HEADER.match(header)
-    return match.group(1) if match else header
-
-
-def _table(path: str, kind: str, frame: Any, time_source: str | None) -> Source:
-    """CSV or parquet: one time column, every other numeric column a channel ("name [unit]" headers)."""
-    import polars as pl
-
-    columns = list(frame.columns)
-    if time_source is None:
-        time_source = next((c for c in columns if _stripped(c).lower() in _TIME_COLUMNS), None)
-        if time_source is None:
-            raise RecordingError(f"recording {path!r} ({kind}) has no time column ({', '.join(_TIME_COLUMNS[:3])}); "
-                                 f"name it in the map: [time] source = \"...\"; columns: {', '.join(columns[:12])}")  # fmt: skip
-    elif time_source not in columns:
-        close = difflib.get_close_matches(time_source, columns, n=3, cutoff=0.5)
-        raise RecordingError(f"recording {path!r} has no time column {time_source!r}" + (f"; close matches: {', '.join(close)}" if close else ""))
-
-    def numeric(column: str) -> FloatArray:
-        try:
-            return np.asarray(frame[column].cast(pl.Float64, strict=True).to_numpy(), dtype=np.float64)
-        except pl.exceptions.PolarsError:
-            raise RecordingError(f"recording {path!r}: column {column!r} is not numeric") from None
-
-    time = numeric(time_source)
-    names, headers, aliases = [], {}, {}
-    for column in columns:
-        if column == time_source or not frame[column].dtype.is_numeric():
-            continue
-        match = _UNIT_IN_HEADER.match(column)
-        name, unit = (match.group(1), match.group(2)) if match else (column, "")
-        headers[name] = (column, unit)
-        names.append((name, unit, None))
-        aliases[column] = name
-
-    def read(name: str, group: int | None) -> RawChannel:
-        column, unit = headers[name]
-        return RawChannel(name, time, numeric(column), unit)
-
-    return Source(path, kind, names, {"format": kind, "time_column": time_source}, read, aliases=aliases)
-
-
-def _protobuf_fields(message: Any) -> Iterator[tuple[str, Any]]:
-    """A protobuf message's singular fields: every scalar, zeros included (proto3 does not store
-    a default, but 0 N is a measurement), and the sub-messages that are set."""
-    for f in message.DESCRIPTOR.fields:
-        if f.is_repeated:
-            continue
-        if f.message_type is None:
-            yield f.name, getattr(message, f.name)
-        elif message.HasField(f.name):
-            yield f.name, getattr(message, f.name)
-
-
-def _flatten(message: Any, prefix: str) -> Iterator[tuple[str, float]]:
-    """(field path, value) of every number in a decoded message (dict or protobuf)."""
-    if isinstance(message, Mapping):
-        items: Any = message.items()
-    elif hasattr(message, "DESCRIPTOR"):
-        items = _protobuf_fields(message)
-    else:
-        return
-    for key, value in items:
-        path = f"{prefix}.{key}"
-        if isinstance(value, bool):
-            yield path, float(value)
-        elif isinstance(value, (int, float)):
-            yield path, float(value)
-        else:
-            yield from _flatten(value, path)
-
-
-def _mcap(path: str) -> Source:
-    from mcap.reader import make_reader
-
-    if is_embcore_log(path):
-        return _embcore_log(path)
-    series: dict[str, tuple[list[float], list[float]]] = {}
-    from mcap_protobuf.decoder import DecoderFactory
-
-    factories: list[McapDecoderFactory] = [DecoderFactory(), _JsonDecoderFactory()]
-    try:
-        with open(path, "rb") as f:
-            for _, channel, message, decoded in make_reader(f, decoder_factories=factories).iter_decoded_messages():
-                for name, value in _flatten(decoded, channel.topic):
-                    times, values = series.setdefault(name, ([], []))
-                    times.append(message.log_time * 1e-9)
-                    values.append(value)
-    except Exception as error:  # the mcap package raises its own and struct errors on damage
-        raise RecordingError(f"recording {path!r}: not a readable MCAP file, or its messages cannot be decoded ({error})") from None
-    names = [(n, "", None) for n in series]
-
-    def read(name: str, group: int | None) -> RawChannel:
-        times, values = series[name]
-        return RawChannel(name, np.asarray(times), np.asarray(values))
-
-    return Source(path, "mcap", names, {"format": "mcap"}, read)
-
-
-class _JsonDecoderFactory(McapDecoderFactory):
-    """The ``mcap`` decoder interface for JSON messages (schemaless or jsonschema)."""
-
-    def decoder_for(self, message_encoding: str, schema: Any) -> Any:
-        if message_encoding != "json":
-            return None
-        return lambda data: json.loads(data)
-
-
-def _embcore_log(path: str) -> Source:
-    from embcore.io.mcap import log_info, read_log
-
-    info = log_info(path)
-    frame = read_log(path)
-    names = [(c, "", None) for c in frame.columns if c != "time"]
-
-    def read(name: str, group: int | None) -> RawChannel:
-        return RawChannel(name, frame["time"].to_numpy(), frame[name].to_numpy())
-
-    return Source(path, "embcore", names, {"format": "embcore", **info.metadata}, read)

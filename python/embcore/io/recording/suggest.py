@@ -20,7 +20,7 @@ from embcore.params import Params
 from .channel_map import CsvOptions
 from .reader import channel_summary
 from .sources import Source
-from .units import QUANTITIES, conversion
+from .units import NO_UNIT, QUANTITIES, conversion
 
 __all__ = ["suggest_map"]
 
@@ -49,7 +49,7 @@ def _by_name(name: str) -> list[str]:
 def _candidates(name: str, unit: str) -> list[str]:
     """embcore channels ``name`` [``unit``] could be, most likely first."""
     fits = []
-    for target in QUANTITIES if unit.strip() else _by_name(name):
+    for target in QUANTITIES if unit.strip().lower() not in NO_UNIT else _by_name(name):
         try:
             conversion(unit, target, name)
         except RecordingError:
@@ -97,10 +97,10 @@ def suggest_map(path: str | os.PathLike[str]) -> str:
     lines = [f"# channel map for {os.path.basename(os.fspath(path))} ({source.format}); check every line", ""]
     if source.format in ("csv", "parquet"):
         column = source.metadata.get("time_column", "time")
-        stated = re.search(r"[\[(]([^\])]*)[\])]\s*$", column)
+        stated = source.metadata.get("time_unit") or "s"
         fastest = max((float(r["rate"]) for r in rows), default=0.0)
-        hint = "" if stated or fastest >= 50.0 else f"   # as seconds the rate would be {fastest:.3g} Hz: ms?"
-        lines += ["[time]", f'source = "{column}"   # the time column', f'unit = "{stated.group(1) if stated else "s"}"{hint}', ""]
+        hint = "" if source.metadata.get("time_unit") or fastest >= 50.0 else f"   # as seconds the rate would be {fastest:.3g} Hz: ms?"
+        lines += ["[time]", f"source = {json.dumps(column)}   # the time column", f"unit = {json.dumps(stated)}{hint}", ""]
     if layout is not None and layout != CsvOptions():
         lines += ["[csv]", f"delimiter = {json.dumps(layout.delimiter)}", f'decimal = "{layout.decimal}"']
         lines += [f'comment = "{layout.comment}"'] if layout.comment else []
@@ -116,11 +116,11 @@ def suggest_map(path: str | os.PathLike[str]) -> str:
             continue
         taken.add(choice)
         group = "" if row["group"] is None else f", group = {row['group']}"
-        note = "" if unit else f"; no unit recorded: SI ({QUANTITIES[choice].unit}) unless you set one"
-        lines.append(f'{choice} = {{ source = "{name}", unit = "{unit}"{group} }}   # {float(row["rate"]):.6g} Hz{note}')
+        note = "" if unit.strip().lower() not in NO_UNIT else f"; no unit recorded: SI ({QUANTITIES[choice].unit}) unless you set one"
+        lines.append(f"{choice} = {{ source = {json.dumps(name)}, unit = {json.dumps(unit)}{group} }}   # {float(row['rate']):.6g} Hz{note}")
     if unmapped:
         lines += ["", "# not mapped (no embcore channel of that unit, or already taken):"]
-        lines += [f'# ? = {{ source = "{r["name"]}", unit = "{r["unit"]}" }}' for r in unmapped]
+        lines += [f"# ? = {{ source = {json.dumps(r['name'])}, unit = {json.dumps(r['unit'])} }}" for r in unmapped]
     if "motor_torque" not in taken and "current" in taken:
         lines += ["", "# no torque channel: motor_torque = torque_constant·current", f"# torque_constant = {Params.nominal().Kt:g}   # Kt [N·m/A]"]
     lines += ["", "[resample]", f"rate = {max((float(r['rate']) for r in rows), default=1000.0):.6g}   # Hz"]

@@ -17,7 +17,7 @@ import pint
 
 from embcore.errors import RecordingError
 
-__all__ = ["Quantity", "QUANTITIES", "conversion", "registry"]
+__all__ = ["NO_UNIT", "Quantity", "QUANTITIES", "conversion", "registry", "seconds_per"]
 
 
 @dataclass(frozen=True)
@@ -66,14 +66,26 @@ def registry() -> pint.UnitRegistry[float]:
     return ureg
 
 
+#: What tools write for "no unit": treated as no unit at all (the values taken as SI).
+NO_UNIT = frozenset({"", "-", "[-]", "--", "()", "n/a", "none"})
+
+
 def _parse(unit: str, channel: str) -> pint.Unit:
     text = unit.strip().replace("²", "^2").replace("³", "^3")
     for pattern, replacement in _SPELLINGS:
         text = pattern.sub(replacement, text)
     try:
         return registry().parse_units(text)
-    except (pint.errors.UndefinedUnitError, pint.errors.DefinitionSyntaxError, ValueError, AttributeError, TypeError) as error:
-        raise RecordingError(f"unit {unit!r} of {channel}: pint cannot read it ({error})") from None
+    except Exception as error:  # pint raises UndefinedUnitError, DefinitionSyntaxError, even AssertionError
+        raise RecordingError(f"unit {unit!r} of {channel}: pint cannot read it ({type(error).__name__}: {error})") from None
+
+
+def seconds_per(unit: str, what: str) -> float:
+    """Seconds per ``unit`` of a time column; errors name ``what``."""
+    try:
+        return float(registry().Quantity(1.0, _parse(unit, what)).to("s").magnitude)
+    except pint.errors.DimensionalityError:
+        raise RecordingError(f"unit {unit!r} of {what} is not a time unit") from None
 
 
 def _names_an_angle(unit: pint.Unit) -> bool:
@@ -87,14 +99,15 @@ def _names_an_angle(unit: pint.Unit) -> bool:
 
 def conversion(unit: str, target: str, channel: str) -> tuple[float, float]:
     """(factor, offset) with SI value = factor·recorded + offset, for the recorded ``unit`` of
-    ``channel`` (a message name) and the embcore channel ``target``; an empty unit means SI.
+    ``channel`` (a message name) and the embcore channel ``target``; no unit (empty, ``-``)
+    means SI.
 
     Raises
     ------
     RecordingError
         pint cannot read ``unit``, or it is not a unit of the target's quantity.
     """
-    if not unit.strip():
+    if unit.strip().lower() in NO_UNIT:
         return 1.0, 0.0  # no unit given anywhere: the values are in SI already
     quantity = QUANTITIES[target]
     ureg = registry()
