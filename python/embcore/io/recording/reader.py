@@ -15,7 +15,8 @@ from embcore.params import Params
 
 from .channel_map import ChannelMap, ChannelSpec, CsvOptions, load_channel_map
 from .resample import Gap, check_time, gaps, median_rate, nice_rate, on_time_base
-from .sources import Source, is_embcore_log, open_source
+from .formats import open_source
+from .sources import Source, is_embcore_log
 from .units import QUANTITIES, conversion, seconds_per
 
 if TYPE_CHECKING:

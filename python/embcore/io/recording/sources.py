@@ -1,7 +1,7 @@
-"""The formats a recording comes in, recognised by content, each read into named channels with
-their own time base and unit: ASAM MDF 3/4 (asammdf), CSV/TSV and parquet (polars), MCAP with
-JSON or protobuf messages (the ``mcap`` package and its protobuf decoder), and embcore's own logs
-(the Rust reader).
+"""An opened recording (:class:`Source`): the channels it holds, each read as a
+:class:`RawChannel` with its own time base and unit. The readers of the formats are
+``mdf.py``, ``tables.py`` (CSV/TSV, parquet) and ``messages.py`` (MCAP); ``formats.py`` picks one
+by the file's first bytes.
 """
 
 from __future__ import annotations
@@ -17,15 +17,13 @@ from numpy.typing import NDArray
 
 from embcore.errors import RecordingError
 
-from .channel_map import ChannelSpec, CsvOptions
+from .channel_map import ChannelSpec
 
-__all__ = ["RawChannel", "Source", "is_embcore_log", "open_source"]
+__all__ = ["MCAP_MAGIC", "RawChannel", "Source", "is_embcore_log"]
 
 FloatArray = NDArray[np.float64]
 
-_MDF_MAGIC = (b"MDF     ", b"UnFinMF ")
-_MCAP_MAGIC = b"\x89MCAP0\r\n"
-_PARQUET_MAGIC = b"PAR1"
+MCAP_MAGIC = b"\x89MCAP0\r\n"
 
 
 @dataclass(frozen=True)
@@ -103,7 +101,7 @@ def is_embcore_log(path: str | os.PathLike[str]) -> bool:
 
     try:
         with open(path, "rb") as f:
-            if f.read(8) != _MCAP_MAGIC:
+            if f.read(8) != MCAP_MAGIC:
                 return False
             f.seek(0)
             header = next(iter(StreamReader(f).records), None)
@@ -112,60 +110,3 @@ def is_embcore_log(path: str | os.PathLike[str]) -> bool:
     except Exception:  # damaged right after the magic: embcore's log reader reports how
         return True
     return not isinstance(header, Header) or header.library.startswith("embcore")
-
-
-def open_source(path: str | os.PathLike[str], csv: CsvOptions, time_source: str | None = None) -> Source:
-    """Open a recording, its format recognised by its first bytes (not its extension)."""
-    name = os.fspath(path)
-    try:
-        with open(name, "rb") as f:
-            head = f.read(8)
-    except OSError as error:
-        raise RecordingError(f"recording {name!r}: {error.strerror}") from None
-    if not head:
-        raise RecordingError(f"recording {name!r} is empty")
-    if head in _MDF_MAGIC:
-        return _mdf(name)
-    if head == _MCAP_MAGIC:
-        from .messages import open_mcap
-
-        return open_mcap(name)
-    from .tables import open_csv, open_parquet
-
-    if head[:4] == _PARQUET_MAGIC:
-        return open_parquet(name, time_source)
-    return open_csv(name, csv, time_source)
-
-
-def _mdf(path: str) -> Source:
-    try:
-        from asammdf import MDF
-    except ImportError:
-        raise RecordingError(f"recording {path!r} is ASAM MDF; reading it needs asammdf: pip install 'embcore[recordings]'") from None
-    handle = open(path, "rb")  # noqa: SIM115 (closed by Source.close, or here on failure)
-    try:
-        mdf = MDF(handle)
-    except Exception as error:  # asammdf raises bare Exceptions on damaged files
-        handle.close()
-        raise RecordingError(f"recording {path!r}: not a readable MDF file ({error})") from None
-    masters = {g: i for g, i in mdf.masters_db.items()}
-    names = []
-    for g, group in enumerate(mdf.groups):
-        for i, channel in enumerate(getattr(group, "channels")):
-            if masters.get(g) != i:  # MDF 3 keeps the unit in the conversion block
-                unit = channel.unit or getattr(channel.conversion, "unit", "") or ""
-                names.append((channel.name, unit, g))
-
-    def read_many(found: Sequence[tuple[str, str, int | None]]) -> list[RawChannel]:
-        signals = mdf.select([(name, group or 0) for name, _, group in found], copy_master=False, ignore_value2text_conversions=True)
-        return [RawChannel(name, np.asarray(s.timestamps, dtype=np.float64), np.asarray(s.samples, dtype=np.float64), s.unit or "", group)
-                for (name, _, group), s in zip(found, signals)]  # fmt: skip
-
-    def close() -> None:
-        mdf.close()
-        handle.close()
-
-    meta = {"format": "mdf", "mdf.version": str(mdf.version), "start_time": str(mdf.header.start_time)}
-    return Source(path, "mdf", names, meta, None, close, read_many)
-
-
