@@ -405,3 +405,53 @@ fn lugre_filter_runs_the_open_loop_map_without_noise() {
         }
     }
 }
+
+/// Stiff bristles (σ0 = 1e5 N·m/rad, σ1 = 3) at one backward-Euler step per sample: at speed
+/// reversals the f64 Newton iteration fails and the step is halved (down to h/64; a review
+/// counted 1–6 halvings here). The predictions stay the open-loop map of the sensitivities,
+/// which halve alike, and the gradient that of the steps taken (against central differences
+/// where the cost is smooth, gate 1e-4 relative; measured: ≤ 8e-6).
+#[test]
+fn lugre_halved_steps_keep_the_map_and_its_gradient() {
+    use crate::plant::friction::Friction;
+    let stiff = |p: EmbParams| EmbParams { friction: Friction::LuGre { sigma0: 1e5, sigma1: 3.0 }, ..p };
+    let d = data_of(stiff(EmbParams::nominal()), stiff(EmbParams::optimised()), 5);
+    let mut pr = problem(&d, [[0.0, 0.0], [0.0, 0.0]]);
+    pr.substeps = 1;
+    let mut theta = true_parameters(&d);
+    theta.torque_noise_variance = 1e-30;
+    let open = simulate_with_sensitivities(&d.base, &theta.p_bar, &d.p_nom, theta.x0, &d.torque, 1e-3, 1).unwrap();
+    let run = run_ekf(&pr, &theta, false).unwrap();
+    for (k, (a, b)) in run.predictions.iter().zip(&open.outputs).enumerate() {
+        for o in 0..2 {
+            assert!((a[o] - b[o]).abs() <= 1e-12, "sample {k} output {o}: {} vs {}", a[o], b[o]);
+        }
+    }
+    theta.torque_noise_variance = TORQUE_NOISE * TORQUE_NOISE;
+    theta.x0 = [0.1, 2.0]; // off the contact point θ = 0, where the model is only C¹
+    pr.initial_covariance = [[1e-4, 0.0], [0.0, 1e-2]];
+    let g = run_ekf(&pr, &theta, true).unwrap().gradient.unwrap();
+    let base = theta.to_theta();
+    let largest = g.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let (mut checked, mut skipped) = (0, 0);
+    for i in 0..g.len() {
+        let step = if i < 9 { 1e-5 } else { 1e-4 };
+        let differences = |step: f64| {
+            let at = |s: f64| {
+                let mut t = base.clone();
+                t[i] += s * step;
+                ekf_cost(&pr, &EkfParameters::from_theta(&t)).unwrap()
+            };
+            (8.0 * (at(1.0) - at(-1.0)) - (at(2.0) - at(-2.0))) / (12.0 * step)
+        };
+        let (fd, fd_half) = (differences(step), differences(0.5 * step));
+        let gate = 1e-4 * g[i].abs() + 1e-7 * largest;
+        if (fd - fd_half).abs() > gate {
+            skipped += 1;
+            continue;
+        }
+        checked += 1;
+        assert!((fd - g[i]).abs() <= gate, "entry {i}: dual {} vs differences {fd} (gate {gate})", g[i]);
+    }
+    assert!(skipped * 4 < checked + skipped, "{skipped} of {} entries are not smooth", checked + skipped);
+}
