@@ -342,6 +342,35 @@ fn random_theta(d: &Data, rng: &mut ChaCha8Rng) -> (EkfParameters, [[f64; 2]; 2]
     (theta, [[a, c], [c, b]])
 }
 
+/// The dual gradient `g` at `theta` against fourth-order central differences of the cost, entry i
+/// at `step(i)`, gate `gate[0]·|g_i| + gate[1]·max|g|`. An entry counts as smooth where the
+/// differences at the step and at half of it agree to the gate; the others are skipped.
+/// Returns (checked, skipped).
+fn compare_where_smooth(pr: &EkfProblem, theta: &EkfParameters, g: &[f64], step: impl Fn(usize) -> f64, gate: [f64; 2], what: &str) -> (usize, usize) {
+    let base = theta.to_theta();
+    let largest = g.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
+    let (mut checked, mut skipped) = (0, 0);
+    for i in 0..g.len() {
+        let differences = |h: f64| {
+            let at = |s: f64| {
+                let mut t = base.clone();
+                t[i] += s * h;
+                ekf_cost(pr, &EkfParameters::from_theta(&t)).unwrap()
+            };
+            (8.0 * (at(1.0) - at(-1.0)) - (at(2.0) - at(-2.0))) / (12.0 * h)
+        };
+        let (fd, fd_half) = (differences(step(i)), differences(0.5 * step(i)));
+        let tolerance = gate[0] * g[i].abs() + gate[1] * largest;
+        if (fd - fd_half).abs() > tolerance {
+            skipped += 1;
+            continue;
+        }
+        checked += 1;
+        assert!((fd - g[i]).abs() <= tolerance, "{what} entry {i}: dual {} vs differences {fd} (gate {tolerance})", g[i]);
+    }
+    (checked, skipped)
+}
+
 /// LuGre's three states: the dual gradient (∂f/∂x itself a dual number over θ) against
 /// fourth-order central differences, 8 random θ over 300 samples with speed reversals. The
 /// bristle rate has a kink at ω = 0 (|ω|) besides the contact point's, and the filtered z is
@@ -357,28 +386,11 @@ fn lugre_gradient_matches_central_differences_of_the_cost() {
             let (theta, p0) = random_theta(&d, &mut rng);
             let pr = problem(&d, p0);
             let g = run_ekf(&pr, &theta, true).unwrap().gradient.unwrap();
-            let base = theta.to_theta();
             assert_eq!(g.len(), 9 + N_NOISE);
-            let largest = g.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-            for i in 0..g.len() {
-                let step = if i < 2 { 3e-6 } else if i < 9 { 1e-5 } else if i == 10 { 1e-3 } else { 1e-4 };
-                let differences = |step: f64| {
-                    let at = |s: f64| {
-                        let mut t = base.clone();
-                        t[i] += s * step;
-                        ekf_cost(&pr, &EkfParameters::from_theta(&t)).unwrap()
-                    };
-                    (8.0 * (at(1.0) - at(-1.0)) - (at(2.0) - at(-2.0))) / (12.0 * step)
-                };
-                let (fd, fd_half) = (differences(step), differences(0.5 * step));
-                let gate = 1e-6 * g[i].abs() + 1e-9 * largest;
-                if (fd - fd_half).abs() > gate {
-                    skipped += 1;
-                    continue;
-                }
-                checked += 1;
-                assert!((fd - g[i]).abs() <= gate, "seed {seed} case {case} entry {i}: dual {} vs differences {fd} (gate {gate})", g[i]);
-            }
+            let step = |i: usize| if i < 2 { 3e-6 } else if i < 9 { 1e-5 } else if i == 10 { 1e-3 } else { 1e-4 };
+            let (c, s) = compare_where_smooth(&pr, &theta, &g, step, [1e-6, 1e-9], &format!("seed {seed} case {case}"));
+            checked += c;
+            skipped += s;
         }
     }
     assert!(skipped * 10 < checked + skipped, "{skipped} of {} entries are not smooth", checked + skipped);
@@ -431,27 +443,7 @@ fn lugre_halved_steps_keep_the_map_and_its_gradient() {
     theta.x0 = [0.1, 2.0]; // off the contact point θ = 0, where the model is only C¹
     pr.initial_covariance = [[1e-4, 0.0], [0.0, 1e-2]];
     let g = run_ekf(&pr, &theta, true).unwrap().gradient.unwrap();
-    let base = theta.to_theta();
-    let largest = g.iter().fold(0.0_f64, |m, v| m.max(v.abs()));
-    let (mut checked, mut skipped) = (0, 0);
-    for i in 0..g.len() {
-        let step = if i < 9 { 1e-5 } else { 1e-4 };
-        let differences = |step: f64| {
-            let at = |s: f64| {
-                let mut t = base.clone();
-                t[i] += s * step;
-                ekf_cost(&pr, &EkfParameters::from_theta(&t)).unwrap()
-            };
-            (8.0 * (at(1.0) - at(-1.0)) - (at(2.0) - at(-2.0))) / (12.0 * step)
-        };
-        let (fd, fd_half) = (differences(step), differences(0.5 * step));
-        let gate = 1e-4 * g[i].abs() + 1e-7 * largest;
-        if (fd - fd_half).abs() > gate {
-            skipped += 1;
-            continue;
-        }
-        checked += 1;
-        assert!((fd - g[i]).abs() <= gate, "entry {i}: dual {} vs differences {fd} (gate {gate})", g[i]);
-    }
+    let step = |i: usize| if i < 9 { 1e-5 } else { 1e-4 };
+    let (checked, skipped) = compare_where_smooth(&pr, &theta, &g, step, [1e-4, 1e-7], "halved steps");
     assert!(skipped * 4 < checked + skipped, "{skipped} of {} entries are not smooth", checked + skipped);
 }
