@@ -45,6 +45,9 @@ pub enum EmbError {
     /// The integrator could not advance (Newton failure at the smallest step, event storm).
     #[error("integration failed at t = {time} s: {reason}")]
     Integration { time: f64, reason: String },
+    /// An FMU was called out of its life cycle's order or with a bad argument (`fmu::instance`).
+    #[error("{call}: {reason}")]
+    Fmi { call: &'static str, reason: String },
     /// A long loop was stopped by its caller's poll (Ctrl-C in Python, `resources::Poll`).
     #[error("interrupted")]
     Interrupted,

@@ -5,6 +5,7 @@
 pub mod control;
 pub mod drive;
 pub mod error;
+pub mod fmu;
 pub mod ident;
 pub mod io;
 pub mod judder;

@@ -5,10 +5,16 @@ use crate::error::{EmbError, Result};
 use crate::plant::friction::model::Friction;
 use crate::plant::stiffness::curve::Stiffness;
 
+/// The names of [`EmbParams`]' scalar fields (the thesis' symbols), in declaration order.
+pub const FIELD_NAMES: [&str; 21] = [
+    "J", "Kt", "Kb", "Lm", "N", "Rm", "TC", "Ts0", "Tv", "mu_s", "omega_s", "eps", "eps_v", "kcp", "kci",
+    "current_loop_period", "Fcl_max", "Tm_max", "vq_max", "omega_max", "i_max",
+];
+
 /// Physical, friction, current-loop and limit parameters of the EMB (SPEC §1.1).
 ///
 /// Field names are the thesis' symbols; units are SI.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct EmbParams {
     /// Lumped moment of inertia J [kg·m²].
     pub j: f64,
@@ -114,29 +120,36 @@ impl EmbParams {
 
     /// Every scalar field with its name, in declaration order (the stiffness curve aside).
     pub fn fields(&self) -> [(&'static str, f64); 21] {
-        [
-            ("J", self.j),
-            ("Kt", self.kt),
-            ("Kb", self.kb),
-            ("Lm", self.lm),
-            ("N", self.n),
-            ("Rm", self.rm),
-            ("TC", self.tc),
-            ("Ts0", self.ts0),
-            ("Tv", self.tv),
-            ("mu_s", self.mu_s),
-            ("omega_s", self.omega_s),
-            ("eps", self.eps),
-            ("eps_v", self.eps_v),
-            ("kcp", self.kcp),
-            ("kci", self.kci),
-            ("current_loop_period", self.current_loop_period),
-            ("Fcl_max", self.fcl_max),
-            ("Tm_max", self.tm_max),
-            ("vq_max", self.vq_max),
-            ("omega_max", self.omega_max),
-            ("i_max", self.i_max),
-        ]
+        let mut copy = *self;
+        FIELD_NAMES.map(|name| (name, *copy.field_mut(name).expect("every name in FIELD_NAMES is a field")))
+    }
+
+    /// The scalar field called `name` (a name of [`FIELD_NAMES`]), to read or set.
+    pub fn field_mut(&mut self, name: &str) -> Option<&mut f64> {
+        Some(match name {
+            "J" => &mut self.j,
+            "Kt" => &mut self.kt,
+            "Kb" => &mut self.kb,
+            "Lm" => &mut self.lm,
+            "N" => &mut self.n,
+            "Rm" => &mut self.rm,
+            "TC" => &mut self.tc,
+            "Ts0" => &mut self.ts0,
+            "Tv" => &mut self.tv,
+            "mu_s" => &mut self.mu_s,
+            "omega_s" => &mut self.omega_s,
+            "eps" => &mut self.eps,
+            "eps_v" => &mut self.eps_v,
+            "kcp" => &mut self.kcp,
+            "kci" => &mut self.kci,
+            "current_loop_period" => &mut self.current_loop_period,
+            "Fcl_max" => &mut self.fcl_max,
+            "Tm_max" => &mut self.tm_max,
+            "vq_max" => &mut self.vq_max,
+            "omega_max" => &mut self.omega_max,
+            "i_max" => &mut self.i_max,
+            _ => return None,
+        })
     }
 
     /// Check every field; the error names the first offending field and its allowed range.
@@ -217,6 +230,18 @@ mod tests {
         let t_elec = p.lm / p.rm;
         assert!((t_mech - 1.009e-2).abs() < 5e-5, "t_mech = {t_mech}");
         assert!((t_elec - 1.128e-3).abs() < 5e-6, "t_elec = {t_elec}");
+    }
+
+    #[test]
+    fn every_field_name_reads_and_sets_its_field() {
+        let mut p = EmbParams::optimised();
+        for (i, name) in FIELD_NAMES.iter().enumerate() {
+            *p.field_mut(name).unwrap() = i as f64 + 0.5;
+        }
+        assert_eq!(p.j, 0.5);
+        assert_eq!(p.i_max, 20.5);
+        assert!(p.fields().iter().enumerate().all(|(i, (_, v))| *v == i as f64 + 0.5));
+        assert!(p.field_mut("k1").is_none());
     }
 
     #[test]

@@ -7,7 +7,7 @@ use super::reference::ForceReference;
 use super::{ntoc, pi, toc, ClampForceController, Measurement};
 
 /// Every controller the simulator runs (enum dispatch: no allocation or vtable in the loop).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Controller {
     Pi(pi::CascadedPi),
     TimeOptimal(toc::TimeOptimalFeedback),

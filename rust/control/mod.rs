@@ -24,7 +24,7 @@ use crate::plant::stiffness::{clamp_force, clamp_force_slope, load_torque, motor
 use crate::control::reference::ForceReference;
 
 /// What a clamp-force controller measures at a sample instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Measurement {
     /// Measured clamp force [N] (noisy, quantised).
     pub clamp_force: f64,
@@ -43,7 +43,7 @@ pub trait ClampForceController {
 
 /// The controller's model of the brake: nominal parameters, its own friction smoothing
 /// (SPEC §6: tanh(eps·ω) with the plant's eps flips ±Ts on speed noise) and the angle maps.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControlModel {
     pub params: EmbParams,
     /// Slope of tanh in the friction feed-forward [s/rad], separate from the plant's `eps`.
@@ -58,7 +58,7 @@ pub struct ControlModel {
 }
 
 /// The angle-domain reference (θ_r, ω_r, ω̇_r) of Sec. 5.1.1.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct AngleReference {
     pub motor_angle: f64,
     pub motor_speed: f64,
@@ -138,7 +138,7 @@ impl ControlModel {
 
 /// What the angle-based controllers remember between steps to make the force→angle maps cheap:
 /// the last feedback angle (Newton warm start) and the last reference with its angle form.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct AngleMemo {
     feedback: f64,
     force_reference: Option<ForceReference>,

@@ -18,7 +18,7 @@ use crate::error::{EmbError, Result};
 use crate::control::reference::ForceReference;
 
 /// NTOC gains (Sec. 5.2.4): the boundary layer and the velocity-limit regulator.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NtocGains {
     /// Gain on the saturated switching offset (5.24) [-].
     pub ks: f64,
@@ -57,14 +57,14 @@ impl NtocGains {
 }
 
 /// (5.26) with ω_r, ω̇_r from the reference, or (5.31) for steps (ω_r = ω̇_r = 0).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum NtocLaw {
     General,
     Simplified,
 }
 
 /// How s_sat is chosen.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum BoundaryLayer {
     /// The gains' s_sat throughout (the thesis).
     Fixed,
@@ -73,7 +73,7 @@ pub enum BoundaryLayer {
     Scheduled { divisor: f64, min_s_sat: f64, max_s_sat: f64, jump: f64, damping: f64 },
 }
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Ntoc {
     pub model: ControlModel,
     pub gains: NtocGains,

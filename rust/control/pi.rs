@@ -11,7 +11,7 @@ use super::{ClampForceController, Measurement};
 use crate::error::{EmbError, Result};
 use crate::control::reference::ForceReference;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PiGains {
     /// Force-loop proportional gain k_F [rad/s per N].
     pub force_gain: f64,
@@ -25,7 +25,7 @@ pub struct PiGains {
     pub torque_limit: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct CascadedPi {
     pub gains: PiGains,
     /// Force-loop sample time [s].

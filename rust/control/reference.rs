@@ -7,7 +7,7 @@
 use crate::error::{check_finite, EmbError, Result};
 
 /// A clamp-force reference sample [N, N/s, N/s²].
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ForceReference {
     pub clamp_force: f64,
     pub rate: f64,
@@ -15,7 +15,7 @@ pub struct ForceReference {
 }
 
 /// The reference profiles of the thesis' experiments.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ReferenceProfile {
     /// `initial` before `at`, `target` from then on.
     Step { initial: f64, target: f64, at: f64 },

@@ -19,13 +19,15 @@ pub const CURVE_POINTS: usize = 257;
 const RK4_SUBSTEPS: usize = 4;
 
 /// θ = φe(ω; θf, 0): the exact switching curve through (θf, 0), both branches.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ExactSwitchingCurve {
     pub final_angle: f64,
     speed_step: f64,
     /// θ at ω = k·step ≥ 0, approached with Tm = −Tm_max (braking while moving forward).
+    #[serde(with = "serde_big_array::BigArray")]
     upper: [f64; CURVE_POINTS],
     /// θ at ω = −k·step ≤ 0, approached with Tm = +Tm_max.
+    #[serde(with = "serde_big_array::BigArray")]
     lower: [f64; CURVE_POINTS],
 }
 
@@ -114,7 +116,7 @@ impl ExactSwitchingCurve {
 }
 
 /// φa(e2) = Σ_{k=1..5} c_k·e2^k: the fitted curve of Fig. 5.10 (no constant term: SC-1).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SwitchingPolynomial {
     pub coefficients: [f64; 5],
 }

@@ -29,7 +29,7 @@ const BAND: f64 = 20.0;
 const SUBSTEP: f64 = 0.05;
 
 /// The control law on one arc.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ArcMode {
     /// Tm = +Tm_max, optimal while p2 < 0 (5.11).
     MaxTorque,
@@ -42,7 +42,7 @@ pub enum ArcMode {
 }
 
 /// Numerical settings shared by the arcs of one trajectory.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ArcSettings {
     /// Slope of tanh in the smooth friction (3.12) [s/rad].
     pub eps: f64,
@@ -69,7 +69,7 @@ impl ArcSettings {
 }
 
 /// One arc to integrate from a given start.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Arc {
     pub mode: ArcMode,
     /// Length [s] (≥ 0); the arc ends earlier if it reaches the speed limit.
@@ -80,7 +80,7 @@ pub struct Arc {
 }
 
 /// Where an arc ended.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ArcEnd {
     pub time: f64,
     /// [θ, ω, p1, p2] at `time`.

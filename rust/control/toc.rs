@@ -10,7 +10,7 @@ use super::{AngleMemo, ClampForceController, ControlModel, Measurement};
 use crate::error::Result;
 use crate::control::reference::ForceReference;
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TimeOptimalFeedback {
     pub model: ControlModel,
     curve: ExactSwitchingCurve,

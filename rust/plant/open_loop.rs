@@ -11,7 +11,7 @@ use crate::params::EmbParams;
 use crate::sim::resources::{check_rows, never, Poll, POLL_EVERY};
 
 /// Which model to simulate, with its numerical options.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ModelKind {
     /// Σemb,sim with the discrete current loop; `substeps` steps per loop period.
     Full { friction: FrictionModel, substeps: usize, scheme: SlipScheme },
@@ -22,7 +22,7 @@ pub enum ModelKind {
 }
 
 /// What a plant reports at a sample instant.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct PlantSample {
     pub motor_angle: f64,
     pub motor_speed: f64,
@@ -37,7 +37,7 @@ pub struct PlantSample {
 }
 
 /// Any of the three models behind one stepping interface (enum dispatch, no allocation).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum Plant {
     Full(FullOrderPlant),
     Reduced(ReducedPlant),

@@ -93,7 +93,7 @@ impl Stiff<3> for LuGreReducedRhs<'_> {
 }
 
 /// Explicit discretisation of the discrete model (3.24)–(3.25).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum DiscreteMethod {
     /// x(k+1) = x(k) + ts·f(x(k), Tm(k)) (3.25).
     Euler,
@@ -116,7 +116,7 @@ fn check_state(x: &Vector2<f64>) -> Result<()> {
 }
 
 /// The control-oriented model, advanced by SDIRK3 steps no longer than `max_step`.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ReducedPlant {
     params: EmbParams,
     lugre: Option<LuGre>,
@@ -192,7 +192,7 @@ impl ReducedPlant {
 }
 
 /// The discrete model (3.24)–(3.25): one explicit step of `dt` per call.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct DiscretePlant {
     params: EmbParams,
     method: DiscreteMethod,

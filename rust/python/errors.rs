@@ -22,7 +22,7 @@ pub fn to_py(error: EmbError) -> PyErr {
     let message = error.to_string();
     match error {
         EmbError::InvalidParameter { .. } | EmbError::Unsupported { .. } => ParameterError::new_err(message),
-        EmbError::InvalidInput { .. } => InputError::new_err(message),
+        EmbError::InvalidInput { .. } | EmbError::Fmi { .. } => InputError::new_err(message),
         EmbError::OutOfRange { .. } => OutOfRangeError::new_err(message),
         EmbError::Integration { .. } => IntegrationError::new_err(message),
         EmbError::Log { .. } => LogError::new_err(message),

@@ -13,7 +13,7 @@ use crate::plant::open_loop::{ModelKind, Plant, PlantSample};
 use crate::plant::stiffness::motor_angle;
 
 /// A plant under a clamp-force controller, with its sensors.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Emb {
     plant: Plant,
     controller: Controller,

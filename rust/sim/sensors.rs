@@ -12,7 +12,7 @@ use crate::control::Measurement;
 use crate::error::{EmbError, Result};
 
 /// How the controller gets the motor speed.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum SpeedSensor {
     /// The true speed (plus `speed_noise_std`).
     Ideal,
@@ -20,7 +20,7 @@ pub enum SpeedSensor {
     Differentiated { counts_per_revolution: f64 },
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct SensorConfig {
     /// Load-cell noise standard deviation [N].
     pub force_noise_std: f64,
@@ -69,7 +69,7 @@ impl SensorConfig {
 pub const MAX_COUNTS_PER_REVOLUTION: f64 = 4_294_967_296.0;
 
 /// The sensors with their state (random stream, last encoder reading).
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Sensors {
     config: SensorConfig,
     rng: ChaCha8Rng,

@@ -10,7 +10,7 @@
 use super::table::INPUTS;
 use crate::error::{EmbError, Result};
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ProportionalLaw {
     /// kF [N·m/N].
     pub force_gain: f64,

@@ -13,7 +13,7 @@ use crate::error::{EmbError, Result};
 use crate::control::reference::ForceReference;
 
 /// How values between knots are obtained.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Interpolation {
     /// 4-D multilinear interpolation over the query's cell (16 corners).
     Multilinear,
@@ -199,7 +199,7 @@ impl Table {
 /// Fcl and ω are the measured clamp force and motor speed, Fcl_r the held reference, Tm(k−1)
 /// the controller's previous command (0 after a reset). The table is shared (`Arc`): copies of
 /// the controller, as the simulator makes, do not copy it.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LookupController {
     table: Arc<Table>,
     mode: Interpolation,

@@ -42,7 +42,7 @@ pub const MAX_CONTROL_HORIZON: usize = 3;
 pub const MAX_PREDICTION_HORIZON: usize = 200;
 
 /// Problem 5.3 and its solver budget.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct MpcSettings {
     /// Prediction horizon Hp [samples], 1..=200.
     pub hp: usize,

@@ -20,7 +20,7 @@ use crate::params::EmbParams;
 /// Largest tabulated clamp force as a multiple of Fcl_max.
 pub const FORCE_CEILING: f64 = 1.1;
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NmpcLaw {
     solver: Nmpc,
 }

@@ -45,7 +45,7 @@ use crate::plant::scalar::{exp, fast_tanh, Scalar};
 use crate::plant::stiffness::Stiffness;
 
 /// The state the MPC starts from and the reference it tracks (SI units).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct MpcState {
     /// Clamp-force reference Fcl_r [N], held over the horizon.
     pub reference: f64,
@@ -60,14 +60,14 @@ pub struct MpcState {
 
 /// Largest predicted state-constraint violations: Fcl − F_lim [N] and |ω| − ω_lim [rad/s]
 /// (≤ 0 when the predicted trajectory respects the limits).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Excess {
     pub force: f64,
     pub speed: f64,
 }
 
 /// The discretised model and cost with every constant folded in.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Prediction {
     hp: usize,
     ts: f64,

@@ -18,7 +18,7 @@ use crate::plant::scalar::{exp, Scalar};
 
 /// The LuGre parameters of a calliper (σ0, σ1 and the shared TC, Ts0, mu_s, omega_s, Tv), of
 /// type `C` (f64, or a dual number when they are identified).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LuGre<C: Copy = f64> {
     pub sigma0: C,
     pub sigma1: C,

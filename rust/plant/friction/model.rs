@@ -4,7 +4,7 @@ use crate::error::{EmbError, Result};
 
 /// Which friction model the calliper has. Both share TC, Ts0, mu_s, omega_s and the viscous
 /// coefficient Tv (LuGre's σ2).
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub enum Friction {
     /// (3.9)–(3.12): Karnopp or smooth, as the simulation chooses.
     #[default]

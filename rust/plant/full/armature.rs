@@ -72,7 +72,7 @@ impl Stiff<3> for ArmatureRhs<'_> {
 }
 
 /// Reciprocals of the parameters the right-hand side divides by, computed once per plant.
-#[derive(Debug, Clone, Copy)]
+#[derive(Debug, Clone, Copy, serde::Serialize, serde::Deserialize)]
 pub(super) struct Reciprocals {
     pub(super) j: f64,
     pub(super) lm: f64,

@@ -7,7 +7,7 @@ use nalgebra::Vector3;
 use crate::params::EmbParams;
 
 /// What ends a slip step early.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub(super) enum SlipEvent {
     /// ω reaches 0 from the side of sign s (Karnopp slip).
     SpeedZero(f64),

@@ -47,7 +47,7 @@ use crate::params::EmbParams;
 use crate::sim::resources::{never, Poll, POLL_EVERY};
 
 /// Friction model of the simulation plant.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum FrictionModel {
     /// Karnopp stick–slip (3.9)–(3.10): the thesis' simulation model.
     Karnopp,
@@ -56,7 +56,7 @@ pub enum FrictionModel {
 }
 
 /// How slip phases are integrated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub enum SlipScheme {
     /// Explicit RK4 where h·‖J‖∞ ≤ 1 (Karnopp slip), SDIRK3 elsewhere.
     #[default]
@@ -66,7 +66,7 @@ pub enum SlipScheme {
 }
 
 /// State of the full-order model.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct FullState {
     /// θ [rad], 0 where the pads touch the disc.
     pub motor_angle: f64,
@@ -80,7 +80,7 @@ pub struct FullState {
     pub bristle: f64,
 }
 
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 enum Mode {
     Stick,
     Slip(f64),
@@ -92,7 +92,7 @@ enum Mode {
 const MAX_EVENTS_PER_PERIOD: usize = 64;
 
 /// The full-order EMB with its current loop, advanced one current-loop period at a time.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct FullOrderPlant {
     params: EmbParams,
     inv: Reciprocals,

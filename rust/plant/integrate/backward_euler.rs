@@ -12,7 +12,7 @@ use super::{Integrator, Stiff};
 use crate::error::{EmbError, Result};
 
 /// Backward Euler with the Newton iteration described in the module docs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct BackwardEuler;
 
 /// max_i |r_i / scale_i|.

@@ -6,7 +6,7 @@ use super::{Explicit, Integrator, Rhs};
 use crate::error::Result;
 
 /// Forward Euler.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct ForwardEuler;
 
 impl<S: Rhs<N>, const N: usize> Explicit<S, N> for ForwardEuler {

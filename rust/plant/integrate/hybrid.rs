@@ -19,7 +19,7 @@ use crate::error::Result;
 pub const EXPLICIT_STEP_LIMIT: f64 = 1.0;
 
 /// Where the hybrid step is explicit.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum ExplicitSteps {
     /// SDIRK3 throughout.
     Never,
@@ -30,7 +30,7 @@ pub enum ExplicitSteps {
 }
 
 /// RK4 ([`Rk4Paired`]) or SDIRK3 with halving ([`Sdirk3`]), chosen per [`ExplicitSteps`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Hybrid(pub ExplicitSteps);
 
 impl<S: Stiff<N>, const N: usize> Integrator<S, N> for Hybrid

@@ -12,11 +12,11 @@ use super::{Explicit, Integrator, Rhs};
 use crate::error::Result;
 
 /// Classical RK4, final sum k1 + 2·k2 + 2·k3 + k4.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Rk4;
 
 /// Classical RK4, final sum k1 + 2·(k2 + k3) + k4.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Rk4Paired;
 
 /// The four stage derivatives at t, t + h/2, t + h/2 and t + h.

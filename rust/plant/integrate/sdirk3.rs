@@ -22,7 +22,7 @@ use super::{Integrator, Stiff};
 use crate::error::{EmbError, Result};
 
 /// SDIRK3 with step halving where Newton fails (at most 24 halvings).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 pub struct Sdirk3;
 
 const GAMMA: f64 = 0.435_866_521_508_459;

@@ -11,7 +11,7 @@ use crate::plant::scalar::Scalar;
 
 /// The clamp-force curve Fcl(θ), 0 in the air gap θ ≤ 0 (θ = 0 at contact). `C` is the type of
 /// its coefficients: f64, or a dual number when they are being identified.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Stiffness<C: Copy = f64> {
     /// Fcl = k1·θ³ + k2·θ² (3.8) [N/rad³, N/rad²]: the thesis' model and the default.
     Cubic { k1: C, k2: C },

@@ -9,7 +9,7 @@ use crate::plant::scalar::Scalar;
 pub const MAX_POLYNOMIAL_DEGREE: usize = 8;
 
 /// Coefficients c_1..c_d (no constant term: the force is 0 at contact).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Polynomial<C: Copy = f64> {
     degree: usize,
     coefficients: [C; MAX_POLYNOMIAL_DEGREE],

@@ -13,13 +13,19 @@ pub const MAX_TABLE_POINTS: usize = 64;
 /// The interpolant in the local power basis of each interval,
 /// F(θ) = F_i + s·(d_i + s·(c2_i + s·c3_i)), s = θ − θ_i, with coefficients of type `C`
 /// (f64, or a dual number when the forces are identified).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(bound(serialize = "C: serde::Serialize", deserialize = "C: serde::Deserialize<'de>"))]
 pub struct Table<C: Copy = f64> {
     len: usize,
+    #[serde(with = "serde_big_array::BigArray")]
     angle: [f64; MAX_TABLE_POINTS],
+    #[serde(with = "serde_big_array::BigArray")]
     force: [C; MAX_TABLE_POINTS],
+    #[serde(with = "serde_big_array::BigArray")]
     slope: [C; MAX_TABLE_POINTS],
+    #[serde(with = "serde_big_array::BigArray")]
     c2: [C; MAX_TABLE_POINTS],
+    #[serde(with = "serde_big_array::BigArray")]
     c3: [C; MAX_TABLE_POINTS],
 }
 

@@ -13,7 +13,7 @@ use crate::params::EmbParams;
 /// `contact_force`, the encoder angle below, as [`ControlModel::feedback_angle`]), the measured
 /// speed, the held reference and its own previous command Tm(k−1) form the state; it applies
 /// u_1 = Tm(k−1) + ΔTm(k+1) and keeps the rest of the solution, shifted, as the next warm start.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NmpcController {
     solver: Nmpc,
     model: ControlModel,

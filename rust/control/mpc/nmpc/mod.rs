@@ -22,7 +22,7 @@ use crate::error::{check_finite, EmbError, Result};
 use crate::params::EmbParams;
 
 /// How the best local solve ended.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum SolveStatus {
     /// Newton step below tolerance or KKT point of the box.
     Converged,
@@ -51,7 +51,7 @@ impl SolveStatus {
 }
 
 /// The solution of one Problem 5.3.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct NmpcSolution {
     /// ΔTm(k+1) = u_1 − Tm(k−1) [N·m].
     pub first_move: f64,
@@ -84,7 +84,7 @@ impl NmpcSolution {
 }
 
 /// The online solver for one parameter set and one [`MpcSettings`].
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Nmpc {
     params: EmbParams,
     settings: MpcSettings,

@@ -12,7 +12,7 @@ use super::{invalid, INPUTS, MAX_POINTS};
 use crate::error::Result;
 
 /// One table axis: strictly increasing, finite knots (at least two).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Axis {
     knots: Vec<f64>,
 }
@@ -189,7 +189,7 @@ fn side_knots(extent: f64, k: usize, spacing: f64) -> Result<Vec<f64>> {
 }
 
 /// Which quantity the second axis tabulates.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum LayoutKind {
     /// The thesis' (Fcl_r, Fcl, ω, Tm(k−1)).
     Thesis,
@@ -237,7 +237,7 @@ impl LayoutKind {
 }
 
 /// Four axes and what they tabulate.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct TableLayout {
     kind: LayoutKind,
     axes: [Axis; INPUTS],

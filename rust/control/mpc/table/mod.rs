@@ -35,14 +35,14 @@ fn invalid(name: &'static str, reason: impl Into<String>) -> EmbError {
 }
 
 /// One MPC setting as stored (opaque to the table: weights, horizons, ts, force scale, …).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Setting {
     Number(f64),
     Text(String),
 }
 
 /// What the table was built from and when.
-#[derive(Debug, Clone, PartialEq, Default)]
+#[derive(Debug, Clone, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct TableInfo {
     /// Hash of the model parameters and settings the law was built for (the caller's).
     pub parameter_hash: u64,
@@ -66,7 +66,7 @@ impl TableInfo {
 }
 
 /// An explicit-MPC table: layout, values ΔTm [N·m] and metadata.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Table {
     layout: TableLayout,
     values: Values,

@@ -2,7 +2,7 @@
 //! scale = max|ΔTm|/32767, so the quantisation error is ≤ scale/2, ≈ 9e-5 N·m for |ΔTm| ≤ 6).
 
 /// How the values are stored.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 pub enum Storage {
     F64,
     F32,
@@ -56,7 +56,7 @@ impl Storage {
 }
 
 /// The stored values ΔTm [N·m], row-major.
-#[derive(Clone, PartialEq)]
+#[derive(Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Values {
     F64(Vec<f64>),
     F32(Vec<f32>),
