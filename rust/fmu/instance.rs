@@ -19,7 +19,7 @@ use crate::control::{ClampForceController, Measurement};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
 use crate::plant::friction::model::Friction;
-use crate::plant::open_loop::Plant;
+use crate::plant::open_loop::{finite_sample, Plant};
 use crate::plant::stiffness::Stiffness;
 use crate::plant::stiffness::Polynomial;
 use crate::sim::emb::Emb;
@@ -73,6 +73,9 @@ pub struct Instance {
     variables: Vec<Variable>,
     state: State,
 }
+
+/// The value reference of the time.
+pub const TIME: u32 = 0;
 
 fn fmi_error(call: &'static str, reason: impl Into<String>) -> EmbError {
     EmbError::Fmi { call, reason: reason.into() }
@@ -149,6 +152,9 @@ impl Instance {
 
     /// Set a parameter (before initialisation ends) or an input (any time before termination).
     pub fn set(&mut self, value_reference: u32, value: f64) -> Result<()> {
+        if value_reference == TIME {
+            return Err(fmi_error("SetReal", "`time` is the independent variable and cannot be set"));
+        }
         let v = self.variable("SetReal", value_reference)?;
         let (name, causality) = (v.name.clone(), v.causality);
         if !value.is_finite() {
@@ -177,8 +183,12 @@ impl Instance {
         Ok(())
     }
 
-    /// A variable's value; outputs exist from initialisation mode on.
+    /// A variable's value; outputs exist from initialisation mode on. Value reference 0 is the
+    /// time (FMI 3.0's independent variable).
     pub fn get(&mut self, value_reference: u32) -> Result<f64> {
+        if value_reference == TIME {
+            return Ok(self.time());
+        }
         let v = self.variable("GetReal", value_reference)?;
         let Slot::Output(output) = v.slot else {
             return Ok(self.state.values[value_reference as usize - 1]);
@@ -327,9 +337,16 @@ impl Instance {
         while periods > 0 {
             let to_sample = every.map_or(periods, |e| e - self.state.step % e);
             let n = to_sample.min(periods);
+            let end = self.state.start_time + (self.state.step + n) as f64 * self.config.base_period();
             match system {
-                System::Plant(plant) => plant.advance_periods(inputs[0], n as usize)?,
-                System::ClosedLoop(emb) => emb.advance(n, &mut never())?,
+                System::Plant(plant) => {
+                    plant.advance_periods(inputs[0], n as usize)?;
+                    finite_sample(plant.sample(inputs[0]), end)?;
+                }
+                System::ClosedLoop(emb) => {
+                    emb.advance(n, &mut never())?;
+                    finite_sample(emb.sample(), end)?;
+                }
                 System::Controller { .. } => {}
             }
             self.state.step += n;

@@ -252,7 +252,7 @@ pub fn simulate_open_loop_polled(plant: &mut Plant, torque: &[f64], dt: f64, pol
     let rows = check_rows("torque", torque.len() as u64 + 1, 8 * columns)?;
     let mut out = Trajectory::with_capacity(rows, electrical, bristle);
     for (k, &tm) in torque.iter().enumerate() {
-        out.push(k as f64 * dt, tm, &finite(plant.sample(tm), k as f64 * dt)?);
+        out.push(k as f64 * dt, tm, &finite_sample(plant.sample(tm), k as f64 * dt)?);
         plant.advance_polled(tm, dt, poll)?;
         if (k as u64 + 1) % POLL_EVERY == 0 {
             poll()?;
@@ -260,12 +260,12 @@ pub fn simulate_open_loop_polled(plant: &mut Plant, torque: &[f64], dt: f64, pol
     }
     let last = torque[torque.len() - 1];
     let end = torque.len() as f64 * dt;
-    out.push(end, last, &finite(plant.sample(last), end)?);
+    out.push(end, last, &finite_sample(plant.sample(last), end)?);
     Ok(out)
 }
 
 /// `sample`, or an integration error if its state is not finite.
-fn finite(sample: PlantSample, time: f64) -> Result<PlantSample> {
+pub fn finite_sample(sample: PlantSample, time: f64) -> Result<PlantSample> {
     if sample.motor_angle.is_finite() && sample.motor_speed.is_finite() && sample.current.is_none_or(f64::is_finite) {
         return Ok(sample);
     }

@@ -1,0 +1,167 @@
+"""Write an FMU: the model's configuration, its description and the C library, zipped.
+
+The library (``binaries/``) is the same for every FMU and both standards: embcore's Rust core
+behind the FMI 2.0 and 3.0 C API, built with the wheel, with no Python inside. The configuration
+(``resources/embcore.config``) holds the parameter set and every object the unit runs (plant
+options, controller, sensors); the parameters' start values in the description are its values.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import uuid
+import zipfile
+from pathlib import Path
+from typing import Literal
+
+from embcore import _core
+from embcore.control.controllers import CascadedPi, ClampForceController, Ntoc
+from embcore.control.tuning import tune_baseline_pi
+from embcore.errors import InputError
+from embcore.params import Params
+from embcore.sim.sensors import Sensors
+
+from .description import FmuVariable, ModelInfo, model_description
+
+__all__ = ["KINDS", "FmuVariable", "export_fmu", "fmu_variables"]
+
+#: What :func:`export_fmu` exports: the plant, the plant under a controller, or a controller alone.
+KINDS = ("plant", "closed-loop", "ntoc", "pi", "controller")
+
+#: Where each standard puts the Linux x86_64 binary.
+_PLATFORM = {3: "x86_64-linux", 2: "linux64"}
+
+_CONFIG_FILE = "embcore.config"
+
+_DESCRIPTIONS = {
+    "plant": "The EMB's full-order model Σemb,sim (C. F. Lee 2013, (3.6)) with its 5 kHz PI current loop, "
+    "±vq_max voltage and amplifier current limits, driven by a motor-torque reference.",
+    "closed-loop": "The EMB's full-order model under a clamp-force controller sampled at its own rate, "
+    "driven by a clamp-force reference.",
+    "controller": "A clamp-force controller of C. F. Lee (2013), Ch. 5, alone: measured force, angle and speed "
+    "and the reference in, the motor-torque command out, sampled at its rate.",
+}
+
+
+def _controller_for(kind: str, params: Params, controller: ClampForceController | None, control_rate: float) -> ClampForceController | None:
+    if kind == "plant":
+        if controller is not None:
+            raise InputError("input `controller` is invalid: a plant FMU has no controller; use kind='closed-loop'")
+        return None
+    if controller is not None:
+        if kind == "ntoc" and not isinstance(controller, Ntoc) or kind == "pi" and not isinstance(controller, CascadedPi):
+            raise InputError(f"input `controller` is invalid: kind={kind!r} needs an embcore.control.{'Ntoc' if kind == 'ntoc' else 'CascadedPi'}")
+        return controller
+    if kind == "pi":
+        return CascadedPi(tune_baseline_pi(params, control_rate=control_rate), 1.0 / control_rate)
+    return Ntoc(params)
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("embcore")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+def fmu_variables(config: bytes) -> list[FmuVariable]:
+    """The variables of an FMU configuration, in value-reference order."""
+    return [FmuVariable(**v) for v in _core.fmu_variables(config)]
+
+
+def export_fmu(
+    path: str | Path,
+    kind: str = "plant",
+    *,
+    params: Params | None = None,
+    controller: ClampForceController | None = None,
+    fmi_version: Literal[2, 3] = 3,
+    friction: Literal["karnopp", "smooth"] = "karnopp",
+    substeps: int = 1,
+    integrator: Literal["auto", "sdirk3"] = "auto",
+    control_rate: float = 1000.0,
+    sensors: Sensors | None = None,
+    step_size: float = 1e-3,
+    stop_time: float = 1.0,
+    model_identifier: str | None = None,
+) -> Path:
+    """Export a co-simulation FMU.
+
+    Parameters
+    ----------
+    path : str or Path
+        The ``.fmu`` file to write (replaced if it exists).
+    kind : {"plant", "closed-loop", "ntoc", "pi", "controller"}
+        ``plant``: the full-order model, input ``torque_reference`` [N·m]; ``closed-loop``: the
+        plant under ``controller`` (default NTOC), input ``clamp_force_reference`` [N];
+        ``ntoc``, ``pi`` or ``controller`` (any given controller): the controller alone, inputs
+        the measured ``clamp_force``, ``motor_angle``, ``motor_speed`` and the reference, output
+        ``torque_reference``.
+    params : Params, optional
+        The parameter set (default Table 4.3); every scalar field becomes a parameter with this
+        start value, settable before initialisation ends.
+    controller : ClampForceController, optional
+        The controller of a closed-loop or controller FMU, exported as it is configured.
+    fmi_version : {3, 2}
+        FMI 3.0 or 2.0.
+    friction, substeps, integrator
+        The plant's friction model and numerical options, as in :func:`embcore.simulate_open_loop`.
+    control_rate : float
+        Sample rate of the controller [Hz]; its period is a whole number of 200 µs current-loop
+        periods in a closed loop.
+    sensors : Sensors, optional
+        The closed loop's sensors (default ideal).
+    step_size, stop_time : float
+        The default experiment written to the description [s].
+    model_identifier : str, optional
+        The FMU's model identifier (default ``embcore_<kind>``): the binary's name.
+
+    Returns
+    -------
+    Path
+        The written FMU.
+    """
+    if kind not in KINDS:
+        raise InputError(f"input `kind` is invalid: {kind!r}; allowed {', '.join(KINDS)}")
+    if fmi_version not in (2, 3):
+        raise InputError(f"input `fmi_version` is invalid: {fmi_version!r}; allowed 3 or 2")
+    if not (control_rate > 0.0 and control_rate != float("inf")):
+        raise InputError(f"input `control_rate` is invalid: {control_rate}; must be finite and > 0 [Hz]")
+    params = Params.optimised() if params is None else params
+    law = _controller_for(kind, params, controller, control_rate)
+    unit = {"plant": "plant", "closed-loop": "closed-loop"}.get(kind, "controller")
+    identifier = model_identifier or "embcore_" + kind.replace("-", "_")
+    if not identifier.isidentifier():
+        raise InputError(f"input `model_identifier` is invalid: {identifier!r}; must be a C identifier")
+
+    def configure(token: str) -> bytes:
+        return _core.fmu_config(
+            unit,
+            params,
+            token,
+            friction=friction,
+            substeps=substeps,
+            integrator=integrator,
+            controller=None if law is None else law.rust,
+            control_period=1.0 / control_rate,
+            sensors=sensors,
+        )
+
+    # The token is the configuration's own hash: the same export gives the same FMU.
+    token = "{" + str(uuid.UUID(bytes=hashlib.sha256(configure("") + identifier.encode()).digest()[:16])) + "}"
+    config = configure(token)
+    variables = fmu_variables(config)
+    base = _core.fmu_base_period(config)
+    if not (step_size > 0.0 and abs(round(step_size / base) * base - step_size) <= 1e-9 * step_size and round(step_size / base) >= 1):
+        raise InputError(f"input `step_size` is invalid: {step_size} s; must be a whole multiple of the FMU's step {base} s")
+    name = f"embcore {kind}" + (f" ({type(law).__name__})" if law is not None else "")
+    info = ModelInfo(name, identifier, token, _DESCRIPTIONS[unit], _version(), step_size, stop_time, base)
+    path = Path(path)
+    with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as fmu:
+        fmu.writestr("modelDescription.xml", model_description(variables, info, fmi_version))
+        fmu.writestr(f"binaries/{_PLATFORM[fmi_version]}/{identifier}.so", _core.fmu_library())
+        fmu.writestr(f"resources/{_CONFIG_FILE}", config)
+    return path
+
