@@ -209,6 +209,11 @@ __all__ = [
     "closed_loop_gains",
     "explicit_mpc_controller",
     "fit_switching_polynomial",
+    "fmu_base_period",
+    "fmu_config",
+    "fmu_library",
+    "fmu_units",
+    "fmu_variables",
     "ident_design",
     "ident_ekf",
     "ident_ekf_cost",
@@ -616,6 +621,21 @@ class MpcTable:
     def format_version(self) -> int: ...
 
 def explicit_mpc_controller(table: MpcTable, torque_limit: float = 3.0, mode: _Lookup = "linear") -> Controller: ...
+def fmu_config(
+    kind: Literal["plant", "closed-loop", "controller"],
+    params: Any,
+    token: str,
+    friction: str = "karnopp",
+    substeps: int = 1,
+    integrator: str = "auto",
+    controller: Controller | None = None,
+    control_period: float = 1e-3,
+    sensors: _Sensors | None = None,
+) -> bytes: ...
+def fmu_variables(config: bytes) -> list[dict[str, Any]]: ...
+def fmu_base_period(config: bytes) -> float: ...
+def fmu_units() -> list[tuple[str, list[int]]]: ...
+def fmu_library() -> bytes: ...
 @final
 class Dynamometer:
     def __new__(

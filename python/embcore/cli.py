@@ -342,6 +342,32 @@ def _batch(args: argparse.Namespace) -> int:
     return 0
 
 
+def _export_fmu(args: argparse.Namespace) -> int:
+    from embcore.control import CascadedPi, Ntoc
+    from embcore.control.tuning import tune_baseline_pi
+    from embcore.fmu import export_fmu, fmu_variables
+    from embcore.scenario import load_params
+
+    params = load_params(args.params)
+    controller = None
+    if args.kind == "closed-loop":
+        period = 1.0 / args.control_rate
+        controller = Ntoc(params) if args.controller == "ntoc" else CascadedPi(tune_baseline_pi(params, control_rate=args.control_rate), period)
+    path = export_fmu(
+        args.out, args.kind, params=params, controller=controller, fmi_version=args.fmi, friction=args.friction,
+        control_rate=args.control_rate, step_size=args.step_size, stop_time=args.stop_time,
+    )  # fmt: skip
+    import zipfile
+
+    with zipfile.ZipFile(path) as fmu:
+        variables = fmu_variables(fmu.read("resources/embcore.config"))
+    counts = {c: sum(v.causality == c for v in variables) for c in ("parameter", "input", "output")}
+    print(f"{path}: FMI {args.fmi}.0 co-simulation, {args.kind}; {counts['parameter']} parameters, "
+          f"inputs {', '.join(v.name for v in variables if v.causality == 'input')}; "
+          f"outputs {', '.join(v.name for v in variables if v.causality == 'output')}")  # fmt: skip
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``embcore`` command."""
     parser = argparse.ArgumentParser(prog="embcore", description=__doc__)
@@ -422,6 +448,20 @@ def main(argv: Sequence[str] | None = None) -> int:
     recover.add_argument("log", type=Path, help="the broken log")
     recover.add_argument("-o", "--out", type=Path, required=True, help="the new log (must not exist)")
     recover.set_defaults(handler=_log_recover)
+    export = commands.add_parser("export", help="export a model for other tools (fmu)")
+    export_commands = export.add_subparsers(dest="export_command", required=True)
+    fmu = export_commands.add_parser("fmu", help="a co-simulation FMU (FMI 3.0 or 2.0) of the plant, the closed loop or a controller")
+    fmu.add_argument("kind", choices=["plant", "closed-loop", "ntoc", "pi"],
+                     help="plant: torque in; closed-loop: plant + --controller, force reference in; ntoc, pi: the controller alone")
+    fmu.add_argument("-o", "--out", type=Path, required=True, help="the .fmu file to write")
+    fmu.add_argument("--fmi", type=int, choices=[3, 2], default=3, help="FMI version (default 3)")
+    fmu.add_argument("--params", default="optimised", help="preset (nominal, optimised) or TOML with a [plant] table (default optimised)")
+    fmu.add_argument("--controller", choices=["ntoc", "pi"], default="ntoc", help="the closed loop's controller (default ntoc)")
+    fmu.add_argument("--friction", choices=["karnopp", "smooth"], default="karnopp", help="the plant's friction model (default karnopp)")
+    fmu.add_argument("--control-rate", type=float, default=1000.0, help="controller sample rate [Hz] (default 1000)")
+    fmu.add_argument("--step-size", type=float, default=1e-3, help="default communication step [s] (default 1e-3)")
+    fmu.add_argument("--stop-time", type=float, default=1.0, help="default stop time [s] (default 1)")
+    fmu.set_defaults(handler=_export_fmu)
     ident = commands.add_parser("identify", help="estimate friction and stiffness parameters from experiment logs (Ch. 4)")
     ident.add_argument("logs", nargs="*", type=Path, help="closed-loop MCAP logs of identification experiments, or recordings with --map")
     ident.add_argument("--map", type=Path, default=None, help="channel map (TOML) of the recordings (MDF, CSV, parquet, MCAP)")

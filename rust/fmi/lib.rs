@@ -37,13 +37,14 @@ impl Logger {
     fn log(&self, name: &CStr, status: c_int, category: &str, message: &str) {
         let category = CString::new(category).unwrap_or_default();
         let message = CString::new(message.replace('\0', " ")).unwrap_or_default();
+        let escaped = CString::new(message.to_string_lossy().replace('%', "%%")).unwrap_or_default();
         // SAFETY: the host gave these callbacks for exactly this use; the strings outlive the call.
         unsafe {
             match *self {
                 Logger::Fmi3 { environment, callback: Some(log) } => log(environment, status, category.as_ptr(), message.as_ptr()),
-                Logger::Fmi2 { environment, callback: Some(log) } => {
-                    log(environment, name.as_ptr(), status, category.as_ptr(), c"%s".as_ptr(), message.as_ptr())
-                }
+                // FMI 2.0's logger takes a printf format: the message is the format, its '%'
+                // doubled, so that hosts which format it and hosts which print it both show it.
+                Logger::Fmi2 { environment, callback: Some(log) } => log(environment, name.as_ptr(), status, category.as_ptr(), escaped.as_ptr()),
                 _ => {}
             }
         }

@@ -1,5 +1,5 @@
 /* Load an embcore FMU's binary in a process without Python, through the FMI 3.0 C API only:
- * instantiate the plant, drive it 1 s with a torque step (2.5 N·m, then 0.5 N·m from 0.5 s) at
+ * instantiate the plant, drive it 1 s with a torque step (0.8 N·m, then 0.3 N·m from 0.5 s) at
  * a 1 ms communication step, print the final clamp force, then check that bad use is an error.
  *
  * usage: harness LIBRARY RESOURCES/ TOKEN VR_TORQUE_REFERENCE VR_CLAMP_FORCE
@@ -48,7 +48,7 @@ int main(int argc, char **argv) {
     if (fmi3EnterInitializationMode(s, fmi3False, 0.0, 0.0, fmi3True, 1.0) != fmi3OK) return 6;
     if (fmi3ExitInitializationMode(s) != fmi3OK) return 6;
     for (int k = 0; k < 1000; k++) {
-        value = k < 500 ? 2.5 : 0.5;
+        value = k < 500 ? 0.8 : 0.3;
         if (fmi3SetFloat64(s, &torque, 1, &value, 1) != fmi3OK) return 7;
         if (fmi3DoStep(s, k * step, step, fmi3True, &event, &terminate, &early, &last) != fmi3OK) return 8;
     }

@@ -178,4 +178,5 @@ def model_description(variables: Sequence[FmuVariable], info: ModelInfo, fmi_ver
     """The ``modelDescription.xml`` of an FMU of FMI ``fmi_version`` (3 or 2), UTF-8."""
     root = (_fmi3 if fmi_version == 3 else _fmi2)(variables, info)
     ET.indent(root)
-    return ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    text: bytes = ET.tostring(root, encoding="UTF-8", xml_declaration=True)
+    return text

@@ -131,7 +131,7 @@ def export_fmu(
         raise InputError(f"input `control_rate` is invalid: {control_rate}; must be finite and > 0 [Hz]")
     params = Params.optimised() if params is None else params
     law = _controller_for(kind, params, controller, control_rate)
-    unit = {"plant": "plant", "closed-loop": "closed-loop"}.get(kind, "controller")
+    unit: Literal["plant", "closed-loop", "controller"] = "plant" if kind == "plant" else "closed-loop" if kind == "closed-loop" else "controller"
     identifier = model_identifier or "embcore_" + kind.replace("-", "_")
     if not identifier.isidentifier():
         raise InputError(f"input `model_identifier` is invalid: {identifier!r}; must be a C identifier")

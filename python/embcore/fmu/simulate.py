@@ -18,7 +18,7 @@ InputSignal = float | tuple[Sequence[float], Sequence[float]]
 
 def _fmpy() -> Any:
     try:
-        import fmpy
+        import fmpy  # type: ignore[import-untyped]
     except ImportError:  # pragma: no cover - depends on the environment
         raise ImportError("simulate_fmu needs FMPy: pip install 'embcore[fmu]'") from None
     return fmpy
