@@ -29,7 +29,8 @@ from fmpy.validation import validate_fmu  # noqa: E402
 
 from embcore import Params, Plant, simulate_open_loop  # noqa: E402
 from embcore.sim import simulate_closed_loop  # noqa: E402
-from embcore.control import CascadedPi, Ntoc, Step  # noqa: E402
+from embcore.control import CascadedPi, ExplicitMpc, Nmpc, Ntoc, Step  # noqa: E402
+from embcore.control.mpc import Axis, TableLayout, build_table  # noqa: E402
 from embcore.control.tuning import tune_baseline_pi  # noqa: E402
 from embcore.errors import InputError  # noqa: E402
 from embcore.fmu import KINDS, export_fmu, simulate_fmu  # noqa: E402
@@ -43,14 +44,26 @@ def close(actual: np.ndarray, expected: np.ndarray, rtol: float = 1e-12) -> bool
     return bool(np.max(np.abs(np.asarray(actual) - expected)) <= rtol * scale)
 
 
+def proportional_law(q: np.ndarray) -> np.ndarray:
+    """A saturated proportional ΔTm law (the explicit MPC's table needs some law; this is fast)."""
+    target = np.clip(5e-4 * (q[:, 0] - q[:, 1]) + P.N * q[:, 1] - 0.015 * q[:, 2], -3.0, 3.0)
+    return np.asarray(np.clip(target - q[:, 3], -3.0, 3.0), dtype=np.float64)
+
+
 @pytest.fixture(scope="module")
-def fmus(tmp_path_factory: pytest.TempPathFactory) -> dict[tuple[str, int], Path]:
+def table(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    layout = TableLayout("thesis", [Axis([0.0, 1e3, 4e3, 12e3, 30e3]), Axis.uniform(0.0, 33e3, 12), Axis.dense_near_zero(-330.0, 330.0, 9, 15.0), Axis.uniform(-3.0, 3.0, 7)])
+    return build_table(layout, proportional_law, progress=False, settings={"ts": 4e-3, "law": "proportional"}).save(tmp_path_factory.mktemp("table") / "p.embt")
+
+
+@pytest.fixture(scope="module")
+def fmus(tmp_path_factory: pytest.TempPathFactory, table: Path) -> dict[tuple[str, int], Path]:
     folder = tmp_path_factory.mktemp("fmu")
-    return {(kind, v): export_fmu(folder / f"{kind}{v}.fmu", kind, fmi_version=v) for kind in KINDS if kind != "controller" for v in (3, 2)}
+    return {(kind, v): export_fmu(folder / f"{kind}{v}.fmu", kind, fmi_version=v, table=table) for kind in KINDS if kind != "controller" for v in (3, 2)}
 
 
 @pytest.mark.parametrize("version", [3, 2])
-@pytest.mark.parametrize("kind", ["plant", "closed-loop", "ntoc", "pi"])
+@pytest.mark.parametrize("kind", ["plant", "closed-loop", "ntoc", "pi", "nmpc", "explicit-mpc"])
 def test_fmpy_validates_every_kind(fmus: dict[tuple[str, int], Path], kind: str, version: int) -> None:
     path = fmus[(kind, version)]
     assert validate_fmu(str(path)) == []
@@ -92,6 +105,20 @@ def test_the_closed_loop_fmu_matches_simulate_closed_loop(fmus: dict[tuple[str, 
     for name in ("clamp_force", "motor_angle", "motor_speed", "torque_reference", "voltage"):
         assert close(result[name].to_numpy(), getattr(reference, name)), name
     assert abs(result["clamp_force"][-1] - 20e3) < 0.02 * 20e3
+
+
+@pytest.mark.parametrize("controller", ["nmpc", "explicit-mpc"])
+def test_closed_loop_fmus_with_the_mpcs_match_simulate_closed_loop(tmp_path: Path, table: Path, controller: str) -> None:
+    law = Nmpc(P) if controller == "nmpc" else ExplicitMpc(table, params=P)
+    reference = simulate_closed_loop(P, law, Step(13e3), 0.2, control_rate=250.0, record_rate=1000.0)
+    path = export_fmu(tmp_path / "mpc.fmu", "closed-loop", controller=law)
+    assert fmpy.read_model_description(str(path)).coSimulation is not None
+    result = simulate_fmu(path, 0.2, step_size=1e-3, inputs={"clamp_force_reference": 13e3})
+    for name in ("clamp_force", "motor_speed"):
+        assert close(result[name].to_numpy(), getattr(reference, name)), name
+    # The run's last row holds the command from before its end; the FMU samples at t = 0.2 s too.
+    assert close(result["torque_reference"].to_numpy()[:-1], reference.torque_reference[:-1])
+    assert abs(result["clamp_force"][-1] - 13e3) < 0.03 * 13e3
 
 
 class Slave:

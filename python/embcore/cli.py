@@ -343,26 +343,23 @@ def _batch(args: argparse.Namespace) -> int:
 
 
 def _export_fmu(args: argparse.Namespace) -> int:
-    from embcore.control import CascadedPi, Ntoc
-    from embcore.control.tuning import tune_baseline_pi
-    from embcore.fmu import export_fmu, fmu_variables
+    import zipfile
+
+    from embcore.fmu import build_controller, export_fmu, fmu_variables
     from embcore.scenario import load_params
 
     params = load_params(args.params)
     controller = None
     if args.kind == "closed-loop":
-        period = 1.0 / args.control_rate
-        controller = Ntoc(params) if args.controller == "ntoc" else CascadedPi(tune_baseline_pi(params, control_rate=args.control_rate), period)
+        controller = build_controller(args.controller, params, control_rate=args.control_rate, table=args.table)
     path = export_fmu(
         args.out, args.kind, params=params, controller=controller, fmi_version=args.fmi, friction=args.friction,
-        control_rate=args.control_rate, step_size=args.step_size, stop_time=args.stop_time,
+        control_rate=args.control_rate, table=args.table, step_size=args.step_size, stop_time=args.stop_time,
     )  # fmt: skip
-    import zipfile
-
     with zipfile.ZipFile(path) as fmu:
         variables = fmu_variables(fmu.read("resources/embcore.config"))
-    counts = {c: sum(v.causality == c for v in variables) for c in ("parameter", "input", "output")}
-    print(f"{path}: FMI {args.fmi}.0 co-simulation, {args.kind}; {counts['parameter']} parameters, "
+    parameters = sum(v.causality == "parameter" for v in variables)
+    print(f"{path}: FMI {args.fmi}.0 co-simulation, {args.kind}; {parameters} parameters, "
           f"inputs {', '.join(v.name for v in variables if v.causality == 'input')}; "
           f"outputs {', '.join(v.name for v in variables if v.causality == 'output')}")  # fmt: skip
     return 0
@@ -451,15 +448,16 @@ def main(argv: Sequence[str] | None = None) -> int:
     export = commands.add_parser("export", help="export a model for other tools (fmu)")
     export_commands = export.add_subparsers(dest="export_command", required=True)
     fmu = export_commands.add_parser("fmu", help="a co-simulation FMU (FMI 3.0 or 2.0) of the plant, the closed loop or a controller")
-    fmu.add_argument("kind", choices=["plant", "closed-loop", "ntoc", "pi"],
-                     help="plant: torque in; closed-loop: plant + --controller, force reference in; ntoc, pi: the controller alone")
+    fmu.add_argument("kind", choices=["plant", "closed-loop", "ntoc", "pi", "nmpc", "explicit-mpc"],
+                     help="plant: torque in; closed-loop: plant + --controller, force reference in; the others: that controller alone")
     fmu.add_argument("-o", "--out", type=Path, required=True, help="the .fmu file to write")
     fmu.add_argument("--fmi", type=int, choices=[3, 2], default=3, help="FMI version (default 3)")
     fmu.add_argument("--params", default="optimised", help="preset (nominal, optimised) or TOML with a [plant] table (default optimised)")
-    fmu.add_argument("--controller", choices=["ntoc", "pi"], default="ntoc", help="the closed loop's controller (default ntoc)")
+    fmu.add_argument("--controller", choices=["ntoc", "pi", "nmpc", "explicit-mpc"], default="ntoc", help="the closed loop's controller (default ntoc)")
+    fmu.add_argument("--table", type=Path, default=None, help="the explicit MPC's table file (.embt)")
     fmu.add_argument("--friction", choices=["karnopp", "smooth"], default="karnopp", help="the plant's friction model (default karnopp)")
-    fmu.add_argument("--control-rate", type=float, default=1000.0, help="controller sample rate [Hz] (default 1000)")
-    fmu.add_argument("--step-size", type=float, default=1e-3, help="default communication step [s] (default 1e-3)")
+    fmu.add_argument("--control-rate", type=float, default=None, help="controller sample rate [Hz] (default: the controller's own, 1000 for NTOC and PI, 250 for the MPCs)")
+    fmu.add_argument("--step-size", type=float, default=None, help="default communication step [s] (default 1 ms; a controller's sample period)")
     fmu.add_argument("--stop-time", type=float, default=1.0, help="default stop time [s] (default 1)")
     fmu.set_defaults(handler=_export_fmu)
     ident = commands.add_parser("identify", help="estimate friction and stiffness parameters from experiment logs (Ch. 4)")

@@ -8,7 +8,7 @@ controller alone, running the same Rust code as :func:`embcore.simulate_open_loo
 
 from __future__ import annotations
 
-from .export import KINDS, FmuVariable, export_fmu, fmu_variables
+from .export import CONTROLLERS, KINDS, FmuVariable, build_controller, default_rate, export_fmu, fmu_variables
 from .simulate import simulate_fmu
 
-__all__ = ["KINDS", "FmuVariable", "export_fmu", "fmu_variables", "simulate_fmu"]
+__all__ = ["CONTROLLERS", "KINDS", "FmuVariable", "build_controller", "default_rate", "export_fmu", "fmu_variables", "simulate_fmu"]

@@ -16,6 +16,8 @@ from typing import Literal
 
 from embcore import _core
 from embcore.control.controllers import CascadedPi, ClampForceController, Ntoc
+from embcore.control.mpc.lookup import ExplicitMpc
+from embcore.control.mpc.nmpc import Nmpc
 from embcore.control.tuning import tune_baseline_pi
 from embcore.errors import InputError
 from embcore.params import Params
@@ -23,10 +25,15 @@ from embcore.sim.sensors import Sensors
 
 from .description import FmuVariable, ModelInfo, model_description
 
-__all__ = ["KINDS", "FmuVariable", "export_fmu", "fmu_variables"]
+__all__ = ["CONTROLLERS", "KINDS", "FmuVariable", "build_controller", "default_rate", "export_fmu", "fmu_variables"]
+
+#: The controllers an FMU can be built with by name.
+CONTROLLERS = ("ntoc", "pi", "nmpc", "explicit-mpc")
 
 #: What :func:`export_fmu` exports: the plant, the plant under a controller, or a controller alone.
-KINDS = ("plant", "closed-loop", "ntoc", "pi", "controller")
+KINDS = ("plant", "closed-loop", *CONTROLLERS, "controller")
+
+_CLASSES: dict[str, type[ClampForceController]] = {"ntoc": Ntoc, "pi": CascadedPi, "nmpc": Nmpc, "explicit-mpc": ExplicitMpc}
 
 #: Where each standard puts the Linux x86_64 binary.
 _PLATFORM = {3: "x86_64-linux", 2: "linux64"}
@@ -43,18 +50,52 @@ _DESCRIPTIONS = {
 }
 
 
-def _controller_for(kind: str, params: Params, controller: ClampForceController | None, control_rate: float) -> ClampForceController | None:
+def default_rate(controller: ClampForceController) -> float:
+    """The rate a controller is built for [Hz]: the NMPC's and the explicit MPC's sample time
+    (4 ms in the thesis), the PI's integrator period, 1 kHz for the others."""
+    if isinstance(controller, Nmpc):
+        return 1.0 / controller.settings.ts
+    if isinstance(controller, ExplicitMpc):
+        return 1.0 / float(controller.table.settings.get("ts", 4e-3))
+    if isinstance(controller, CascadedPi):
+        return 1.0 / controller.period
+    return 1000.0
+
+
+def build_controller(name: str, params: Params, *, control_rate: float | None = None, table: str | Path | None = None) -> ClampForceController:
+    """The controller called ``name`` ("ntoc", "pi", "nmpc", "explicit-mpc"), tuned for ``params``
+    as the thesis does: NTOC with its default gains, the PI by the baseline tuning rule at
+    ``control_rate``, the NMPC with Problem 5.3's settings, the explicit MPC on ``table``."""
+    if name == "ntoc":
+        return Ntoc(params)
+    if name == "pi":
+        rate = 1000.0 if control_rate is None else control_rate
+        return CascadedPi(tune_baseline_pi(params, control_rate=rate), 1.0 / rate)
+    if name == "nmpc":
+        return Nmpc(params)
+    if name == "explicit-mpc":
+        if table is None:
+            raise InputError("input `table` is invalid: the explicit MPC needs a table file (.embt); build one with embcore.control.build_table")
+        return ExplicitMpc(table, params=params)
+    raise InputError(f"input `controller` is invalid: {name!r}; allowed {', '.join(CONTROLLERS)}")
+
+
+def _controller_for(kind: str, params: Params, controller: ClampForceController | None, control_rate: float | None, table: str | Path | None) -> ClampForceController | None:
     if kind == "plant":
         if controller is not None:
             raise InputError("input `controller` is invalid: a plant FMU has no controller; use kind='closed-loop'")
         return None
-    if controller is not None:
-        if kind == "ntoc" and not isinstance(controller, Ntoc) or kind == "pi" and not isinstance(controller, CascadedPi):
-            raise InputError(f"input `controller` is invalid: kind={kind!r} needs an embcore.control.{'Ntoc' if kind == 'ntoc' else 'CascadedPi'}")
+    if kind in CONTROLLERS:
+        if controller is None:
+            return build_controller(kind, params, control_rate=control_rate, table=table)
+        if not isinstance(controller, _CLASSES[kind]):
+            raise InputError(f"input `controller` is invalid: kind={kind!r} needs an embcore.control.{_CLASSES[kind].__name__}")
         return controller
-    if kind == "pi":
-        return CascadedPi(tune_baseline_pi(params, control_rate=control_rate), 1.0 / control_rate)
-    return Ntoc(params)
+    if controller is None:
+        if kind == "controller":
+            raise InputError("input `controller` is invalid: kind='controller' exports the controller given; none was")
+        return Ntoc(params)
+    return controller
 
 
 def _version() -> str:
@@ -81,9 +122,10 @@ def export_fmu(
     friction: Literal["karnopp", "smooth"] = "karnopp",
     substeps: int = 1,
     integrator: Literal["auto", "sdirk3"] = "auto",
-    control_rate: float = 1000.0,
+    control_rate: float | None = None,
+    table: str | Path | None = None,
     sensors: Sensors | None = None,
-    step_size: float = 1e-3,
+    step_size: float | None = None,
     stop_time: float = 1.0,
     model_identifier: str | None = None,
 ) -> Path:
@@ -93,12 +135,12 @@ def export_fmu(
     ----------
     path : str or Path
         The ``.fmu`` file to write (replaced if it exists).
-    kind : {"plant", "closed-loop", "ntoc", "pi", "controller"}
+    kind : {"plant", "closed-loop", "ntoc", "pi", "nmpc", "explicit-mpc", "controller"}
         ``plant``: the full-order model, input ``torque_reference`` [N·m]; ``closed-loop``: the
         plant under ``controller`` (default NTOC), input ``clamp_force_reference`` [N];
-        ``ntoc``, ``pi`` or ``controller`` (any given controller): the controller alone, inputs
-        the measured ``clamp_force``, ``motor_angle``, ``motor_speed`` and the reference, output
-        ``torque_reference``.
+        ``ntoc``, ``pi``, ``nmpc``, ``explicit-mpc`` or ``controller`` (the one given): the
+        controller alone, inputs the measured ``clamp_force``, ``motor_angle``, ``motor_speed``
+        and the reference, output ``torque_reference``.
     params : Params, optional
         The parameter set (default Table 4.3); every scalar field becomes a parameter with this
         start value, settable before initialisation ends.
@@ -108,13 +150,18 @@ def export_fmu(
         FMI 3.0 or 2.0.
     friction, substeps, integrator
         The plant's friction model and numerical options, as in :func:`embcore.simulate_open_loop`.
-    control_rate : float
-        Sample rate of the controller [Hz]; its period is a whole number of 200 µs current-loop
-        periods in a closed loop.
+    control_rate : float, optional
+        Sample rate of the controller [Hz] (default: the rate it is built for, see
+        :func:`default_rate`); in a closed loop its period is a whole number of 200 µs
+        current-loop periods.
+    table : path-like, optional
+        The explicit MPC's table file (kind ``explicit-mpc``); it travels in the FMU's
+        ``resources/``.
     sensors : Sensors, optional
         The closed loop's sensors (default ideal).
     step_size, stop_time : float
-        The default experiment written to the description [s].
+        The default experiment written to the description [s]; the step defaults to 1 ms, or
+        for a controller alone to its sample period.
     model_identifier : str, optional
         The FMU's model identifier (default ``embcore_<kind>``): the binary's name.
 
@@ -127,10 +174,11 @@ def export_fmu(
         raise InputError(f"input `kind` is invalid: {kind!r}; allowed {', '.join(KINDS)}")
     if fmi_version not in (2, 3):
         raise InputError(f"input `fmi_version` is invalid: {fmi_version!r}; allowed 3 or 2")
-    if not (control_rate > 0.0 and control_rate != float("inf")):
+    if control_rate is not None and not (control_rate > 0.0 and control_rate != float("inf")):
         raise InputError(f"input `control_rate` is invalid: {control_rate}; must be finite and > 0 [Hz]")
     params = Params.optimised() if params is None else params
-    law = _controller_for(kind, params, controller, control_rate)
+    law = _controller_for(kind, params, controller, control_rate, table)
+    rate = control_rate if control_rate is not None or law is None else default_rate(law)
     unit: Literal["plant", "closed-loop", "controller"] = "plant" if kind == "plant" else "closed-loop" if kind == "closed-loop" else "controller"
     identifier = model_identifier or "embcore_" + kind.replace("-", "_")
     if not identifier.isidentifier():
@@ -145,7 +193,7 @@ def export_fmu(
             substeps=substeps,
             integrator=integrator,
             controller=None if law is None else law.rust,
-            control_period=1.0 / control_rate,
+            control_period=1e-3 if rate is None else 1.0 / rate,
             sensors=sensors,
         )
 
@@ -154,6 +202,8 @@ def export_fmu(
     config = configure(token)
     variables = fmu_variables(config)
     base = _core.fmu_base_period(config)
+    if step_size is None:
+        step_size = base if unit == "controller" else 1e-3
     if not (step_size > 0.0 and abs(round(step_size / base) * base - step_size) <= 1e-9 * step_size and round(step_size / base) >= 1):
         raise InputError(f"input `step_size` is invalid: {step_size} s; must be a whole multiple of the FMU's step {base} s")
     name = f"embcore {kind}" + (f" ({type(law).__name__})" if law is not None else "")
