@@ -33,9 +33,10 @@ from embcore.control import CascadedPi, ExplicitMpc, Nmpc, Ntoc, Step  # noqa: E
 from embcore.control.mpc import Axis, TableLayout, build_table  # noqa: E402
 from embcore.control.tuning import tune_baseline_pi  # noqa: E402
 from embcore.errors import InputError  # noqa: E402
-from embcore.fmu import KINDS, export_fmu, simulate_fmu  # noqa: E402
+from embcore.fmu import KINDS, build_compensator, export_fmu, simulate_fmu  # noqa: E402
 
 P = Params.optimised()
+TWO_PI = 2.0 * np.pi
 
 
 def close(actual: np.ndarray, expected: np.ndarray, rtol: float = 1e-12) -> bool:
@@ -63,7 +64,7 @@ def fmus(tmp_path_factory: pytest.TempPathFactory, table: Path) -> dict[tuple[st
 
 
 @pytest.mark.parametrize("version", [3, 2])
-@pytest.mark.parametrize("kind", ["plant", "closed-loop", "ntoc", "pi", "nmpc", "explicit-mpc"])
+@pytest.mark.parametrize("kind", ["plant", "closed-loop", "ntoc", "pi", "nmpc", "explicit-mpc", "lpv", "afc"])
 def test_fmpy_validates_every_kind(fmus: dict[tuple[str, int], Path], kind: str, version: int) -> None:
     path = fmus[(kind, version)]
     assert validate_fmu(str(path)) == []
@@ -71,7 +72,10 @@ def test_fmpy_validates_every_kind(fmus: dict[tuple[str, int], Path], kind: str,
     assert description.fmiVersion == f"{version}.0"
     assert description.coSimulation.canGetAndSetFMUstate and description.coSimulation.canSerializeFMUstate
     names = {v.name for v in description.modelVariables}
-    assert {"J", "Kt", "k1", "k2", "Fcl_max", "vq_max"} <= names if kind in ("plant", "closed-loop") else "torque_reference" in names
+    if kind in ("plant", "closed-loop"):
+        assert {"J", "Kt", "k1", "k2", "Fcl_max", "vq_max", "initial_motor_angle"} <= names
+    else:
+        assert "J" not in names and ("clamp_force_reference" if kind in ("lpv", "afc") else "torque_reference") in names
     with zipfile.ZipFile(path) as z:
         assert "resources/embcore.config" in z.namelist()
 
@@ -182,6 +186,29 @@ def test_a_controller_fmu_in_a_python_loop_reproduces_simulate_closed_loop(fmus:
         plant.advance(command, 1e-3)
     s.close()
     assert close(np.array(force), reference.clamp_force[:250])
+
+
+@pytest.mark.parametrize("kind", ["lpv", "afc"])
+def test_a_compensator_fmu_steps_as_the_compensator(fmus: dict[tuple[str, int], Path], kind: str) -> None:
+    compensator = build_compensator(kind, P)
+    s = Slave(fmus[(kind, 3)])
+    s.start()
+    ts = compensator.sample_time
+    rng = np.random.default_rng(3)
+    expected, got = [], []
+    for k in range(400):
+        angle, speed = TWO_PI * 5.0 * k * ts, TWO_PI * 5.0
+        torque = 100.0 + 8.0 * np.sin(angle) + rng.normal(0.0, 0.5)
+        if kind == "lpv":
+            expected.append(compensator.step(torque, 100.0, speed))
+        else:
+            expected.append(compensator.step(torque, 100.0, angle, speed))
+        s.set(measured_brake_torque=torque, brake_torque_reference=100.0, disc_angle=angle, wheel_speed=speed)
+        got += s.get("clamp_force_reference")
+        s.step(ts)
+    s.close()
+    assert got == expected
+    assert np.ptp(got[200:]) > 10.0, "the compensator does not act"
 
 
 @pytest.mark.parametrize("version", [3, 2])

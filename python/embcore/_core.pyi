@@ -622,7 +622,7 @@ class MpcTable:
 
 def explicit_mpc_controller(table: MpcTable, torque_limit: float = 3.0, mode: _Lookup = "linear") -> Controller: ...
 def fmu_config(
-    kind: Literal["plant", "closed-loop", "controller"],
+    kind: Literal["plant", "closed-loop", "controller", "compensator"],
     params: Any,
     token: str,
     friction: str = "karnopp",
@@ -631,6 +631,7 @@ def fmu_config(
     controller: Controller | None = None,
     control_period: float = 1e-3,
     sensors: _Sensors | None = None,
+    compensator: LpvCompensator | AfcCompensator | None = None,
 ) -> bytes: ...
 def fmu_variables(config: bytes) -> list[dict[str, Any]]: ...
 def fmu_base_period(config: bytes) -> float: ...

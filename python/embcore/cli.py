@@ -448,8 +448,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     export = commands.add_parser("export", help="export a model for other tools (fmu)")
     export_commands = export.add_subparsers(dest="export_command", required=True)
     fmu = export_commands.add_parser("fmu", help="a co-simulation FMU (FMI 3.0 or 2.0) of the plant, the closed loop or a controller")
-    fmu.add_argument("kind", choices=["plant", "closed-loop", "ntoc", "pi", "nmpc", "explicit-mpc"],
-                     help="plant: torque in; closed-loop: plant + --controller, force reference in; the others: that controller alone")
+    fmu.add_argument("kind", choices=["plant", "closed-loop", "ntoc", "pi", "nmpc", "explicit-mpc", "lpv", "afc"],
+                     help="plant: torque in; closed-loop: plant + --controller, force reference in; ntoc … explicit-mpc: "
+                          "that controller alone; lpv, afc: that judder compensator alone (the thesis' design)")
     fmu.add_argument("-o", "--out", type=Path, required=True, help="the .fmu file to write")
     fmu.add_argument("--fmi", type=int, choices=[3, 2], default=3, help="FMI version (default 3)")
     fmu.add_argument("--params", default="optimised", help="preset (nominal, optimised) or TOML with a [plant] table (default optimised)")

@@ -7,6 +7,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::control::controller::Controller;
 use crate::error::{EmbError, Result};
+use crate::judder::Compensator;
 use crate::params::EmbParams;
 use crate::plant::full::{FrictionModel, SlipScheme};
 use crate::plant::open_loop::ModelKind;
@@ -39,6 +40,8 @@ pub enum Unit {
     ClosedLoop { model: PlantModel, controller: Controller, control_period: f64, sensors: SensorConfig },
     /// `controller` alone, sampled every `control_period` [s], for someone else's loop.
     Controller { controller: Controller, control_period: f64 },
+    /// A brake-judder compensator (Ch. 6–7) alone, sampled every its own sample time.
+    Compensator { compensator: Compensator },
 }
 
 impl Unit {
@@ -47,6 +50,7 @@ impl Unit {
             Unit::Plant { .. } => "plant",
             Unit::ClosedLoop { .. } => "closed-loop",
             Unit::Controller { .. } => "controller",
+            Unit::Compensator { .. } => "compensator",
         }
     }
 }
@@ -90,11 +94,12 @@ impl FmuConfig {
     }
 
     /// The period every communication step must be a whole multiple of [s]: the current loop's
-    /// for a plant, the controller's sample period for a controller alone.
+    /// for a plant, the sample period of a controller or compensator alone.
     pub fn base_period(&self) -> f64 {
         match &self.unit {
             Unit::Plant { .. } | Unit::ClosedLoop { .. } => self.params.current_loop_period,
             Unit::Controller { control_period, .. } => *control_period,
+            Unit::Compensator { compensator } => compensator.sample_time(),
         }
     }
 

@@ -3,7 +3,7 @@
 //! unit built when initialisation ends, communication steps of whole current-loop periods, and
 //! the state a host saves, restores and serialises.
 //!
-//! A sampled unit (a controller, alone or in the loop) samples at the instants
+//! A sampled unit (a controller, alone or in the loop, or a judder compensator) samples at the instants
 //! k·control_period. Its command at an instant depends on the inputs at that instant, which the
 //! host may set after reading the outputs there: the instance samples a copy when an output is
 //! read (so the outputs at t are those of the inputs at t, as in `simulate_closed_loop`'s rows)
@@ -17,6 +17,7 @@ use crate::control::controller::Controller;
 use crate::control::reference::ForceReference;
 use crate::control::{ClampForceController, Measurement};
 use crate::error::{EmbError, Result};
+use crate::judder::{BtvCompensator, Compensator, DiscMeasurement};
 use crate::params::EmbParams;
 use crate::plant::friction::model::Friction;
 use crate::plant::open_loop::{finite_sample, Plant};
@@ -43,6 +44,7 @@ enum System {
     Plant(Plant),
     ClosedLoop(Emb),
     Controller { controller: Controller, command: f64 },
+    Compensator { compensator: Compensator, command: f64 },
 }
 
 /// Everything about an instance that changes: what FMI's FMU state saves and restores.
@@ -295,6 +297,11 @@ impl Instance {
                 controller.reset();
                 System::Controller { controller, command: 0.0 }
             }
+            Unit::Compensator { compensator } => {
+                let mut compensator = compensator.clone();
+                compensator.reset();
+                System::Compensator { compensator, command: 0.0 }
+            }
         };
         self.state.system = Some(system);
         Ok(())
@@ -305,7 +312,7 @@ impl Instance {
         match self.state.system.as_ref()? {
             System::Plant(_) => None,
             System::ClosedLoop(emb) => Some(emb.control_every()),
-            System::Controller { .. } => Some(1),
+            System::Controller { .. } | System::Compensator { .. } => Some(1),
         }
     }
 
@@ -347,7 +354,7 @@ impl Instance {
                     emb.advance(n, &mut never())?;
                     finite_sample(emb.sample(), end)?;
                 }
-                System::Controller { .. } => {}
+                System::Controller { .. } | System::Compensator { .. } => {}
             }
             self.state.step += n;
             periods -= n;
@@ -370,6 +377,9 @@ fn sample(system: &mut System, inputs: &[f64]) {
             let reference = ForceReference { clamp_force: inputs[3], rate: inputs[4], acceleration: inputs[5] };
             *command = controller.step(&measurement, &reference);
         }
+        System::Compensator { compensator, command } => {
+            *command = compensator.step(inputs[0], inputs[1], &DiscMeasurement { angle: inputs[2], speed: inputs[3] });
+        }
     }
 }
 
@@ -383,7 +393,7 @@ fn output_of(system: &System, output: Output, inputs: &[f64]) -> f64 {
             let s = emb.sample();
             (s, emb.current(&s), emb.command())
         }
-        System::Controller { command, .. } => return *command,
+        System::Controller { command, .. } | System::Compensator { command, .. } => return *command,
     };
     match output {
         Output::ClampForce => s.clamp_force,
@@ -393,5 +403,6 @@ fn output_of(system: &System, output: Output, inputs: &[f64]) -> f64 {
         Output::Voltage => s.voltage.unwrap_or(f64::NAN),
         Output::MotorTorque => s.motor_torque,
         Output::TorqueReference => command,
+        Output::ClampForceReference => f64::NAN,
     }
 }

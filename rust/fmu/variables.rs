@@ -73,6 +73,8 @@ pub enum Output {
     MotorTorque,
     /// The command Tm_ref [N·m] (a controller's output, held between its samples).
     TorqueReference,
+    /// A judder compensator's clamp-force reference Fcl_r [N], held between its samples.
+    ClampForceReference,
 }
 
 /// One FMI variable.
@@ -175,7 +177,7 @@ pub fn variables(config: &FmuConfig) -> Vec<Variable> {
         list.push(Variable { name, value_reference, causality, variability, unit, start, description, slot, feedthrough });
     };
     let p = &config.params;
-    let has_plant = !matches!(config.unit, Unit::Controller { .. });
+    let has_plant = matches!(config.unit, Unit::Plant { .. } | Unit::ClosedLoop { .. });
     if has_plant {
         for (name, value) in p.fields() {
             let (unit, description) = field_meta(name);
@@ -197,13 +199,15 @@ pub fn variables(config: &FmuConfig) -> Vec<Variable> {
         Unit::Plant { .. } => (&[("torque_reference", "N.m", "motor-torque reference Tm_ref, limited to ±Tm_max by the amplifier")], Variability::Continuous),
         Unit::ClosedLoop { .. } => (&[("clamp_force_reference", "N", "clamp-force reference, in [0, Fcl_max], sampled by the controller")], Variability::Continuous),
         Unit::Controller { .. } => (&CONTROLLER_INPUTS, Variability::Discrete),
+        Unit::Compensator { .. } => (&COMPENSATOR_INPUTS, Variability::Discrete),
     };
     for (i, (name, unit, description)) in inputs.iter().enumerate() {
         push((*name).into(), Causality::Input, variability, unit, Some(0.0), (*description).into(), Slot::Input(i), false);
     }
     for (output, feedthrough) in outputs(&config.unit) {
         let (name, unit, description) = output_meta(output);
-        let variability = if output == Output::TorqueReference { Variability::Discrete } else { Variability::Continuous };
+        let sampled = matches!(output, Output::TorqueReference | Output::ClampForceReference);
+        let variability = if sampled { Variability::Discrete } else { Variability::Continuous };
         push(name.into(), Causality::Output, variability, unit, None, description.into(), Slot::Output(output), feedthrough);
     }
     list
@@ -219,6 +223,14 @@ pub const CONTROLLER_INPUTS: [(&str, &str, &str); 6] = [
     ("clamp_force_reference_acceleration", "N/s2", "acceleration of the clamp-force reference"),
 ];
 
+/// The inputs of a judder compensator alone (the AFC uses the disc angle, the LPV does not).
+pub const COMPENSATOR_INPUTS: [(&str, &str, &str); 4] = [
+    ("measured_brake_torque", "N.m", "brake torque Tb from the torque sensor"),
+    ("brake_torque_reference", "N.m", "brake-torque reference Tb_r"),
+    ("disc_angle", "rad", "disc (wheel) angle θd from an encoder"),
+    ("wheel_speed", "rad/s", "measured wheel speed ω_d"),
+];
+
 /// The outputs of a unit, each with whether it depends on the inputs at the same instant: the
 /// voltage is the PI's response to the present reference; a controller's command (and, in the
 /// closed loop, the voltage it causes) is computed from the reference sampled now.
@@ -229,6 +241,7 @@ fn outputs(unit: &Unit) -> Vec<(Output, bool)> {
         Unit::Plant { .. } => plant.to_vec(),
         Unit::ClosedLoop { .. } => plant.into_iter().chain([(TorqueReference, true)]).collect(),
         Unit::Controller { .. } => vec![(TorqueReference, true)],
+        Unit::Compensator { .. } => vec![(ClampForceReference, true)],
     }
 }
 
@@ -241,6 +254,7 @@ fn output_meta(output: Output) -> (&'static str, &'static str, &'static str) {
         Output::Voltage => ("voltage", "V", "quadrature voltage vq of the current loop, within ±vq_max"),
         Output::MotorTorque => ("motor_torque", "N.m", "motor torque Kt·iq"),
         Output::TorqueReference => ("torque_reference", "N.m", "the controller's motor-torque command Tm_ref, held between its samples"),
+        Output::ClampForceReference => ("clamp_force_reference", "N", "the compensator's clamp-force reference Fcl_r in [0, Fcl_max], held between its samples"),
     }
 }
 

@@ -50,7 +50,7 @@ fn harmonics(angle: f64, n: usize) -> [(f64, f64); MAX_ORDER] {
 }
 
 /// The AFC (7.2) with its acceleration estimator and output limits.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AfcCompensator {
     corner: BrakeCorner,
     estimator: AccelerationEstimator,

@@ -36,7 +36,7 @@ fn check_torque_reference(torque_reference: f64, gain: f64, fcl_max: f64) -> Res
 }
 
 /// A compensator (or none) with its feed-forward fallback.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Compensation {
     compensator: Option<Compensator>,
     /// 2·μ̂·rd [N·m/N].

@@ -61,7 +61,7 @@ pub fn closed_loop_gains(params: &EmbParams, ks: f64, s_sat: f64, omega_sat: f64
 }
 
 /// The brake-corner model (6.10)–(6.15) at one operating point.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct BrakeCorner {
     /// Closed-loop stiffness and damping of (6.1) [s⁻², s⁻¹].
     pub kp: f64,

@@ -26,7 +26,7 @@ use crate::sim::sensors::gaussian;
 ///
 /// `offset` a_0 is 0 for a BTV in the thesis' sense (zero-mean); a plotted profile such as
 /// Fig. 6.2 may carry one, which acts as a constant torque offset.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct FourierBtv {
     offset: f64,
     amplitudes: Vec<f64>,
@@ -89,7 +89,7 @@ impl FourierBtv {
 }
 
 /// How the BTV amplitude depends on the clamp force (module docs).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum BtvScaling {
     /// Independent of the force (3.27), as the thesis' simulations.
     Fixed,
@@ -119,7 +119,7 @@ impl BtvScaling {
 }
 
 /// The scaling with its Newton warm start (θ(F) of the last call).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 struct ScaleState {
     scaling: BtvScaling,
     reference_slope: f64,
@@ -158,7 +158,7 @@ impl ScaleState {
 }
 
 /// Wheel (disc) speed over time. Speeds are ≥ 0 (the dynamometer does not reverse).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum WheelSpeedProfile {
     /// ω_d = speed [rad/s].
     Constant { speed: f64 },
@@ -170,7 +170,7 @@ pub enum WheelSpeedProfile {
 }
 
 /// The disc's kinematic state at an instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct DiscState {
     /// θd [rad] (not wrapped).
     pub angle: f64,
@@ -255,7 +255,7 @@ impl WheelSpeedProfile {
 }
 
 /// The dynamometer: disc kinematics, the brake torque the disc produces and its torque sensor.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Dynamometer {
     params: EmbParams,
     btv: FourierBtv,
@@ -275,7 +275,7 @@ pub struct Dynamometer {
 }
 
 /// What the dynamometer's sensors report at a sample instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct DynamometerSample {
     /// True disc state.
     pub disc: DiscState,

@@ -8,7 +8,7 @@ use crate::params::EmbParams;
 use crate::plant::friction::smooth_friction;
 
 /// The closed-loop model (6.1)–(6.3), exact ZOH over `period`.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LinearEmb {
     params: EmbParams,
     kp: f64,

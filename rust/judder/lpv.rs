@@ -31,7 +31,7 @@ use super::{check_sample_time, BtvCompensator, DiscMeasurement, ForceLimit};
 use crate::error::{check_finite, EmbError, Result};
 
 /// How the compensator is discretised at run time.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Discretisation {
     /// (6.40).
     ForwardEuler,
@@ -45,7 +45,7 @@ pub enum Discretisation {
 }
 
 /// The designed gains: Kx (1×2) and the observer gain L = [Lx; Lw] (length 2n + 3).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LpvGains {
     pub kx: [f64; 2],
     pub observer: Vec<f64>,
@@ -97,7 +97,7 @@ fn solve2<const D: usize>(mut m: SMatrix<f64, D, D>, mut r: SMatrix<f64, D, 2>) 
 }
 
 /// One order of the compensator: D = 2n + 3 states, W = 2n + 1 exosystem states.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LpvCore<const D: usize, const W: usize> {
     corner: BrakeCorner,
     kx: SMatrix<f64, 1, 2>,
@@ -242,7 +242,7 @@ impl<const D: usize, const W: usize> LpvCore<D, W> {
 }
 
 /// Orders 1–3 as fixed-size cores (enum dispatch).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum LpvOrder {
     First(LpvCore<5, 3>),
     Second(LpvCore<7, 5>),
@@ -260,7 +260,7 @@ macro_rules! each_order {
 }
 
 /// A matrix as row-major values with its shape (for bindings and analysis).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct DenseMatrix {
     pub rows: usize,
     pub cols: usize,
@@ -280,7 +280,7 @@ impl DenseMatrix {
 }
 
 /// The acceleration estimator (6.35), forward Euler, double pole at −λ.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct AccelerationEstimator {
     pub bandwidth: f64,
     ts: f64,
@@ -333,7 +333,7 @@ impl AccelerationEstimator {
 }
 
 /// The LPV compensator with its acceleration estimator and output limits.
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct LpvCompensator {
     core: LpvOrder,
     corner: BrakeCorner,

@@ -14,7 +14,7 @@ pub mod rig;
 use crate::error::{EmbError, Result};
 
 /// What a compensator may measure of the disc at a sample instant.
-#[derive(Debug, Clone, Copy, PartialEq, Default)]
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize, serde::Deserialize)]
 pub struct DiscMeasurement {
     /// Disc (wheel) angle θd [rad] from an encoder (the AFC of Ch. 7 needs it).
     pub angle: f64,
@@ -44,7 +44,7 @@ pub fn check_sample_time(sample_time: f64) -> Result<()> {
 }
 
 /// A compensator's output limit: Fcl_r clipped to [0, Fcl_max], counting the clipped samples.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ForceLimit {
     fcl_max: f64,
     saturated_steps: u64,
@@ -79,7 +79,7 @@ impl ForceLimit {
 }
 
 /// Every compensator the rig runs (enum dispatch).
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum Compensator {
     Lpv(lpv::LpvCompensator),
     Afc(afc::AfcCompensator),

@@ -45,7 +45,7 @@ use crate::sim::schedule::{Scheduler, System};
 use crate::sim::sensors::gaussian;
 
 /// Quarter-vehicle data (SI units).
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct QuarterVehicle {
     /// Corner mass m [kg].
     pub mass: f64,
@@ -78,7 +78,7 @@ impl QuarterVehicle {
 }
 
 /// Where the compensator's brake torque comes from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum TorqueSensing {
     /// Torque sensor with Gaussian noise std [N·m].
     Sensor { noise_std: f64 },
@@ -87,7 +87,7 @@ pub enum TorqueSensing {
 }
 
 /// Where the compensator's wheel speed comes from.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum SpeedSensing {
     /// True speed plus Gaussian noise std [rad/s].
     Ideal { noise_std: f64 },
@@ -96,7 +96,7 @@ pub enum SpeedSensing {
 }
 
 /// Where the compensator's disc angle comes from (the AFC of Ch. 7 needs it; the LPV ignores it).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum AngleSensing {
     /// A disc encoder: the true θd.
     Encoder,
@@ -105,7 +105,7 @@ pub enum AngleSensing {
 }
 
 /// What the compensator measures.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Sensing {
     pub torque: TorqueSensing,
     pub speed: SpeedSensing,
@@ -123,7 +123,7 @@ fn non_negative(name: &'static str, v: f64, unit: &str) -> Result<()> {
 }
 
 /// The tone wheel's edge timing.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 struct ToneWheel {
     pitch: f64,
     /// Per-tooth edge offsets ε_j [fraction of a pitch].
@@ -187,7 +187,7 @@ pub const COLUMNS: [&str; 11] = [
 ];
 
 /// Pad and disc: the BTV, true μ, rd [m].
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Brake {
     pub btv: FourierBtv,
     pub mu: f64,
@@ -195,7 +195,7 @@ pub struct Brake {
 }
 
 /// The braked quarter vehicle with its EMB, compensator and sensors.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct VehicleJudder {
     vehicle: QuarterVehicle,
     brake: Brake,
@@ -220,7 +220,7 @@ pub struct VehicleJudder {
 }
 
 /// What a sample sets and the vehicle step holds over the sample.
-#[derive(Debug, Clone, Copy, Default)]
+#[derive(Debug, Clone, Copy, Default, serde::Serialize, serde::Deserialize)]
 struct Held {
     brake_torque: f64,
     force_reference: f64,
@@ -228,7 +228,7 @@ struct Held {
 }
 
 /// The quarter vehicle's one task: every sample, measure, compensate and record.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub struct Sample;
 
 impl VehicleJudder {

@@ -26,7 +26,7 @@ use crate::sim::resources::Poll;
 use crate::sim::schedule::{Scheduler, System};
 
 /// Which model of the EMB the rig runs.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub enum EmbModel {
     Linear(LinearEmb),
     ClosedLoop(Box<Emb>),
@@ -60,14 +60,14 @@ pub const COLUMNS: [&str; 18] = [
 ];
 
 /// Rig timing [s]: the compensator (and torque-sensor) period, the record period.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct RigTiming {
     pub compensator_period: f64,
     pub record_period: f64,
 }
 
 /// What the rig does at its sample instants, in this order when due together.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
 pub enum Task {
     Compensator,
     Control,
@@ -75,7 +75,7 @@ pub enum Task {
 }
 
 /// An EMB, a dynamometer and a compensator, advanced together.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct JudderRig {
     emb: EmbModel,
     dyno: Dynamometer,

@@ -5,12 +5,15 @@ use pyo3::prelude::*;
 use pyo3::types::{PyBytes, PyDict};
 
 use super::control::controller::PyController;
+use super::judder::afc::PyAfcCompensator;
+use super::judder::lpv::PyLpvCompensator;
 use super::errors::{guarded, InputError};
 use super::params::params_from;
 use super::plant::model_kind;
 use super::sim::SensorsArg;
 use crate::fmu::variables::UNITS;
 use crate::fmu::{FmuConfig, Instance, PlantModel, Unit};
+use crate::judder::Compensator;
 use crate::plant::open_loop::ModelKind;
 
 /// The FMUs' shared library for Linux x86_64: FMI 2.0 and 3.0 co-simulation, no Python inside.
@@ -23,9 +26,21 @@ fn plant_model(friction: &str, substeps: usize, integrator: &str) -> PyResult<Pl
     }
 }
 
-/// The configuration of an FMU of `kind` ("plant", "closed-loop" or "controller"), as bytes.
+/// A judder compensator of the bindings (LPV or AFC).
+fn compensator_from(any: &Bound<'_, PyAny>) -> PyResult<Compensator> {
+    if let Ok(c) = any.extract::<PyRef<'_, PyLpvCompensator>>() {
+        return Ok(Compensator::Lpv(c.inner.clone()));
+    }
+    if let Ok(c) = any.extract::<PyRef<'_, PyAfcCompensator>>() {
+        return Ok(Compensator::Afc(c.inner.clone()));
+    }
+    Err(InputError::new_err("compensator: expected an LPV or AFC compensator (embcore.judder)"))
+}
+
+/// The configuration of an FMU of `kind` ("plant", "closed-loop", "controller" or
+/// "compensator"), as bytes.
 #[pyfunction]
-#[pyo3(signature = (kind, params, token, friction="karnopp", substeps=1, integrator="auto", controller=None, control_period=1e-3, sensors=None))]
+#[pyo3(signature = (kind, params, token, friction="karnopp", substeps=1, integrator="auto", controller=None, control_period=1e-3, sensors=None, compensator=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn fmu_config<'py>(
     py: Python<'py>,
@@ -38,6 +53,7 @@ pub fn fmu_config<'py>(
     controller: Option<PyRef<'py, PyController>>,
     control_period: f64,
     sensors: Option<SensorsArg>,
+    compensator: Option<&Bound<'py, PyAny>>,
 ) -> PyResult<Bound<'py, PyBytes>> {
     let params = params_from(params)?;
     let controller = || controller.as_ref().map(|c| c.inner.clone()).ok_or_else(|| InputError::new_err(format!("kind = {kind:?} needs a controller")));
@@ -50,7 +66,11 @@ pub fn fmu_config<'py>(
             sensors: sensors.map(|s| s.config()).unwrap_or_default(),
         },
         "controller" => Unit::Controller { controller: controller()?, control_period },
-        other => return Err(InputError::new_err(format!("kind = {other:?}; allowed \"plant\", \"closed-loop\" or \"controller\""))),
+        "compensator" => {
+            let any = compensator.ok_or_else(|| InputError::new_err("kind = \"compensator\" needs a compensator"))?;
+            Unit::Compensator { compensator: compensator_from(any)? }
+        }
+        other => return Err(InputError::new_err(format!("kind = {other:?}; allowed \"plant\", \"closed-loop\", \"controller\" or \"compensator\""))),
     };
     let config = guarded(|| FmuConfig::new(token, params, unit))?;
     Ok(PyBytes::new(py, &config.to_bytes()))

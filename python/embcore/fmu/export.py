@@ -20,18 +20,23 @@ from embcore.control.mpc.lookup import ExplicitMpc
 from embcore.control.mpc.nmpc import Nmpc
 from embcore.control.tuning import tune_baseline_pi
 from embcore.errors import InputError
+from embcore.judder import AfcCompensator, AfcDesign, BrakeCorner, LpvCompensator, design_lpv
 from embcore.params import Params
 from embcore.sim.sensors import Sensors
 
 from .description import FmuVariable, ModelInfo, model_description
 
-__all__ = ["CONTROLLERS", "KINDS", "FmuVariable", "build_controller", "default_rate", "export_fmu", "fmu_variables"]
+__all__ = ["COMPENSATORS", "CONTROLLERS", "KINDS", "FmuVariable", "build_compensator", "build_controller", "default_rate", "export_fmu", "fmu_variables"]
 
 #: The controllers an FMU can be built with by name.
 CONTROLLERS = ("ntoc", "pi", "nmpc", "explicit-mpc")
 
-#: What :func:`export_fmu` exports: the plant, the plant under a controller, or a controller alone.
-KINDS = ("plant", "closed-loop", *CONTROLLERS, "controller")
+#: The judder compensators an FMU can be built with by name (Ch. 6 and 7).
+COMPENSATORS = ("lpv", "afc")
+
+#: What :func:`export_fmu` exports: the plant, the plant under a controller, a controller alone
+#: or a judder compensator alone.
+KINDS = ("plant", "closed-loop", *CONTROLLERS, "controller", *COMPENSATORS)
 
 _CLASSES: dict[str, type[ClampForceController]] = {"ntoc": Ntoc, "pi": CascadedPi, "nmpc": Nmpc, "explicit-mpc": ExplicitMpc}
 
@@ -47,7 +52,21 @@ _DESCRIPTIONS = {
     "driven by a clamp-force reference.",
     "controller": "A clamp-force controller of C. F. Lee (2013), Ch. 5, alone: measured force, angle and speed "
     "and the reference in, the motor-torque command out, sampled at its rate.",
+    "compensator": "A brake-judder (BTV) compensator of C. F. Lee (2013), Ch. 6-7, alone: measured brake torque, "
+    "its reference, disc angle and wheel speed in, the clamp-force reference out, sampled at its rate.",
 }
+
+
+def build_compensator(name: str, params: Params) -> LpvCompensator | AfcCompensator:
+    """The judder compensator called ``name`` as the thesis designs it, on the corner of an NTOC-
+    controlled EMB at 100 N·m: ``lpv`` of order 2 (LQR and LMI design, Tustin at 1 kHz), ``afc`` of
+    order 2 with gain 3 1/s (forward Euler at 250 Hz)."""
+    corner = BrakeCorner.from_ntoc(params, torque_reference=100.0)
+    if name == "lpv":
+        return design_lpv(corner, 2).compensator("tustin", 1e-3)
+    if name == "afc":
+        return AfcDesign.with_gain(corner, 2, 3.0).compensator(4e-3)
+    raise InputError(f"input `compensator` is invalid: {name!r}; allowed {', '.join(COMPENSATORS)}")
 
 
 def default_rate(controller: ClampForceController) -> float:
@@ -125,6 +144,7 @@ def export_fmu(
     control_rate: float | None = None,
     table: str | Path | None = None,
     sensors: Sensors | None = None,
+    compensator: LpvCompensator | AfcCompensator | None = None,
     step_size: float | None = None,
     stop_time: float = 1.0,
     model_identifier: str | None = None,
@@ -140,7 +160,9 @@ def export_fmu(
         plant under ``controller`` (default NTOC), input ``clamp_force_reference`` [N];
         ``ntoc``, ``pi``, ``nmpc``, ``explicit-mpc`` or ``controller`` (the one given): the
         controller alone, inputs the measured ``clamp_force``, ``motor_angle``, ``motor_speed``
-        and the reference, output ``torque_reference``.
+        and the reference, output ``torque_reference``; ``lpv``, ``afc``: the judder
+        compensator alone, inputs ``measured_brake_torque``, ``brake_torque_reference``,
+        ``disc_angle``, ``wheel_speed``, output ``clamp_force_reference`` [N].
     params : Params, optional
         The parameter set (default Table 4.3); every scalar field becomes a parameter with this
         start value, settable before initialisation ends.
@@ -159,6 +181,8 @@ def export_fmu(
         ``resources/``.
     sensors : Sensors, optional
         The closed loop's sensors (default ideal).
+    compensator : LpvCompensator or AfcCompensator, optional
+        The compensator of kind ``lpv`` or ``afc`` (default: :func:`build_compensator`'s).
     step_size, stop_time : float
         The default experiment written to the description [s]; the step defaults to 1 ms, or
         for a controller alone to its sample period.
@@ -177,9 +201,21 @@ def export_fmu(
     if control_rate is not None and not (control_rate > 0.0 and control_rate != float("inf")):
         raise InputError(f"input `control_rate` is invalid: {control_rate}; must be finite and > 0 [Hz]")
     params = Params.optimised() if params is None else params
-    law = _controller_for(kind, params, controller, control_rate, table)
+    judder = None
+    if kind in COMPENSATORS:
+        expected = LpvCompensator if kind == "lpv" else AfcCompensator
+        if compensator is not None and not isinstance(compensator, expected):
+            raise InputError(f"input `compensator` is invalid: kind={kind!r} needs an embcore.judder.{expected.__name__}")
+        judder = build_compensator(kind, params) if compensator is None else compensator
+        if controller is not None:
+            raise InputError(f"input `controller` is invalid: a {kind} FMU has no clamp-force controller")
+    elif compensator is not None:
+        raise InputError(f"input `compensator` is invalid: kind={kind!r} has no judder compensator; use kind='lpv' or 'afc'")
+    law = None if judder is not None else _controller_for(kind, params, controller, control_rate, table)
     rate = control_rate if control_rate is not None or law is None else default_rate(law)
-    unit: Literal["plant", "closed-loop", "controller"] = "plant" if kind == "plant" else "closed-loop" if kind == "closed-loop" else "controller"
+    unit: Literal["plant", "closed-loop", "controller", "compensator"] = (
+        "plant" if kind == "plant" else "closed-loop" if kind == "closed-loop" else "compensator" if judder is not None else "controller"
+    )
     identifier = model_identifier or "embcore_" + kind.replace("-", "_")
     if not identifier.isidentifier():
         raise InputError(f"input `model_identifier` is invalid: {identifier!r}; must be a C identifier")
@@ -195,6 +231,7 @@ def export_fmu(
             controller=None if law is None else law.rust,
             control_period=1e-3 if rate is None else 1.0 / rate,
             sensors=sensors,
+            compensator=None if judder is None else judder.rust,
         )
 
     # The token is the configuration's own hash: the same export gives the same FMU.
@@ -203,10 +240,11 @@ def export_fmu(
     variables = fmu_variables(config)
     base = _core.fmu_base_period(config)
     if step_size is None:
-        step_size = base if unit == "controller" else 1e-3
+        step_size = base if unit in ("controller", "compensator") else 1e-3
     if not (step_size > 0.0 and abs(round(step_size / base) * base - step_size) <= 1e-9 * step_size and round(step_size / base) >= 1):
         raise InputError(f"input `step_size` is invalid: {step_size} s; must be a whole multiple of the FMU's step {base} s")
-    name = f"embcore {kind}" + (f" ({type(law).__name__})" if law is not None else "")
+    built = law if law is not None else judder
+    name = f"embcore {kind}" + (f" ({type(built).__name__})" if built is not None else "")
     info = ModelInfo(name, identifier, token, _DESCRIPTIONS[unit], _version(), step_size, stop_time, base)
     path = Path(path)
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as fmu:
