@@ -27,7 +27,7 @@ from fmpy.fmi2 import (  # noqa: E402
 )
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from embcore import Params, Plant, simulate_open_loop  # noqa: E402
+from embcore import Params, Plant, motor_angle, simulate_open_loop  # noqa: E402
 from embcore.sim import simulate_closed_loop  # noqa: E402
 from embcore.control import CascadedPi, ExplicitMpc, Nmpc, Ntoc, Step  # noqa: E402
 from embcore.control.mpc import Axis, TableLayout, build_table  # noqa: E402
@@ -100,6 +100,21 @@ def test_the_plant_fmu_matches_simulate_open_loop(fmus: dict[tuple[str, int], Pa
         plant.advance(u, 1e-3)
         voltage.append(plant.sample(u)["voltage"])
     assert close(result["voltage"].to_numpy(), np.array(voltage))
+
+
+@pytest.mark.parametrize("version", [3, 2])
+def test_a_voltage_driven_plant_fmu_follows_the_armature_while_stuck(tmp_path: Path, version: int) -> None:
+    # Held at 5 kN the motor sticks; a voltage Rm·5 A moves iq to 5 A along its time constant.
+    path = export_fmu(tmp_path / "v.fmu", "plant", input="voltage", fmi_version=version)
+    assert validate_fmu(str(path)) == []
+    theta, iq0 = float(np.asarray(motor_angle(P, np.array([5e3])))[0]), P.N * 5e3 / P.Kt
+    start = {"initial_motor_angle": theta, "initial_motor_current": iq0}
+    result = simulate_fmu(path, 0.02, step_size=1e-3, inputs={"voltage_command": P.Rm * 5.0}, start_values=start)
+    t = result["time"].to_numpy()
+    exact = 5.0 + (iq0 - 5.0) * np.exp(-t * P.Rm / P.Lm)
+    assert close(result["motor_current"].to_numpy(), exact, 1e-9)
+    assert close(result["clamp_force"].to_numpy(), np.full(t.size, 5e3), 1e-9)
+    assert np.all(result["voltage"].to_numpy() == P.Rm * 5.0)
 
 
 @pytest.mark.parametrize("version", [3, 2])

@@ -353,7 +353,7 @@ def _export_fmu(args: argparse.Namespace) -> int:
     if args.kind == "closed-loop":
         controller = build_controller(args.controller, params, control_rate=args.control_rate, table=args.table)
     path = export_fmu(
-        args.out, args.kind, params=params, controller=controller, fmi_version=args.fmi, friction=args.friction,
+        args.out, args.kind, params=params, controller=controller, fmi_version=args.fmi, input=args.input, friction=args.friction,
         control_rate=args.control_rate, table=args.table, step_size=args.step_size, stop_time=args.stop_time,
     )  # fmt: skip
     with zipfile.ZipFile(path) as fmu:
@@ -453,6 +453,8 @@ def main(argv: Sequence[str] | None = None) -> int:
                           "that controller alone; lpv, afc: that judder compensator alone (the thesis' design)")
     fmu.add_argument("-o", "--out", type=Path, required=True, help="the .fmu file to write")
     fmu.add_argument("--fmi", type=int, choices=[3, 2], default=3, help="FMI version (default 3)")
+    fmu.add_argument("--input", choices=["torque", "voltage"], default="torque",
+                     help="plant: driven by the torque reference (PI current loop) or the voltage (loop off)")
     fmu.add_argument("--params", default="optimised", help="preset (nominal, optimised) or TOML with a [plant] table (default optimised)")
     fmu.add_argument("--controller", choices=["ntoc", "pi", "nmpc", "explicit-mpc"], default="ntoc", help="the closed loop's controller (default ntoc)")
     fmu.add_argument("--table", type=Path, default=None, help="the explicit MPC's table file (.embt)")

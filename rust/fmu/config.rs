@@ -31,11 +31,21 @@ impl PlantModel {
     }
 }
 
+/// What drives a plant FMU.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+pub enum PlantInput {
+    /// The motor-torque reference of the PI current loop (3.13)–(3.14).
+    #[default]
+    TorqueReference,
+    /// The amplifier voltage vq, the current loop off (for a current controller of one's own).
+    Voltage,
+}
+
 /// What the FMU is.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub enum Unit {
-    /// The full-order plant driven by a motor-torque reference.
-    Plant { model: PlantModel },
+    /// The full-order plant driven by a motor-torque reference or a voltage.
+    Plant { model: PlantModel, input: PlantInput },
     /// The plant under `controller`, sampled every `control_period` [s] through `sensors`.
     ClosedLoop { model: PlantModel, controller: Controller, control_period: f64, sensors: SensorConfig },
     /// `controller` alone, sampled every `control_period` [s], for someone else's loop.

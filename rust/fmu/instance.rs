@@ -11,7 +11,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::config::{FmuConfig, Unit};
+use super::config::{FmuConfig, PlantInput, Unit};
 use super::variables::{variables, Causality, Output, Slot, Variable};
 use crate::control::controller::Controller;
 use crate::control::reference::ForceReference;
@@ -41,7 +41,7 @@ pub enum Phase {
 /// What a unit runs once initialised.
 #[derive(Debug, Clone, Serialize, Deserialize)]
 enum System {
-    Plant(Plant),
+    Plant(Plant, PlantInput),
     ClosedLoop(Emb),
     Controller { controller: Controller, command: f64 },
     Compensator { compensator: Compensator, command: f64 },
@@ -285,7 +285,7 @@ impl Instance {
             return Ok(());
         }
         let system = match &self.config.unit {
-            Unit::Plant { model } => System::Plant(Plant::new(self.params()?, model.kind(), &self.initial_state())?),
+            Unit::Plant { model, input } => System::Plant(Plant::new(self.params()?, model.kind(), &self.initial_state())?, *input),
             Unit::ClosedLoop { model, controller, control_period, sensors } => {
                 let plant = Plant::new(self.params()?, model.kind(), &self.initial_state())?;
                 let mut controller = controller.clone();
@@ -310,7 +310,7 @@ impl Instance {
     /// Base periods between samples of a sampled unit (None: the plant alone).
     fn sample_every(&self) -> Option<u64> {
         match self.state.system.as_ref()? {
-            System::Plant(_) => None,
+            System::Plant(..) => None,
             System::ClosedLoop(emb) => Some(emb.control_every()),
             System::Controller { .. } | System::Compensator { .. } => Some(1),
         }
@@ -346,9 +346,12 @@ impl Instance {
             let n = to_sample.min(periods);
             let end = self.state.start_time + (self.state.step + n) as f64 * self.config.base_period();
             match system {
-                System::Plant(plant) => {
-                    plant.advance_periods(inputs[0], n as usize)?;
-                    finite_sample(plant.sample(inputs[0]), end)?;
+                System::Plant(plant, input) => {
+                    match input {
+                        PlantInput::TorqueReference => plant.advance_periods(inputs[0], n as usize)?,
+                        PlantInput::Voltage => plant.advance_periods_voltage(inputs[0], n as usize)?,
+                    }
+                    finite_sample(plant.sample(0.0), end)?;
                 }
                 System::ClosedLoop(emb) => {
                     emb.advance(n, &mut never())?;
@@ -370,7 +373,7 @@ impl Instance {
 /// Sample a controller (alone or in the loop) with the inputs; a plant alone has nothing to sample.
 fn sample(system: &mut System, inputs: &[f64]) {
     match system {
-        System::Plant(_) => {}
+        System::Plant(..) => {}
         System::ClosedLoop(emb) => emb.control(&ForceReference { clamp_force: inputs[0], rate: 0.0, acceleration: 0.0 }),
         System::Controller { controller, command } => {
             let measurement = Measurement { clamp_force: inputs[0], motor_angle: inputs[1], motor_speed: inputs[2] };
@@ -385,9 +388,17 @@ fn sample(system: &mut System, inputs: &[f64]) {
 
 fn output_of(system: &System, output: Output, inputs: &[f64]) -> f64 {
     let (s, current, command) = match system {
-        System::Plant(plant) => {
+        System::Plant(plant, PlantInput::TorqueReference) => {
             let s = plant.sample(inputs[0]);
             (s, s.current.unwrap_or(f64::NAN), inputs[0])
+        }
+        System::Plant(plant, PlantInput::Voltage) => {
+            let mut s = plant.sample(0.0);
+            if let Plant::Full(full) = plant {
+                let p = full.params();
+                s.voltage = Some(full.applied_voltage(inputs[0].clamp(-p.vq_max, p.vq_max)));
+            }
+            (s, s.current.unwrap_or(f64::NAN), f64::NAN)
         }
         System::ClosedLoop(emb) => {
             let s = emb.sample();

@@ -7,7 +7,7 @@ pub mod config;
 pub mod instance;
 pub mod variables;
 
-pub use config::{FmuConfig, PlantModel, Unit};
+pub use config::{FmuConfig, PlantInput, PlantModel, Unit};
 pub use instance::{Instance, Phase};
 pub use variables::{Causality, Slot, Variable, Variability};
 

@@ -1,4 +1,5 @@
 use super::*;
+use crate::fmu::PlantInput;
 use crate::control::controller::Controller;
 use crate::control::ntoc::{BoundaryLayer, Ntoc, NtocGains, NtocLaw};
 use crate::control::reference::ReferenceProfile;
@@ -44,7 +45,7 @@ fn the_plant_fmu_steps_as_simulate_open_loop_to_the_bit() {
     let torque = torque_profile(200);
     let mut plant = Plant::new(EmbParams::optimised(), MODEL.kind(), &[0.0, 0.0]).unwrap();
     let reference = simulate_open_loop(&mut plant, &torque, 1e-3).unwrap();
-    let mut fmu = initialised(Unit::Plant { model: MODEL });
+    let mut fmu = initialised(Unit::Plant { model: MODEL, input: PlantInput::TorqueReference });
     let (u, force, current) = (vr(&fmu, "torque_reference"), vr(&fmu, "clamp_force"), vr(&fmu, "motor_current"));
     for (k, t) in torque.iter().enumerate() {
         fmu.set(u, *t).unwrap();
@@ -132,7 +133,7 @@ fn a_restored_state_replays_the_same_outputs_and_survives_serialisation() {
 
 #[test]
 fn bad_use_is_an_error_that_names_the_call_and_the_rule() {
-    let mut fmu = instance(Unit::Plant { model: MODEL });
+    let mut fmu = instance(Unit::Plant { model: MODEL, input: PlantInput::TorqueReference });
     let message = |r: crate::error::Result<()>| r.unwrap_err().to_string();
     assert!(message(fmu.do_step(0.0, 1e-3)).contains("Instantiated"));
     let j = vr(&fmu, "J");
@@ -156,9 +157,42 @@ fn bad_use_is_an_error_that_names_the_call_and_the_rule() {
 
 #[test]
 fn every_variable_has_a_defined_unit() {
-    for unit in [Unit::Plant { model: MODEL }, Unit::Controller { controller: ntoc(&EmbParams::optimised()), control_period: 1e-3 }] {
+    for unit in [Unit::Plant { model: MODEL, input: PlantInput::TorqueReference }, Unit::Controller { controller: ntoc(&EmbParams::optimised()), control_period: 1e-3 }] {
         for v in instance(unit).variables() {
             assert!(v.unit.is_empty() || variables::UNITS.iter().any(|(u, _)| *u == v.unit), "{}: {}", v.name, v.unit);
         }
     }
+}
+
+#[test]
+fn a_voltage_driven_plant_holding_its_force_follows_the_armature_in_closed_form() {
+    // Held at 5 kN (stuck: |Kt·iq − N·F| < Ts), a step of vq to Rm·5 A moves iq along
+    // iq(t) = 5 + (iq0 − 5)·exp(−t·Rm/Lm) and the motor stays stuck.
+    let p = EmbParams::optimised();
+    let mut fmu = instance(Unit::Plant { model: MODEL, input: PlantInput::Voltage });
+    let theta = crate::plant::stiffness::motor_angle(&p, 5e3).unwrap();
+    let iq0 = p.n * 5e3 / p.kt;
+    fmu.set(vr(&fmu, "initial_motor_angle"), theta).unwrap();
+    fmu.set(vr(&fmu, "initial_motor_current"), iq0).unwrap();
+    fmu.enter_initialization(0.0).unwrap();
+    fmu.exit_initialization().unwrap();
+    let (v, current, force, voltage) = (vr(&fmu, "voltage_command"), vr(&fmu, "motor_current"), vr(&fmu, "clamp_force"), vr(&fmu, "voltage"));
+    fmu.set(v, p.rm * 5.0).unwrap();
+    for k in 1..=20 {
+        fmu.do_step((k - 1) as f64 * 1e-3, 1e-3).unwrap();
+        let t = k as f64 * 1e-3;
+        let exact = 5.0 + (iq0 - 5.0) * (-t * p.rm / p.lm).exp();
+        assert!((fmu.get(current).unwrap() - exact).abs() < 1e-9 * exact, "t = {t}");
+        assert!((fmu.get(force).unwrap() - 5e3).abs() < 1e-9 * 5e3);
+    }
+    assert_eq!(fmu.get(voltage).unwrap(), p.rm * 5.0);
+    fmu.set(v, 1e3).unwrap();
+    assert_eq!(fmu.get(voltage).unwrap(), p.vq_max);
+    // Full voltage for 60 ms: the amplifier's current limit holds while the motor clamps.
+    for k in 20..80 {
+        fmu.do_step(k as f64 * 1e-3, 1e-3).unwrap();
+        assert!(fmu.get(current).unwrap().abs() <= p.i_max * (1.0 + 1e-12));
+    }
+    let clamped = fmu.get(force).unwrap();
+    assert!(clamped > 10e3, "full voltage clamps: {clamped} N");
 }

@@ -7,7 +7,7 @@ use crate::params::EmbParams;
 use crate::plant::friction::model::Friction;
 use crate::plant::stiffness::Stiffness;
 
-use super::config::{FmuConfig, Unit};
+use super::config::{FmuConfig, PlantInput, Unit};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Causality {
@@ -196,7 +196,8 @@ pub fn variables(config: &FmuConfig) -> Vec<Variable> {
         }
     }
     let (inputs, variability): (&[(&str, &str, &str)], _) = match config.unit {
-        Unit::Plant { .. } => (&[("torque_reference", "N.m", "motor-torque reference Tm_ref, limited to ±Tm_max by the amplifier")], Variability::Continuous),
+        Unit::Plant { input: PlantInput::TorqueReference, .. } => (&[("torque_reference", "N.m", "motor-torque reference Tm_ref, limited to ±Tm_max by the amplifier")], Variability::Continuous),
+        Unit::Plant { input: PlantInput::Voltage, .. } => (&[("voltage_command", "V", "amplifier voltage vq (the current loop off), limited to ±vq_max")], Variability::Continuous),
         Unit::ClosedLoop { .. } => (&[("clamp_force_reference", "N", "clamp-force reference, in [0, Fcl_max], sampled by the controller")], Variability::Continuous),
         Unit::Controller { .. } => (&CONTROLLER_INPUTS, Variability::Discrete),
         Unit::Compensator { .. } => (&COMPENSATOR_INPUTS, Variability::Discrete),
@@ -232,13 +233,14 @@ pub const COMPENSATOR_INPUTS: [(&str, &str, &str); 4] = [
 ];
 
 /// The outputs of a unit, each with whether it depends on the inputs at the same instant: the
-/// voltage is the PI's response to the present reference; a controller's command (and, in the
+/// voltage is the PI's response to the present reference (or, with the loop off, the input); a controller's command (and, in the
 /// closed loop, the voltage it causes) is computed from the reference sampled now.
 fn outputs(unit: &Unit) -> Vec<(Output, bool)> {
     use Output::*;
     let plant = [(ClampForce, false), (MotorAngle, false), (MotorSpeed, false), (MotorCurrent, false), (MotorTorque, false), (Voltage, true)];
     match unit {
-        Unit::Plant { .. } => plant.to_vec(),
+        Unit::Plant { input: PlantInput::TorqueReference, .. } => plant.to_vec(),
+        Unit::Plant { input: PlantInput::Voltage, .. } => plant.into_iter().map(|(o, _)| (o, o == Voltage)).collect(),
         Unit::ClosedLoop { .. } => plant.into_iter().chain([(TorqueReference, true)]).collect(),
         Unit::Controller { .. } => vec![(TorqueReference, true)],
         Unit::Compensator { .. } => vec![(ClampForceReference, true)],

@@ -119,6 +119,15 @@ impl Plant {
         }
     }
 
+    /// Hold the amplifier voltage `voltage` for `periods` current-loop periods, the current loop
+    /// off (the full-order model only: the others have no armature).
+    pub fn advance_periods_voltage(&mut self, voltage: f64, periods: usize) -> Result<()> {
+        match self {
+            Plant::Full(p) => p.advance_periods_voltage(voltage, periods),
+            _ => Err(EmbError::Unsupported { name: "model", reason: "a voltage input needs the full-order model (its armature)".into() }),
+        }
+    }
+
     /// The plant's outputs now, with the command about to be applied.
     pub fn sample(&self, torque_reference: f64) -> PlantSample {
         let limit = self.params().tm_max;

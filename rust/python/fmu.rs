@@ -12,7 +12,7 @@ use super::params::params_from;
 use super::plant::model_kind;
 use super::sim::SensorsArg;
 use crate::fmu::variables::UNITS;
-use crate::fmu::{FmuConfig, Instance, PlantModel, Unit};
+use crate::fmu::{FmuConfig, Instance, PlantInput, PlantModel, Unit};
 use crate::judder::Compensator;
 use crate::plant::open_loop::ModelKind;
 
@@ -40,7 +40,7 @@ fn compensator_from(any: &Bound<'_, PyAny>) -> PyResult<Compensator> {
 /// The configuration of an FMU of `kind` ("plant", "closed-loop", "controller" or
 /// "compensator"), as bytes.
 #[pyfunction]
-#[pyo3(signature = (kind, params, token, friction="karnopp", substeps=1, integrator="auto", controller=None, control_period=1e-3, sensors=None, compensator=None))]
+#[pyo3(signature = (kind, params, token, friction="karnopp", substeps=1, integrator="auto", controller=None, control_period=1e-3, sensors=None, compensator=None, input="torque"))]
 #[allow(clippy::too_many_arguments)]
 pub fn fmu_config<'py>(
     py: Python<'py>,
@@ -54,11 +54,19 @@ pub fn fmu_config<'py>(
     control_period: f64,
     sensors: Option<SensorsArg>,
     compensator: Option<&Bound<'py, PyAny>>,
+    input: &str,
 ) -> PyResult<Bound<'py, PyBytes>> {
     let params = params_from(params)?;
     let controller = || controller.as_ref().map(|c| c.inner.clone()).ok_or_else(|| InputError::new_err(format!("kind = {kind:?} needs a controller")));
     let unit = match kind {
-        "plant" => Unit::Plant { model: plant_model(friction, substeps, integrator)? },
+        "plant" => {
+            let input = match input {
+                "torque" => PlantInput::TorqueReference,
+                "voltage" => PlantInput::Voltage,
+                other => return Err(InputError::new_err(format!("input = {other:?}; allowed \"torque\" or \"voltage\""))),
+            };
+            Unit::Plant { model: plant_model(friction, substeps, integrator)?, input }
+        }
         "closed-loop" => Unit::ClosedLoop {
             model: plant_model(friction, substeps, integrator)?,
             controller: controller()?,

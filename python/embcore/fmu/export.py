@@ -138,6 +138,7 @@ def export_fmu(
     params: Params | None = None,
     controller: ClampForceController | None = None,
     fmi_version: Literal[2, 3] = 3,
+    input: Literal["torque", "voltage"] = "torque",
     friction: Literal["karnopp", "smooth"] = "karnopp",
     substeps: int = 1,
     integrator: Literal["auto", "sdirk3"] = "auto",
@@ -170,6 +171,9 @@ def export_fmu(
         The controller of a closed-loop or controller FMU, exported as it is configured.
     fmi_version : {3, 2}
         FMI 3.0 or 2.0.
+    input : {"torque", "voltage"}
+        What drives a plant FMU: ``torque_reference`` [N·m] through the PI current loop, or
+        ``voltage_command`` [V] with the loop off (for a current controller of one's own).
     friction, substeps, integrator
         The plant's friction model and numerical options, as in :func:`embcore.simulate_open_loop`.
     control_rate : float, optional
@@ -200,6 +204,8 @@ def export_fmu(
         raise InputError(f"input `fmi_version` is invalid: {fmi_version!r}; allowed 3 or 2")
     if control_rate is not None and not (control_rate > 0.0 and control_rate != float("inf")):
         raise InputError(f"input `control_rate` is invalid: {control_rate}; must be finite and > 0 [Hz]")
+    if input not in ("torque", "voltage") or input == "voltage" and kind != "plant":
+        raise InputError(f"input `input` is invalid: {input!r}; allowed 'torque', or 'voltage' for kind='plant'")
     params = Params.optimised() if params is None else params
     judder = None
     if kind in COMPENSATORS:
@@ -232,6 +238,7 @@ def export_fmu(
             control_period=1e-3 if rate is None else 1.0 / rate,
             sensors=sensors,
             compensator=None if judder is None else judder.rust,
+            input=input,
         )
 
     # The token is the configuration's own hash: the same export gives the same FMU.

@@ -210,7 +210,12 @@ impl FullOrderPlant {
     /// The voltage the amplifier applies now for this torque reference [V]: the PI's, or while
     /// it holds the current at its limit the smaller voltage that keeps it there.
     pub fn voltage_for(&self, torque_reference: f64) -> f64 {
-        let voltage = self.current_controller(torque_reference).0;
+        self.applied_voltage(self.current_controller(torque_reference).0)
+    }
+
+    /// The voltage the amplifier applies for a commanded `voltage` within ±vq_max [V]: that
+    /// one, or while it holds the current at its limit the smaller voltage that keeps it there.
+    pub fn applied_voltage(&self, voltage: f64) -> f64 {
         match self.limit_holds(voltage) {
             Some(c) => c * self.params.rm * self.params.i_max + self.params.kb * self.state.motor_speed,
             None => voltage,
@@ -260,6 +265,20 @@ impl FullOrderPlant {
         Ok(())
     }
 
+    /// Advance a whole number of current-loop periods with the PI current loop off, the
+    /// amplifier applying `voltage` (clamped to ±vq_max, and held down at the current limit).
+    pub fn advance_periods_voltage(&mut self, voltage: f64, periods: usize) -> Result<()> {
+        if !voltage.is_finite() {
+            return Err(EmbError::InvalidInput { name: "voltage", reason: format!("{voltage} is not finite") });
+        }
+        let voltage = voltage.clamp(-self.params.vq_max, self.params.vq_max);
+        for _ in 0..periods {
+            self.current_held = self.limit_holds(voltage);
+            self.integrate_period(voltage)?;
+        }
+        Ok(())
+    }
+
     fn current_loop_period(&mut self, torque_reference: f64) -> Result<()> {
         let period = self.params.current_loop_period;
         let (voltage, unsaturated, error) = self.current_controller(torque_reference);
@@ -269,6 +288,12 @@ impl FullOrderPlant {
         if !saturated || error.signum() != unsaturated.signum() {
             self.state.integrator += period * error; // e0' = iq_r − iq (3.13), forward Euler
         }
+        self.integrate_period(voltage)
+    }
+
+    /// One current-loop period of the mechanics and armature under the PI's held `voltage`.
+    fn integrate_period(&mut self, voltage: f64) -> Result<()> {
+        let period = self.params.current_loop_period;
         let start = self.time;
         let mut remaining = period;
         let mut events = 0;
