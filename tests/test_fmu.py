@@ -4,6 +4,7 @@ bad use is an FMI error with a logged message."""
 
 from __future__ import annotations
 
+import json
 import os
 import shutil
 import subprocess
@@ -14,6 +15,8 @@ from typing import Any
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 fmpy = pytest.importorskip("fmpy")
 from fmpy.fmi1 import FMICallException  # noqa: E402
@@ -356,3 +359,34 @@ def test_cli_exports_an_fmu(tmp_path: Path) -> None:
     assert description.fmiVersion == "2.0"
     start = {v.name: float(v.start) for v in description.modelVariables if v.start is not None}
     assert start["Tv"] == Params.nominal().Tv
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.function_scoped_fixture])
+@given(st.lists(st.tuples(st.integers(1, 25), st.booleans(), st.floats(-3.5, 3.5)), min_size=1, max_size=12))
+def test_any_sequence_of_steps_is_run_or_refused_by_the_rule(fmus: dict[tuple[str, int], Path], steps: list[tuple[int, bool, float]]) -> None:
+    # A communication step of n·200 µs runs; one off the grid is refused and changes nothing.
+    s = Slave(fmus[("plant", 3)])
+    s.start()
+    for n, off_grid, torque in steps:
+        s.set(torque_reference=torque)
+        h = n * 2e-4 + (7e-5 if off_grid else 0.0)
+        before = s.get("clamp_force", "motor_speed")
+        if off_grid:
+            assert "whole multiple" in failing(s, s.step, h)
+            assert s.get("clamp_force", "motor_speed") == before
+        else:
+            s.step(h)
+        (now,) = s.fmu.getFloat64([0])
+        assert now == pytest.approx(s.time, abs=1e-12)
+        current, voltage = s.get("motor_current", "voltage")
+        assert abs(current) <= P.i_max * (1 + 1e-12) and abs(voltage) <= P.vq_max * (1 + 1e-12)
+    s.close()
+
+
+def test_the_benchmark_runs_and_agrees(tmp_path: Path) -> None:
+    # The smoke version of benchmarks/fmu_plant.py (the long one: benchmarks/README.md).
+    script = Path(__file__).resolve().parents[1] / "benchmarks" / "fmu_plant.py"
+    run = subprocess.run([sys.executable, str(script), "--seconds", "1", "--fmpy-seconds", "0.5", "--repeats", "1"], capture_output=True, text=True, check=True)
+    result = json.loads(run.stdout.strip().splitlines()[-1])
+    # The script itself checks that every run ends on simulate_open_loop's clamp force.
+    assert result["simulated_s"] == 1.0 and result["fmu_fmpy_loop_s"] > 0.0 and result["fmu_simulate_fmu_s"] > 0.0

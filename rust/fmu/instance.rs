@@ -58,7 +58,7 @@ pub struct State {
     step: u64,
     system: Option<System>,
     /// The system sampled at the present instant, with the inputs it was sampled with.
-    sampled: Option<(Vec<f64>, System)>,
+    sampled: Option<(Inputs, System)>,
 }
 
 /// The serialised form: the state with the token of the FMU it belongs to.
@@ -73,8 +73,16 @@ struct Saved {
 pub struct Instance {
     config: FmuConfig,
     variables: Vec<Variable>,
+    /// The inputs' indices in `variables` (contiguous, after the parameters).
+    inputs: std::ops::Range<usize>,
     state: State,
 }
+
+/// The most inputs a unit has (a controller alone: measurement and reference).
+const MAX_INPUTS: usize = 6;
+
+/// A unit's input values, unused entries 0 (a copy: no allocation per step).
+type Inputs = [f64; MAX_INPUTS];
 
 /// The value reference of the time.
 pub const TIME: u32 = 0;
@@ -88,7 +96,10 @@ impl Instance {
         let variables = variables(&config);
         let values = variables.iter().map(|v| v.start.unwrap_or(f64::NAN)).collect();
         let state = State { phase: Phase::Instantiated, values, start_time: 0.0, step: 0, system: None, sampled: None };
-        Self { config, variables, state }
+        let first = variables.iter().position(|v| v.causality == Causality::Input).unwrap_or(0);
+        let count = variables.iter().filter(|v| v.causality == Causality::Input).count();
+        assert!(count <= MAX_INPUTS && variables[first..first + count].iter().all(|v| v.causality == Causality::Input));
+        Self { config, variables, inputs: first..first + count, state }
     }
 
     pub fn config(&self) -> &FmuConfig {
@@ -158,31 +169,41 @@ impl Instance {
             return Err(fmi_error("SetReal", "`time` is the independent variable and cannot be set"));
         }
         let v = self.variable("SetReal", value_reference)?;
-        let (name, causality) = (v.name.clone(), v.causality);
+        let (causality, is_force_reference) = (v.causality, v.name == "clamp_force_reference");
+        let name = || self.variables[value_reference as usize - 1].name.clone();
         if !value.is_finite() {
-            return Err(fmi_error("SetReal", format!("`{name}` = {value}: must be finite")));
+            return Err(fmi_error("SetReal", format!("`{}` = {value}: must be finite", name())));
         }
         match causality {
-            Causality::Output => return Err(fmi_error("SetReal", format!("`{name}` is an output and cannot be set"))),
+            Causality::Output => return Err(fmi_error("SetReal", format!("`{}` is an output and cannot be set", name()))),
             Causality::Parameter => {
                 if !matches!(self.state.phase, Phase::Instantiated | Phase::Initialization) {
-                    return Err(fmi_error("SetReal", format!("parameter `{name}` is fixed once initialisation has ended")));
+                    return Err(fmi_error("SetReal", format!("parameter `{}` is fixed once initialisation has ended", name())));
                 }
                 self.state.system = None;
                 self.state.sampled = None;
             }
             Causality::Input => {
                 self.expect_phase("SetReal", &[Phase::Instantiated, Phase::Initialization, Phase::Step])?;
-                if name.starts_with("clamp_force_reference") && name.len() == "clamp_force_reference".len() {
-                    let limit = self.params()?.fcl_max;
+                if is_force_reference {
+                    let limit = self.fcl_max()?;
                     if !(0.0..=limit).contains(&value) {
-                        return Err(fmi_error("SetReal", format!("`{name}` = {value} N is outside [0, Fcl_max = {limit}] N")));
+                        return Err(fmi_error("SetReal", format!("`{}` = {value} N is outside [0, Fcl_max = {limit}] N", name())));
                     }
                 }
             }
         }
         self.state.values[value_reference as usize - 1] = value;
         Ok(())
+    }
+
+    /// The clamp-force limit as the parameters stand (the built unit's once initialised).
+    fn fcl_max(&self) -> Result<f64> {
+        match &self.state.system {
+            Some(System::Plant(plant, _)) => Ok(plant.params().fcl_max),
+            Some(System::ClosedLoop(emb)) => Ok(emb.params().fcl_max),
+            _ => Ok(self.params()?.fcl_max),
+        }
     }
 
     /// A variable's value; outputs exist from initialisation mode on. Value reference 0 is the
@@ -246,8 +267,11 @@ impl Instance {
         Ok(saved.state)
     }
 
-    fn inputs(&self) -> Vec<f64> {
-        self.variables.iter().filter(|v| v.causality == Causality::Input).map(|v| self.state.values[v.value_reference as usize - 1]).collect()
+    fn inputs(&self) -> Inputs {
+        let mut inputs = [0.0; MAX_INPUTS];
+        let values = &self.state.values[self.inputs.clone()];
+        inputs[..values.len()].copy_from_slice(values);
+        inputs
     }
 
     /// The parameter set as the parameters stand now, validated.
