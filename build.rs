@@ -3,8 +3,35 @@
 //! which embeds the binary so that exporting an FMU needs no Rust toolchain.
 
 use std::env;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 use std::process::Command;
+
+/// FMI's platform folders for a Rust target (3.0's, and 2.0's where the standard names one), and
+/// the shared library's file name there.
+fn platform(target: &str, os: &str) -> (String, &'static str, &'static str) {
+    let arch = target.split('-').next().unwrap_or_default();
+    let fmi3_os = match os {
+        "macos" => "darwin",
+        other => other,
+    };
+    let fmi2 = match (arch, os) {
+        ("x86_64", "linux") => "linux64",
+        ("x86_64", "macos") => "darwin64",
+        ("x86_64", "windows") => "win64",
+        _ => "",
+    };
+    let file = match os {
+        "macos" => "libembcore_fmi.dylib",
+        "windows" => "embcore_fmi.dll",
+        _ => "libembcore_fmi.so",
+    };
+    (format!("{arch}-{fmi3_os}"), fmi2, file)
+}
+
+/// Whether the lock file pins the FMU crate (a clone: yes; an sdist without the workspace: no).
+fn locked(root: &Path) -> bool {
+    std::fs::read_to_string(root.join("Cargo.lock")).is_ok_and(|lock| lock.contains("name = \"embcore-fmi\""))
+}
 
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
@@ -22,9 +49,13 @@ fn main() {
     let (host, target) = (env::var("HOST").unwrap_or_default(), env::var("TARGET").unwrap_or_default());
     let target_root = if host == target { profile_dir.parent() } else { profile_dir.parent().and_then(|p| p.parent()) };
     let fmi_target = target_root.expect("a target directory").join("fmi");
-    let manifest = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR")).join("Cargo.toml");
+    let root = PathBuf::from(env::var("CARGO_MANIFEST_DIR").expect("cargo sets CARGO_MANIFEST_DIR"));
+    let manifest = root.join("rust").join("fmi").join("Cargo.toml");
     let mut cargo = Command::new(env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
-    cargo.args(["build", "--package", "embcore-fmi", "--lib", "--locked"]);
+    cargo.args(["build", "--lib"]);
+    if locked(&root) {
+        cargo.arg("--locked");
+    }
     cargo.arg("--profile").arg(if profile == "debug" { "dev" } else { &profile });
     cargo.arg("--manifest-path").arg(&manifest).arg("--target-dir").arg(&fmi_target);
     if host != target {
@@ -38,14 +69,25 @@ fn main() {
             cargo.env_remove(&var);
         }
     }
-    for var in ["CARGO_TARGET_DIR", "CARGO_ENCODED_RUSTFLAGS", "RUSTFLAGS", "CARGO_BUILD_TARGET", "OUT_DIR", "TARGET", "HOST", "PROFILE", "OPT_LEVEL", "DEBUG", "NUM_JOBS", "RUSTC_WRAPPER", "CARGO_MANIFEST_DIR", "CARGO_PKG_NAME"] {
+    let os = env::var("CARGO_CFG_TARGET_OS").unwrap_or_default();
+    for var in [
+        "CARGO_TARGET_DIR", "CARGO_ENCODED_RUSTFLAGS", "RUSTFLAGS", "CARGO_BUILD_TARGET", "OUT_DIR", "TARGET", "HOST", "PROFILE",
+        "OPT_LEVEL", "DEBUG", "NUM_JOBS", "RUSTC_WRAPPER", "RUSTC_WORKSPACE_WRAPPER", "CARGO_MANIFEST_DIR", "CARGO_PKG_NAME",
+    ] {
         cargo.env_remove(var);
     }
     cargo.env("EMBCORE_FMI_INNER", "1");
+    // The inner build's stdout would be read as this script's directives.
+    cargo.stdout(std::io::stderr());
     let status = cargo.status().expect("cargo runs");
     assert!(status.success(), "building the FMU library (rust/fmi) failed");
     // The dev profile builds into `debug`, every other profile into its own name.
     let built_in = if host == target { fmi_target.join(&profile) } else { fmi_target.join(&target).join(&profile) };
-    let library = built_in.join("libembcore_fmi.so");
+    let (fmi3, fmi2, file) = platform(&target, &os);
+    let library = built_in.join(file);
+    println!("cargo:rerun-if-changed={}", library.display());
     println!("cargo:rustc-env=EMBCORE_FMI_LIBRARY={}", library.display());
+    println!("cargo:rustc-env=EMBCORE_FMI_PLATFORM3={fmi3}");
+    println!("cargo:rustc-env=EMBCORE_FMI_PLATFORM2={fmi2}");
+    println!("cargo:rustc-env=EMBCORE_FMI_EXTENSION={}", file.rsplit('.').next().unwrap_or("so"));
 }

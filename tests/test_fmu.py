@@ -30,7 +30,7 @@ from fmpy.fmi2 import (  # noqa: E402
 )
 from fmpy.validation import validate_fmu  # noqa: E402
 
-from embcore import Params, Plant, motor_angle, simulate_open_loop  # noqa: E402
+from embcore import Friction, Params, Plant, Stiffness, motor_angle, simulate_open_loop  # noqa: E402
 from embcore.sim import simulate_closed_loop  # noqa: E402
 from embcore.control import CascadedPi, ExplicitMpc, Nmpc, Ntoc, Step  # noqa: E402
 from embcore.control.mpc import Axis, TableLayout, build_table  # noqa: E402
@@ -106,6 +106,34 @@ def test_the_plant_fmu_matches_simulate_open_loop(fmus: dict[tuple[str, int], Pa
 
 
 @pytest.mark.parametrize("version", [3, 2])
+def test_parameters_set_in_the_fmu_are_the_model_s(tmp_path: Path, version: int) -> None:
+    # Table 4.3 exported, Table 3.1's stiffness, inertia and friction set as start values.
+    nominal = Params.nominal()
+    path = export_fmu(tmp_path / "p.fmu", "plant", fmi_version=version)
+    k1, k2 = nominal.k1, nominal.k2
+    start = {"k1": k1, "k2": k2, "J": nominal.J, "TC": nominal.TC, "Ts0": nominal.Ts0, "Tv": nominal.Tv, "mu_s": nominal.mu_s, "omega_s": nominal.omega_s}
+    torque = torque_profile(300)
+    times = np.arange(torque.size) * 1e-3
+    result = simulate_fmu(path, 0.3, step_size=1e-3, inputs={"torque_reference": (times, torque)}, start_values=start)
+    expected = simulate_open_loop(nominal, torque, 1e-3)
+    assert close(result["clamp_force"].to_numpy(), expected.clamp_force)
+    assert not close(result["clamp_force"].to_numpy(), simulate_open_loop(P, torque, 1e-3).clamp_force, 1e-3)
+
+
+def test_lugre_and_polynomial_callipers_export_their_coefficients(tmp_path: Path) -> None:
+    lugre = P.replace(friction=Friction.lugre(sigma0=2e3, sigma1=0.5), stiffness=Stiffness.polynomial([10.0, 30.0, -0.2]))
+    path = export_fmu(tmp_path / "l.fmu", "plant", params=lugre)
+    assert validate_fmu(str(path)) == []
+    names = {v.name for v in fmpy.read_model_description(str(path)).modelVariables}
+    assert {"sigma0", "sigma1", "c1", "c2", "c3"} <= names and "k1" not in names
+    torque = torque_profile(200)
+    times = np.arange(torque.size) * 1e-3
+    stiffer = lugre.replace(friction=Friction.lugre(sigma0=4e3, sigma1=0.5), stiffness=Stiffness.polynomial([10.0, 33.0, -0.2]))
+    result = simulate_fmu(path, 0.2, step_size=1e-3, inputs={"torque_reference": (times, torque)}, start_values={"sigma0": 4e3, "c2": 33.0})
+    assert close(result["clamp_force"].to_numpy(), simulate_open_loop(stiffer, torque, 1e-3).clamp_force)
+
+
+@pytest.mark.parametrize("version", [3, 2])
 def test_a_voltage_driven_plant_fmu_follows_the_armature_while_stuck(tmp_path: Path, version: int) -> None:
     # Held at 5 kN the motor sticks; a voltage Rm·5 A moves iq to 5 A along its time constant.
     path = export_fmu(tmp_path / "v.fmu", "plant", input="voltage", fmi_version=version)
@@ -152,6 +180,7 @@ class Slave:
         self.vr = {v.name: v.valueReference for v in self.description.modelVariables}
         self.log: list[str] = []
         unzipped = fmpy.extract(str(path))
+        self.unzipped = unzipped
         kwargs = {"guid": self.description.guid, "unzipDirectory": unzipped, "modelIdentifier": self.description.coSimulation.modelIdentifier, "instanceName": "test"}
         if self.version == 3:
             self.fmu: Any = FMU3Slave(**kwargs)
@@ -185,7 +214,11 @@ class Slave:
 
     def close(self) -> None:
         self.fmu.terminate()
+        self.free()
+
+    def free(self) -> None:
         self.fmu.freeInstance()
+        shutil.rmtree(self.unzipped, ignore_errors=True)
 
 
 @pytest.mark.parametrize("controller", ["ntoc", "pi"])
@@ -298,7 +331,7 @@ def test_a_state_that_leaves_the_envelope_fails_the_step_and_says_so(fmus: dict[
             break
     assert "finite" in message or "integration" in message.lower(), message
     assert "Failed" in failing(s, s.step, 1e-3)
-    s.fmu.freeInstance()
+    s.free()
 
 
 def test_a_c_program_without_python_runs_the_plant_fmu(fmus: dict[tuple[str, int], Path], tmp_path: Path) -> None:
@@ -320,9 +353,16 @@ def test_a_c_program_without_python_runs_the_plant_fmu(fmus: dict[tuple[str, int
         capture_output=True, text=True, env=env, check=True,
     )
     lines = dict(line.split(" ", 1) for line in run.stdout.splitlines())
+    nm = shutil.which("nm")
+    if nm:  # nothing of Python's is needed: no libpython, no Py* symbol left to resolve
+        undefined = subprocess.run([nm, "-D", "--undefined-only", str(library)], capture_output=True, text=True, check=True).stdout
+        assert not [s for s in undefined.split() if s.startswith(("Py", "_Py"))]
+    readelf = shutil.which("readelf")
+    if readelf:
+        assert "libpython" not in subprocess.run([readelf, "-d", str(library)], capture_output=True, text=True, check=True).stdout
     torque = np.where(np.arange(1000) < 500, 0.8, 0.3)
     expected = simulate_open_loop(P, torque, 1e-3).clamp_force[-1]
-    assert lines["python"] == "absent"
+    assert lines["loaded"] == "RTLD_NOW"
     assert lines["version"] == "3.0"
     assert abs(float(lines["clamp_force"]) - expected) <= 1e-12 * expected
     assert float(lines["time"]) == pytest.approx(1.0, abs=1e-12)
@@ -341,7 +381,18 @@ def test_export_refuses_bad_arguments(tmp_path: Path) -> None:
         export_fmu(tmp_path / "x.fmu", "plant", controller=Ntoc(P))
     with pytest.raises(InputError, match="control_period"):
         export_fmu(tmp_path / "x.fmu", "closed-loop", control_rate=3000.0)
+    with pytest.raises(InputError, match="own sample time"):
+        export_fmu(tmp_path / "x.fmu", "nmpc", control_rate=1000.0)
+    with pytest.raises(InputError, match="input"):
+        export_fmu(tmp_path / "x.fmu", "closed-loop", input="voltage")
     assert not (tmp_path / "x.fmu").exists()
+
+
+def test_simulate_fmu_refuses_times_off_the_fmu_grid(fmus: dict[tuple[str, int], Path]) -> None:
+    with pytest.raises(InputError, match="step"):
+        simulate_fmu(fmus[("plant", 3)], 0.01, step_size=3e-4)
+    with pytest.raises(InputError, match="torque_reference"):
+        simulate_fmu(fmus[("plant", 2)], 0.01, inputs={"torque_reference": ([0.0, 0.0051], [1.0, 0.0])})
 
 
 def test_the_same_export_gives_the_same_token(tmp_path: Path) -> None:
@@ -379,7 +430,8 @@ def test_any_sequence_of_steps_is_run_or_refused_by_the_rule(fmus: dict[tuple[st
         (now,) = s.fmu.getFloat64([0])
         assert now == pytest.approx(s.time, abs=1e-12)
         current, voltage = s.get("motor_current", "voltage")
-        assert abs(current) <= P.i_max * (1 + 1e-12) and abs(voltage) <= P.vq_max * (1 + 1e-12)
+        i_max = P.i_max if P.i_max is not None else P.Tm_max / P.Kt
+        assert abs(current) <= i_max * (1 + 1e-12) and abs(voltage) <= P.vq_max * (1 + 1e-12)
     s.close()
 
 

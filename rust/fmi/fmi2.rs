@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use embcore::error::EmbError;
 use embcore::fmu::instance::State;
+use embcore::fmu::Phase;
 
 use crate::{array, array_mut, free, get_reals, guarded, set_reals, unsupported, Component, Fmi2Log, Logger, ERROR};
 
@@ -87,6 +88,9 @@ pub unsafe extern "C" fn fmi2FreeInstance(instance: Instance) {
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetupExperiment(instance: Instance, _tol_defined: c_int, _tol: f64, start_time: f64, _stop_defined: c_int, _stop: f64) -> c_int {
     guarded(instance, "fmi2SetupExperiment", |c| {
+        if c.instance.phase() != Phase::Instantiated {
+            return Err(EmbError::Fmi { call: "fmi2SetupExperiment", reason: format!("called in the {:?} state; allowed in Instantiated", c.instance.phase()) });
+        }
         if !start_time.is_finite() {
             return Err(EmbError::Fmi { call: "fmi2SetupExperiment", reason: format!("startTime = {start_time}; must be finite") });
         }
@@ -114,6 +118,7 @@ pub unsafe extern "C" fn fmi2Terminate(instance: Instance) -> c_int {
 pub unsafe extern "C" fn fmi2Reset(instance: Instance) -> c_int {
     guarded(instance, "fmi2Reset", |c| {
         c.instance.reset();
+        c.start_time = 0.0;
         Ok(())
     })
 }
@@ -214,7 +219,11 @@ pub unsafe extern "C" fn fmi2DeSerializeFMUstate(instance: Instance, bytes: *con
     guarded(instance, "fmi2DeSerializeFMUstate", |c| {
         let restored = c.instance.deserialize_state(array("fmi2DeSerializeFMUstate", bytes, size)?)?;
         let slot = state.as_mut().ok_or(EmbError::Fmi { call: "fmi2DeSerializeFMUstate", reason: "null FMU-state pointer".into() })?;
-        *slot = Box::into_raw(Box::new(restored)) as *mut c_void;
+        if slot.is_null() {
+            *slot = Box::into_raw(Box::new(restored)) as *mut c_void;
+        } else {
+            *(*slot as *mut State) = restored;
+        }
         Ok(())
     })
 }

@@ -38,7 +38,7 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     _intermediate_update: *const c_void,
 ) -> Instance {
     let logger = Logger::Fmi3 { environment, callback: log };
-    let resources = (!resource_path.is_null()).then(|| PathBuf::from(CStr::from_ptr(resource_path).to_string_lossy().into_owned()));
+    let resources = (!resource_path.is_null()).then(|| native_path(CStr::from_ptr(resource_path)));
     std::panic::catch_unwind(|| {
         let component = Component::load(name, token, resources.as_deref(), logger)?;
         if event_mode_used {
@@ -50,6 +50,19 @@ pub unsafe extern "C" fn fmi3InstantiateCoSimulation(
     .ok()
     .flatten()
     .unwrap_or(std::ptr::null_mut())
+}
+
+/// FMI 3.0 passes the resources folder as a native path (bytes on Unix, not necessarily UTF-8).
+fn native_path(path: &CStr) -> PathBuf {
+    #[cfg(unix)]
+    {
+        use std::os::unix::ffi::OsStrExt;
+        PathBuf::from(std::ffi::OsStr::from_bytes(path.to_bytes()))
+    }
+    #[cfg(not(unix))]
+    {
+        PathBuf::from(path.to_string_lossy().into_owned())
+    }
 }
 
 #[no_mangle]
@@ -295,7 +308,12 @@ pub unsafe extern "C" fn fmi3SerializeFMUState(instance: Instance, state: *mut c
 pub unsafe extern "C" fn fmi3DeserializeFMUState(instance: Instance, bytes: *const u8, size: usize, state: *mut *mut c_void) -> c_int {
     guarded(instance, "fmi3DeserializeFMUState", |c| {
         let restored = c.instance.deserialize_state(array("fmi3DeserializeFMUState", bytes, size)?)?;
-        *state_slot("fmi3DeserializeFMUState", state)? = Box::into_raw(Box::new(restored)) as *mut c_void;
+        let slot = state_slot("fmi3DeserializeFMUState", state)?;
+        if slot.is_null() {
+            *slot = Box::into_raw(Box::new(restored)) as *mut c_void;
+        } else {
+            *(*slot as *mut State) = restored;
+        }
         Ok(())
     })
 }

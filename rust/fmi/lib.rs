@@ -37,13 +37,14 @@ impl Logger {
     fn log(&self, name: &CStr, status: c_int, category: &str, message: &str) {
         let category = CString::new(category).unwrap_or_default();
         let message = CString::new(message.replace('\0', " ")).unwrap_or_default();
-        let escaped = CString::new(message.to_string_lossy().replace('%', "%%")).unwrap_or_default();
+        let escaped = CString::new(message.to_string_lossy().replace('%', "%%").replace('#', "##")).unwrap_or_default();
         // SAFETY: the host gave these callbacks for exactly this use; the strings outlive the call.
         unsafe {
             match *self {
                 Logger::Fmi3 { environment, callback: Some(log) } => log(environment, status, category.as_ptr(), message.as_ptr()),
-                // FMI 2.0's logger takes a printf format: the message is the format, its '%'
-                // doubled, so that hosts which format it and hosts which print it both show it.
+                // FMI 2.0's logger takes a printf format in which `#…#` names a variable: the
+                // message is that format with '%' and '#' doubled, as the standard asks (a host
+                // that prints it raw, as FMPy does, shows them doubled).
                 Logger::Fmi2 { environment, callback: Some(log) } => log(environment, name.as_ptr(), status, category.as_ptr(), escaped.as_ptr()),
                 _ => {}
             }
@@ -117,6 +118,7 @@ pub unsafe fn guarded(pointer: *mut c_void, call: &str, body: impl FnOnce(&mut C
         Err(panic) => {
             let what = panic.downcast_ref::<&str>().map(|s| s.to_string()).or_else(|| panic.downcast_ref::<String>().cloned()).unwrap_or_default();
             component.logger.log(&component.name, FATAL, "logStatusFatal", &format!("{call}: internal error: {what}"));
+            component.instance.fail();
             FATAL
         }
     }

@@ -24,7 +24,6 @@ use crate::plant::open_loop::{finite_sample, Plant};
 use crate::plant::stiffness::Stiffness;
 use crate::plant::stiffness::Polynomial;
 use crate::sim::emb::Emb;
-use crate::sim::rates::whole_multiple;
 use crate::sim::resources::never;
 
 /// Where an instance is in FMI's life cycle.
@@ -61,9 +60,14 @@ pub struct State {
     sampled: Option<(Inputs, System)>,
 }
 
-/// The serialised form: the state with the token of the FMU it belongs to.
+/// The layout of a serialised state; a state of another layout or build is refused.
+const STATE_FORMAT: u32 = 1;
+
+/// The serialised form: the state with the layout, the build and the FMU it belongs to.
 #[derive(Serialize, Deserialize)]
 struct Saved {
+    format: u32,
+    version: String,
     token: String,
     state: State,
 }
@@ -141,14 +145,22 @@ impl Instance {
     pub fn exit_initialization(&mut self) -> Result<()> {
         self.expect_phase("ExitInitializationMode", &[Phase::Initialization])?;
         self.ensure_built()?;
+        if let Some(i) = self.variables.iter().position(|v| v.causality == Causality::Input && v.name == "clamp_force_reference") {
+            self.check_force_reference(i, self.state.values[i])?;
+        }
         self.state.phase = Phase::Step;
         Ok(())
     }
 
     pub fn terminate(&mut self) -> Result<()> {
-        self.expect_phase("Terminate", &[Phase::Initialization, Phase::Step])?;
+        self.expect_phase("Terminate", &[Phase::Step, Phase::Failed])?;
         self.state.phase = Phase::Terminated;
         Ok(())
+    }
+
+    /// After an internal error: only reset or free remain.
+    pub fn fail(&mut self) {
+        self.state.phase = Phase::Failed;
     }
 
     /// Back to the state right after instantiation, every variable at its start value.
@@ -180,16 +192,20 @@ impl Instance {
                 if !matches!(self.state.phase, Phase::Instantiated | Phase::Initialization) {
                     return Err(fmi_error("SetReal", format!("parameter `{}` is fixed once initialisation has ended", name())));
                 }
+                let exported = self.config.params.current_loop_period;
+                if matches!(self.variables[value_reference as usize - 1].slot, Slot::Param("current_loop_period")) && value != exported {
+                    return Err(fmi_error(
+                        "SetReal",
+                        format!("`current_loop_period` is the FMU's fixed internal step ({exported} s); export the FMU with another period to change it"),
+                    ));
+                }
                 self.state.system = None;
                 self.state.sampled = None;
             }
             Causality::Input => {
                 self.expect_phase("SetReal", &[Phase::Instantiated, Phase::Initialization, Phase::Step])?;
-                if is_force_reference {
-                    let limit = self.fcl_max()?;
-                    if !(0.0..=limit).contains(&value) {
-                        return Err(fmi_error("SetReal", format!("`{}` = {value} N is outside [0, Fcl_max = {limit}] N", name())));
-                    }
+                if is_force_reference && self.state.system.is_some() {
+                    self.check_force_reference(value_reference as usize - 1, value)?;
                 }
             }
         }
@@ -197,13 +213,17 @@ impl Instance {
         Ok(())
     }
 
-    /// The clamp-force limit as the parameters stand (the built unit's once initialised).
-    fn fcl_max(&self) -> Result<f64> {
-        match &self.state.system {
-            Some(System::Plant(plant, _)) => Ok(plant.params().fcl_max),
-            Some(System::ClosedLoop(emb)) => Ok(emb.params().fcl_max),
-            _ => Ok(self.params()?.fcl_max),
+    /// A clamp-force reference must lie in [0, Fcl_max] of the built unit.
+    fn check_force_reference(&self, index: usize, value: f64) -> Result<()> {
+        let limit = match &self.state.system {
+            Some(System::ClosedLoop(emb)) => emb.params().fcl_max,
+            _ => self.config.params.fcl_max,
+        };
+        if !(0.0..=limit).contains(&value) {
+            let name = &self.variables[index].name;
+            return Err(fmi_error("SetReal", format!("`{name}` = {value} N is outside [0, Fcl_max = {limit}] N")));
         }
+        Ok(())
     }
 
     /// A variable's value; outputs exist from initialisation mode on. Value reference 0 is the
@@ -228,11 +248,16 @@ impl Instance {
         self.expect_phase("DoStep", &[Phase::Step])?;
         let base = self.config.base_period();
         let now = self.time();
+        // Hosts compute times by sums and products of floats: both checks allow 1e-6 of the FMU's
+        // step (0.2 ns at 200 µs), and the FMU keeps its own time on the exact grid.
         if !((current_time - now).abs() <= 1e-6 * base) {
             return Err(fmi_error("DoStep", format!("currentCommunicationPoint = {current_time} s, but the FMU is at {now} s")));
         }
-        let periods = whole_multiple("communicationStepSize", step_size, base)
-            .map_err(|_| fmi_error("DoStep", format!("communicationStepSize = {step_size} s is not a whole multiple (≥ 1) of the FMU's step {base} s")))?;
+        let periods = (step_size / base).round();
+        if !(step_size.is_finite() && periods >= 1.0 && (periods * base - step_size).abs() <= 1e-6 * base) {
+            return Err(fmi_error("DoStep", format!("communicationStepSize = {step_size} s is not a whole multiple (≥ 1) of the FMU's step {base} s")));
+        }
+        let periods = periods as u64;
         let result = self.advance(periods);
         if result.is_err() {
             self.state.phase = Phase::Failed;
@@ -255,12 +280,15 @@ impl Instance {
     }
 
     pub fn serialize_state(&self, state: &State) -> Vec<u8> {
-        let saved = Saved { token: self.config.token.clone(), state: state.clone() };
+        let saved = Saved { format: STATE_FORMAT, version: env!("CARGO_PKG_VERSION").into(), token: self.config.token.clone(), state: state.clone() };
         postcard::to_allocvec(&saved).expect("the state is plain data")
     }
 
     pub fn deserialize_state(&self, bytes: &[u8]) -> Result<State> {
         let saved: Saved = postcard::from_bytes(bytes).map_err(|e| fmi_error("DeserializeFMUState", format!("not a serialised state of this FMU: {e}")))?;
+        if saved.format != STATE_FORMAT || saved.version != env!("CARGO_PKG_VERSION") {
+            return Err(fmi_error("DeserializeFMUState", format!("the state was serialised by embcore {} (format {}); this is {} (format {STATE_FORMAT})", saved.version, saved.format, env!("CARGO_PKG_VERSION"))));
+        }
         if saved.token != self.config.token || saved.state.values.len() != self.variables.len() {
             return Err(fmi_error("DeserializeFMUState", "the state was serialised by another FMU"));
         }

@@ -150,6 +150,9 @@ fn bad_use_is_an_error_that_names_the_call_and_the_rule() {
     assert!(message(fmu.set(u, f64::INFINITY)).contains("torque_reference"));
     assert!(message(fmu.set(vr(&fmu, "clamp_force"), 1.0)).contains("output"));
     assert!(fmu.get(10_000).is_err());
+    let mut fresh = instance(Unit::Plant { model: MODEL, input: PlantInput::TorqueReference });
+    assert!(message(fresh.set(vr(&fresh, "current_loop_period"), 1e-4)).contains("fixed internal step"));
+    fresh.set(vr(&fresh, "current_loop_period"), 2e-4).unwrap();
     let p = EmbParams::optimised();
     let mut closed = initialised(Unit::ClosedLoop { model: MODEL, controller: ntoc(&p), control_period: 1e-3, sensors: SensorConfig::default() });
     assert!(message(closed.set(vr(&closed, "clamp_force_reference"), 40e3)).contains("Fcl_max"));
@@ -157,8 +160,25 @@ fn bad_use_is_an_error_that_names_the_call_and_the_rule() {
 
 #[test]
 fn every_variable_has_a_defined_unit() {
-    for unit in [Unit::Plant { model: MODEL, input: PlantInput::TorqueReference }, Unit::Controller { controller: ntoc(&EmbParams::optimised()), control_period: 1e-3 }] {
-        for v in instance(unit).variables() {
+    use crate::plant::friction::model::Friction;
+    use crate::plant::stiffness::{Polynomial, Stiffness};
+    let p = EmbParams::optimised();
+    let caliper = EmbParams {
+        friction: Friction::LuGre { sigma0: 2e3, sigma1: 0.5 },
+        stiffness: Stiffness::Polynomial(Polynomial::new(&[10.0, 30.0, -0.2, 1e-3, -1e-5, 1e-7, -1e-9, 1e-12]).unwrap()),
+        ..p
+    };
+    let closed = Unit::ClosedLoop { model: MODEL, controller: ntoc(&p), control_period: 1e-3, sensors: SensorConfig::default() };
+    let units = [
+        (p, Unit::Plant { model: MODEL, input: PlantInput::TorqueReference }),
+        (p, Unit::Plant { model: MODEL, input: PlantInput::Voltage }),
+        (p, closed),
+        (p, Unit::Controller { controller: ntoc(&p), control_period: 1e-3 }),
+        (caliper, Unit::Plant { model: MODEL, input: PlantInput::TorqueReference }),
+    ];
+    for (params, unit) in units {
+        let fmu = Instance::new(FmuConfig::new("t".into(), params, unit).unwrap());
+        for v in fmu.variables() {
             assert!(v.unit.is_empty() || variables::UNITS.iter().any(|(u, _)| *u == v.unit), "{}: {}", v.name, v.unit);
         }
     }
@@ -195,4 +215,19 @@ fn a_voltage_driven_plant_holding_its_force_follows_the_armature_in_closed_form(
     }
     let clamped = fmu.get(force).unwrap();
     assert!(clamped > 10e3, "full voltage clamps: {clamped} N");
+}
+
+#[test]
+fn steps_timed_by_a_host_in_floats_are_accepted_for_a_long_run() {
+    // FMPy's steps at t ≈ 2e4 s: (n + 1)·h − n·h, one ulp of t away from h.
+    let mut fmu = initialised(Unit::Plant { model: MODEL, input: PlantInput::TorqueReference });
+    let start = 2e4;
+    fmu.reset();
+    fmu.enter_initialization(start).unwrap();
+    fmu.exit_initialization().unwrap();
+    for n in 0..50u32 {
+        let (t, next) = (start + f64::from(n) * 1e-3, start + f64::from(n + 1) * 1e-3);
+        fmu.do_step(t, next - t).unwrap();
+    }
+    assert!((fmu.time() - (start + 0.05)).abs() < 1e-9);
 }

@@ -16,7 +16,7 @@ use crate::fmu::{FmuConfig, Instance, PlantInput, PlantModel, Unit};
 use crate::judder::Compensator;
 use crate::plant::open_loop::ModelKind;
 
-/// The FMUs' shared library for Linux x86_64: FMI 2.0 and 3.0 co-simulation, no Python inside.
+/// The FMUs' shared library: FMI 2.0 and 3.0 co-simulation, no Python inside.
 static LIBRARY: &[u8] = include_bytes!(env!("EMBCORE_FMI_LIBRARY"));
 
 fn plant_model(friction: &str, substeps: usize, integrator: &str) -> PyResult<PlantModel> {
@@ -118,8 +118,16 @@ pub fn fmu_units() -> Vec<(&'static str, [i32; 5])> {
     UNITS.to_vec()
 }
 
-/// The FMUs' shared library (Linux x86_64 ELF).
+/// The FMUs' shared library, built for the platform of this extension.
 #[pyfunction]
 pub fn fmu_library(py: Python<'_>) -> Bound<'_, PyBytes> {
     PyBytes::new(py, LIBRARY)
+}
+
+/// The library's platform folders (FMI 3.0's; FMI 2.0's or None where 2.0 names none) and its
+/// file extension.
+#[pyfunction]
+pub fn fmu_platform() -> (&'static str, Option<&'static str>, &'static str) {
+    let fmi2 = env!("EMBCORE_FMI_PLATFORM2");
+    (env!("EMBCORE_FMI_PLATFORM3"), (!fmi2.is_empty()).then_some(fmi2), env!("EMBCORE_FMI_EXTENSION"))
 }

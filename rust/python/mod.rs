@@ -64,6 +64,7 @@ fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(fmu::fmu_base_period, m)?)?;
     m.add_function(wrap_pyfunction!(fmu::fmu_units, m)?)?;
     m.add_function(wrap_pyfunction!(fmu::fmu_library, m)?)?;
+    m.add_function(wrap_pyfunction!(fmu::fmu_platform, m)?)?;
     m.add_class::<judder::disc::PyDynamometer>()?;
     m.add_class::<judder::corner::PyBrakeCorner>()?;
     m.add_class::<judder::lpv::PyLpvCompensator>()?;

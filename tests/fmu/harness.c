@@ -26,7 +26,8 @@ int main(int argc, char **argv) {
     if (argc != 6) { fprintf(stderr, "usage: harness LIBRARY RESOURCES TOKEN VR_TORQUE VR_FORCE\n"); return 2; }
     void *library = dlopen(argv[1], RTLD_NOW | RTLD_LOCAL);
     if (!library) { fprintf(stderr, "dlopen: %s\n", dlerror()); return 2; }
-    printf("python %s\n", dlsym(RTLD_DEFAULT, "Py_Initialize") ? "present" : "absent");
+    /* RTLD_NOW resolves every symbol now: a library that needed Python's would fail here. */
+    printf("loaded RTLD_NOW\n");
     LOAD(fmi3GetVersionTYPE, fmi3GetVersion)
     LOAD(fmi3InstantiateCoSimulationTYPE, fmi3InstantiateCoSimulation)
     LOAD(fmi3EnterInitializationModeTYPE, fmi3EnterInitializationMode)

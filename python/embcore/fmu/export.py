@@ -40,9 +40,6 @@ KINDS = ("plant", "closed-loop", *CONTROLLERS, "controller", *COMPENSATORS)
 
 _CLASSES: dict[str, type[ClampForceController]] = {"ntoc": Ntoc, "pi": CascadedPi, "nmpc": Nmpc, "explicit-mpc": ExplicitMpc}
 
-#: Where each standard puts the Linux x86_64 binary.
-_PLATFORM = {3: "x86_64-linux", 2: "linux64"}
-
 _CONFIG_FILE = "embcore.config"
 
 _DESCRIPTIONS = {
@@ -219,6 +216,11 @@ def export_fmu(
         raise InputError(f"input `compensator` is invalid: kind={kind!r} has no judder compensator; use kind='lpv' or 'afc'")
     law = None if judder is not None else _controller_for(kind, params, controller, control_rate, table)
     rate = control_rate if control_rate is not None or law is None else default_rate(law)
+    if law is not None and rate is not None and isinstance(law, (Nmpc, ExplicitMpc)) and abs(rate - default_rate(law)) > 1e-9 * rate:
+        raise InputError(
+            f"input `control_rate` is invalid: {rate} Hz, but the {type(law).__name__} predicts with its own sample time "
+            f"(1/{default_rate(law):g} s); build it for this rate instead"
+        )
     unit: Literal["plant", "closed-loop", "controller", "compensator"] = (
         "plant" if kind == "plant" else "closed-loop" if kind == "closed-loop" else "compensator" if judder is not None else "controller"
     )
@@ -253,10 +255,14 @@ def export_fmu(
     built = law if law is not None else judder
     name = f"embcore {kind}" + (f" ({type(built).__name__})" if built is not None else "")
     info = ModelInfo(name, identifier, token, _DESCRIPTIONS[unit], _version(), step_size, stop_time, base)
+    fmi3_platform, fmi2_platform, extension = _core.fmu_platform()
+    platform = fmi3_platform if fmi_version == 3 else fmi2_platform
+    if platform is None:
+        raise InputError(f"input `fmi_version` is invalid: FMI 2.0 names no platform for {fmi3_platform}; export FMI 3.0")
     path = Path(path)
     with zipfile.ZipFile(path, "w", compression=zipfile.ZIP_DEFLATED) as fmu:
         fmu.writestr("modelDescription.xml", model_description(variables, info, fmi_version))
-        fmu.writestr(f"binaries/{_PLATFORM[fmi_version]}/{identifier}.so", _core.fmu_library())
+        fmu.writestr(f"binaries/{platform}/{identifier}.{extension}", _core.fmu_library())
         fmu.writestr(f"resources/{_CONFIG_FILE}", config)
     return path
 

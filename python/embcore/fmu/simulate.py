@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+import zipfile
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import polars as pl
 
+from embcore import _core
 from embcore.errors import InputError
 
 __all__ = ["simulate_fmu"]
@@ -54,6 +56,27 @@ def _held_table(signals: Mapping[str, InputSignal]) -> np.ndarray:
     return np.array(rows, dtype=[("time", np.float64)] + [(name, np.float64) for name in samples])
 
 
+def _check_grid(path: str | Path, description: Any, stop: float, step: float, inputs: Mapping[str, InputSignal]) -> None:
+    """FMPy ends a step at every input change: with an FMU of fixed internal step (embcore's),
+    every such instant, the step and the stop time must lie on its grid."""
+    base = getattr(description.coSimulation, "fixedInternalStepSize", None)
+    if base is None:
+        with zipfile.ZipFile(path) as fmu:
+            if "resources/embcore.config" not in fmu.namelist():
+                return
+            base = _core.fmu_base_period(fmu.read("resources/embcore.config"))
+    base = float(base)
+
+    def on_grid(t: np.ndarray) -> bool:
+        return bool(np.all(np.abs(np.round(t / base) * base - t) <= 1e-6 * base))
+
+    if not on_grid(np.array([stop, step])) or step < base * (1 - 1e-9):
+        raise InputError(f"input `step_size`/`stop_time` is invalid: {step} s and {stop} s must be whole multiples of the FMU's step {base} s")
+    for name, signal in inputs.items():
+        if not on_grid(_samples(name, signal)[0]):
+            raise InputError(f"input `inputs[{name!r}]` is invalid: its sample times must be whole multiples of the FMU's step {base} s")
+
+
 def simulate_fmu(
     path: str | Path,
     stop_time: float | None = None,
@@ -90,6 +113,7 @@ def simulate_fmu(
     experiment = description.defaultExperiment
     stop = stop_time if stop_time is not None else float(experiment.stopTime) if experiment and experiment.stopTime else 1.0
     step = step_size if step_size is not None else float(experiment.stepSize) if experiment and experiment.stepSize else 1e-3
+    _check_grid(path, description, stop, step, inputs or {})
     names = {v.name for v in description.modelVariables if v.causality == "input"}
     signal = None
     if inputs:
