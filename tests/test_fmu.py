@@ -157,6 +157,16 @@ def test_the_closed_loop_fmu_matches_simulate_closed_loop(fmus: dict[tuple[str, 
     assert abs(result["clamp_force"][-1] - 20e3) < 0.02 * 20e3
 
 
+def test_a_reference_changed_between_samples_is_seen_at_the_next_sample(fmus: dict[tuple[str, int], Path]) -> None:
+    # 200 µs communication steps under a 1 kHz controller: a step of the reference at 20.4 ms
+    # takes effect at the 21 ms sample, as in simulate_closed_loop's reference sampled at 1 kHz.
+    reference = simulate_closed_loop(P, Ntoc(P), Step(12e3, initial=3e3, at=0.0204), 0.06, record_rate=5000.0)
+    times = np.array([0.0, 0.0204])
+    result = simulate_fmu(fmus[("closed-loop", 3)], 0.06, step_size=2e-4, inputs={"clamp_force_reference": (times, np.array([3e3, 12e3]))})
+    assert result.height == reference.clamp_force.size
+    assert close(result["clamp_force"].to_numpy(), reference.clamp_force)
+
+
 @pytest.mark.parametrize("controller", ["nmpc", "explicit-mpc"])
 def test_closed_loop_fmus_with_the_mpcs_match_simulate_closed_loop(tmp_path: Path, table: Path, controller: str) -> None:
     law = Nmpc(P) if controller == "nmpc" else ExplicitMpc(table, params=P)
