@@ -28,9 +28,11 @@ fn platform(target: &str, os: &str) -> (String, &'static str, &'static str) {
     (format!("{arch}-{fmi3_os}"), fmi2, file)
 }
 
-/// Whether the lock file pins the FMU crate (a clone: yes; an sdist without the workspace: no).
-fn locked(root: &Path) -> bool {
-    std::fs::read_to_string(root.join("Cargo.lock")).is_ok_and(|lock| lock.contains("name = \"embcore-fmi\""))
+/// Whether the FMU crate is a member of this workspace (a clone), so that the lock file pins its
+/// dependencies. In an sdist maturin has dropped the workspace: the crate is then a workspace of
+/// its own, started from this lock file's versions.
+fn in_workspace(root: &Path) -> bool {
+    std::fs::read_to_string(root.join("Cargo.toml")).is_ok_and(|manifest| manifest.contains("[workspace]") && manifest.contains("\"rust/fmi\""))
 }
 
 fn main() {
@@ -53,8 +55,13 @@ fn main() {
     let manifest = root.join("rust").join("fmi").join("Cargo.toml");
     let mut cargo = Command::new(env::var("CARGO").unwrap_or_else(|_| "cargo".into()));
     cargo.args(["build", "--lib"]);
-    if locked(&root) {
+    if in_workspace(&root) {
         cargo.arg("--locked");
+    } else {
+        let own = root.join("rust").join("fmi").join("Cargo.lock");
+        if !own.exists() {
+            std::fs::copy(root.join("Cargo.lock"), &own).expect("the sdist carries Cargo.lock");
+        }
     }
     cargo.arg("--profile").arg(if profile == "debug" { "dev" } else { &profile });
     cargo.arg("--manifest-path").arg(&manifest).arg("--target-dir").arg(&fmi_target);
