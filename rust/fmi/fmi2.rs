@@ -5,10 +5,9 @@ use std::ffi::{c_char, c_int, c_void, CStr};
 use std::path::PathBuf;
 
 use embcore::error::EmbError;
-use embcore::fmu::instance::State;
 use embcore::fmu::Phase;
 
-use crate::{array, array_mut, free, get_reals, guarded, set_reals, unsupported, Component, Fmi2Log, Logger, ERROR};
+use crate::{array, array_mut, free, get_reals, guarded, set_reals, states, unsupported, Component, Fmi2Log, Logger, ERROR};
 
 type Instance = *mut c_void;
 type Vr = u32;
@@ -160,72 +159,32 @@ pub unsafe extern "C" fn fmi2DoStep(instance: Instance, current_time: f64, step_
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2GetFMUstate(instance: Instance, state: *mut *mut c_void) -> c_int {
-    guarded(instance, "fmi2GetFMUstate", |c| {
-        let saved = state.as_mut().ok_or(EmbError::Fmi { call: "fmi2GetFMUstate", reason: "null FMU-state pointer".into() })?;
-        if saved.is_null() {
-            *saved = Box::into_raw(Box::new(c.instance.state().clone())) as *mut c_void;
-        } else {
-            *(*saved as *mut State) = c.instance.state().clone();
-        }
-        Ok(())
-    })
-}
-
-unsafe fn state_ref<'a>(call: &'static str, state: *mut c_void) -> Result<&'a State, EmbError> {
-    (state as *const State).as_ref().ok_or(EmbError::Fmi { call, reason: "null FMU state".into() })
+    guarded(instance, "fmi2GetFMUstate", |c| states::get(c, "fmi2GetFMUstate", state))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SetFMUstate(instance: Instance, state: *mut c_void) -> c_int {
-    guarded(instance, "fmi2SetFMUstate", |c| c.instance.set_state(state_ref("fmi2SetFMUstate", state)?))
+    guarded(instance, "fmi2SetFMUstate", |c| states::set(c, "fmi2SetFMUstate", state))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2FreeFMUstate(instance: Instance, state: *mut *mut c_void) -> c_int {
-    guarded(instance, "fmi2FreeFMUstate", |_| {
-        if let Some(saved) = state.as_mut() {
-            if !saved.is_null() {
-                drop(Box::from_raw(*saved as *mut State));
-                *saved = std::ptr::null_mut();
-            }
-        }
-        Ok(())
-    })
+    guarded(instance, "fmi2FreeFMUstate", |_| states::free("fmi2FreeFMUstate", state))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializedFMUstateSize(instance: Instance, state: *mut c_void, size: *mut usize) -> c_int {
-    guarded(instance, "fmi2SerializedFMUstateSize", |c| {
-        let bytes = c.instance.serialize_state(state_ref("fmi2SerializedFMUstateSize", state)?);
-        *size.as_mut().ok_or(EmbError::Fmi { call: "fmi2SerializedFMUstateSize", reason: "null size pointer".into() })? = bytes.len();
-        Ok(())
-    })
+    guarded(instance, "fmi2SerializedFMUstateSize", |c| states::serialized_size(c, "fmi2SerializedFMUstateSize", state, size))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2SerializeFMUstate(instance: Instance, state: *mut c_void, out: *mut u8, size: usize) -> c_int {
-    guarded(instance, "fmi2SerializeFMUstate", |c| {
-        let bytes = c.instance.serialize_state(state_ref("fmi2SerializeFMUstate", state)?);
-        if bytes.len() != size {
-            return Err(EmbError::Fmi { call: "fmi2SerializeFMUstate", reason: format!("size {size}, but the state takes {} bytes", bytes.len()) });
-        }
-        array_mut("fmi2SerializeFMUstate", out, size)?.copy_from_slice(&bytes);
-        Ok(())
-    })
+    guarded(instance, "fmi2SerializeFMUstate", |c| states::serialize(c, "fmi2SerializeFMUstate", state, out, size))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi2DeSerializeFMUstate(instance: Instance, bytes: *const u8, size: usize, state: *mut *mut c_void) -> c_int {
-    guarded(instance, "fmi2DeSerializeFMUstate", |c| {
-        let restored = c.instance.deserialize_state(array("fmi2DeSerializeFMUstate", bytes, size)?)?;
-        let slot = state.as_mut().ok_or(EmbError::Fmi { call: "fmi2DeSerializeFMUstate", reason: "null FMU-state pointer".into() })?;
-        if slot.is_null() {
-            *slot = Box::into_raw(Box::new(restored)) as *mut c_void;
-        } else {
-            *(*slot as *mut State) = restored;
-        }
-        Ok(())
-    })
+    guarded(instance, "fmi2DeSerializeFMUstate", |c| states::deserialize(c, "fmi2DeSerializeFMUstate", bytes, size, state))
 }
 
 #[no_mangle]

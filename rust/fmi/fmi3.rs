@@ -5,9 +5,8 @@ use std::ffi::{c_char, c_int, c_void, CStr};
 use std::path::PathBuf;
 
 use embcore::error::EmbError;
-use embcore::fmu::instance::State;
 
-use crate::{array, array_mut, free, get_reals, guarded, set_reals, unsupported, Component, Fmi3Log, Logger, ERROR};
+use crate::{array, array_mut, free, get_reals, guarded, set_reals, states, unsupported, Component, Fmi3Log, Logger, ERROR};
 
 type Instance = *mut c_void;
 type Vr = u32;
@@ -247,75 +246,32 @@ pub unsafe extern "C" fn fmi3DoStep(
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3GetFMUState(instance: Instance, state: *mut *mut c_void) -> c_int {
-    guarded(instance, "fmi3GetFMUState", |c| {
-        let saved = state_slot("fmi3GetFMUState", state)?;
-        if saved.is_null() {
-            *saved = Box::into_raw(Box::new(c.instance.state().clone())) as *mut c_void;
-        } else {
-            *(*saved as *mut State) = c.instance.state().clone();
-        }
-        Ok(())
-    })
-}
-
-unsafe fn state_slot<'a>(call: &'static str, state: *mut *mut c_void) -> Result<&'a mut *mut c_void, EmbError> {
-    state.as_mut().ok_or(EmbError::Fmi { call, reason: "null FMU-state pointer".into() })
-}
-
-unsafe fn state_ref<'a>(call: &'static str, state: *mut c_void) -> Result<&'a State, EmbError> {
-    (state as *const State).as_ref().ok_or(EmbError::Fmi { call, reason: "null FMU state".into() })
+    guarded(instance, "fmi3GetFMUState", |c| states::get(c, "fmi3GetFMUState", state))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SetFMUState(instance: Instance, state: *mut c_void) -> c_int {
-    guarded(instance, "fmi3SetFMUState", |c| c.instance.set_state(state_ref("fmi3SetFMUState", state)?))
+    guarded(instance, "fmi3SetFMUState", |c| states::set(c, "fmi3SetFMUState", state))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3FreeFMUState(instance: Instance, state: *mut *mut c_void) -> c_int {
-    guarded(instance, "fmi3FreeFMUState", |_| {
-        let saved = state_slot("fmi3FreeFMUState", state)?;
-        if !saved.is_null() {
-            drop(Box::from_raw(*saved as *mut State));
-            *saved = std::ptr::null_mut();
-        }
-        Ok(())
-    })
+    guarded(instance, "fmi3FreeFMUState", |_| states::free("fmi3FreeFMUState", state))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SerializedFMUStateSize(instance: Instance, state: *mut c_void, size: *mut usize) -> c_int {
-    guarded(instance, "fmi3SerializedFMUStateSize", |c| {
-        let bytes = c.instance.serialize_state(state_ref("fmi3SerializedFMUStateSize", state)?);
-        *size.as_mut().ok_or(EmbError::Fmi { call: "fmi3SerializedFMUStateSize", reason: "null size pointer".into() })? = bytes.len();
-        Ok(())
-    })
+    guarded(instance, "fmi3SerializedFMUStateSize", |c| states::serialized_size(c, "fmi3SerializedFMUStateSize", state, size))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3SerializeFMUState(instance: Instance, state: *mut c_void, out: *mut u8, size: usize) -> c_int {
-    guarded(instance, "fmi3SerializeFMUState", |c| {
-        let bytes = c.instance.serialize_state(state_ref("fmi3SerializeFMUState", state)?);
-        if bytes.len() != size {
-            return Err(EmbError::Fmi { call: "fmi3SerializeFMUState", reason: format!("size {size}, but the state takes {} bytes (fmi3SerializedFMUStateSize)", bytes.len()) });
-        }
-        array_mut("fmi3SerializeFMUState", out, size)?.copy_from_slice(&bytes);
-        Ok(())
-    })
+    guarded(instance, "fmi3SerializeFMUState", |c| states::serialize(c, "fmi3SerializeFMUState", state, out, size))
 }
 
 #[no_mangle]
 pub unsafe extern "C" fn fmi3DeserializeFMUState(instance: Instance, bytes: *const u8, size: usize, state: *mut *mut c_void) -> c_int {
-    guarded(instance, "fmi3DeserializeFMUState", |c| {
-        let restored = c.instance.deserialize_state(array("fmi3DeserializeFMUState", bytes, size)?)?;
-        let slot = state_slot("fmi3DeserializeFMUState", state)?;
-        if slot.is_null() {
-            *slot = Box::into_raw(Box::new(restored)) as *mut c_void;
-        } else {
-            *(*slot as *mut State) = restored;
-        }
-        Ok(())
-    })
+    guarded(instance, "fmi3DeserializeFMUState", |c| states::deserialize(c, "fmi3DeserializeFMUState", bytes, size, state))
 }
 
 /// Entry points of what this FMU does not offer, each logging why.

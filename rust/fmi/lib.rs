@@ -7,6 +7,7 @@
 
 mod fmi2;
 mod fmi3;
+mod states;
 
 use std::ffi::{c_char, c_int, c_void, CStr, CString};
 use std::panic::{catch_unwind, AssertUnwindSafe};
