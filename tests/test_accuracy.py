@@ -34,9 +34,8 @@ def test_full_order_matches_scipy_radau_on_a_bang_bang_profile(friction: str, in
     assert np.max(np.abs(ours.voltage - ref["voltage"])) < 0.5  # type: ignore[operator]
 
 
-def test_reduced_model_matches_scipy_radau() -> None:
-    torque = clamp_release_cycle(0.3)
-    ours = simulate_open_loop(P, torque, 1e-3, model="reduced", substeps=2)
+def _reduced_radau(torque: np.ndarray) -> np.ndarray:
+    """Clamp force after each sample of the control-oriented model by scipy Radau (rtol 1e-10)."""
 
     def rhs(_t: float, x: np.ndarray, tm: float) -> list[float]:
         friction = embcore.smooth_friction(P, x[0], x[1])
@@ -47,16 +46,61 @@ def test_reduced_model_matches_scipy_radau() -> None:
     for tm in torque:
         x = solve_ivp(rhs, (0.0, 1e-3), x, method="Radau", rtol=1e-10, atol=1e-12, args=(tm,)).y[:, -1]
         forces.append(P.clamp_force(x[0]))
-    rms = np.sqrt(np.mean((ours.clamp_force - np.asarray(forces)) ** 2))
-    assert rms < 2e-3 * np.ptp(forces)
+    return np.asarray(forces)
+
+
+def test_reduced_model_matches_scipy_radau() -> None:
+    # 0.3 s with every phase of the smooth friction's stiff layer at ω = 0: break-away from rest,
+    # a reversal under full torque, coming to rest in the clamp, creeping in static friction.
+    # The layered steps (RK4 outside the layer, located entries, error-controlled SDIRK3 in it)
+    # are within 0.1 N at 1 ms steps and 10⁻⁴ N at 100 µs; fixed SDIRK3 steps at 200 µs are
+    # newtons off (order reduction where the tanh turns).
+    torque = clamp_release_cycle(0.3)
+    reference = _reduced_radau(torque)
+
+    def rms(**options: object) -> float:
+        ours = simulate_open_loop(P, torque, 1e-3, model="reduced", **options)  # type: ignore[arg-type]
+        return float(np.sqrt(np.mean((ours.clamp_force - reference) ** 2)))
+
+    assert np.ptp(reference) > 5_000.0
+    assert rms(substeps=2) < 1e-4
+    assert rms(max_step=1e-3) < 0.1
+    assert rms(max_step=1e-3) > 4.0 * rms(max_step=5e-4)
+    assert rms(substeps=1, integrator="sdirk3") > 1.0
+
+
+def test_full_order_smooth_friction_converges_to_scipy_radau() -> None:
+    # The full model with smooth friction (the current limit in play): the layered steps converge
+    # fast to Radau; fixed SDIRK3 steps stay near 2 N at 1–4 steps per current-loop period.
+    torque = clamp_release_cycle(0.3)
+    ref = simulate_full_order_scipy(P, torque, 1e-3, friction="smooth", rtol=1e-10, atol=1e-12)
+
+    def rms(substeps: int, integrator: str) -> float:
+        ours = simulate_open_loop(P, torque, 1e-3, friction="smooth", substeps=substeps, integrator=integrator)  # type: ignore[arg-type]
+        return float(np.sqrt(np.mean((ours.clamp_force - ref["clamp_force"]) ** 2)))
+
+    assert rms(2, "auto") < 5e-3
+    assert rms(4, "auto") < 2e-4
+    assert rms(4, "sdirk3") > 0.5
+
+
+def test_max_step_is_validated() -> None:
+    torque = np.ones(3)
+    with pytest.raises(embcore.InputError, match="max_step"):
+        simulate_open_loop(P, torque, 1e-3, model="reduced", max_step=0.0)
+    with pytest.raises(embcore.InputError, match="max_step"):
+        simulate_open_loop(P, torque, 1e-3, model="reduced", max_step=float("nan"))
+    with pytest.raises(embcore.InputError, match="max_step applies to model=\"reduced\""):
+        simulate_open_loop(P, torque, 1e-3, model="full", max_step=1e-4)
 
 
 @pytest.mark.parametrize(
-    ("model", "integrator", "order"), [("full", "sdirk3", 3.0), ("full", "auto", 4.0), ("reduced", "auto", 3.0)]
+    ("model", "integrator", "order"),
+    [("full", "sdirk3", 3.0), ("full", "auto", 4.0), ("reduced", "sdirk3", 3.0), ("reduced", "auto", 4.0)],
 )
 def test_global_error_converges_at_the_scheme_order(model: str, integrator: str, order: float) -> None:
     # A smooth case: clamping from 150 rad/s with no stop (no friction switch, no air gap), so
-    # the full model slips throughout: SDIRK3 (order 3), or explicit RK4 with "auto" (order 4).
+    # both models slip throughout: SDIRK3 (order 3), or explicit RK4 with "auto" (order 4).
     # The reduced model has no electrical mode, so it is tested on longer steps (1 ms at n = 1)
     # to stay clear of the Newton-tolerance floor.
     torque = np.r_[np.full(10, 2.0), np.full(10, -1.0)]
@@ -70,8 +114,11 @@ def test_global_error_converges_at_the_scheme_order(model: str, integrator: str,
 
     reference = run(512)
     substeps = np.array([1, 2, 4, 8, 16])
-    errors = [np.max(np.abs(run(int(n)) - reference)) for n in substeps]
-    slope = np.polyfit(np.log(params.current_loop_period / substeps), np.log(errors), 1)[0]
+    errors = np.array([np.max(np.abs(run(int(n)) - reference)) for n in substeps])
+    # Fitted above 10⁻¹⁰ N, where the Newton tolerance and round-off take over (RK4 reaches it).
+    above = errors > 1e-10
+    assert above.sum() >= 3, f"errors {errors}"
+    slope = np.polyfit(np.log(params.current_loop_period / substeps[above]), np.log(errors[above]), 1)[0]
     assert abs(slope - order) < 0.3, f"observed order {slope:.2f}, errors {errors}"
 
 

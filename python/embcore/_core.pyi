@@ -281,6 +281,7 @@ def simulate_open_loop(
     method: _Method = "euler",
     substeps: int = 1,
     integrator: _Integrator = "auto",
+    max_step: float | None = None,
 ) -> dict[str, _F64]: ...
 
 def time_optimal_arc(
@@ -309,6 +310,7 @@ class Plant:
         method: _Method = "euler",
         substeps: int = 1,
         integrator: _Integrator = "auto",
+        max_step: float | None = None,
     ) -> Plant: ...
     def advance(self, torque_reference: float, dt: float) -> None: ...
     def sample(self, torque_reference: float = 0.0) -> dict[str, float]: ...

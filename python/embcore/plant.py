@@ -7,7 +7,8 @@ Models (SPEC §1.4):
     and Karnopp (default) or smooth friction, integrated by the L-stable SDIRK3 scheme with
     event-located stick–slip switching.
 ``"reduced"``
-    The control-oriented model Σemb (3.22)–(3.23), Tm = Tm_ref, smooth friction, SDIRK3.
+    The control-oriented model Σemb (3.22)–(3.23), Tm = Tm_ref, smooth friction: RK4 outside
+    the friction's stiff layer at ω = 0, error-controlled SDIRK3 in it.
 ``"discrete"``
     Σemb,d (3.24)–(3.25): one forward-Euler (or RK4) step of ``dt`` per torque sample.
 """
@@ -109,6 +110,7 @@ def simulate_open_loop(
     method: Method = "euler",
     substeps: int = 1,
     integrator: Integrator = "auto",
+    max_step: float | None = None,
 ) -> OpenLoopResult:
     """Drive an EMB model with a motor-torque-reference sequence.
 
@@ -132,9 +134,16 @@ def simulate_open_loop(
     substeps : int
         Steps per current-loop period (full and reduced models).
     integrator : {"auto", "sdirk3"}
-        Full model: ``"auto"`` takes Karnopp slip phases by explicit RK4 where h·‖J‖∞ ≤ 1 (they
-        are not stiff: h·‖J‖ ≈ 0.3 at 200 µs) and everything else by the L-stable SDIRK3;
-        ``"sdirk3"`` uses SDIRK3 throughout.
+        ``"auto"``: explicit RK4 where the model is not stiff, the L-stable SDIRK3 elsewhere.
+        Full model: Karnopp slip phases by RK4 where h·‖J‖∞ ≤ 1 (h·‖J‖ ≈ 0.3 at 200 µs), smooth
+        friction by SDIRK3. Control-oriented model: RK4 outside the smooth friction's stiff
+        layer about ω = 0 (|eps·ω| below an edge of ≈ 8–10), each entry into it located, and
+        error-controlled SDIRK3 steps in it (10⁻¹⁰ rad, 10⁻⁸ rad/s per step), which resolve a
+        passage through ω = 0 and grow long where the motor rests. ``"sdirk3"`` uses SDIRK3
+        throughout (fixed steps).
+    max_step : float, optional
+        Control-oriented model only: the longest step [s] (default the current-loop period over
+        ``substeps``); 1e-9 to 1 s.
 
     Returns
     -------
@@ -151,7 +160,7 @@ def simulate_open_loop(
     initial = None if x0 is None else as_vector("x0", x0).tolist()
     columns = _core.simulate_open_loop(
         params, samples, float(dt), model=model, x0=initial, friction=friction, method=method, substeps=int(substeps),
-        integrator=integrator,
+        integrator=integrator, max_step=None if max_step is None else float(max_step),
     )
     return OpenLoopResult(
         time=columns["time"],
@@ -190,10 +199,12 @@ class Plant:
         method: Method = "euler",
         substeps: int = 1,
         integrator: Integrator = "auto",
+        max_step: float | None = None,
     ) -> None:
         initial = None if x0 is None else as_vector("x0", x0).tolist()
         self._plant = _core.Plant(
-            params, model, x0=initial, friction=friction, method=method, substeps=int(substeps), integrator=integrator
+            params, model, x0=initial, friction=friction, method=method, substeps=int(substeps), integrator=integrator,
+            max_step=None if max_step is None else float(max_step),
         )
         self.params = params
         self.model = model

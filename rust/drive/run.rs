@@ -282,7 +282,8 @@ mod tests {
     use crate::judder::disc::{BtvScaling, FourierBtv, WheelSpeedProfile};
     use crate::drive::driver::DriverGains;
     use crate::params::EmbParams;
-    use crate::plant::full::{FrictionModel, SlipScheme};
+    use crate::plant::full::FrictionModel;
+    use crate::plant::integrate::StepScheme;
     use crate::plant::open_loop::{ModelKind, Plant};
     use crate::sim::resources::never;
     use crate::sim::schedule::Scheduler;
@@ -291,7 +292,7 @@ mod tests {
 
     fn run(speeds: &[f64], initial_speed: f64) -> Scheduler<DriveRun> {
         let p = EmbParams::optimised();
-        let plant = Plant::new(p, ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: SlipScheme::Auto }, &[0.0, 0.0]).unwrap();
+        let plant = Plant::new(p, ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: StepScheme::Auto }, &[0.0, 0.0]).unwrap();
         let model = ControlModel::new(p, 0.2, 50.0, 0.0).unwrap();
         let curve = SwitchingPolynomial::for_model(&p, p.eps, 700.0).unwrap();
         let ntoc = Ntoc::new(model, NtocGains::default(), curve, NtocLaw::Simplified, BoundaryLayer::Fixed).unwrap();

@@ -9,7 +9,8 @@ use crate::control::controller::Controller;
 use crate::error::{EmbError, Result};
 use crate::judder::Compensator;
 use crate::params::EmbParams;
-use crate::plant::full::{FrictionModel, SlipScheme};
+use crate::plant::full::FrictionModel;
+use crate::plant::integrate::StepScheme;
 use crate::plant::open_loop::ModelKind;
 use crate::sim::rates::whole_multiple;
 use crate::sim::sensors::SensorConfig;
@@ -22,7 +23,7 @@ pub const CONFIG_FORMAT: u32 = 1;
 pub struct PlantModel {
     pub friction: FrictionModel,
     pub substeps: usize,
-    pub scheme: SlipScheme,
+    pub scheme: StepScheme,
 }
 
 impl PlantModel {

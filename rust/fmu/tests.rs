@@ -7,12 +7,13 @@ use crate::control::switching::SwitchingPolynomial;
 use crate::control::ControlModel;
 use crate::error::EmbError;
 use crate::params::EmbParams;
-use crate::plant::full::{FrictionModel, SlipScheme};
+use crate::plant::full::FrictionModel;
+use crate::plant::integrate::StepScheme;
 use crate::plant::open_loop::{simulate_open_loop, Plant};
 use crate::sim::closed_loop::{simulate_closed_loop, ClosedLoop, LoopTiming};
 use crate::sim::sensors::SensorConfig;
 
-const MODEL: PlantModel = PlantModel { friction: FrictionModel::Karnopp, substeps: 1, scheme: SlipScheme::Auto };
+const MODEL: PlantModel = PlantModel { friction: FrictionModel::Karnopp, substeps: 1, scheme: StepScheme::Auto };
 
 fn ntoc(p: &EmbParams) -> Controller {
     let model = ControlModel::new(*p, 0.2, 50.0, 0.0).unwrap();

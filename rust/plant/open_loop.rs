@@ -3,7 +3,8 @@
 
 use nalgebra::Vector2;
 
-use super::full::{periods_in, FrictionModel, FullOrderPlant, FullState, SlipScheme};
+use super::full::{periods_in, FrictionModel, FullOrderPlant, FullState};
+use super::integrate::StepScheme;
 use super::reduced::{DiscreteMethod, DiscretePlant, ReducedPlant};
 use super::stiffness::{clamp_force, motor_angle};
 use crate::error::{check_finite, EmbError, Result};
@@ -14,9 +15,9 @@ use crate::sim::resources::{check_rows, never, Poll, POLL_EVERY};
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub enum ModelKind {
     /// Σemb,sim with the discrete current loop; `substeps` steps per loop period.
-    Full { friction: FrictionModel, substeps: usize, scheme: SlipScheme },
-    /// Σemb with SDIRK3, `substeps` steps per current-loop period.
-    Reduced { substeps: usize },
+    Full { friction: FrictionModel, substeps: usize, scheme: StepScheme },
+    /// Σemb, `substeps` steps per current-loop period or steps of at most `max_step` [s].
+    Reduced { substeps: usize, max_step: Option<f64>, scheme: StepScheme },
     /// Σemb,d, one explicit step per torque sample.
     Discrete { method: DiscreteMethod },
 }
@@ -70,7 +71,7 @@ impl Plant {
                 };
                 Plant::Full(FullOrderPlant::new(params, friction, substeps, initial)?.with_scheme(scheme))
             }
-            ModelKind::Reduced { substeps } => Plant::Reduced(ReducedPlant::new(params, substeps, pair)?),
+            ModelKind::Reduced { substeps, max_step, scheme } => Plant::Reduced(ReducedPlant::new(params, substeps, max_step, scheme, pair)?),
             ModelKind::Discrete { method } => Plant::Discrete(DiscretePlant::new(params, method, pair)?),
         })
     }
@@ -291,7 +292,7 @@ mod tests {
     #[test]
     fn records_n_plus_one_rows() {
         let p = EmbParams::optimised();
-        let model = ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: SlipScheme::Auto };
+        let model = ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: StepScheme::Auto };
         let mut plant = Plant::new(p, model, &[0.0, 0.0]).unwrap();
         let t = simulate_open_loop(&mut plant, &[1.0; 10], 1e-3).unwrap();
         assert_eq!(t.time.len(), 11);
@@ -303,7 +304,7 @@ mod tests {
     #[test]
     fn rejects_bad_inputs() {
         let p = EmbParams::optimised();
-        let model = ModelKind::Reduced { substeps: 1 };
+        let model = ModelKind::Reduced { substeps: 1, max_step: None, scheme: StepScheme::Auto };
         assert!(Plant::new(p, model, &[0.0, 0.0, 0.0]).is_err());
         assert!(Plant::new(p, model, &[f64::NAN, 0.0]).is_err());
         let mut plant = Plant::new(p, model, &[0.0, 0.0]).unwrap();
@@ -326,7 +327,7 @@ mod tests {
     #[test]
     fn a_poll_stops_a_long_hold() {
         let p = EmbParams::optimised();
-        let model = ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: SlipScheme::Auto };
+        let model = ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: StepScheme::Auto };
         let mut plant = Plant::new(p, model, &[0.0, 0.0]).unwrap();
         let mut calls = 0;
         let mut poll = || {

@@ -11,10 +11,11 @@
 use nalgebra::{Matrix2, Matrix3, Vector2, Vector3};
 use num_dual::jacobian;
 
-use super::friction::friction_partials;
+use super::friction::{friction_partials, smooth_layer_edge, static_friction};
 use super::friction::lugre::LuGre;
 use super::scalar::Scalar;
-use super::integrate::{Explicit, ForwardEuler, Integrator, Rhs, Rk4, Sdirk3, Stiff};
+use super::integrate::layered::{advance_layered, LayerStep, Layered, LAYER_STEP_LIMIT};
+use super::integrate::{Explicit, ForwardEuler, Integrator, Rhs, Rk4, Sdirk3, Stiff, StepScheme};
 use super::stiffness::{clamp_force_slope, load_torque};
 use crate::error::{EmbError, Result};
 use crate::params::EmbParams;
@@ -51,6 +52,40 @@ impl Stiff<2> for ReducedRhs<'_> {
         Vector2::new(1e-10, 1e-8)
     }
 }
+
+impl Layered<2> for ReducedRhs<'_> {
+    /// eps·ω.
+    fn layer_coordinate(&self, x: &Vector2<f64>) -> f64 {
+        self.p.eps * x[1]
+    }
+
+    fn layer_edge(&self, x: &Vector2<f64>, h: f64) -> f64 {
+        smooth_layer_edge(self.p, x[0], h, 0.5 * LAYER_STEP_LIMIT, LAYER_ATOL[1])
+    }
+
+    /// h·max(1, ((N + μs)·|F'(θ)| + Tv + 0.65·|Ts − TC|/ωs)/J) plus the tanh's share at the
+    /// edge (half the limit): the second row's sum with |∂level/∂ω| ≤ 0.65·|Ts − TC|/ωs, the
+    /// maximum of 2r/(1 + r²)² being 0.6495 at r = 1/√3.
+    fn outside_stiffness(&self, x: &Vector2<f64>, h: f64) -> f64 {
+        let p = self.p;
+        let slope = clamp_force_slope(p, x[0]).abs();
+        let stribeck = 0.65 * (static_friction(p, x[0]) - p.tc).abs() / p.omega_s;
+        h * (1.0_f64).max(((p.n + p.mu_s) * slope + p.tv + stribeck) / p.j) + 0.5 * LAYER_STEP_LIMIT
+    }
+
+    /// The layer's width 2·edge/eps over |ω'|.
+    fn crossing_time(&self, _: f64, x: &Vector2<f64>, h: f64) -> f64 {
+        2.0 * self.layer_edge(x, h) / (self.p.eps * reduced_rhs(self.p, x, self.torque)[1].abs())
+    }
+
+    fn layer_atol(&self) -> Vector2<f64> {
+        LAYER_ATOL
+    }
+}
+
+/// Local-error tolerance [rad, rad/s] of the steps in the friction's layer (and the speed error
+/// the layer's edge allows an explicit step).
+const LAYER_ATOL: Vector2<f64> = Vector2::new(1e-10, 1e-8);
 
 /// f(x, Tm) = [ω, (−N·Fcl(θ) − T̄f(θ, ω) + Tm)/J] (3.22).
 #[inline]
@@ -115,12 +150,16 @@ fn check_state(x: &Vector2<f64>) -> Result<()> {
     crate::error::check_finite("x0", x.as_slice())
 }
 
-/// The control-oriented model, advanced by SDIRK3 steps no longer than `max_step`.
+/// The control-oriented model, advanced by steps no longer than `max_step`: by
+/// [`advance_layered`] (RK4 outside the friction's stiff layer) under [`StepScheme::Auto`], by
+/// SDIRK3 throughout under [`StepScheme::Implicit`] or with LuGre friction.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ReducedPlant {
     params: EmbParams,
     lugre: Option<LuGre>,
+    scheme: StepScheme,
     max_step: f64,
+    layer: LayerStep,
     state: Vector2<f64>,
     /// z, the LuGre bristle deflection [rad] (0 and unused with the thesis' friction).
     bristle: f64,
@@ -128,8 +167,9 @@ pub struct ReducedPlant {
 }
 
 impl ReducedPlant {
-    /// `substeps` implicit steps per current-loop period bound the step length.
-    pub fn new(params: EmbParams, substeps: usize, initial: Vector2<f64>) -> Result<Self> {
+    /// `substeps` steps per current-loop period bound the step length, or `max_step` [s] if
+    /// given.
+    pub fn new(params: EmbParams, substeps: usize, max_step: Option<f64>, scheme: StepScheme, initial: Vector2<f64>) -> Result<Self> {
         params.validate()?;
         if substeps == 0 || substeps > 10_000 {
             return Err(EmbError::InvalidInput {
@@ -137,9 +177,14 @@ impl ReducedPlant {
                 reason: format!("{substeps}; allowed 1..=10000"),
             });
         }
+        if let Some(step) = max_step {
+            if !(step.is_finite() && (1e-9..=1.0).contains(&step)) {
+                return Err(EmbError::InvalidInput { name: "max_step", reason: format!("{step} s; allowed 1e-9..=1 s") });
+            }
+        }
         check_state(&initial)?;
-        let max_step = params.current_loop_period / substeps as f64;
-        Ok(Self { params, lugre: LuGre::of(&params), max_step, state: initial, bristle: 0.0, time: 0.0 })
+        let max_step = max_step.unwrap_or(params.current_loop_period / substeps as f64);
+        Ok(Self { params, lugre: LuGre::of(&params), scheme, max_step, layer: LayerStep::default(), state: initial, bristle: 0.0, time: 0.0 })
     }
 
     /// z [rad], the LuGre bristle deflection (0 with the thesis' friction).
@@ -180,6 +225,11 @@ impl ReducedPlant {
             return Ok(());
         }
         let rhs = ReducedRhs { p: &self.params, torque };
+        if self.scheme == StepScheme::Auto {
+            self.state = advance_layered(&rhs, self.time, &self.state, dt, self.max_step, &mut self.layer, poll)?;
+            self.time += dt;
+            return Ok(());
+        }
         for k in 0..steps {
             self.state = Sdirk3.step(&rhs, self.time + k as f64 * h, &self.state, h)?;
             if (k as u64 + 1) % POLL_EVERY == 0 {
@@ -239,7 +289,7 @@ mod tests {
         // Tm = 0.5 N·m from the air gap: the motor closes the gap and stops where
         // N·Fcl + friction ≈ Tm (friction at rest is within ±Ts).
         let p = EmbParams::optimised();
-        let mut plant = ReducedPlant::new(p, 1, Vector2::new(-1.0, 0.0)).unwrap();
+        let mut plant = ReducedPlant::new(p, 1, None, StepScheme::Auto, Vector2::new(-1.0, 0.0)).unwrap();
         plant.advance(0.5, 0.5).unwrap();
         let x = plant.state();
         let load = load_torque(&p, x[0]);
@@ -248,10 +298,48 @@ mod tests {
         assert!((0.5 - load).abs() <= ts + 1e-6, "load {load}");
     }
 
+    /// θ and ω after each 1 ms sample of a clamp (3 N·m, 50 ms), a brake that reverses the
+    /// motor (−3 N·m, 40 ms), a hold where it comes to rest (0.5 N·m, 30 ms) and a release
+    /// (−3 N·m, 20 ms) from rest at contact.
+    fn clamp_brake_hold_release(mut plant: ReducedPlant) -> Vec<Vector2<f64>> {
+        let phases = [(50, 3.0), (40, -3.0), (30, 0.5), (20, -3.0)];
+        let mut states = Vec::new();
+        for (samples, torque) in phases {
+            for _ in 0..samples {
+                plant.advance(torque, 1e-3).unwrap();
+                states.push(plant.state());
+            }
+        }
+        states
+    }
+
+    fn largest_force_error(p: &EmbParams, states: &[Vector2<f64>], reference: &[Vector2<f64>]) -> f64 {
+        let force = |x: &Vector2<f64>| crate::plant::stiffness::clamp_force(p, x[0]);
+        states.iter().zip(reference).map(|(x, r)| (force(x) - force(r)).abs()).fold(0.0, f64::max)
+    }
+
+    #[test]
+    fn layered_steps_converge_at_fourth_order_through_reversal_and_rest() {
+        // Against the same scheme at 10 µs, the error falls by ≥ 8 per halving of the step (RK4
+        // outside the layer; the layer's steps error-controlled) and is below 10⁻³ N at 250 µs.
+        // Fixed SDIRK3 steps, an independent scheme, approach the reference slowly (order
+        // reduction across the turn of the tanh): within 0.05 N at 1 µs, off by newtons at 200 µs.
+        let p = EmbParams::optimised();
+        let at_rest = Vector2::new(0.0, 0.0);
+        let layered = |step: f64| clamp_brake_hold_release(ReducedPlant::new(p, 1, Some(step), StepScheme::Auto, at_rest).unwrap());
+        let fixed = |substeps: usize| clamp_brake_hold_release(ReducedPlant::new(p, substeps, None, StepScheme::Implicit, at_rest).unwrap());
+        let reference = layered(1e-5);
+        let errors: Vec<f64> = [1e-3, 5e-4, 2.5e-4].iter().map(|&step| largest_force_error(&p, &layered(step), &reference)).collect();
+        assert!(errors[0] / errors[1] >= 8.0 && errors[1] / errors[2] >= 8.0, "errors {errors:?}");
+        assert!(errors[2] < 1e-3, "errors {errors:?}");
+        assert!(largest_force_error(&p, &fixed(200), &reference) < 0.05);
+        assert!(largest_force_error(&p, &fixed(1), &reference) > 1.0);
+    }
+
     #[test]
     fn rk4_matches_sdirk_on_a_fast_move() {
         let p = EmbParams { eps: 5.0, ..EmbParams::optimised() };
-        let mut implicit = ReducedPlant::new(p, 4, Vector2::new(0.0, 10.0)).unwrap();
+        let mut implicit = ReducedPlant::new(p, 4, None, StepScheme::Implicit, Vector2::new(0.0, 10.0)).unwrap();
         let mut rk4 = DiscretePlant::new(p, DiscreteMethod::Rk4, Vector2::new(0.0, 10.0)).unwrap();
         for _ in 0..100 {
             implicit.advance(3.0, 1e-4).unwrap();

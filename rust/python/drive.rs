@@ -122,7 +122,7 @@ impl PyDriveRun {
         channels: Option<Vec<String>>,
     ) -> PyResult<Self> {
         let p = params_from(params)?;
-        let kind = model_kind(model, friction, "euler", substeps, "auto")?;
+        let kind = model_kind(model, friction, "euler", substeps, "auto", None)?;
         let sensors = sensors.config();
         let controller = controller.inner.clone();
         let compensator = compensator.map(|c| Compensator::Lpv(c.inner.clone()));

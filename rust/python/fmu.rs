@@ -20,7 +20,7 @@ use crate::plant::open_loop::ModelKind;
 static LIBRARY: &[u8] = include_bytes!(env!("EMBCORE_FMI_LIBRARY"));
 
 fn plant_model(friction: &str, substeps: usize, integrator: &str) -> PyResult<PlantModel> {
-    match model_kind("full", friction, "euler", substeps, integrator)? {
+    match model_kind("full", friction, "euler", substeps, integrator, None)? {
         ModelKind::Full { friction, substeps, scheme } => Ok(PlantModel { friction, substeps, scheme }),
         _ => unreachable!("model_kind(\"full\", …) is the full model"),
     }

@@ -163,7 +163,7 @@ impl PyClosedLoopRun {
         channels: Option<Vec<String>>,
     ) -> PyResult<Self> {
         let p = params_from(params)?;
-        let kind = model_kind(model, friction, "euler", substeps, integrator)?;
+        let kind = model_kind(model, friction, "euler", substeps, integrator, None)?;
         let profile = reference_from(reference)?;
         let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
         let sensors = sensors.config();

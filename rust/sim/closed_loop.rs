@@ -145,12 +145,13 @@ mod tests {
     use crate::control::switching::SwitchingPolynomial;
     use crate::control::ControlModel;
     use crate::params::EmbParams;
-    use crate::plant::full::{FrictionModel, SlipScheme};
+    use crate::plant::full::FrictionModel;
+    use crate::plant::integrate::StepScheme;
     use crate::plant::open_loop::ModelKind;
 
     fn ntoc_loop(target: f64) -> ClosedLoop {
         let p = EmbParams::optimised();
-        let plant = Plant::new(p, ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: SlipScheme::Auto }, &[0.0, 0.0]).unwrap();
+        let plant = Plant::new(p, ModelKind::Full { friction: FrictionModel::Karnopp, substeps: 1, scheme: StepScheme::Auto }, &[0.0, 0.0]).unwrap();
         let model = ControlModel::new(p, 0.2, 50.0, 0.0).unwrap();
         let curve = SwitchingPolynomial::for_model(&p, p.eps, 700.0).unwrap();
         let ntoc = Ntoc::new(model, NtocGains::default(), curve, NtocLaw::Simplified, BoundaryLayer::Fixed).unwrap();

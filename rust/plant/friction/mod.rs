@@ -46,6 +46,19 @@ pub fn smooth_friction(p: &EmbParams, motor_angle: f64, motor_speed: f64) -> f64
     smooth_friction_with(p, p.eps, motor_angle, motor_speed)
 }
 
+/// The edge u of the smooth friction's stiff layer |eps·ω| < u for steps of length `h`. Beyond
+/// it the tanh is both tame and spent: its share of h·‖J‖∞, h·eps·level·sech²(eps·ω)/J, is at
+/// most `stiffness`, and what is left of its turn, level·(1 − |tanh(eps·ω)|), changes ω by at most
+/// `speed_tolerance` over a step (so that an explicit step's stages need not resolve it). The
+/// level is the larger of Ts(θ) and TC, the Stribeck level's bound; sech²(u) < 4·e^(−2u) and
+/// 1 − tanh(u) < 2·e^(−2u) make one logarithm a safe edge for both.
+#[inline]
+pub fn smooth_layer_edge(p: &EmbParams, motor_angle: f64, h: f64, stiffness: f64, speed_tolerance: f64) -> f64 {
+    let level = static_friction(p, motor_angle).max(p.tc);
+    let bound = (2.0 / speed_tolerance).max(4.0 * p.eps / stiffness);
+    (0.5 * (bound * level * h / p.j).ln()).max(0.0)
+}
+
 /// (3.12) with an explicit tanh slope, for controllers that need their own smoothing.
 #[inline]
 pub fn smooth_friction_with(p: &EmbParams, eps: f64, motor_angle: f64, motor_speed: f64) -> f64 {

@@ -4,7 +4,8 @@
 use nalgebra::{Matrix3, Vector3};
 
 use crate::params::EmbParams;
-use crate::plant::friction::friction_partials;
+use crate::plant::friction::{friction_partials, smooth_layer_edge, static_friction};
+use crate::plant::integrate::layered::{Layered, LAYER_STEP_LIMIT};
 use crate::plant::integrate::{Rhs, Stiff};
 use crate::plant::stiffness::{clamp_force, clamp_force_slope};
 
@@ -68,6 +69,42 @@ impl Stiff<3> for ArmatureRhs<'_> {
 
     fn newton_atol(&self) -> Vector3<f64> {
         Vector3::new(1e-10, 1e-8, 1e-9)
+    }
+}
+
+/// Local-error tolerance [rad, rad/s, A] of the steps in the smooth friction's layer (and the
+/// speed error the layer's edge allows an explicit step).
+const LAYER_ATOL: Vector3<f64> = Vector3::new(1e-10, 1e-8, 1e-8);
+
+/// The smooth-friction armature (`slip_sign` None) about the tanh's layer at ω = 0.
+impl Layered<3> for ArmatureRhs<'_> {
+    /// eps·ω.
+    fn layer_coordinate(&self, x: &Vector3<f64>) -> f64 {
+        self.p.eps * x[1]
+    }
+
+    fn layer_edge(&self, x: &Vector3<f64>, h: f64) -> f64 {
+        smooth_layer_edge(self.p, x[0], h, 0.5 * LAYER_STEP_LIMIT, LAYER_ATOL[1])
+    }
+
+    /// h·max(1, mechanical, electrical) plus the tanh's share at the edge (half the limit),
+    /// with the rows' sums bounded as in [`slip_jacobian_bound`] but at θ.
+    fn outside_stiffness(&self, x: &Vector3<f64>, h: f64) -> f64 {
+        let p = self.p;
+        let slope = clamp_force_slope(p, x[0]).abs();
+        let stribeck = 0.65 * (static_friction(p, x[0]) - p.tc).abs() / p.omega_s;
+        let mechanical = ((p.n + p.mu_s) * slope + p.tv + stribeck + p.kt) * self.inv.j;
+        let electrical = if self.current_held.is_some() { 0.0 } else { (p.kb + p.rm) * self.inv.lm };
+        h * mechanical.max(electrical).max(1.0) + 0.5 * LAYER_STEP_LIMIT
+    }
+
+    /// The layer's width 2·edge/eps over |ω'|.
+    fn crossing_time(&self, t: f64, x: &Vector3<f64>, h: f64) -> f64 {
+        2.0 * self.layer_edge(x, h) / (self.p.eps * self.rhs(t, x)[1].abs())
+    }
+
+    fn layer_atol(&self) -> Vector3<f64> {
+        LAYER_ATOL
     }
 }
 

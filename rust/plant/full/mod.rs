@@ -12,7 +12,7 @@
 //!
 //! Between samples the mechanics are integrated by [`super::integrate::Hybrid`]: explicit RK4 in
 //! Karnopp slip when a global bound of h·‖J‖∞ is ≤ 1 (the slip ODE is not stiff), SDIRK3 for the
-//! stiff smooth-friction model or when [`SlipScheme::Implicit`] is chosen. With Karnopp friction
+//! stiff smooth-friction model or when [`StepScheme::Implicit`] is chosen. With Karnopp friction
 //! the model is hybrid: *slip* (sign s of ω fixed, a smooth ODE) and *stick* (ω = 0, θ fixed,
 //! the current obeys a linear ODE solved in closed form). Switching is event-driven:
 //! a zero crossing of ω in slip is located by Illinois regula falsi on the step length
@@ -37,7 +37,8 @@ use nalgebra::{Vector3, Vector4};
 use super::friction::static_friction;
 use super::integrate::hybrid::{locate_event, ExplicitSteps, EXPLICIT_STEP_LIMIT};
 use super::friction::lugre::LuGre;
-use super::integrate::{Hybrid, Integrator, Sdirk3};
+use super::integrate::layered::{advance_layered, LayerStep};
+use super::integrate::{Hybrid, Integrator, Sdirk3, StepScheme};
 use super::stiffness::{clamp_force, load_torque};
 use armature::{slip_jacobian_bound, ArmatureRhs, Reciprocals};
 use lugre::LuGreArmatureRhs;
@@ -53,16 +54,6 @@ pub enum FrictionModel {
     Karnopp,
     /// Smooth tanh friction (3.12): continuous, stiff near ω = 0.
     Smooth,
-}
-
-/// How slip phases are integrated.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
-pub enum SlipScheme {
-    /// Explicit RK4 where h·‖J‖∞ ≤ 1 (Karnopp slip), SDIRK3 elsewhere.
-    #[default]
-    Auto,
-    /// SDIRK3 throughout.
-    Implicit,
 }
 
 /// State of the full-order model.
@@ -101,6 +92,9 @@ pub struct FullOrderPlant {
     friction: FrictionModel,
     substeps: usize,
     explicit: ExplicitSteps,
+    /// Smooth friction stepped by [`advance_layered`] (RK4 outside the tanh's layer), with
+    /// the layer's last controlled step length; None: by fixed SDIRK3 steps.
+    layered: Option<LayerStep>,
     state: FullState,
     mode: Mode,
     /// Some(c) while the amplifier holds iq at c·i_max in slip.
@@ -135,8 +129,8 @@ impl FullOrderPlant {
             });
         }
         let lugre = LuGre::of(&params);
-        let mut plant = Self { params, inv: Reciprocals::of(&params), lugre, friction, substeps, explicit: ExplicitSteps::Never, state: initial, mode: Mode::Smooth, current_held: None, time: 0.0 };
-        plant = plant.with_scheme(SlipScheme::Auto);
+        let mut plant = Self { params, inv: Reciprocals::of(&params), lugre, friction, substeps, explicit: ExplicitSteps::Never, layered: None, state: initial, mode: Mode::Smooth, current_held: None, time: 0.0 };
+        plant = plant.with_scheme(StepScheme::Auto);
         plant.mode = plant.initial_mode();
         Ok(plant)
     }
@@ -172,12 +166,13 @@ impl FullOrderPlant {
         &self.params
     }
 
-    /// Choose how slip phases are integrated (default [`SlipScheme::Auto`]).
-    pub fn with_scheme(mut self, scheme: SlipScheme) -> Self {
+    /// Choose how slip phases are integrated (default [`StepScheme::Auto`]).
+    pub fn with_scheme(mut self, scheme: StepScheme) -> Self {
         let h = self.params.current_loop_period / self.substeps as f64;
+        self.layered = (scheme == StepScheme::Auto && self.friction == FrictionModel::Smooth).then(LayerStep::default);
         self.explicit = match (scheme, self.friction) {
-            (SlipScheme::Implicit, _) | (_, FrictionModel::Smooth) => ExplicitSteps::Never,
-            (SlipScheme::Auto, FrictionModel::Karnopp) => match slip_jacobian_bound(&self.params) {
+            (StepScheme::Implicit, _) | (_, FrictionModel::Smooth) => ExplicitSteps::Never,
+            (StepScheme::Auto, FrictionModel::Karnopp) => match slip_jacobian_bound(&self.params) {
                 Some(bound) if h * bound <= EXPLICIT_STEP_LIMIT => ExplicitSteps::Always,
                 _ => ExplicitSteps::Check,
             },
@@ -368,8 +363,11 @@ impl FullOrderPlant {
         };
         let rhs = ArmatureRhs { p: &self.params, inv: &self.inv, voltage, slip_sign: sign, current_held: self.current_held };
         let x0 = Vector3::new(self.state.motor_angle, self.state.motor_speed, self.state.current);
-        // Explicit only in Karnopp slip: `explicit` is `Never` for smooth friction.
-        let x1 = Hybrid(self.explicit).step(&rhs, time, &x0, h)?;
+        // Karnopp slip: RK4 or SDIRK3 per `explicit`; smooth friction: layered or SDIRK3.
+        let x1 = match (&mut self.layered, sign) {
+            (Some(layer), None) => advance_layered(&rhs, time, &x0, h, h, layer, &mut never())?,
+            _ => Hybrid(self.explicit).step(&rhs, time, &x0, h)?,
+        };
         let limit = self.params.i_max;
         let reaching = (self.current_held.is_none() && x1[2].abs() > limit).then(|| x1[2].signum());
         // Without the current limit in play only the speed can cross (the common, fast case).

@@ -81,15 +81,31 @@ pub fn locate_event<S, I: Integrator<S, N>, const N: usize>(
     margin: impl Fn(&SVector<f64, N>) -> f64,
     tolerance: f64,
 ) -> Result<(f64, SVector<f64, N>)> {
-    let (mut a, mut fa) = (0.0, margin(x0));
-    let (mut b, mut fb) = (h, margin(x1));
-    let mut xb = *x1;
+    let restep = |tau: f64| -> Result<(f64, SVector<f64, N>)> {
+        let x = scheme.step(sys, t, x0, tau)?;
+        Ok((margin(&x), x))
+    };
+    locate_root(restep, (margin(x0), margin(x1), *x1), h, tolerance)
+}
+
+/// τ ∈ (0, h] where `margin_at(τ)` = (margin, state) reaches 0, by Illinois regula falsi from
+/// the bracket's margins at 0 (≥ 0) and at h (< 0, with the state there); converged where
+/// |margin| ≤ `tolerance` or the bracket is down to 1e-14·h. Returns τ and the state there
+/// (the bracket's negative end if the search does not converge).
+pub fn locate_root<X: Copy>(
+    margin_at: impl Fn(f64) -> Result<(f64, X)>,
+    (start, end, end_state): (f64, f64, X),
+    h: f64,
+    tolerance: f64,
+) -> Result<(f64, X)> {
+    let (mut a, mut fa) = (0.0, start);
+    let (mut b, mut fb) = (h, end);
+    let mut xb = end_state;
     let mut side = 0;
     for _ in 0..60 {
         let tau = if fa - fb > 0.0 { b - fb * (b - a) / (fb - fa) } else { 0.5 * (a + b) };
         let tau = tau.clamp(a + 1e-3 * (b - a), b - 1e-3 * (b - a));
-        let x = scheme.step(sys, t, x0, tau)?;
-        let f = margin(&x);
+        let (f, x) = margin_at(tau)?;
         if f.abs() <= tolerance || (b - a) <= 1e-14 * h.max(1e-300) {
             return Ok((tau, x));
         }

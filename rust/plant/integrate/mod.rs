@@ -14,8 +14,9 @@
 //! Schemes: [`ForwardEuler`], [`Rk4`] and [`Rk4Paired`] (the same RK4 with its stage sum in
 //! another order: kept so that each call site keeps its rounding), [`BackwardEuler`],
 //! [`Sdirk3`], [`linearly_implicit_euler`] (increments for a diagonal mass matrix, used by the
-//! vehicle corner) and [`Hybrid`] (RK4 where h·‖J‖∞ is small, SDIRK3 elsewhere, with the
-//! event location of [`hybrid::locate_event`]).
+//! vehicle corner), [`Hybrid`] (RK4 where h·‖J‖∞ is small, SDIRK3 elsewhere, with the
+//! event location of [`hybrid::locate_event`]) and [`layered::advance_layered`] (RK4 outside a
+//! thin stiff layer, SDIRK3 in it, the entries located).
 
 use nalgebra::{SMatrix, SVector};
 
@@ -24,6 +25,7 @@ use crate::error::Result;
 pub mod backward_euler;
 pub mod forward_euler;
 pub mod hybrid;
+pub mod layered;
 pub mod linearly_implicit_euler;
 pub mod rk4;
 pub mod sdirk3;
@@ -33,6 +35,17 @@ pub use forward_euler::ForwardEuler;
 pub use hybrid::{ExplicitSteps, Hybrid};
 pub use rk4::{Rk4, Rk4Paired};
 pub use sdirk3::Sdirk3;
+
+/// How a model with stiff and non-stiff phases is stepped.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+pub enum StepScheme {
+    /// Explicit RK4 where the model is not stiff (h·‖J‖∞ ≤ 1: Karnopp slip, smooth friction
+    /// outside its layer at ω = 0), SDIRK3 elsewhere; see [`Hybrid`] and [`layered`].
+    #[default]
+    Auto,
+    /// SDIRK3 throughout.
+    Implicit,
+}
 
 /// A right-hand side x' = f(t, x).
 ///

@@ -29,6 +29,27 @@ fn stages<S: Rhs<N>, const N: usize>(sys: &S, t: f64, x: &SVector<f64, N>, h: f6
     [k1, k2, k3, k4]
 }
 
+impl Rk4 {
+    /// One step and the states its stages 2–4 are evaluated at (x + h/2·k1, x + h/2·k2,
+    /// x + h·k3), for a caller that must know where the step has looked.
+    #[inline]
+    pub fn advance_with_stage_states<S: Rhs<N>, const N: usize>(
+        sys: &S,
+        t: f64,
+        x: &SVector<f64, N>,
+        h: f64,
+    ) -> (SVector<f64, N>, [SVector<f64, N>; 3]) {
+        let k1 = sys.rhs(t, x);
+        let x2 = x + k1 * (0.5 * h);
+        let k2 = sys.rhs(t + 0.5 * h, &x2);
+        let x3 = x + k2 * (0.5 * h);
+        let k3 = sys.rhs(t + 0.5 * h, &x3);
+        let x4 = x + k3 * h;
+        let k4 = sys.rhs(t + h, &x4);
+        (x + (k1 + k2 * 2.0 + k3 * 2.0 + k4) * (h / 6.0), [x2, x3, x4])
+    }
+}
+
 impl<S: Rhs<N>, const N: usize> Explicit<S, N> for Rk4 {
     #[inline]
     fn advance(&self, sys: &S, t: f64, x: &SVector<f64, N>, h: f64) -> SVector<f64, N> {

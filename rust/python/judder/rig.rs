@@ -57,7 +57,7 @@ impl PyJudderRun {
                 EmbModel::Linear(guarded(|| LinearEmb::new(p, c.kp, c.kd, c.k_bar, compensator_period, force))?)
             }
             "full" | "reduced" => {
-                let kind = model_kind(model, friction, "euler", substeps, "auto")?;
+                let kind = model_kind(model, friction, "euler", substeps, "auto", None)?;
                 let controller = controller
                     .ok_or_else(|| InputError::new_err(format!("model = {model:?} needs a clamp-force controller")))?
                     .inner

@@ -10,11 +10,12 @@ use pyo3::types::PyDict;
 use crate::python::errors::{guarded, guarded_polled, InputError};
 use crate::python::params::params_from;
 use crate::error::check_finite;
-use crate::plant::full::{FrictionModel, SlipScheme};
+use crate::plant::full::FrictionModel;
+use crate::plant::integrate::StepScheme;
 use crate::plant::open_loop::{self, ModelKind, Plant};
 use crate::plant::reduced::DiscreteMethod;
 
-pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: usize, integrator: &str) -> PyResult<ModelKind> {
+pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: usize, integrator: &str, max_step: Option<f64>) -> PyResult<ModelKind> {
     let friction = match friction {
         "karnopp" => FrictionModel::Karnopp,
         "smooth" => FrictionModel::Smooth,
@@ -25,20 +26,19 @@ pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: us
         "rk4" => DiscreteMethod::Rk4,
         other => return Err(InputError::new_err(format!("method = {other:?}; allowed \"euler\" or \"rk4\""))),
     };
+    let scheme = match integrator {
+        "auto" => StepScheme::Auto,
+        "sdirk3" => StepScheme::Implicit,
+        other => return Err(InputError::new_err(format!("integrator = {other:?}; allowed \"auto\" or \"sdirk3\""))),
+    };
+    if max_step.is_some() && model != "reduced" {
+        return Err(InputError::new_err(format!(
+            "max_step applies to model=\"reduced\" only, not {model:?} (the full model steps within its current-loop periods: use substeps)"
+        )));
+    }
     match model {
-        "full" => {
-            let scheme = match integrator {
-                "auto" => SlipScheme::Auto,
-                "sdirk3" => SlipScheme::Implicit,
-                other => {
-                    return Err(InputError::new_err(format!(
-                        "integrator = {other:?}; allowed \"auto\" or \"sdirk3\""
-                    )))
-                }
-            };
-            Ok(ModelKind::Full { friction, substeps, scheme })
-        }
-        "reduced" => Ok(ModelKind::Reduced { substeps }),
+        "full" => Ok(ModelKind::Full { friction, substeps, scheme }),
+        "reduced" => Ok(ModelKind::Reduced { substeps, max_step, scheme }),
         "discrete" => Ok(ModelKind::Discrete { method }),
         other => Err(InputError::new_err(format!(
             "model = {other:?}; allowed \"full\", \"reduced\" or \"discrete\""
@@ -48,7 +48,7 @@ pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: us
 
 /// Run `torque` (held `dt` each) through a model; returns a dict of 1-D float64 columns.
 #[pyfunction]
-#[pyo3(signature = (params, torque, dt, *, model="full", x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto"))]
+#[pyo3(signature = (params, torque, dt, *, model="full", x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto", max_step=None))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_open_loop<'py>(
     py: Python<'py>,
@@ -61,9 +61,10 @@ pub fn simulate_open_loop<'py>(
     method: &str,
     substeps: usize,
     integrator: &str,
+    max_step: Option<f64>,
 ) -> PyResult<Bound<'py, PyDict>> {
     let p = params_from(params)?;
-    let kind = model_kind(model, friction, method, substeps, integrator)?;
+    let kind = model_kind(model, friction, method, substeps, integrator, max_step)?;
     let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
     let torque = torque
         .as_slice()
@@ -102,7 +103,7 @@ pub struct PyPlant {
 #[pymethods]
 impl PyPlant {
     #[new]
-    #[pyo3(signature = (params, model="full", *, x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto"))]
+    #[pyo3(signature = (params, model="full", *, x0=None, friction="karnopp", method="euler", substeps=1, integrator="auto", max_step=None))]
     fn new(
         params: &Bound<'_, PyAny>,
         model: &str,
@@ -111,9 +112,10 @@ impl PyPlant {
         method: &str,
         substeps: usize,
         integrator: &str,
+        max_step: Option<f64>,
     ) -> PyResult<Self> {
         let p = params_from(params)?;
-        let kind = model_kind(model, friction, method, substeps, integrator)?;
+        let kind = model_kind(model, friction, method, substeps, integrator, max_step)?;
         let x0 = x0.unwrap_or_else(|| vec![0.0, 0.0]);
         let plant = guarded(|| Plant::new(p, kind, &x0))?;
         Ok(Self { initial: plant.clone(), plant, time: 0.0 })
