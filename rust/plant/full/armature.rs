@@ -74,7 +74,7 @@ impl Stiff<3> for ArmatureRhs<'_> {
 
 /// Local-error tolerance [rad, rad/s, A] of the steps in the smooth friction's layer (and the
 /// speed error the layer's edge allows an explicit step).
-const LAYER_ATOL: Vector3<f64> = Vector3::new(1e-10, 1e-8, 1e-8);
+const LAYER_ATOL: Vector3<f64> = Vector3::new(1e-10, 1e-8, 1e-6);
 
 /// The smooth-friction armature (`slip_sign` None) about the tanh's layer at ω = 0.
 impl Layered<3> for ArmatureRhs<'_> {

@@ -8,7 +8,7 @@
 //! layer, so that they are accurate up to there. In
 //! the layer the step is the L-stable SDIRK3, which damps the layer's fast transient and follows
 //! its slow manifold (the motor resting or creeping in static friction), with its length
-//! controlled by step doubling: where the motor passes through the layer (a reversal, a
+//! controlled by its embedded error estimate: where the motor passes through the layer (a reversal, a
 //! break-away) the tanh turns within a microsecond and the step shrinks to it; where the motor
 //! rests the step grows to the whole remaining interval. Fixed SDIRK3 steps across the turn, as
 //! in [`super::Sdirk3`] alone, make errors that fall neither fast nor steadily with the step
@@ -33,7 +33,7 @@ pub trait Layered<const N: usize>: Stiff<N> {
     fn outside_stiffness(&self, x: &SVector<f64, N>, h: f64) -> f64;
     /// The time x would take to cross the layer at its present rate (steps of length `h`):
     /// the first step in the layer is a fraction of it, so that a passage through the layer is
-    /// resolved (step doubling cannot see a turn that all its steps jump over alike).
+    /// resolved (an error estimate cannot see a turn that the step jumps over).
     fn crossing_time(&self, t: f64, x: &SVector<f64, N>, h: f64) -> f64;
     /// Absolute local-error tolerance per component of an SDIRK3 step in the layer.
     fn layer_atol(&self) -> SVector<f64, N>;
@@ -129,12 +129,11 @@ const MAX_REJECTIONS: usize = 60;
 /// The most a step in the layer may move the layer's coordinate, as a share of the edge.
 const LAYER_MOVE: f64 = 0.5;
 
-/// One SDIRK3 step of at most `remaining`, its length controlled by step doubling: the local
-/// error of two half steps is (two − one)/(2³ − 1); accepted where it is within
+/// One SDIRK3 step of at most `remaining`, its length controlled by its embedded error
+/// estimate ([`Sdirk3::step_with_error`], order h³): accepted where the estimate is within
 /// [`Layered::layer_atol`] and the step moved the layer's coordinate by at most [`LAYER_MOVE`]
-/// of the `edge` (a turn of the tanh inside a step that every step of the doubling jumps over
-/// alike escapes the estimate, as at a break-away from rest), the half steps' state kept.
-/// Returns the state and the length taken.
+/// of the `edge` (a turn of the tanh inside a step can escape the estimate, as at a break-away
+/// from rest). Returns the state and the length taken.
 fn controlled_step<S: Layered<N>, const N: usize>(
     sys: &S,
     t: f64,
@@ -149,16 +148,17 @@ where
     let atol = sys.layer_atol();
     let mut h = if layer.0 > 0.0 { layer.0.min(remaining) } else { remaining };
     for _ in 0..MAX_REJECTIONS {
-        let one = Sdirk3.step(sys, t, x, h)?;
-        let half = Sdirk3.step(sys, t, x, 0.5 * h)?;
-        let two = Sdirk3.step(sys, t + 0.5 * h, &half, 0.5 * h)?;
-        let error = (0..N).map(|i| (two[i] - one[i]).abs() / (7.0 * atol[i])).fold(0.0, f64::max);
-        let moved = (sys.layer_coordinate(&two) - sys.layer_coordinate(x)).abs() / (LAYER_MOVE * edge.max(1.0));
-        let factor = if error > 0.0 { 0.9 * error.powf(-0.25) } else { 4.0 };
+        let Ok((next, estimate)) = Sdirk3::step_with_error(sys, t, x, h) else {
+            h *= 0.5; // Newton failed: a shorter step
+            continue;
+        };
+        let error = (0..N).map(|i| estimate[i].abs() / atol[i]).fold(0.0, f64::max);
+        let moved = (sys.layer_coordinate(&next) - sys.layer_coordinate(x)).abs() / (LAYER_MOVE * edge.max(1.0));
+        let factor = if error > 0.0 { 0.9 * error.powf(-1.0 / 3.0) } else { 4.0 };
         let factor = if moved > 1.0 { factor.min(0.9 / moved) } else { factor };
         if error <= 1.0 && moved <= 1.0 {
             layer.0 = h * factor.clamp(0.2, 4.0);
-            return Ok((two, h));
+            return Ok((next, h));
         }
         h *= factor.clamp(0.1, 0.9);
     }

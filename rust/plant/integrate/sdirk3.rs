@@ -30,6 +30,9 @@ const C2: f64 = (1.0 + GAMMA) / 2.0;
 const A21: f64 = C2 - GAMMA;
 const B1: f64 = -(6.0 * GAMMA * GAMMA - 16.0 * GAMMA + 1.0) / 4.0;
 const B2: f64 = (6.0 * GAMMA * GAMMA - 20.0 * GAMMA + 5.0) / 4.0;
+/// The embedded order-2 weights (b̂1, b̂2, 0): Σb̂ = 1, Σb̂·c = 1/2 on stages 1 and 2.
+const E2: f64 = (0.5 - GAMMA) / (C2 - GAMMA);
+const E1: f64 = 1.0 - E2;
 const NEWTON_RTOL: f64 = 1e-10;
 const SIMPLIFIED_ITERATIONS: usize = 8;
 const FULL_ITERATIONS: usize = 40;
@@ -155,6 +158,16 @@ fn sdirk3_step<S: Stiff<N>, const N: usize>(sys: &S, t: f64, x0: &SVector<f64, N
 where
     Const<N>: DimMin<Const<N>, Output = Const<N>>,
 {
+    sdirk3_stages(sys, t, x0, h).map(|(x1, _)| x1)
+}
+
+/// The step's result and the estimate of its local error: the difference from the embedded
+/// order-2 solution, filtered by (I − hγ·J)⁻¹ so that stiff components, which the L-stable step
+/// damps, do not inflate it (Hairer & Wanner, Sec. IV.8).
+fn sdirk3_stages<S: Stiff<N>, const N: usize>(sys: &S, t: f64, x0: &SVector<f64, N>, h: f64) -> Option<(SVector<f64, N>, SVector<f64, N>)>
+where
+    Const<N>: DimMin<Const<N>, Output = Const<N>>,
+{
     let hg = h * GAMMA;
     let atol = sys.newton_atol();
     let slope = sys.rhs(t, x0);
@@ -174,8 +187,21 @@ where
     let k2 = (y2 - base2) / hg;
     let base3 = x0 + k1 * (h * B1) + k2 * (h * B2);
     let y3 = solve_stage(t + h, &base3, base3 + k2 * hg)?;
+    let k3 = (y3 - base3) / hg;
+    let error = inverse * ((k1 * (B1 - E1) + k2 * (B2 - E2) + k3 * GAMMA) * h);
     // Stiffly accurate: the last stage is the step's result.
-    Some(y3)
+    Some((y3, error))
+}
+
+impl Sdirk3 {
+    /// One step of size h without halving, with its filtered local-error estimate (of order
+    /// h³), for a caller that controls the step length; an error if Newton fails.
+    pub fn step_with_error<S: Stiff<N>, const N: usize>(sys: &S, t: f64, x: &SVector<f64, N>, h: f64) -> Result<(SVector<f64, N>, SVector<f64, N>)>
+    where
+        Const<N>: DimMin<Const<N>, Output = Const<N>>,
+    {
+        sdirk3_stages(sys, t, x, h).ok_or_else(|| EmbError::Integration { time: t, reason: format!("Newton failed in a step of {h:.3e} s") })
+    }
 }
 
 impl<S: Stiff<N>, const N: usize> Integrator<S, N> for Sdirk3
@@ -234,6 +260,20 @@ mod tests {
         // The same with a forcing the stage times must follow: x ends near cos(1).
         let y = sdirk3_step(&ProtheroRobinson(-1e9), 0.0, &SVector::<f64, 1>::new(2.0), 1.0).unwrap();
         assert!((y[0] - 1.0_f64.cos()).abs() < 1e-7, "{}", y[0]);
+    }
+
+    #[test]
+    fn error_estimate_is_third_order_and_small_for_stiff_modes() {
+        // On x' = −x the estimate falls by ≈ 8 per halving of h; on x' = −10⁹·x the filter keeps
+        // it near zero (the step damps that mode exactly as it should).
+        let one = SVector::<f64, 1>::new(1.0);
+        let estimates: Vec<f64> = [0.1, 0.05, 0.025].iter().map(|&h| Sdirk3::step_with_error(&Linear(-1.0), 0.0, &one, h).unwrap().1[0].abs()).collect();
+        for pair in estimates.windows(2) {
+            let ratio = pair[0] / pair[1];
+            assert!((6.5..9.5).contains(&ratio), "estimates {estimates:?}");
+        }
+        let (_, stiff) = Sdirk3::step_with_error(&Linear(-1e9), 0.0, &one, 1e-3).unwrap();
+        assert!(stiff[0].abs() < 1e-5, "{}", stiff[0]);
     }
 
     #[test]
