@@ -1,0 +1,36 @@
+"""Smoke version of benchmarks/peers.py (embcore against CasADi; the full run and its figures:
+benchmarks/README.md)."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+pytest.importorskip("casadi")
+
+SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "peers.py"
+
+
+def test_the_peers_benchmark_runs_and_embcore_is_the_accurate_side() -> None:
+    run = subprocess.run(
+        [sys.executable, str(SCRIPT), "--quick", "--only", "reduced", "--only", "lookup"],
+        capture_output=True, text=True, check=True, timeout=600,
+    )
+    result = json.loads(run.stdout.strip().splitlines()[-1])
+    reduced, lookup = result["rows"]["reduced"], result["rows"]["lookup"]
+    # Accuracy does not depend on the machine: embcore's layered steps are within 0.1 N RMS of
+    # Radau at its coarsest (1 ms) and within 10⁻³ N at 200 µs, where CasADi's RK4 at up to 10
+    # steps per sample stays above 0.5 N (the tanh's layer at ω = 0 is stiff for it).
+    embcore_errors = [error for _, error in reduced["fronts"]["embcore"]]
+    casadi_errors = [error for _, error in reduced["fronts"]["casadi_rk4"]]
+    assert max(embcore_errors) < 0.1 and min(embcore_errors) < 1e-3
+    assert min(casadi_errors) > 0.5
+    assert all(math.isfinite(t) and t > 0.0 for t, _ in reduced["fronts"]["embcore"])
+    # Both table lookups interpolate the same table the same way (where CasADi's values are right).
+    assert any(row.get("agree") for row in lookup)
+    assert all(row["max_abs_diff"] < 1e-9 for row in lookup if "note" not in row and "batch_x" not in row["casadi"])
