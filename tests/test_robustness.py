@@ -28,15 +28,28 @@ def _interrupt_after(seconds: float) -> threading.Timer:
     return timer
 
 
-@pytest.mark.parametrize("model", ["full", "reduced"])
-def test_a_huge_hold_stops_on_ctrl_c(model: str, default_sigint: None) -> None:
+@pytest.mark.parametrize(("model", "integrator"), [("full", "auto"), ("reduced", "sdirk3")])
+def test_a_huge_hold_stops_on_ctrl_c(model: str, integrator: str, default_sigint: None) -> None:
     # 3 samples of 1e9 s: minutes of work that ignored Ctrl-C; the core now polls every ~1 ms.
     timer = _interrupt_after(0.3)
     start = time.perf_counter()
     with pytest.raises(KeyboardInterrupt):
-        embcore.simulate_open_loop(P, np.ones(3), 1e9, model=model)  # type: ignore[arg-type]
+        embcore.simulate_open_loop(P, np.ones(3), 1e9, model=model, integrator=integrator)  # type: ignore[arg-type]
     timer.join()
     assert time.perf_counter() - start < 0.3 + 1.0
+
+
+def test_the_layered_reduced_model_rests_through_a_huge_hold_in_long_steps() -> None:
+    # With its default steps the control-oriented model crosses the air gap and clamps in 200 µs
+    # RK4 steps, then rests in static friction, where the layer's controlled SDIRK3 steps grow to
+    # the whole sample: 3 samples of 1e9 s take milliseconds and end at the torque balance
+    # N·Fcl = Tm (the smooth friction's creep has run its course).
+    start = time.perf_counter()
+    result = embcore.simulate_open_loop(P, np.ones(3), 1e9, model="reduced")
+    assert time.perf_counter() - start < 5.0
+    assert np.all(np.isfinite(result.motor_angle)) and np.all(result.clamp_force >= 0.0)
+    assert P.N * result.clamp_force[-1] == pytest.approx(1.0, rel=1e-6)
+    assert abs(result.motor_speed[-1]) < 1e-9
 
 
 def test_a_long_closed_loop_chunk_stops_on_ctrl_c(default_sigint: None, tmp_path: Path) -> None:
