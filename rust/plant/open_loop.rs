@@ -129,6 +129,27 @@ impl Plant {
         }
     }
 
+    /// θ [rad], ω [rad/s] and Fcl(θ) [N] now, as in [`Self::sample`] but without the current
+    /// loop's output (what the sensors read).
+    #[inline]
+    pub fn mechanics(&self) -> (f64, f64, f64) {
+        let (theta, omega) = match self {
+            Plant::Full(p) => {
+                let s = p.state();
+                (s.motor_angle, s.motor_speed)
+            }
+            Plant::Reduced(p) => {
+                let x = p.state();
+                (x[0], x[1])
+            }
+            Plant::Discrete(p) => {
+                let x = p.state();
+                (x[0], x[1])
+            }
+        };
+        (theta, omega, clamp_force(self.params(), theta))
+    }
+
     /// The plant's outputs now, with the command about to be applied.
     pub fn sample(&self, torque_reference: f64) -> PlantSample {
         let limit = self.params().tm_max;

@@ -13,7 +13,7 @@ use crate::control::controller::Controller;
 use crate::control::reference::{ForceReference, ReferenceProfile};
 use crate::error::{EmbError, Result};
 use crate::io::schema::CHANNELS;
-use crate::plant::open_loop::Plant;
+use crate::plant::open_loop::{Plant, PlantSample};
 
 /// Loop rates as integer multiples of the current-loop period.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -65,6 +65,25 @@ impl ClosedLoop {
         let emb = Emb::new(plant, controller, sensors, control_period)?;
         Ok(Self { emb, reference, timing, held_reference: ForceReference::default() })
     }
+
+    /// Append the row of plant sample `s`, taken at `time`.
+    #[inline]
+    fn push_row(&self, time: f64, s: &PlantSample, out: &mut Columns) {
+        let m = self.emb.measurement();
+        out.push(&[
+            time,
+            self.held_reference.clamp_force,
+            s.clamp_force,
+            m.clamp_force,
+            s.motor_angle,
+            s.motor_speed,
+            m.motor_speed,
+            self.emb.command(),
+            s.motor_torque,
+            self.emb.current(s),
+            s.voltage.unwrap_or(f64::NAN),
+        ]);
+    }
 }
 
 impl System for ClosedLoop {
@@ -97,7 +116,7 @@ impl System for ClosedLoop {
                 if !(s.motor_angle.is_finite() && s.motor_speed.is_finite()) {
                     return Err(EmbError::Integration { time, reason: "the state left the finite numbers".into() });
                 }
-                self.record(time, out)?;
+                self.push_row(time, &s, out);
             }
         }
         Ok(())
@@ -110,20 +129,7 @@ impl System for ClosedLoop {
 
     fn record(&mut self, time: f64, out: &mut Columns) -> Result<()> {
         let s = self.emb.sample();
-        let m = self.emb.measurement();
-        out.push(&[
-            time,
-            self.held_reference.clamp_force,
-            s.clamp_force,
-            m.clamp_force,
-            s.motor_angle,
-            s.motor_speed,
-            m.motor_speed,
-            self.emb.command(),
-            s.motor_torque,
-            self.emb.current(&s),
-            s.voltage.unwrap_or(f64::NAN),
-        ]);
+        self.push_row(time, &s, out);
         Ok(())
     }
 

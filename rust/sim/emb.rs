@@ -60,8 +60,8 @@ impl Emb {
     /// Sample the sensors and run the controller on `reference`; the command is held until the next call.
     #[inline]
     pub fn control(&mut self, reference: &ForceReference) {
-        let s = self.plant.sample(self.command);
-        self.measurement = self.sensors.measure(s.motor_angle, s.motor_speed, s.clamp_force);
+        let (motor_angle, motor_speed, clamp_force) = self.plant.mechanics();
+        self.measurement = self.sensors.measure(motor_angle, motor_speed, clamp_force);
         self.command = self.controller.step(&self.measurement, reference);
     }
 
@@ -79,7 +79,7 @@ impl Emb {
 
     #[inline]
     pub fn clamp_force(&self) -> f64 {
-        self.sample().clamp_force
+        self.plant.mechanics().2
     }
 
     /// The held torque command Tm_ref [N·m].

@@ -78,6 +78,7 @@ pub struct Sensors {
 }
 
 /// Zero-mean Gaussian noise of standard deviation `std` from `rng` (no draw when `std` is 0).
+#[inline]
 pub fn gaussian(rng: &mut ChaCha8Rng, std: f64) -> f64 {
     if std > 0.0 {
         let z: f64 = StandardNormal.sample(rng);
@@ -87,6 +88,7 @@ pub fn gaussian(rng: &mut ChaCha8Rng, std: f64) -> f64 {
     }
 }
 
+#[inline]
 fn quantise(value: f64, quantum: f64) -> f64 {
     if quantum > 0.0 {
         (value / quantum).round() * quantum
@@ -103,6 +105,7 @@ impl Sensors {
     }
 
     /// Sample the true (θ, ω, Fcl).
+    #[inline]
     pub fn measure(&mut self, motor_angle: f64, motor_speed: f64, clamp_force: f64) -> Measurement {
         let c = self.config;
         let force = quantise(clamp_force + gaussian(&mut self.rng, c.force_noise_std), c.force_quantum);

@@ -17,7 +17,7 @@
 use nalgebra::{Const, DimMin, SVector};
 
 use super::hybrid::{locate_root, EXPLICIT_STEP_LIMIT};
-use super::{Integrator, Rk4, Sdirk3, Stiff};
+use super::{Rk4, Sdirk3, Stiff};
 use crate::error::{EmbError, Result};
 use crate::sim::resources::{Poll, POLL_EVERY};
 
