@@ -12,9 +12,15 @@ What it measures
   ``simulate_closed_loop`` call (the loop runs in Rust). Baseline: the same plant and the same
   Rust controller driven from a Python loop (``embcore.Plant.advance`` + ``Controller.step``
   once per force-loop period). Reported: both real-time factors and their ratio.
+* **The loop's own cost**: ``simulate_closed_loop(P, ntoc, Step(2 or 20 kN), 2.0,
+  control_rate=1000, record_rate=1000)`` against ``simulate_open_loop(P, its torque_reference,
+  1e-3)``, the same plant driven by the same torque (their clamp forces are checked equal), best
+  of 20 each, the controller built once outside the timing (``Ntoc(P)`` alone costs ≈ 0.5 ms,
+  more than the 2 s open-loop run: its switching-curve fit).
 
-Goals of the issue: NTOC step ≤ 50 ns, closed loop ≥ 2000× real time on one core; printed as
-pass/fail, nothing asserted. Shared 2-core machine: ratios are the evidence.
+Goal (issue 18): the closed loop ≤ 1.3× the open-loop plant, a ratio measured in one run
+(absolute step times and real-time factors move with the machine: they are printed, not judged).
+Printed as pass/fail, nothing asserted.
 
 Usage: ``python benchmarks/control.py [--quick]``; the last line is one JSON object.
 """
@@ -42,6 +48,7 @@ from embcore.control import (
     Piecewise,
     ScheduledLayer,
     TimeOptimalFeedback,
+    Step,
     simulate_closed_loop,
 )
 
@@ -86,6 +93,17 @@ def python_loop(duration: float) -> float:
     return time.perf_counter() - start
 
 
+def closed_over_open(controller: object, target: float, repeats: int = 20) -> float:
+    """Best-of wall time of the 2 s closed loop at `target` over that of the open-loop plant
+    driven by the closed loop's own torque sequence."""
+    run = lambda: simulate_closed_loop(P, controller, Step(target), 2.0, control_rate=1000, record_rate=1000)  # noqa: E731
+    torque = np.ascontiguousarray(run().torque_reference[:-1])
+    assert np.array_equal(embcore.simulate_open_loop(P, torque, 1e-3).clamp_force, run().clamp_force)
+    closed = min(_timed(run) for _ in range(repeats))
+    opened = min(_timed(lambda: embcore.simulate_open_loop(P, torque, 1e-3)) for _ in range(repeats))
+    return closed / opened
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="short runs (smoke test)")
@@ -114,16 +132,21 @@ def main() -> None:
         print(f"  {name:<30} {ns:8.1f} ns")
     ntoc_ns = per_step["simplified NTOC (5.31)"]
     print(f"  {'pure-Python simplified NTOC':<30} {python_ns:8.1f} ns   ratio {python_ns / ntoc_ns:,.0f}x")
-    print(f"  goal NTOC <= 50 ns: {'pass' if ntoc_ns <= 50 else 'FAIL'}")
 
-    reference = mixed_reference(duration)
-    simulate_closed_loop(P, Ntoc(P), reference, 0.1)
-    ours = min(_timed(lambda: simulate_closed_loop(P, Ntoc(P), reference, duration)) for _ in range(3))
+    reference, ntoc = mixed_reference(duration), Ntoc(P)
+    simulate_closed_loop(P, ntoc, reference, 0.1)
+    ours = min(_timed(lambda: simulate_closed_loop(P, ntoc, reference, duration)) for _ in range(3))
     baseline = python_loop(duration)
     print(f"\nClosed loop, {duration:g} s mixed reference, force loop 1 kHz, current loop 5 kHz, full-order plant")
     print(f"  Rust loop (simulate_closed_loop)     {ours:8.3f} s   real time {duration / ours:8.0f}x")
     print(f"  Python loop over Plant + Controller  {baseline:8.3f} s   real time {duration / baseline:8.0f}x")
-    print(f"  ratio {baseline / ours:.1f}x; goal real time >= 2000x: {'pass' if duration / ours >= 2000 else 'FAIL'}")
+    print(f"  ratio {baseline / ours:.1f}x")
+    loop_cost = {f"{target / 1e3:g} kN": closed_over_open(ntoc, target) for target in (2e3, 20e3)}
+    print("\nThe loop's own cost: closed loop / open-loop plant on the same torque (2 s, 1 kHz)")
+    for name, ratio in loop_cost.items():
+        print(f"  {name:6s} step: {ratio:5.2f}x")
+    worst = max(loop_cost.values())
+    print(f"  goal <= 1.3x: {'pass' if worst <= 1.3 else 'FAIL'}")
     print(json.dumps({
         "benchmark": "control",
         "quick": args.quick,
@@ -134,8 +157,8 @@ def main() -> None:
         "closed_loop_realtime_factor": round(duration / ours, 1),
         "python_loop_realtime_factor": round(duration / baseline, 1),
         "ratio_vs_python_loop": round(baseline / ours, 2),
-        "goal_ntoc_step_met": ntoc_ns <= 50,
-        "goal_realtime_met": duration / ours >= 2000,
+        "closed_over_open_loop": {k: round(v, 3) for k, v in loop_cost.items()},
+        "goal_closed_over_open_met": worst <= 1.3,
     }))
 
 
