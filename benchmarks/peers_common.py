@@ -17,9 +17,9 @@ DT = 1e-3  # the torque samples [s]
 T = TypeVar("T")
 
 
-def best(run: Callable[[], T], repeats: int) -> tuple[float, T]:
+def best(run: Callable[[], T], repeats: int) -> tuple[float, T | None]:
     """The least wall time of `repeats` calls of `run` and its last result."""
-    times, out = [], run()
+    times, out = [], None
     for _ in range(repeats):
         t0 = time.perf_counter()
         out = run()

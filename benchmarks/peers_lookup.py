@@ -47,6 +47,7 @@ from numpy.typing import NDArray
 import embcore
 from embcore.control import MpcSettings, build_nmpc_table
 from embcore.control.mpc import ProportionalLaw, Table, build_table, thesis_layout
+from peers_common import best
 
 P = embcore.Params.optimised()
 F64 = NDArray[np.float64]
@@ -63,15 +64,6 @@ def random_queries(n: int, seed: int = 0, beyond: float = 0.0) -> F64:
     rng = np.random.default_rng(seed)
     ranges = [(0.0, 30e3), (0.0, 33e3), (-330.0, 330.0), (-3.0, 3.0)]
     return np.column_stack([rng.uniform(lo - beyond * (hi - lo), hi + beyond * (hi - lo), n) for lo, hi in ranges])
-
-
-def best(run: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    times, out = [], None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = run()
-        times.append(time.perf_counter() - t0)
-    return min(times), out
 
 
 def lookup_rows(quick: bool, nmpc: bool = False, points: int | None = None) -> list[dict[str, Any]]:

@@ -49,6 +49,7 @@ from numpy.typing import NDArray
 
 import embcore
 from embcore import _core
+from peers_common import best
 from embcore.control import MpcSettings, Nmpc, nmpc_cost, nmpc_solve, nmpc_solve_batch
 
 P = embcore.Params.optimised()
@@ -76,15 +77,6 @@ def _state_cost(theta: Any, omega: Any, ref: Any, weight: float) -> Any:
     f = _force(theta)
     penalty = (ca.fmax(0, f - S.force_limit) / S.force_scale) ** 2 + ca.fmax(0, ca.fabs(omega) - S.speed_limit) ** 2
     return weight * ((f - ref) / S.force_scale) ** 2 + S.constraint_weight * penalty
-
-
-def _best(call: Callable[[], Any], repeats: int) -> tuple[float, Any]:
-    best, out = np.inf, None
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        out = call()
-        best = min(best, time.perf_counter() - t0)
-    return best, out
 
 
 @dataclass
@@ -118,13 +110,13 @@ class Peer:
 
     def solve(self, s: State, start: dict[str, F64], repeats: int, warm: bool) -> tuple[float, bool, dict[str, F64]]:
         f = self.warm if warm and self.warm is not None else self.solver
-        best, out = _best(lambda: f(p=list(s), **start, **self.bounds), repeats)
+        fastest, out = best(lambda: f(p=list(s), **start, **self.bounds), repeats)
         r = {k: np.array(v).ravel() for k, v in out.items()}
         try:
             ok = bool(f.stats()["success"])
         except RuntimeError:  # sqpmethod can leave an unreadable status after a failed QP
             ok = False
-        return best, ok and bool(np.all(np.isfinite(self.levels(r["x"])))), r
+        return fastest, ok and bool(np.all(np.isfinite(self.levels(r["x"])))), r
 
 
 def build_peers(jit: bool) -> list[Peer | str]:
@@ -202,7 +194,7 @@ def cold_problems(n: int, repeats: int) -> tuple[list[State], F64, F64, int]:
 def cold_times(states: list[State], repeats: int) -> F64:
     """embcore's ``nmpc_solve`` per Python call [s], per state the least of `repeats`."""
     return np.array([
-        _best(partial(nmpc_solve, P, S, s[3], motor_angle=s[0], motor_speed=s[1], previous_torque=s[2]), repeats)[0] for s in states
+        best(partial(nmpc_solve, P, S, s[3], motor_angle=s[0], motor_speed=s[1], previous_torque=s[2]), repeats)[0] for s in states
     ])
 
 
