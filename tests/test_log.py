@@ -148,8 +148,10 @@ def killed(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, float]:
 def test_killed_run_leaves_a_readable_log(killed: tuple[Path, float], capsys: pytest.CaptureFixture[str]) -> None:
     path, simulated = killed
     frame, warning = read_damaged(path)
-    # Everything up to the last flushed chunk (≤ 1 s simulated before the kill) survives.
-    assert frame["time"].max() >= simulated - 0.5 - 1.0 - 1e-9
+    # Everything up to the last chunk the writer thread flushed survives: the simulation waits
+    # for one flush before it asks for the next, so at most two flush periods (1 s each) and the
+    # chunk in hand (0.5 s) are lost.
+    assert frame["time"].max() >= simulated - 0.5 - 2.0 - 1e-9
     assert np.all(np.diff(frame["time"].to_numpy()) > 0)
     assert warning is not None and "ends without its summary" in warning and "embcore log recover" in warning
     assert f"read the intact prefix: {frame.height} rows, t ≤ {frame['time'][-1]!r} s" in warning

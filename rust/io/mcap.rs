@@ -1,15 +1,21 @@
 //! The MCAP log writer (zstd-compressed chunks, protobuf messages, see [`super::schema`]).
 //!
-//! The writer is fed column chunks while the simulation runs and keeps only the rows of one
-//! unfinished block in memory, so memory is bounded for any run length. Every `flush_period`
-//! of simulated time it closes the current MCAP chunk and flushes the file, so a killed process
-//! leaves a file whose chunks up to that point are intact (read back by [`super::read`]). A log
-//! is created exclusively: an existing file is never overwritten.
+//! The writer is fed column chunks while the simulation runs. It hands them to a writer thread,
+//! which encodes the blocks, compresses the chunks and writes the file, so that the compression
+//! overlaps the simulation instead of adding to it. The hand-over is a bounded queue and the
+//! thread keeps only the rows of one unfinished block, so memory is bounded for any run length.
+//! Every `flush_period` of simulated time the thread closes the current MCAP chunk and flushes the
+//! file, and the simulation waits for the previous flush before it asks for the next one, so a
+//! killed process leaves a file intact up to at most two flush periods before the kill (read back
+//! by [`super::read`]). A log is created exclusively: an existing file is never overwritten.
 
 use std::borrow::Cow;
 use std::collections::BTreeMap;
 use std::fs::{File, OpenOptions};
 use std::io::{BufWriter, ErrorKind, Write};
+use std::sync::mpsc::{sync_channel, Receiver, SyncSender};
+use std::sync::Mutex;
+use std::thread::JoinHandle;
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
@@ -83,30 +89,45 @@ pub(super) fn create_new(path: &str) -> Result<File> {
     })
 }
 
-/// How every embcore log is written: zstd chunks of at most 4 MiB, all CRCs and indexes.
+/// How every embcore log is written: zstd chunks of at most 4 MiB, all CRCs and indexes. zstd runs
+/// in the calling thread: its own worker threads (the `mcap` crate's default, one per CPU) are
+/// created and joined for every chunk, which cost more than the compression of a 1 s chunk.
 pub(super) fn write_options() -> WriteOptions {
     WriteOptions::new()
         .compression(Some(mcap::Compression::Zstd))
         .compression_level(1)
+        .compression_threads(0)
         .chunk_size(Some(4 << 20))
         .profile("")
         .library(concat!("embcore ", env!("CARGO_PKG_VERSION")))
 }
 
-/// Streams named columns (closed-loop runs, drive cycles: a [`LogLayout`]) into an MCAP file.
+/// What the simulation hands to the writer thread.
+enum Job {
+    /// Rows, one column per layout channel.
+    Columns(Vec<Vec<f64>>),
+    /// Close the current chunk and flush the file; acknowledged on the flush channel.
+    Flush,
+    /// Write the remaining rows and the summary, flush, and stop.
+    Finish,
+}
+
+/// Jobs queued before the simulation waits for the writer thread (each one chunk of rows).
+const QUEUE: usize = 4;
+
+/// Streams named columns (closed-loop runs, drive cycles: a [`LogLayout`]) into an MCAP file
+/// through a writer thread ([`BlockWriter`]).
 pub struct LogWriter {
     path: String,
-    /// None once finished (its file flushed and closed).
-    writer: Option<Writer<BufWriter<File>>>,
-    block_channel: u16,
-    preview_channel: u16,
-    options: LogOptions,
-    layout: LogLayout,
-    mask: Vec<bool>,
-    pending: Vec<Vec<f64>>,
-    sample: Vec<u8>,
+    channels: usize,
+    /// None once finished or failed.
+    jobs: Option<SyncSender<Job>>,
+    /// The thread's flush acknowledgements (in a mutex only to make the writer `Sync`).
+    flushed: Mutex<Receiver<()>>,
+    worker: Option<JoinHandle<Result<()>>>,
+    flush_period: f64,
+    flush_pending: bool,
     rows: u64,
-    sequence: u32,
     last_flush: f64,
     finished: bool,
 }
@@ -118,7 +139,8 @@ impl LogWriter {
         Self::create_with_layout(path, scenario, metadata, options, CLOSED_LOOP)
     }
 
-    /// As [`Self::create`] for any layout.
+    /// As [`Self::create`] for any layout. The file, its schemas, attachment and metadata are
+    /// written before this returns (so a bad path is reported here); the rows by the thread.
     pub fn create_with_layout(
         path: &str,
         scenario: &str,
@@ -126,6 +148,127 @@ impl LogWriter {
         options: LogOptions,
         layout: LogLayout,
     ) -> Result<Self> {
+        let flush_period = options.flush_period;
+        let blocks = BlockWriter::create(path, scenario, metadata, options, layout)?;
+        let (jobs, queue) = sync_channel(QUEUE);
+        let (acknowledge, flushed) = sync_channel(1);
+        let worker = std::thread::Builder::new()
+            .name("embcore-log".into())
+            .spawn(move || blocks.serve(&queue, &acknowledge))
+            .map_err(|e| log_error(path, format!("cannot start the writer thread: {e}")))?;
+        Ok(Self {
+            path: path.into(),
+            channels: layout.channels.len(),
+            jobs: Some(jobs),
+            flushed: Mutex::new(flushed),
+            worker: Some(worker),
+            flush_period,
+            flush_pending: false,
+            rows: 0,
+            last_flush: 0.0,
+            finished: false,
+        })
+    }
+
+    /// Append rows given as one slice per layout channel, in layout order (all of equal length);
+    /// the writer thread writes full blocks and preview samples, and flushes once per flush
+    /// period of the rows' time.
+    pub fn append_columns(&mut self, columns: &[&[f64]]) -> Result<()> {
+        if self.finished {
+            return Err(log_error(&self.path, "append after finish"));
+        }
+        let rows = columns.first().map_or(0, |c| c.len());
+        if columns.len() != self.channels || columns.iter().any(|c| c.len() != rows) {
+            return Err(log_error(&self.path, format!("append needs {} columns of equal length", self.channels)));
+        }
+        if rows == 0 {
+            return Ok(());
+        }
+        self.send(Job::Columns(columns.iter().map(|c| c.to_vec()).collect()))?;
+        self.rows += rows as u64;
+        let t = columns[0][rows - 1];
+        if t - self.last_flush >= self.flush_period {
+            self.last_flush = t;
+            if self.flush_pending {
+                self.flush_pending = false;
+                let acknowledged = self.flushed.get_mut().map_or(false, |f| f.recv().is_ok());
+                if !acknowledged {
+                    return Err(self.failure());
+                }
+            }
+            self.send(Job::Flush)?;
+            self.flush_pending = true;
+        }
+        Ok(())
+    }
+
+    fn send(&mut self, job: Job) -> Result<()> {
+        let sent = self.jobs.as_ref().map(|jobs| jobs.send(job).is_ok());
+        match sent {
+            Some(true) => Ok(()),
+            Some(false) => Err(self.failure()),
+            None => Err(log_error(&self.path, "the log is finished")),
+        }
+    }
+
+    /// The writer thread stopped early: its error (and the log takes no more rows).
+    fn failure(&mut self) -> EmbError {
+        self.finished = true;
+        self.jobs = None;
+        match self.worker.take().map(JoinHandle::join) {
+            Some(Ok(Err(e))) => e,
+            Some(Err(_)) => log_error(&self.path, "the writer thread panicked"),
+            _ => log_error(&self.path, "the writer thread stopped"),
+        }
+    }
+
+    /// Write the remaining rows and the summary; the file is complete when this returns.
+    pub fn finish(&mut self) -> Result<()> {
+        if self.finished {
+            return Ok(());
+        }
+        self.send(Job::Finish)?;
+        self.finished = true;
+        self.jobs = None;
+        match self.worker.take().map(JoinHandle::join) {
+            Some(Ok(done)) => done,
+            Some(Err(_)) => Err(log_error(&self.path, "the writer thread panicked")),
+            None => Ok(()),
+        }
+    }
+
+    /// Rows handed to the log so far.
+    pub fn rows(&self) -> u64 {
+        self.rows
+    }
+}
+
+impl Drop for LogWriter {
+    /// A log dropped unfinished is completed (remaining rows and summary), as `finish` would.
+    fn drop(&mut self) {
+        if !self.finished {
+            let _ = self.finish();
+        }
+    }
+}
+
+/// The writer thread's side: blocks, previews and chunks of one log.
+struct BlockWriter {
+    path: String,
+    writer: Writer<BufWriter<File>>,
+    block_channel: u16,
+    preview_channel: u16,
+    options: LogOptions,
+    layout: LogLayout,
+    mask: Vec<bool>,
+    pending: Vec<Vec<f64>>,
+    sample: Vec<u8>,
+    rows: u64,
+    sequence: u32,
+}
+
+impl BlockWriter {
+    fn create(path: &str, scenario: &str, metadata: &BTreeMap<String, String>, options: LogOptions, layout: LogLayout) -> Result<Self> {
         let mask = options.mask(&layout)?;
         if options.rows_per_block == 0 || options.preview_every == 0 || !(options.flush_period > 0.0) {
             return Err(EmbError::InvalidInput {
@@ -156,7 +299,7 @@ impl LogWriter {
         writer.flush().map_err(err)?;
         Ok(Self {
             path: path.into(),
-            writer: Some(writer),
+            writer,
             block_channel,
             preview_channel,
             options,
@@ -166,9 +309,24 @@ impl LogWriter {
             sample: Vec::new(),
             rows: 0,
             sequence: 0,
-            last_flush: 0.0,
-            finished: false,
         })
+    }
+
+    /// Take jobs until `Finish` (or until the log is dropped: then finish too); the first error
+    /// ends the thread and is its result.
+    fn serve(mut self, jobs: &Receiver<Job>, flushed: &SyncSender<()>) -> Result<()> {
+        while let Ok(job) = jobs.recv() {
+            match job {
+                Job::Columns(columns) => self.append(columns)?,
+                Job::Flush => {
+                    self.writer.flush().map_err(|e| self.err(e))?;
+                    // The simulation may have stopped waiting (finished): nothing to tell.
+                    let _ = flushed.try_send(());
+                }
+                Job::Finish => break,
+            }
+        }
+        self.finish()
     }
 
     fn err(&self, e: mcap::McapError) -> EmbError {
@@ -180,27 +338,16 @@ impl LogWriter {
         self.sequence
     }
 
-    /// Append rows given as one slice per layout channel, in layout order (all of equal length);
-    /// writes full blocks and preview samples, and flushes once per flush period.
-    pub fn append_columns(&mut self, columns: &[&[f64]]) -> Result<()> {
-        if self.finished {
-            return Err(log_error(&self.path, "append after finish"));
-        }
-        let rows = columns.first().map_or(0, |c| c.len());
-        if columns.len() != self.layout.channels.len() || columns.iter().any(|c| c.len() != rows) {
-            return Err(log_error(&self.path, format!("append needs {} columns of equal length", self.layout.channels.len())));
-        }
+    fn append(&mut self, columns: Vec<Vec<f64>>) -> Result<()> {
         for (target, source) in self.pending.iter_mut().zip(columns) {
-            target.extend_from_slice(source);
+            if target.is_empty() {
+                *target = source;
+            } else {
+                target.extend_from_slice(&source);
+            }
         }
         while self.pending_rows() >= self.options.rows_per_block {
             self.write_block(self.options.rows_per_block)?;
-        }
-        if let Some(&t) = columns[0].last() {
-            if t - self.last_flush >= self.options.flush_period {
-                self.last_flush = t;
-                self.writer()?.flush().map_err(|e| self.err(e))?;
-            }
         }
         Ok(())
     }
@@ -228,7 +375,7 @@ impl LogWriter {
             log_time,
             publish_time: log_time,
         };
-        self.writer()?.write_to_known_channel(&header, &block.encode_to_vec()).map_err(|e| self.err(e))?;
+        self.writer.write_to_known_channel(&header, &block.encode_to_vec()).map_err(|e| self.err(e))?;
         self.rows += count as u64;
         Ok(())
     }
@@ -247,37 +394,21 @@ impl LogWriter {
                     log_time: time_ns,
                     publish_time: time_ns,
                 };
-                let sample = std::mem::take(&mut self.sample);
-                let written = self.writer()?.write_to_known_channel(&header, &sample);
-                self.sample = sample;
-                written.map_err(|e| self.err(e))?;
+                self.writer.write_to_known_channel(&header, &self.sample).map_err(|e| log_error(&self.path, e))?;
             }
         }
         Ok(())
     }
 
-    /// Write the remaining rows and the summary; the file is complete afterwards.
-    pub fn finish(&mut self) -> Result<()> {
-        if self.finished {
-            return Ok(());
-        }
+    /// Write the remaining rows and the summary, and flush the file.
+    fn finish(mut self) -> Result<()> {
         let remaining = self.pending_rows();
         if remaining > 0 {
             self.write_block(remaining)?;
         }
-        self.finished = true;
-        self.writer()?.finish().map_err(|e| self.err(e))?;
+        self.writer.finish().map_err(|e| self.err(e))?;
         // The summary and footer sit in the buffer until it is flushed: flush now, not on drop.
-        let mut file = self.writer.take().map(Writer::into_inner);
-        file.as_mut().map_or(Ok(()), |f| f.flush()).map_err(|e| log_error(&self.path, e))
-    }
-
-    fn writer(&mut self) -> Result<&mut Writer<BufWriter<File>>> {
-        let path = &self.path;
-        self.writer.as_mut().ok_or_else(|| log_error(path, "the log is finished"))
-    }
-
-    pub fn rows(&self) -> u64 {
-        self.rows + self.pending_rows() as u64
+        let path = self.path;
+        self.writer.into_inner().flush().map_err(|e| log_error(&path, e))
     }
 }

@@ -93,3 +93,42 @@ fn foreign_and_truncated_files() {
     std::fs::remove_file(&path).ok();
 }
 
+
+#[test]
+fn a_killed_writer_leaves_every_row_before_the_previous_flush() {
+    let path = temp("flushed");
+    let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), LogOptions { flush_period: 0.2, ..Default::default() }).unwrap();
+    // Chunks of 0.1 s: a flush is asked for after rows 200, 400, 600; asking for the third waits
+    // until the second (rows < 400) is on disk, whatever the thread has done since.
+    for chunk in 0..6 {
+        append(&mut writer, &columns(100, chunk * 100)).unwrap();
+    }
+    let read = read_log(&path, None, None, None).unwrap();
+    assert!(read.warning.is_some());
+    assert!(read.columns[0].1.len() >= 400, "{} rows on disk", read.columns[0].1.len());
+    writer.finish().unwrap();
+    assert_eq!(read_log(&path, None, None, None).unwrap().columns[0].1.len(), 600);
+    std::fs::remove_file(&path).ok();
+}
+
+#[test]
+fn a_dropped_writer_completes_its_log() {
+    let path = temp("dropped");
+    let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), LogOptions::default()).unwrap();
+    append(&mut writer, &columns(1234, 0)).unwrap();
+    drop(writer);
+    let read = read_log(&path, None, None, None).unwrap();
+    assert!(read.warning.is_none());
+    assert_eq!(read.columns[0].1.len(), 1234);
+    std::fs::remove_file(&path).ok();
+}
+
+#[test]
+fn an_append_after_finish_is_an_error() {
+    let path = temp("after");
+    let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), LogOptions::default()).unwrap();
+    writer.finish().unwrap();
+    assert!(append(&mut writer, &columns(3, 0)).unwrap_err().to_string().contains("append after finish"));
+    assert!(writer.finish().is_ok());
+    std::fs::remove_file(&path).ok();
+}
