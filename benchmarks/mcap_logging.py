@@ -6,9 +6,10 @@ One hour of simulated closed loop (full-order plant, current loop 5 kHz, force l
 scheduled-layer NTOC on clamp/release cycles every 10 s), each case in its own subprocess:
 
 * wall time **with** all channels logged at 1 kHz and at 5 kHz (``embcore.run.run_scenario``;
-  the MCAP writer runs in Rust in the simulation thread) and, as the baseline, **without**
-  logging at the same record rate (the same rows still reach Python, so the difference is the
-  cost of the log);
+  the MCAP writer's thread encodes, compresses and writes while the simulation runs) and, as the
+  baseline, **without** logging at the same record rate (the same rows still reach Python, so
+  the difference is the cost of the log); each the best of ``--repeat`` runs, the logged and
+  unlogged runs alternating;
 * the ratio logged / unlogged, the file size, and the peak RSS of the process
   (``resource.getrusage``: ``ru_maxrss``);
 * ``embcore.read_log`` of each log: wall time and throughput in samples/s (one sample = one
@@ -75,14 +76,20 @@ def _child(code: str, *args: str) -> dict[str, float]:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--quick", action="store_true", help="60 s simulated instead of 3600 s")
+    parser.add_argument("--repeat", type=int, default=3, help="runs of each case; the best is kept (default 3)")
     args = parser.parse_args()
     duration = 60.0 if args.quick else 3600.0
     with tempfile.TemporaryDirectory() as folder:
         rows = []
         for rate in (1000.0, 5000.0):
             path = str(Path(folder) / f"bench-{rate:.0f}.mcap")
-            base = _child(CASE, str(duration), str(rate), "")
-            logged = _child(CASE, str(duration), str(rate), path)
+            bases, logs = [], []
+            for _ in range(args.repeat):
+                bases.append(_child(CASE, str(duration), str(rate), ""))
+                Path(path).unlink(missing_ok=True)
+                logs.append(_child(CASE, str(duration), str(rate), path))
+            base = min(bases, key=lambda r: r["wall"])
+            logged = min(logs, key=lambda r: r["wall"])
             read = _child(READ, path)
             rows.append((rate, base, logged, os.path.getsize(path), read))
     print(f"Logging benchmark: {duration:g} s simulated, full-order plant, current loop 5 kHz, force loop 1 kHz")

@@ -20,7 +20,8 @@ of the output's sign (clamping anti-wind-up); vq is held over the period.
 * **embcore**: ``simulate_open_loop(P, torque, 1e-3, model="full", friction="smooth",
   substeps=s)``, s = 1, 2, 4, 8, 16 steps per period by its default integrator (RK4 outside the
   friction's stiff layer at ω = 0, located entries, error-controlled SDIRK3 in it), and the fixed
-  SDIRK3 steps of ``integrator="sdirk3"`` (s = 1, 4, 16) for comparison;
+  SDIRK3 steps of ``integrator="sdirk3"`` (s = 1, 4, 16) for comparison; and the fixed RK4
+  steps of ``integrator="rk4"`` (s = 1, 2, 4, 8: CasADi RK4's scheme, part of embcore's front);
 * **CasADi RK4**: the same equations as an SX graph, k = 1, 2, 4, …, 64 RK4 steps per period (``--quick``: to 32) with
   the PI and saturation in the graph, 5 periods per sample, ``mapaccum`` over the samples,
   JIT-compiled with ``-O3``;
@@ -61,6 +62,7 @@ from peers_common import DT, F64, best, clamp_force, time_at  # noqa: E402
 from profiles import clamp_release_cycle  # noqa: E402
 
 from embcore import Params, simulate_open_loop  # noqa: E402
+from embcore.plant import Integrator  # noqa: E402
 
 I_MAX_OFF = 1e4  # [A]: a current limit the profile never reaches
 LEVELS = (10.0, 2.0, 1.0, 0.5, 0.1)
@@ -168,7 +170,7 @@ def measure(seconds: float, repeats: int, rk4_steps: tuple[int, ...]) -> dict[st
     p = Params.optimised().replace(i_max=I_MAX_OFF)
     torque = clamp_release_cycle(seconds)
 
-    def embcore(friction: Literal["smooth", "karnopp"], substeps: int, integrator: Literal["auto", "sdirk3"] = "auto") -> F64:
+    def embcore(friction: Literal["smooth", "karnopp"], substeps: int, integrator: Integrator = "auto") -> F64:
         return simulate_open_loop(p, torque, DT, model="full", friction=friction, substeps=substeps, integrator=integrator).clamp_force
 
     def rms(force: F64, truth: F64) -> float:
@@ -188,6 +190,8 @@ def measure(seconds: float, repeats: int, rk4_steps: tuple[int, ...]) -> dict[st
 
     for s in (1, 2, 4, 8, 16):
         point("embcore", f"embcore smooth layered, {s}/period", partial(embcore, "smooth", s), truth, repeats)
+    for s in (1, 2, 4, 8):
+        point("embcore", f"embcore smooth fixed RK4, {s}/period", partial(embcore, "smooth", s, "rk4"), truth, repeats)
     for s in (1, 4, 16):
         point("embcore_fixed_sdirk3", f"embcore smooth fixed SDIRK3, {s}/period", partial(embcore, "smooth", s, "sdirk3"), truth, repeats)
     for k in rk4_steps:

@@ -11,8 +11,10 @@ The control-oriented model (3.22) with smooth friction (3.12), driven by ``secon
 * **embcore**: ``simulate_open_loop(P, torque, 1e-3, model="reduced", friction="smooth", ...)``
   with its default integrator (RK4 outside the friction's stiff layer at ω = 0, located entries,
   error-controlled SDIRK3 in it), steps of at most ``max_step`` = 1, 0.5, 0.25 ms and the
-  current-loop period over ``substeps`` = 1, 2 (200, 100 µs); and the fixed SDIRK3 steps of
-  ``integrator="sdirk3"`` (1, 4, 16 per 200 µs) for comparison;
+  current-loop period over ``substeps`` = 1, 2 (200, 100 µs); the fixed RK4 steps of
+  ``integrator="rk4"`` (``max_step`` 1, 0.5, 0.2, 0.1 ms: CasADi RK4's scheme, part of embcore's
+  front); and the fixed SDIRK3 steps of ``integrator="sdirk3"`` (1, 4, 16 per 200 µs) for
+  comparison;
 * **CasADi RK4**: the same equations as an SX graph, ``k`` classical RK4 steps per sample,
   ``mapaccum`` over the samples, JIT-compiled with ``-O3`` (k = 1, 2, 5, 10, 20);
 * **CasADi CVODES**: ``integrator("cvodes")`` per sample in ``mapaccum`` (reltol 1e-6, 1e-8).
@@ -124,6 +126,8 @@ def reduced_rows(quick: bool, seconds: float | None = None, repeats: int | None 
         point("embcore", f"embcore layered, max_step {step * 1e3:g} ms", embcore(max_step=step))
     for substeps in (1, 2):
         point("embcore", f"embcore layered, {substeps} per 200 µs", embcore(substeps=substeps))
+    for step in (1e-3, 5e-4, 2e-4, 1e-4):
+        point("embcore", f"embcore fixed RK4, max_step {step * 1e3:g} ms", embcore(max_step=step, integrator="rk4"))
     for substeps in (1, 4, 16):
         point("embcore_fixed_sdirk3", f"embcore fixed SDIRK3, {substeps} per 200 µs", embcore(substeps=substeps, integrator="sdirk3"))
     for steps in (1, 2, 5, 10) if quick else (1, 2, 5, 10, 20):

@@ -84,6 +84,25 @@ def test_full_order_smooth_friction_converges_to_scipy_radau() -> None:
     assert rms(4, "sdirk3") > 0.5
 
 
+def test_fixed_rk4_steps_trade_accuracy_for_speed_on_smooth_friction() -> None:
+    # integrator="rk4": fixed RK4 steps throughout, the stiff layer at ω = 0 included. One step per
+    # sample of the control-oriented model is the discrete model with RK4, bit for bit; against
+    # Radau the error stays bounded (newtons, not divergence) and is far above the layered steps'.
+    torque = clamp_release_cycle(0.3)
+    reference = _reduced_radau(torque)
+    rk4 = simulate_open_loop(P, torque, 1e-3, model="reduced", friction="smooth", integrator="rk4", max_step=1e-3)
+    discrete = simulate_open_loop(P, torque, 1e-3, model="discrete", method="rk4")
+    assert rk4.clamp_force.view(np.uint64).tolist() == discrete.clamp_force.view(np.uint64).tolist()
+    for step in (1e-3, 2e-4):
+        force = simulate_open_loop(P, torque, 1e-3, model="reduced", integrator="rk4", max_step=step).clamp_force
+        error = float(np.sqrt(np.mean((force - reference) ** 2)))
+        assert 0.1 < error < 30.0, (step, error)
+    full = simulate_open_loop(P, torque, 1e-3, friction="smooth", integrator="rk4")
+    ref = simulate_full_order_scipy(P, torque, 1e-3, friction="smooth", rtol=1e-10, atol=1e-12)
+    assert np.all(np.isfinite(full.clamp_force)) and np.all(full.clamp_force >= 0.0)
+    assert float(np.sqrt(np.mean((full.clamp_force - ref["clamp_force"]) ** 2))) < 30.0
+
+
 def test_max_step_is_validated() -> None:
     torque = np.ones(3)
     with pytest.raises(embcore.InputError, match="max_step"):
@@ -96,7 +115,7 @@ def test_max_step_is_validated() -> None:
 
 @pytest.mark.parametrize(
     ("model", "integrator", "order"),
-    [("full", "sdirk3", 3.0), ("full", "auto", 4.0), ("reduced", "sdirk3", 3.0), ("reduced", "auto", 4.0)],
+    [("full", "sdirk3", 3.0), ("full", "auto", 4.0), ("full", "rk4", 4.0), ("reduced", "sdirk3", 3.0), ("reduced", "auto", 4.0), ("reduced", "rk4", 4.0)],
 )
 def test_global_error_converges_at_the_scheme_order(model: str, integrator: str, order: float) -> None:
     # A smooth case: clamping from 150 rad/s with no stop (no friction switch, no air gap), so

@@ -25,11 +25,16 @@ def test_the_peers_benchmark_runs_and_embcore_is_the_accurate_side() -> None:
     reduced, lookup = result["rows"]["reduced"], result["rows"]["lookup"]
     # Accuracy does not depend on the machine: embcore's layered steps are within 0.1 N RMS of
     # Radau at its coarsest (1 ms) and within 10⁻³ N at 200 µs, where CasADi's RK4 at up to 10
-    # steps per sample stays above 0.5 N (the tanh's layer at ω = 0 is stiff for it).
-    embcore_errors = [error for _, error in reduced["fronts"]["embcore"]]
+    # steps per sample stays above 0.5 N (the tanh's layer at ω = 0 is stiff for it). embcore's
+    # fixed RK4 steps are CasADi's scheme on the same equations: the same error at the same step.
+    errors = {name: error for name, _, error in reduced["rows"]}
+    layered = [e for name, e in errors.items() if name.startswith("embcore layered")]
     casadi_errors = [error for _, error in reduced["fronts"]["casadi_rk4"]]
-    assert max(embcore_errors) < 0.1 and min(embcore_errors) < 1e-3
+    assert max(layered) < 0.1 and min(layered) < 1e-3
     assert min(casadi_errors) > 0.5
+    for step, per_sample in (("1", 1), ("0.5", 2), ("0.2", 5), ("0.1", 10)):
+        ours, theirs = errors[f"embcore fixed RK4, max_step {step} ms"], errors[f"CasADi RK4 JIT -O3, {per_sample} per 1 ms"]
+        assert ours == pytest.approx(theirs, rel=1e-9)
     assert all(math.isfinite(t) and t > 0.0 for t, _ in reduced["fronts"]["embcore"])
     # Both table lookups interpolate the same table the same way (where CasADi's values are right).
     assert any(row.get("agree") for row in lookup)

@@ -11,7 +11,7 @@ _F64 = NDArray[np.float64]
 _Model = Literal["full", "reduced"]
 _PlantModel = Literal["full", "reduced", "discrete"]
 _Method = Literal["euler", "rk4"]
-_Integrator = Literal["auto", "sdirk3"]
+_Integrator = Literal["auto", "sdirk3", "rk4"]
 _Storage = Literal["f64", "f32", "i16"]
 _Lookup = Literal["linear", "nearest"]
 _Friction = Literal["karnopp", "smooth"]
@@ -399,7 +399,7 @@ class ClosedLoopRun:
         model: _Model = "full",
         friction: _Friction = "karnopp",
         substeps: int = 1,
-        integrator: Literal["auto", "sdirk3"] = "auto",
+        integrator: _Integrator = "auto",
         x0: list[float] | None = None,
         control_period: float = 1e-3,
         reference_period: float = 1e-3,

@@ -33,7 +33,7 @@ __all__ = ["Model", "Friction", "Method", "OpenLoopResult", "Plant", "simulate_o
 Model = Literal["full", "reduced", "discrete"]
 Friction = Literal["karnopp", "smooth"]
 Method = Literal["euler", "rk4"]
-Integrator = Literal["auto", "sdirk3"]
+Integrator = Literal["auto", "sdirk3", "rk4"]
 
 FloatArray = NDArray[np.float64]
 
@@ -133,14 +133,19 @@ def simulate_open_loop(
         Discretisation of the discrete model.
     substeps : int
         Steps per current-loop period (full and reduced models).
-    integrator : {"auto", "sdirk3"}
+    integrator : {"auto", "sdirk3", "rk4"}
         ``"auto"``: explicit RK4 where the model is not stiff, the L-stable SDIRK3 elsewhere.
         Full model: Karnopp slip phases by RK4 where h·‖J‖∞ ≤ 1 (h·‖J‖ ≈ 0.3 at 200 µs), smooth
         friction by SDIRK3. Control-oriented model: RK4 outside the smooth friction's stiff
         layer about ω = 0 (|eps·ω| below an edge of ≈ 8–10), each entry into it located, and
         error-controlled SDIRK3 steps in it (10⁻¹⁰ rad, 10⁻⁸ rad/s per step), which resolve a
         passage through ω = 0 and grow long where the motor rests. ``"sdirk3"`` uses SDIRK3
-        throughout (fixed steps).
+        throughout (fixed steps). ``"rk4"`` uses classical RK4 throughout (fixed steps, as a
+        real-time target would): the cheapest where a loose accuracy will do, but the smooth
+        friction's layer at ω = 0 is stiff, so through reversals and rests its error does not
+        fall steadily with the step (the tanh keeps it bounded); one step per sample of the
+        control-oriented model is the discrete model with ``method="rk4"``. LuGre friction is
+        always stepped by SDIRK3.
     max_step : float, optional
         Control-oriented model only: the longest step [s] (default the current-loop period over
         ``substeps``); 1e-9 to 1 s.

@@ -31,6 +31,7 @@ from typing import Any, Literal, Self, TypeVar, get_args, get_origin, get_type_h
 from embcore.errors import InputError, ParameterError
 from embcore.friction import Friction
 from embcore.params import Params
+from embcore.plant import Integrator
 from embcore.stiffness import Stiffness
 
 __all__ = [
@@ -130,7 +131,7 @@ class PlantSpec:
     preset: Literal["optimised", "nominal"] = "optimised"
     model: Literal["full", "reduced"] = "full"
     friction: FrictionSpec = field(default_factory=FrictionSpec)
-    integrator: Literal["auto", "sdirk3"] = "auto"
+    integrator: Integrator = "auto"
     initial_force: float = field(default=0.0, metadata=allowed_range(0.0, 30e3, "N"))
     overrides: dict[str, float] = field(default_factory=dict)
     stiffness: StiffnessSpec = field(default_factory=StiffnessSpec)

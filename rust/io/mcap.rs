@@ -19,9 +19,8 @@ use std::thread::JoinHandle;
 
 use mcap::records::{MessageHeader, Metadata};
 use mcap::{Attachment, WriteOptions, Writer};
-use prost::Message;
 
-use super::schema::{descriptor_set, encode_sample, Column, ColumnBlock, LogLayout, CLOSED_LOOP, LAYOUTS};
+use super::schema::{descriptor_set, encode_block, encode_sample, LogLayout, CLOSED_LOOP, LAYOUTS};
 use crate::error::{EmbError, Result};
 
 pub const BLOCK_TOPIC: &str = "/embcore/blocks";
@@ -262,6 +261,8 @@ struct BlockWriter {
     layout: LogLayout,
     mask: Vec<bool>,
     pending: Vec<Vec<f64>>,
+    /// The encoded block and preview sample, reused.
+    block: Vec<u8>,
     sample: Vec<u8>,
     rows: u64,
     sequence: u32,
@@ -306,6 +307,7 @@ impl BlockWriter {
             layout,
             mask,
             pending: vec![Vec::new(); layout.channels.len()],
+            block: Vec::new(),
             sample: Vec::new(),
             rows: 0,
             sequence: 0,
@@ -358,36 +360,32 @@ impl BlockWriter {
 
     fn write_block(&mut self, count: usize) -> Result<()> {
         let first_row = self.rows;
-        let columns: Vec<Column> = self
-            .pending
-            .iter_mut()
-            .zip(self.layout.channels)
-            .map(|(values, name)| Column { name: (*name).into(), values: values.drain(..count).collect() })
-            .collect();
-        let times = &columns[0].values;
-        let log_time = (times[0].max(0.0) * 1e9) as u64;
-        self.write_previews(first_row, &columns)?;
-        let columns = columns.into_iter().zip(&self.mask).filter(|(_, keep)| **keep).map(|(c, _)| c).collect();
-        let block = ColumnBlock { first_row, columns };
+        let log_time = (self.pending[0][0].max(0.0) * 1e9) as u64;
+        self.write_previews(first_row, count)?;
+        let kept = self.layout.channels.iter().zip(&self.pending).zip(&self.mask).filter(|(_, keep)| **keep);
+        encode_block(first_row, kept.map(|((name, values), _)| (*name, &values[..count])), &mut self.block);
         let header = MessageHeader {
             channel_id: self.block_channel,
             sequence: self.next_sequence(),
             log_time,
             publish_time: log_time,
         };
-        self.writer.write_to_known_channel(&header, &block.encode_to_vec()).map_err(|e| self.err(e))?;
+        self.writer.write_to_known_channel(&header, &self.block).map_err(|e| log_error(&self.path, e))?;
+        for values in &mut self.pending {
+            values.drain(..count);
+        }
         self.rows += count as u64;
         Ok(())
     }
 
-    fn write_previews(&mut self, first_row: u64, columns: &[Column]) -> Result<()> {
-        let times = &columns[0].values;
+    /// The preview samples among the first `count` pending rows (row `first_row` onwards).
+    fn write_previews(&mut self, first_row: u64, count: usize) -> Result<()> {
         let every = self.options.preview_every as u64;
-        for (k, &t) in times.iter().enumerate() {
+        for k in 0..count {
             let row = first_row + k as u64;
             if row % every == 0 {
-                encode_sample(columns.iter().map(|c| c.values[k]), &mut self.sample);
-                let time_ns = (t.max(0.0) * 1e9) as u64;
+                encode_sample(self.pending.iter().map(|c| c[k]), &mut self.sample);
+                let time_ns = (self.pending[0][k].max(0.0) * 1e9) as u64;
                 let header = MessageHeader {
                     channel_id: self.preview_channel,
                     sequence: self.next_sequence(),

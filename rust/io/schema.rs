@@ -89,6 +89,28 @@ pub const LAYOUTS: [LogLayout; 2] = [CLOSED_LOOP, DRIVE];
 
 /// One preview row as a protobuf message of `layout.sample_message`: field k + 1 = `values[k]`
 /// (double). Zeros are written too (valid proto3; readers decode them as the default).
+/// Encode the [`ColumnBlock`] of `first_row` and `columns` (name, values) into `out` (cleared),
+/// byte for byte as `ColumnBlock { .. }.encode_to_vec()`, without copying the values into owned
+/// columns first.
+pub fn encode_block<'a>(first_row: u64, columns: impl Iterator<Item = (&'a str, &'a [f64])>, out: &mut Vec<u8>) {
+    use prost::encoding::{double, encode_key, encode_varint, encoded_len_varint, key_len, uint64, WireType};
+    out.clear();
+    if first_row != 0 {
+        uint64::encode(1, &first_row, out);
+    }
+    for (name, values) in columns {
+        let name_len = if name.is_empty() { 0 } else { key_len(1) + encoded_len_varint(name.len() as u64) + name.len() };
+        encode_key(2, WireType::LengthDelimited, out);
+        encode_varint((name_len + double::encoded_len_packed(2, values)) as u64, out);
+        if !name.is_empty() {
+            encode_key(1, WireType::LengthDelimited, out);
+            encode_varint(name.len() as u64, out);
+            out.extend_from_slice(name.as_bytes());
+        }
+        double::encode_packed(2, values, out);
+    }
+}
+
 pub fn encode_sample(values: impl Iterator<Item = f64>, out: &mut Vec<u8>) {
     out.clear();
     for (k, v) in values.enumerate() {

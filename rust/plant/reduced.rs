@@ -152,7 +152,8 @@ fn check_state(x: &Vector2<f64>) -> Result<()> {
 
 /// The control-oriented model, advanced by steps no longer than `max_step`: by
 /// [`advance_layered`] (RK4 outside the friction's stiff layer) under [`StepScheme::Auto`], by
-/// SDIRK3 throughout under [`StepScheme::Implicit`] or with LuGre friction.
+/// SDIRK3 throughout under [`StepScheme::Implicit`] or with LuGre friction, by fixed RK4 steps
+/// under [`StepScheme::Explicit`].
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct ReducedPlant {
     params: EmbParams,
@@ -231,7 +232,11 @@ impl ReducedPlant {
             return Ok(());
         }
         for k in 0..steps {
-            self.state = Sdirk3.step(&rhs, self.time + k as f64 * h, &self.state, h)?;
+            let t = self.time + k as f64 * h;
+            self.state = match self.scheme {
+                StepScheme::Explicit => Rk4.advance(&rhs, t, &self.state, h),
+                _ => Sdirk3.step(&rhs, t, &self.state, h)?,
+            };
             if (k as u64 + 1) % POLL_EVERY == 0 {
                 poll()?;
             }
@@ -334,6 +339,44 @@ mod tests {
         assert!(errors[2] < 1e-3, "errors {errors:?}");
         assert!(largest_force_error(&p, &fixed(200), &reference) < 0.05);
         assert!(largest_force_error(&p, &fixed(1), &reference) > 1.0);
+    }
+
+    #[test]
+    fn fixed_rk4_steps_are_the_discrete_models_and_converge_outside_the_layer() {
+        // One RK4 step per sample is the discrete model (3.24) with RK4, bit for bit. Through
+        // reversal and rest the fixed steps stay within newtons of the layered reference at any
+        // step (the tanh bounds the stiff layer's unstable steps) but do not converge steadily;
+        // on a clamp that never slows to ω = 0 they converge at order 4.
+        let p = EmbParams::optimised();
+        let at_rest = Vector2::new(0.0, 0.0);
+        let explicit = |step: f64, x0| ReducedPlant::new(p, 1, Some(step), StepScheme::Explicit, x0).unwrap();
+        let mut discrete = DiscretePlant::new(p, DiscreteMethod::Rk4, at_rest).unwrap();
+        let phases = [(50, 3.0), (40, -3.0), (30, 0.5), (20, -3.0)];
+        let stepped: Vec<Vector2<f64>> = phases
+            .iter()
+            .flat_map(|&(samples, torque)| std::iter::repeat_n(torque, samples))
+            .map(|torque| {
+                discrete.advance(torque, 1e-3).unwrap();
+                discrete.state()
+            })
+            .collect();
+        let same = |a: &Vector2<f64>, b: &Vector2<f64>| a.iter().zip(b.iter()).all(|(x, y)| x.to_bits() == y.to_bits());
+        assert!(clamp_brake_hold_release(explicit(1e-3, at_rest)).iter().zip(&stepped).all(|(a, b)| same(a, b)));
+        let reference = clamp_brake_hold_release(ReducedPlant::new(p, 1, Some(1e-5), StepScheme::Auto, at_rest).unwrap());
+        for step in [1e-3, 2e-4, 4e-5, 1e-5] {
+            let error = largest_force_error(&p, &clamp_brake_hold_release(explicit(step, at_rest)), &reference);
+            assert!(error < 20.0, "step {step}: {error} N");
+        }
+        let moving = Vector2::new(0.0, 200.0);
+        let clamp = |step: f64| {
+            let mut plant = explicit(step, moving);
+            plant.advance(3.0, 8e-3).unwrap();
+            plant.state()
+        };
+        let exact = clamp(1e-6);
+        assert!(exact[1] > 100.0, "the clamp stays out of the layer: ω = {}", exact[1]);
+        let errors: Vec<f64> = [2e-3, 1e-3, 5e-4].iter().map(|&h| (clamp(h)[0] - exact[0]).abs()).collect();
+        assert!(errors[0] / errors[1] > 12.0 && errors[1] / errors[2] > 12.0, "errors {errors:?}");
     }
 
     #[test]

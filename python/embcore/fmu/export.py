@@ -15,6 +15,7 @@ from pathlib import Path
 from typing import Literal
 
 from embcore import _core
+from embcore.plant import Friction, Integrator
 from embcore.control.controllers import CascadedPi, ClampForceController, Ntoc
 from embcore.control.mpc.lookup import ExplicitMpc
 from embcore.control.mpc.nmpc import Nmpc
@@ -136,9 +137,9 @@ def export_fmu(
     controller: ClampForceController | None = None,
     fmi_version: Literal[2, 3] = 3,
     input: Literal["torque", "voltage"] = "torque",
-    friction: Literal["karnopp", "smooth"] = "karnopp",
+    friction: Friction = "karnopp",
     substeps: int = 1,
-    integrator: Literal["auto", "sdirk3"] = "auto",
+    integrator: Integrator = "auto",
     control_rate: float | None = None,
     table: str | Path | None = None,
     sensors: Sensors | None = None,

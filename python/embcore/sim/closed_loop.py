@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 from embcore import _core
 from embcore.errors import InputError
 from embcore.params import Params
+from embcore.plant import Friction, Integrator
 
 from embcore.control.controllers import ClampForceController
 from embcore.control.reference import Reference
@@ -73,14 +74,14 @@ def start_run(
     reference: Reference,
     *,
     model: Literal["full", "reduced"] = "full",
-    friction: Literal["karnopp", "smooth"] = "karnopp",
+    friction: Friction = "karnopp",
     control_rate: float = 1000.0,
     reference_rate: float | None = None,
     record_rate: float | None = None,
     sensors: Sensors | None = None,
     x0: tuple[float, float] | None = None,
     substeps: int = 1,
-    integrator: Literal["auto", "sdirk3"] = "auto",
+    integrator: Integrator = "auto",
     log_path: str | None = None,
     scenario: str = "",
     metadata: dict[str, str] | None = None,
@@ -129,14 +130,14 @@ def simulate_closed_loop(
     duration: float,
     *,
     model: Literal["full", "reduced"] = "full",
-    friction: Literal["karnopp", "smooth"] = "karnopp",
+    friction: Friction = "karnopp",
     control_rate: float = 1000.0,
     reference_rate: float | None = None,
     record_rate: float | None = None,
     sensors: Sensors | None = None,
     x0: tuple[float, float] | None = None,
     substeps: int = 1,
-    integrator: Literal["auto", "sdirk3"] = "auto",
+    integrator: Integrator = "auto",
 ) -> ClosedLoopResult:
     """Simulate a clamp-force controller on the EMB.
 

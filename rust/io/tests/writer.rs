@@ -132,3 +132,19 @@ fn an_append_after_finish_is_an_error() {
     assert!(writer.finish().is_ok());
     std::fs::remove_file(&path).ok();
 }
+
+#[test]
+fn blocks_are_encoded_as_prost_encodes_them() {
+    use super::super::schema::{encode_block, Column, ColumnBlock};
+    use prost::Message;
+    let time = [0.0, 1e-3, 2e-3];
+    let force = [1.0, f64::NAN, -0.0];
+    let mut out = Vec::new();
+    for first_row in [0, 1, 1 << 40] {
+        for columns in [vec![("time", &time[..]), ("clamp_force", &force[..])], vec![("time", &time[..0])], vec![]] {
+            encode_block(first_row, columns.iter().copied(), &mut out);
+            let owned = columns.iter().map(|(n, v)| Column { name: (*n).into(), values: v.to_vec() }).collect();
+            assert_eq!(out, ColumnBlock { first_row, columns: owned }.encode_to_vec());
+        }
+    }
+}

@@ -171,6 +171,7 @@ impl FullOrderPlant {
         let h = self.params.current_loop_period / self.substeps as f64;
         self.layered = (scheme == StepScheme::Auto && self.friction == FrictionModel::Smooth).then(LayerStep::default);
         self.explicit = match (scheme, self.friction) {
+            (StepScheme::Explicit, _) => ExplicitSteps::Always,
             (StepScheme::Implicit, _) | (_, FrictionModel::Smooth) => ExplicitSteps::Never,
             (StepScheme::Auto, FrictionModel::Karnopp) => match slip_jacobian_bound(&self.params) {
                 Some(bound) if h * bound <= EXPLICIT_STEP_LIMIT => ExplicitSteps::Always,

@@ -45,6 +45,10 @@ pub enum StepScheme {
     Auto,
     /// SDIRK3 throughout.
     Implicit,
+    /// Classical RK4 throughout, fixed steps (a real-time target's scheme): cheap where the
+    /// accuracy asked for is loose, stable only while h·‖J‖∞ stays small (smooth friction's
+    /// layer at ω = 0 is stiff; the tanh bounds what an unstable step can do there).
+    Explicit,
 }
 
 /// A right-hand side x' = f(t, x).

@@ -29,7 +29,8 @@ pub(super) fn model_kind(model: &str, friction: &str, method: &str, substeps: us
     let scheme = match integrator {
         "auto" => StepScheme::Auto,
         "sdirk3" => StepScheme::Implicit,
-        other => return Err(InputError::new_err(format!("integrator = {other:?}; allowed \"auto\" or \"sdirk3\""))),
+        "rk4" => StepScheme::Explicit,
+        other => return Err(InputError::new_err(format!("integrator = {other:?}; allowed \"auto\", \"sdirk3\" or \"rk4\""))),
     };
     if max_step.is_some() && model != "reduced" {
         return Err(InputError::new_err(format!(
