@@ -17,9 +17,16 @@ What it measures
   error-axis grid (``error_layout()``).
 * **C export**: the exported lookup compiled with ``cc -O2`` and called in a batch via ctypes.
 
-Goals of the issue: lookup < 200 ns; thesis grid built in < 2 min on 2 cores (that is for the
-NMPC law; an analytic law measures the machinery's overhead); a < 256 KiB table. Shared 2-core
-machine: figures vary with load.
+Goal judged here (printed as pass/FAIL, nothing asserted): scipy's ``RegularGridInterpolator``
+(thesis grid, random queries, batched; the baseline, same run) costs ≥ 3.4× the worst Rust
+random lookup (any table, mode, single or batched). It replaces the issue's absolute "lookup
+< 200 ns": on the reference run recorded in benchmarks/README.md (2026-12-13) scipy took
+678 ns/query, and 678 / 200 = 3.39, rounded up. Absolute ns per query and build times move with
+the machine: they are printed as information, and so is the C export against Rust on the same
+lookups. The issue's other goals are not judged here: the thesis grid in < 2 min on 2 cores is
+for the NMPC law (``benchmarks/empc.py``; an analytic law measures the machinery's overhead), and
+the < 256 KiB table is a size, printed under memory. Shared 2-core machine: figures vary with
+load.
 
 Usage: ``python benchmarks/empc_table.py [--quick]``; the last line is one JSON object.
 """
@@ -49,6 +56,9 @@ from embcore.control.mpc import ProportionalLaw, Table, TableLayout, build_table
 
 P = embcore.Params.optimised()
 LAW = ProportionalLaw(load_gain=P.N)
+#: Goal: scipy RegularGridInterpolator ns/query / the worst Rust random lookup, same run (the former
+#: 200 ns at the reference run's 678 ns of scipy, benchmarks/README.md, 2026-12-13).
+GOAL_RATIO_VS_SCIPY = 3.4
 
 
 def timed_build(layout: TableLayout, law: object, workers: int) -> tuple[Table, float]:
@@ -177,7 +187,17 @@ def main() -> None:
     print(f"\ncontroller step (ExplicitMpc, thesis f64, Rust sweep): {step_ns:.1f} ns")
     result["controller_step_ns"] = step_ns
     worst = max(v for k, v in lookups.items() if "random" in k)
-    print(f"goal lookup < 200 ns: worst random {worst:.0f} ns → {'pass' if worst < 200 else 'FAIL'}")
+    ratio = scipy / worst
+    goal_met = ratio >= GOAL_RATIO_VS_SCIPY
+    if c_ns is not None:
+        rust_f32 = lookups["thesis_f32_random_linear_batched"]
+        print(f"C export / Rust on the same lookups (thesis f32, random, linear, batched): {c_ns / rust_f32:.2f}× (information)")
+    print(f"goal: scipy RegularGridInterpolator / worst Rust random lookup ({worst:.0f} ns) ≥ {GOAL_RATIO_VS_SCIPY:g}× "
+          f"(same run): {ratio:.1f}× → {'pass' if goal_met else 'FAIL'}")
+    result["worst_random_lookup_ns"] = worst
+    result["ratio_scipy_rgi_over_worst_random"] = ratio
+    result["goal_ratio_vs_scipy_rgi"] = GOAL_RATIO_VS_SCIPY
+    result["goal_ratio_vs_scipy_rgi_met"] = goal_met
     print(json.dumps(result))
 
 

@@ -12,6 +12,13 @@ Prints, for Hp = 10, Hu = 2 and the thesis weights (``MpcSettings()``):
    (real-time factor, per-step solve times warm-started), the same loop with the Python
    reference as the controller, and the 2 kN / 20 kN step figures.
 
+Goal (printed as pass/FAIL, nothing asserted): the scipy reference's median solve time / the Rust
+median (cold, min of 3 runs per state) ≥ 680×, both measured in the same run on the same states
+(the baseline: ``embcore.validation.reference_solve``). It replaces the issue's absolute "median
+≤ 50 µs": on the reference run recorded in benchmarks/README.md (2026-12-13) the scipy reference
+took a median 34 ms, and 34 ms / 50 µs = 680×. Absolute µs, states/s and real-time factors move
+with the machine: they are printed as information, not judged.
+
 The last line is one JSON object with the figures. ``--states N`` changes the agreement set.
 """
 
@@ -35,6 +42,9 @@ from embcore.validation import reference_solve  # noqa: E402
 
 P = embcore.Params.optimised()
 S = MpcSettings()
+#: Goal: scipy reference median / Rust median in the same run (the former 50 µs at the reference
+#: run's 34 ms median of the scipy reference, benchmarks/README.md, 2026-12-13).
+GOAL_RATIO_VS_REFERENCE = 680.0
 
 
 def stats(x: np.ndarray) -> dict[str, float]:
@@ -196,7 +206,9 @@ def main() -> None:
     print(f"  Rust single run median {r1['median']:7.1f} µs  max {r1['max']:7.1f}")
     print(f"  scipy ref    median {p['median']:7.1f} ms  p99 {p['p99']:7.1f}  max {p['max']:7.1f}")
     ratio = p["median"] * 1e3 / r["median"]
-    print(f"  ratio (median) {ratio:.0f}x; goal median ≤ 50 µs: {'pass' if r['median'] <= 50 else 'FAIL'}")
+    goal_met = ratio >= GOAL_RATIO_VS_REFERENCE
+    print(f"  ratio (median, scipy reference / Rust) {ratio:.0f}x; goal ≥ {GOAL_RATIO_VS_REFERENCE:g}x against the "
+          f"scipy reference (same run): {'pass' if goal_met else 'FAIL'}")
 
     t = throughput(20000)
     print(
@@ -218,7 +230,12 @@ def main() -> None:
             f"overshoot {f['overshoot_pct']:5.2f} %, final error {f['final_error_pct_at_0.25s']:+.3f} %, "
             f"peak speed {f['peak_speed']:.1f} rad/s, max |Tm| {f['max_abs_torque']:.2f} N·m"
         )
-    print(json.dumps({"benchmark": "nmpc", "settings": {"hp": S.hp, "hu": S.hu}, "agreement": a, "batch": t, "closed_loop": cl}))
+    print(json.dumps({
+        "benchmark": "nmpc", "settings": {"hp": S.hp, "hu": S.hu},
+        "ratio_vs_reference_median": ratio, "goal_ratio_vs_reference": GOAL_RATIO_VS_REFERENCE,
+        "goal_ratio_vs_reference_met": goal_met,
+        "agreement": a, "batch": t, "closed_loop": cl,
+    }))  # fmt: skip
 
 
 if __name__ == "__main__":
