@@ -23,16 +23,24 @@ from __future__ import annotations
 
 import math
 import re
-import tomllib
+import sys
+
 from dataclasses import dataclass, field, fields, is_dataclass
 from pathlib import Path
-from typing import Any, Literal, Self, TypeVar, get_args, get_origin, get_type_hints
+from typing import TYPE_CHECKING, Any, Literal, TypeVar, get_args, get_origin, get_type_hints
 
 from embcore.errors import InputError, ParameterError
 from embcore.friction import Friction
 from embcore.params import Params
 from embcore.plant import Integrator
 from embcore.stiffness import Stiffness
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
+if TYPE_CHECKING:
+    from typing_extensions import Self
 
 __all__ = [
     "ControllerSpec",

@@ -18,7 +18,7 @@ are those of :mod:`embcore.scenario`; errors name the key path and the allowed r
 from __future__ import annotations
 
 import math
-import tomllib
+import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Literal
@@ -39,6 +39,11 @@ from embcore.scenario import (
 )
 
 from .cycle import DriveCycle, load_cycle
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
 
 __all__ = [
     "CompensatorSpec",

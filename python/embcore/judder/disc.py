@@ -208,7 +208,7 @@ class WheelSpeed:
 
     @classmethod
     def samples(cls, dt: float, speeds: ArrayLike) -> WheelSpeed:
-        """Sampled speeds every ``dt`` [s] [rad/s]."""
+        """Sampled speeds [rad/s], one every ``dt`` [s]."""
         w = as_vector("speeds", speeds)
         if w.size == 0:
             raise InputError("input `speeds` is invalid: is empty; give at least one sample")

@@ -34,7 +34,8 @@ from __future__ import annotations
 import difflib
 import math
 import os
-import tomllib
+import sys
+
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Any
@@ -43,6 +44,11 @@ from embcore.errors import RecordingError
 from embcore.params import Params
 
 from .units import QUANTITIES
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover - Python 3.10
+    import tomli as tomllib
 
 __all__ = ["ChannelMap", "ChannelSpec", "CsvOptions", "load_channel_map"]
 
