@@ -35,6 +35,33 @@ fn in_workspace(root: &Path) -> bool {
     std::fs::read_to_string(root.join("Cargo.toml")).is_ok_and(|manifest| manifest.contains("[workspace]") && manifest.contains("\"rust/fmi\""))
 }
 
+/// One git command in the crate's folder; `None` outside a git checkout (an sdist) or without git.
+fn git(args: &[&str]) -> Option<String> {
+    let out = Command::new("git").args(args).current_dir(env::var_os("CARGO_MANIFEST_DIR")?).output().ok()?;
+    out.status.success().then(|| String::from_utf8_lossy(&out.stdout).trim().to_string())
+}
+
+/// The commit the wheel is built from, `-dirty` when tracked files differ from it, `unknown`
+/// outside a git checkout. The build script reruns when HEAD, the branch it names or the index
+/// moves.
+fn git_hash() -> String {
+    let Some(hash) = git(&["rev-parse", "HEAD"]) else {
+        return "unknown".into();
+    };
+    for file in ["HEAD", "index"] {
+        if let Some(path) = git(&["rev-parse", "--path-format=absolute", "--git-path", file]) {
+            println!("cargo:rerun-if-changed={path}");
+        }
+    }
+    if let Some(branch) = git(&["symbolic-ref", "-q", "HEAD"]) {
+        if let Some(path) = git(&["rev-parse", "--path-format=absolute", "--git-path", &branch]) {
+            println!("cargo:rerun-if-changed={path}");
+        }
+    }
+    let dirty = git(&["status", "--porcelain", "--untracked-files=no"]).is_some_and(|s| !s.is_empty());
+    if dirty { format!("{hash}-dirty") } else { hash }
+}
+
 fn main() {
     println!("cargo:rerun-if-changed=build.rs");
     // EMBCORE_FMI_INNER marks the inner build below, which must not start another.
@@ -44,6 +71,7 @@ fn main() {
     for path in ["rust", "Cargo.toml", "Cargo.lock"] {
         println!("cargo:rerun-if-changed={path}");
     }
+    println!("cargo:rustc-env=EMBCORE_GIT_HASH={}", git_hash());
     let out = PathBuf::from(env::var("OUT_DIR").expect("cargo sets OUT_DIR"));
     // OUT_DIR is <target>[/<triple>]/<profile>/build/<package>-<hash>/out.
     let profile_dir = out.ancestors().nth(3).expect("OUT_DIR lies in a profile directory");

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -41,6 +42,39 @@ def test_cli_run_prints_metrics_and_writes_logs(
     assert len(logs) == 3
     frames = [embcore.read_log(p) for p in logs]
     assert max(f["clamp_force"].max() for f in frames) > 19e3
+
+
+@pytest.mark.parametrize(
+    ("argv", "says"),
+    [
+        (["run", "--mcap", "{tmp}/demo.mcap"], "manoeuvres"),
+        (["run", "--rerun", "save", "{tmp}/demo.rrd"], "manoeuvres"),
+        (["run", "scenarios/ntoc-step.toml", "--no-log", "--mcap", "{tmp}/step.mcap"], "--no-log"),
+        (["run", "scenarios/ntoc-step.toml", "--events", "{tmp}/events.parquet"], "drive-cycle"),
+        (["identify", "{tmp}/none.mcap", "--out", "{tmp}/ident"], "--simulate"),
+    ],
+)
+def test_an_output_flag_that_cannot_be_honoured_is_refused(
+    argv: list[str], says: str, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """Every output flag writes what it names or the command stops before running: never a
+    silent ignore (the demo runs three manoeuvres, so one named log or recording cannot hold it)."""
+    monkeypatch.chdir(Path(__file__).resolve().parents[1])
+    assert main([a.format(tmp=tmp_path) for a in argv]) == 2
+    assert says in capsys.readouterr().err
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_version_names_the_commit_the_build_was_made_from() -> None:
+    done = subprocess.run([sys.executable, "-m", "embcore", "--version"], capture_output=True, text=True, timeout=60)
+    assert done.returncode == 0
+    match = re.fullmatch(r"embcore (\S+) \(git ([0-9a-f]{40})(-dirty)?\)\n", done.stdout)
+    assert match is not None, done.stdout
+    assert match[1] == embcore.__version__
+    root = Path(__file__).resolve().parents[1]
+    if (root / ".git").exists():
+        known = subprocess.run(["git", "cat-file", "-e", f"{match[2]}^{{commit}}"], cwd=root, capture_output=True)
+        assert known.returncode == 0, f"{match[2]} is not a commit of this repository"
 
 
 def test_console_script_help() -> None:

@@ -31,6 +31,8 @@ from embcore.plant import OpenLoopResult, Plant, simulate_open_loop
 from embcore.stiffness import Stiffness
 
 __version__: str = _core.__version__
+#: The commit this build of embcore was made from (``-dirty`` if its tracked files differed).
+__git_hash__: str = _core.__git_hash__
 
 __all__ = [
     "EmbcoreError",

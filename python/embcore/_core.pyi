@@ -199,6 +199,7 @@ __all__ = [
     "Plant",
     "TableAxis",
     "TableLayout",
+    "__git_hash__",
     "__version__",
     "brake_torque",
     "check_mpc_settings",
@@ -246,6 +247,8 @@ __all__ = [
 ]
 
 __version__: str
+#: The commit the extension was built from (``-dirty`` if tracked files differed), or ``unknown``.
+__git_hash__: str
 
 def parameter_set(name: Literal["nominal", "optimised"]) -> list[tuple[str, float]]: ...
 def check_params(params: Any) -> None: ...

@@ -126,6 +126,7 @@ class LogReport:
     warnings: list[str] = field(default_factory=list)
 
     def lines(self) -> list[str]:
+        """The report as printable lines (metrics per channel, and against the second log if given)."""
         return (
             [self.path]
             + [f"  TRUNCATED: {w}" for w in self.warnings]

@@ -7,7 +7,7 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
-from embcore import __version__
+from embcore import __git_hash__, __version__
 
 
 def _demo(args: argparse.Namespace) -> int:
@@ -58,21 +58,31 @@ def _run_drive(args: argparse.Namespace) -> int:
 
 def _run(args: argparse.Namespace) -> int:
     from embcore.drive import is_drive_scenario
+    from embcore.errors import InputError
     from embcore.run import demo_scenarios, run_scenario
     from embcore.scenario import load_scenario
 
     if args.scenario is not None and is_drive_scenario(args.scenario):
         return _run_drive(args)
 
+    if args.events is not None:
+        raise InputError("input `--events` is for drive-cycle scenarios (a TOML file with a [cycle] table); this run has no braking events")
     scenarios = demo_scenarios() if args.scenario is None else [load_scenario(args.scenario)]
+    if len(scenarios) > 1:
+        names = ", ".join(s.name for s in scenarios)
+        if args.mcap is not None:
+            raise InputError(f"input `--mcap` names one log, but the built-in demo runs {len(scenarios)} manoeuvres ({names}), "
+                             "each logged to logs/<name>-<UTC timestamp>.mcap; give a scenario file to name its log")
+        if args.rerun and args.rerun[0] == "save":
+            raise InputError(f"input `--rerun save` names one recording, but the built-in demo runs {len(scenarios)} manoeuvres "
+                             f"({names}); use spawn or connect, or give a scenario file")
+    if args.no_log and args.mcap is not None:
+        raise InputError("inputs `--mcap` and `--no-log` contradict each other: give one")
     if args.scenario is None:
         print("embcore run: built-in closed-loop demo on the full-order EMB (Table 4.3, force loop 1 kHz)")
-    if args.mcap is not None and len(scenarios) > 1:
-        print("  (--mcap names one file; the demo writes one log per manoeuvre under logs/)")
     for scenario in scenarios:
-        mcap = Path(args.mcap) if args.mcap is not None and len(scenarios) == 1 else None
         rerun = _rerun_sink(args.rerun, scenario.name)
-        result = run_scenario(scenario, log_path=mcap, log=not args.no_log, rerun=rerun, duration=args.duration)  # type: ignore[arg-type]
+        result = run_scenario(scenario, log_path=args.mcap, log=not args.no_log, rerun=rerun, duration=args.duration)  # type: ignore[arg-type]
         for line in result.lines():
             print("  " + line)
         if result.interrupted:
@@ -251,8 +261,10 @@ def _identify(args: argparse.Namespace) -> int:
     from embcore.ident.study import run_study
 
     paths = list(args.logs)
+    if args.out is not None and not args.simulate:
+        raise InputError("input `--out` is the folder of the experiments --simulate N writes; without --simulate nothing is written there")
     if args.simulate:
-        paths += simulate_experiment_logs(args.simulate, args.out, seed=args.seed)
+        paths += simulate_experiment_logs(args.simulate, args.out or Path("logs/ident"), seed=args.seed)
     if not paths:
         raise InputError("give one or more experiment logs, or --simulate N")
     experiments = [_experiment(p, args) for p in paths]
@@ -368,7 +380,7 @@ def _export_fmu(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``embcore`` command."""
     parser = argparse.ArgumentParser(prog="embcore", description=__doc__)
-    parser.add_argument("--version", action="version", version=f"embcore {__version__}")
+    parser.add_argument("--version", action="version", version=f"embcore {__version__} (git {__git_hash__})")
     commands = parser.add_subparsers(dest="command", required=True)
     demo = commands.add_parser("demo", help="run an open-loop clamp/hold/release manoeuvre and summarise it")
     demo.add_argument("--parquet", type=Path, default=None, help="also write the trajectory to this parquet file")
@@ -470,7 +482,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ident.add_argument("--method", choices=["oem", "pem"], default="oem", help="output-error (4.12) or prediction-error (4.18)")
     ident.add_argument("--simulate", type=int, default=0, metavar="N",
                        help="first simulate N seeded experiments (0.3 s D-optimal design, Table 4.3 truth) into --out")
-    ident.add_argument("--out", type=Path, default=Path("logs/ident"), help="folder for --simulate (default logs/ident)")
+    ident.add_argument("--out", type=Path, default=None, help="folder for --simulate (default logs/ident)")
     ident.add_argument("--seed", type=int, default=0, help="first seed for --simulate")
     ident.add_argument("--torque-noise", type=float, default=None,
                        help="torque-sensor noise std to add [N·m] (default: the log's ident.torque_noise_std, else 0)")

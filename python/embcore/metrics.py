@@ -162,6 +162,7 @@ class StepMetrics:
     hold_chatter_rate: float
 
     def to_dict(self) -> dict[str, float]:
+        """The metrics by name."""
         return dict(self.__dict__)
 
 

@@ -145,6 +145,7 @@ class PlantSpec:
     stiffness: StiffnessSpec = field(default_factory=StiffnessSpec)
 
     def params(self) -> Params:
+        """The plant's parameters: the preset with the overrides, stiffness and friction applied (validated)."""
         base = Params.optimised() if self.preset == "optimised" else Params.nominal()
         try:
             params = base.replace(**self.overrides)

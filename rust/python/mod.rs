@@ -18,6 +18,7 @@ use pyo3::prelude::*;
 #[pymodule]
 fn _core(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add("__git_hash__", env!("EMBCORE_GIT_HASH"))?;
     m.add_function(wrap_pyfunction!(params::check_params, m)?)?;
     m.add_function(wrap_pyfunction!(params::parameter_set, m)?)?;
     m.add_function(wrap_pyfunction!(plant::model::clamp_force, m)?)?;

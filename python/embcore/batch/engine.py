@@ -46,7 +46,8 @@ class Study(Protocol):
     @property
     def size(self) -> int: ...
 
-    def run(self, index: int, seeds: np.random.SeedSequence) -> Row: ...
+    def run(self, index: int, seeds: np.random.SeedSequence) -> Row:
+        """Run item ``index`` with its own seeds and return its result row (figures by name)."""
 
 
 def item_seed(seed: int, index: int) -> np.random.SeedSequence:

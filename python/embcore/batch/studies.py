@@ -102,6 +102,7 @@ class StepStudy:
         return self.units
 
     def run(self, index: int, seeds: np.random.SeedSequence) -> Row:
+        """Sample unit ``index`` from the spread, run its step responses and return its figures."""
         unit_seeds, noise_seeds = seeds.spawn(2)
         plant, factors = self.spread.sample(Params.optimised(), np.random.default_rng(unit_seeds))
         row: Row = {f"scale_{n}": f for n, f in factors.items()}
@@ -130,6 +131,7 @@ class SweepStudy:
         return len(self.scales)
 
     def run(self, index: int, seeds: np.random.SeedSequence) -> Row:
+        """Run the step responses with the parameter scaled by the ``index``-th factor."""
         base = Params.optimised()
         if not hasattr(base, self.parameter):
             raise InputError(f"input `parameter` = {self.parameter!r} is not a Params field")
@@ -172,6 +174,7 @@ class EndOfLineStudy:
         return self.units
 
     def run(self, index: int, seeds: np.random.SeedSequence) -> Row:
+        """Identify unit ``index``: sample it from the spread, run its experiment, fit, and return the estimates."""
         from embcore.ident import IDENTIFIED, estimate_oem, estimate_pem, run_experiment
         from embcore.ident.study import normalised
 
@@ -205,6 +208,7 @@ class ScenarioStudy:
         return len(self.paths)
 
     def run(self, index: int, seeds: np.random.SeedSequence) -> Row:
+        """Run the ``index``-th scenario file and return its metrics."""
         from dataclasses import replace
 
         from embcore.drive import is_drive_scenario, load_drive_scenario, run_drive

@@ -17,6 +17,7 @@ class Step:
     at: float = 0.0
 
     def to_dict(self) -> dict[str, object]:
+        """The reference as a scenario table (``kind`` and its fields)."""
         return {"kind": "step", "initial": self.initial, "target": self.target, "at": self.at}
 
 
@@ -30,6 +31,7 @@ class Ramp:
     at: float = 0.0
 
     def to_dict(self) -> dict[str, object]:
+        """The reference as a scenario table (``kind`` and its fields)."""
         return {"kind": "ramp", "initial": self.initial, "target": self.target, "at": self.at, "slope": self.slope}
 
 
@@ -42,6 +44,7 @@ class Triangle:
     frequency: float
 
     def to_dict(self) -> dict[str, object]:
+        """The reference as a scenario table (``kind`` and its fields)."""
         return {"kind": "triangle", "low": self.low, "high": self.high, "frequency": self.frequency}
 
 
@@ -55,6 +58,7 @@ class Sine:
     phase: float = 0.0
 
     def to_dict(self) -> dict[str, object]:
+        """The reference as a scenario table (``kind`` and its fields)."""
         return {
             "kind": "sine",
             "mean": self.mean,
@@ -72,6 +76,7 @@ class Piecewise:
     values: Sequence[float]
 
     def to_dict(self) -> dict[str, object]:
+        """The reference as a scenario table (``kind`` and its fields)."""
         return {"kind": "piecewise", "times": list(self.times), "values": list(self.values)}
 
 
@@ -83,6 +88,7 @@ class Samples:
     dt: float
 
     def to_dict(self) -> dict[str, object]:
+        """The reference as a scenario table (``kind`` and its fields)."""
         return {"kind": "samples", "dt": self.dt, "values": [float(v) for v in self.values]}
 
 

@@ -136,6 +136,7 @@ class DriveResult:
     rms_speed_error: float
 
     def lines(self) -> list[str]:
+        """The run's summary as printable lines (status, speed error, braking events, judder)."""
         out = status_lines(self.scenario.name, self.interrupted, self.simulated, self.wall_time, self.log_path)
         out.append(f"  speed error: max {self.max_speed_error:.3f} m/s, rms {self.rms_speed_error:.3f} m/s")
         out.append("  energy [kJ]: " + ", ".join(f"{k} {v / 1e3:.1f}" for k, v in self.energy.items()))

@@ -75,6 +75,7 @@ class CycleSpec:
     repeat: int = field(default=1, metadata=allowed_range(1, 1000, ""))
 
     def cycle(self) -> DriveCycle:
+        """The named drive cycle, repeated ``repeat`` times."""
         return load_cycle(self.name).repeat(self.repeat)
 
 

@@ -139,6 +139,7 @@ class Study:
         return float(np.linalg.slogdet(np.cov(self.estimates.T))[1])
 
     def sum_of_variances(self, *, include_weak: bool = False) -> float:
+        """Sum of the normalised estimate variances (the thesis' figure of merit), without the weak parameters unless ``include_weak``."""
         keep = [i for i, n in enumerate(IDENTIFIED) if include_weak or n not in self.weak]
         return float(self.variance[keep].sum())
 

@@ -88,6 +88,7 @@ class LogInfo:
     warning: str | None = None
 
     def lines(self) -> list[str]:
+        """The summary as printable lines (size, rows, channels, metadata, and why a damaged log was cut)."""
         out = [
             f"{self.path}: {self.size_bytes / 1e6:.2f} MB, {self.rows} rows, "
             f"t = {self.start_time:g} … {self.end_time:g} s" + (" (TRUNCATED: intact prefix)" if self.truncated else ""),
@@ -133,6 +134,7 @@ class RecoveredLog:
     problem: str | None
 
     def lines(self) -> list[str]:
+        """The recovery as printable lines (what was kept, and why the source was incomplete)."""
         why = f"the source {self.problem}" if self.problem is not None else "the source was complete and intact"
         return [f"{self.path}: {self.rows} rows, {self.messages} messages from {self.source}", why]
 

@@ -85,6 +85,7 @@ class JudderMetrics:
     window: tuple[float, float]
 
     def to_dict(self) -> dict[str, object]:
+        """The metrics by name."""
         return dict(self.__dict__)
 
 

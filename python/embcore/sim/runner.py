@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import json
 import math
-import subprocess
 from collections.abc import Callable
 from datetime import datetime, timezone
 from pathlib import Path
@@ -51,27 +50,18 @@ def default_log_path(name: str, stamp: datetime, counter: int = 0, folder: Path 
     return folder / f"{name}-{stamp.strftime('%Y%m%dT%H%M%S.%fZ')}{suffix}.mcap"
 
 
-def _git_hash() -> str:
-    try:
-        done = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=Path(__file__).parent, capture_output=True, text=True, timeout=5
-        )
-    except (OSError, subprocess.SubprocessError):
-        return "unknown"
-    return done.stdout.strip() if done.returncode == 0 else "unknown"
-
-
 def log_metadata(name: str, params: Params) -> dict[str, str]:
     """The MCAP metadata record of a run: embcore version, git hash, scenario name, parameters."""
     return {
         "embcore_version": _core.__version__,
-        "git_hash": _git_hash(),
+        "git_hash": _core.__git_hash__,
         "scenario": name,
         "params": json.dumps(params.to_dict()),
     }
 
 
 def check_duration(total: float) -> None:
+    """Check a run's duration: finite and positive, else a :class:`ScenarioError` naming ``duration``."""
     if not (math.isfinite(total) and total > 0):
         raise ScenarioError(f"scenario key `duration` = {total}; allowed > 0 s")
 
@@ -102,6 +92,8 @@ def start(name: str, log_path: Path | None, log: bool, build: Callable[[str | No
         The run and its log's path.
     """
     if not log:
+        if log_path is not None:
+            raise InputError(f"input `log_path` = {str(log_path)!r} with log=False: name a log only for a logged run")
         return build(None), None
     if log_path is not None:
         log_path.parent.mkdir(parents=True, exist_ok=True)
@@ -120,9 +112,11 @@ def start(name: str, log_path: Path | None, log: bool, build: Callable[[str | No
 class ChunkedRun(Protocol):
     """A Rust run advanced chunk by chunk (``_core.ClosedLoopRun``, ``_core.DriveRun``)."""
 
-    def advance(self, duration: float, final_row: bool = False) -> dict[str, NDArray[np.float64]]: ...
+    def advance(self, duration: float, final_row: bool = False) -> dict[str, NDArray[np.float64]]:
+        """Simulate ``duration`` more seconds and return the recorded columns (the last row too if ``final_row``)."""
 
-    def finish(self) -> None: ...
+    def finish(self) -> None:
+        """Finish the run: flush and complete its log."""
 
 
 def advance_in_chunks(

@@ -46,6 +46,7 @@ class ReferenceCurve:
         return theta - float(self.breaks[i]), tuple(float(c) for c in self.pieces[:, i])  # type: ignore[return-value]
 
     def force(self, theta: float) -> float:
+        """Clamp force [N] at motor angle ``theta`` [rad] (0 before contact)."""
         if theta <= 0.0:
             return 0.0
         if self.kind == "cubic":
@@ -58,6 +59,7 @@ class ReferenceCurve:
         return ((c3 * s + c2) * s + c1) * s + c0
 
     def slope(self, theta: float) -> float:
+        """Slope dFcl/dθ [N/rad] at motor angle ``theta`` [rad] (0 before contact)."""
         if theta <= 0.0:
             return 0.0
         if self.kind == "cubic":

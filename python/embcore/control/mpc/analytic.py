@@ -62,6 +62,7 @@ class ProportionalLaw:
         settings: dict[str, float | str],
         progress: Callable[[int, int], object] | None,
     ) -> _core.MpcTable:
+        """The law as a Rust table builder over ``layout`` (the values are computed in parallel in Rust)."""
         return _core.MpcTable.build_proportional(
             layout, self.force_gain, self.load_gain, self.speed_gain, self.max_step, self.torque_limit,
             chunk=chunk, threads=threads, parameter_hash=parameter_hash, settings=settings, progress=progress,

@@ -70,6 +70,7 @@ class NmpcLaw:
         settings: dict[str, float | str],
         progress: Callable[[int, int], object] | None,
     ) -> _core.MpcTable:
+        """The law as a Rust table builder over ``layout`` (cold NMPC solves in parallel in Rust)."""
         return _core.MpcTable.build_nmpc(
             layout, self.params, self.settings,
             chunk=chunk, threads=threads, parameter_hash=parameter_hash, settings=settings, progress=progress,

@@ -50,7 +50,8 @@ class RustLaw(Protocol):
         parameter_hash: int,
         settings: dict[str, float | str],
         progress: Callable[[int, int], object] | None,
-    ) -> _core.MpcTable: ...
+    ) -> _core.MpcTable:
+        """The law as a Rust table builder over ``layout``."""
 
 
 
@@ -94,6 +95,7 @@ class CallableLaw:
         settings: dict[str, float | str],
         progress: Callable[[int, int], object] | None,
     ) -> _core.MpcTable:
+        """The law as a Rust table builder over ``layout`` (the Python callable is evaluated in batches)."""
         return _core.MpcTable.build_callable(
             layout, self.evaluate, chunk=chunk, threads=threads, parameter_hash=parameter_hash, settings=settings, progress=progress,
         )
