@@ -51,6 +51,15 @@ plugins:
 
 nav:
   - Home: index.md
+  - Modelling reference:
+      - Overview: modelling/index.md
+      - Parameters: modelling/parameters.md
+      - The EMB plant (Ch. 3): modelling/plant.md
+      - Identification (Ch. 4): modelling/identification.md
+      - Clamp-force control (Ch. 5): modelling/control.md
+      - Judder compensation (Ch. 6-7): modelling/judder.md
+      - Readings of the thesis: modelling/readings.md
+      - Errata: modelling/errata.md
   - API reference:
       - embcore: api/embcore.md
       - embcore.control: api/control.md
