@@ -11,7 +11,7 @@ pub const FIELD_NAMES: [&str; 21] = [
     "current_loop_period", "Fcl_max", "Tm_max", "vq_max", "omega_max", "i_max",
 ];
 
-/// Physical, friction, current-loop and limit parameters of the EMB (SPEC §1.1).
+/// Physical, friction, current-loop and limit parameters of the EMB (docs/modelling/parameters.md#emb-parameter-sets).
 ///
 /// Field names are the thesis' symbols; units are SI.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -20,7 +20,7 @@ pub struct EmbParams {
     pub j: f64,
     /// Motor torque constant Kt [N·m/A].
     pub kt: f64,
-    /// Back-EMF constant Kb [V·s/rad]; (2/3)·Kt by (3.5) (SPEC §6).
+    /// Back-EMF constant Kb [V·s/rad]; (2/3)·Kt by (3.5) (docs/modelling/readings.md#back-emf-constant).
     pub kb: f64,
     /// Armature inductance Lm [H].
     pub lm: f64,

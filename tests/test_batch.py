@@ -46,7 +46,7 @@ def test_units_differ_and_stay_within_the_spread(serial: pl.DataFrame) -> None:
     assert np.unique(scales).size == 24
     assert np.all(np.abs(scales - 1) <= 3 * STUDY.spread.stiffness)
     assert np.allclose(serial["scale_k1"].to_numpy(), scales)  # one factor for the calliper
-    # NTOC on spread units (SPEC §6: the stiffness scale drives the overshoot): all reach 20 kN.
+    # NTOC on spread units (docs/modelling/readings.md#robustness-to-stiffness-and-friction: the stiffness scale drives the overshoot): all reach 20 kN.
     assert (serial["final_force"] - 20e3).abs().max() < 0.05 * 20e3
 
 

@@ -46,7 +46,7 @@ def step_run(controller: embcore.control.ClampForceController, target: float, **
 
 def test_switching_curve_fit_matches_the_thesis() -> None:
     fit = fit_switching_curve(P)
-    assert fit.xi0 == pytest.approx(-0.0067, abs=3e-4)  # SPEC §6
+    assert fit.xi0 == pytest.approx(-0.0067, abs=3e-4)  # docs/modelling/readings.md#switching-curve-slope-at-the-origin
     assert fit.e2_delta == pytest.approx(29.5, abs=1.5)  # thesis: 29 rad/s
     assert fit.sc1 and fit.sc2 and fit.sc3 and fit.sc4
 
@@ -56,7 +56,7 @@ def test_lqr_mapping() -> None:
     assert kp == pytest.approx(1 / np.sqrt(4e-8), rel=1e-6)
     gains = ntoc_gains_from_lqr(P, 4e-8, 0.03)
     assert gains.s_sat == pytest.approx(4.12, abs=0.01)
-    assert gains.omega_sat == pytest.approx(86.6, rel=0.03)  # the literal mapping (SPEC §6)
+    assert gains.omega_sat == pytest.approx(86.6, rel=0.03)  # the literal mapping (docs/modelling/readings.md#gain-mapping)
     with pytest.raises(ParameterError, match="omega_sat"):
         ntoc_gains_from_lqr(P, 4e-8, 0.001)
     with pytest.raises(ParameterError, match="gains.omega_sat"):
@@ -64,7 +64,7 @@ def test_lqr_mapping() -> None:
 
 
 def test_baseline_pi_rule_is_reproducible(pi_baseline: CascadedPi) -> None:
-    assert 0.05 < pi_baseline.gains.force_gain < 0.09  # SPEC §6: ≈ 0.06–0.07 rad/s per N
+    assert 0.05 < pi_baseline.gains.force_gain < 0.09  # docs/modelling/readings.md#baseline-pi-tuning-rule: ≈ 0.06–0.07 rad/s per N
     for target in (2e3, 20e3, 30e3):
         r = simulate_closed_loop(P, pi_baseline, Step(target), 0.4)
         assert metrics.overshoot(r.clamp_force, 0.0, target) <= 0.01
@@ -119,7 +119,7 @@ def test_noisy_speed_hold_is_quiet() -> None:
     assert eps == pytest.approx(0.2)
     r = simulate_closed_loop(P, Ntoc(P, friction_eps=eps), Step(30e3), 1.0, sensors=Sensors(speed_noise_std=0.5, seed=3))
     assert np.std(r.torque_reference[r.time > 0.5]) < 0.3
-    # With the plant's steep eps the feed-forward flips ±Ts on the noise (SPEC §6: 1.6 N·m).
+    # With the plant's steep eps the feed-forward flips ±Ts on the noise (docs/modelling/readings.md#friction-feed-forward-with-noisy-speed: 1.6 N·m).
     r = simulate_closed_loop(P, Ntoc(P, friction_eps=P.eps), Step(30e3), 1.0, sensors=Sensors(speed_noise_std=0.5, seed=3))
     assert np.std(r.torque_reference[r.time > 0.5]) > 1.0
 

@@ -36,7 +36,7 @@ def test_fisher_information_is_symmetric_positive_definite() -> None:
     assert np.allclose(m, m.T)
     eigenvalues = np.linalg.eigvalsh(m)
     assert eigenvalues.min() > 0
-    # Cramér–Rao: the static-friction level (Ts0, mu_s) is the weakest direction (SPEC §6).
+    # Cramér–Rao: the static-friction level (Ts0, mu_s) is the weakest direction (docs/modelling/readings.md#identifiability).
     weakest = np.linalg.eigh(m)[1][:, 0]
     assert set(np.argsort(np.abs(weakest))[-2:]) & {3, 5}
 
@@ -89,7 +89,7 @@ def test_oem_is_unbiased_and_efficient_without_model_mismatch() -> None:
             estimates.append(embcore.ident.estimate_oem(EXCITATION, noisy).p_bar)
     e = np.array(estimates)
     identifiable = crb / p_true < 0.2
-    # Only the static-friction level (Ts0, mu_s: SPEC §6's weakest direction) is weak here.
+    # Only the static-friction level (Ts0, mu_s: the weakest direction, docs/modelling/readings.md#identifiability) is weak here.
     assert {embcore.ident.IDENTIFIED[i] for i in np.flatnonzero(~identifiable)} <= {"Ts0", "mu_s"}
     mean, spread = e.mean(axis=0), e.std(axis=0, ddof=1)
     for i in np.flatnonzero(identifiable):

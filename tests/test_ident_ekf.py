@@ -17,7 +17,7 @@ from embcore.ident.ekf import GRADIENT_ORDER, ekf_cost, run_ekf
 TRUTH = embcore.Params.optimised()
 # Within ±2.9 N·m so that torque + noise never reaches the ±3 N·m limit.
 TORQUE = np.repeat([2.9, 1.0, -1.0, 0.5, -2.9, 0.8, 0.2, -0.5, 2.0, -2.0, 0.0, 1.5, -1.5, 0.3, -2.9], 20)
-TORQUE_NOISE = 0.014  # N·m (SPEC §6)
+TORQUE_NOISE = 0.014  # N·m (docs/modelling/readings.md#sensor-noise-of-the-experiments)
 OUTPUT_NOISE = np.array([20.0, 1.0])  # N, rad/s
 SCALE = np.array([1e-4, 1e-2])
 Q = TORQUE_NOISE**2

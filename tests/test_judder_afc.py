@@ -78,7 +78,7 @@ def test_orders_two_and_three_are_infeasible_over_the_full_speed_range(corner: j
     assert lmi.bound(3.0, tolerance=1e-2).alpha == 0.0
     with pytest.raises(EmbcoreError, match="infeasible"):
         judder.tune_gain(lmi, (2.0, 3.0, 4.0), tolerance=1e-2)
-    # Over the experiments' 1–7 Hz it is feasible (SPEC §6: α = 0.19 at g = 3).
+    # Over the experiments' 1–7 Hz it is feasible (docs/modelling/readings.md#orders-2-and-3: α = 0.19 at g = 3).
     narrow = judder.DecayRateLmi(corner, 2, (TWO_PI * 1.0, TWO_PI * 7.0))
     assert narrow.bound(3.0, tolerance=1e-3).alpha == pytest.approx(0.19, abs=0.01)
 

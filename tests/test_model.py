@@ -14,7 +14,7 @@ P = Params.optimised()
 
 
 def test_published_check_point() -> None:
-    # SPEC §1.2 / §6: Fcl(5.12 rad) = 822.5 N with Table 4.3.
+    # docs/modelling/plant.md#stiffness-and-load-torque, docs/modelling/readings.md#which-parameter-set-the-later-chapters-use: Fcl(5.12 rad) = 822.5 N with Table 4.3.
     assert P.clamp_force(5.12) == pytest.approx(822.5, abs=0.5)
 
 
@@ -92,7 +92,7 @@ def test_karnopp_friction_formula() -> None:
 
 
 def test_static_friction_exceeds_load_torque_everywhere() -> None:
-    # SPEC §6 self-locking: mu_s > N, so Ts > N·Fcl at every force.
+    # docs/modelling/readings.md#self-locking: mu_s > N, so Ts > N·Fcl at every force.
     theta = np.linspace(0.0, P.motor_angle(30_000.0), 500)
     assert np.all(embcore.static_friction(P, theta) > P.N * P.clamp_force(theta))
 

@@ -25,7 +25,7 @@ def test_presets_match_the_tables() -> None:
 
 def test_time_constants_match_the_thesis() -> None:
     p = Params.optimised()
-    assert p.mechanical_time_constant == pytest.approx(1.01e-2, rel=5e-3)  # SPEC §6: 1.009e-2 s
+    assert p.mechanical_time_constant == pytest.approx(1.01e-2, rel=5e-3)  # docs/modelling/readings.md#back-emf-constant: 1.009e-2 s
     assert p.electrical_time_constant == pytest.approx(1.13e-3, rel=5e-3)
 
 

@@ -54,7 +54,7 @@ def test_torque_below_breakaway_leaves_the_motor_still(angle: float) -> None:
 
 
 def test_self_locking_holds_the_clamp_force_at_zero_torque() -> None:
-    # SPEC §6: mu_s > N, so static friction holds 10 kN with no motor torque ...
+    # docs/modelling/readings.md#self-locking: mu_s > N, so static friction holds 10 kN with no motor torque ...
     theta = P.motor_angle(10_000.0)
     r = simulate_open_loop(P, np.zeros(1000), 1e-3, x0=[theta, 0.0])
     assert np.max(np.abs(r.clamp_force - 10_000.0)) < 1e-6

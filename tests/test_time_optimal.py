@@ -12,7 +12,7 @@ import pytest
 from embcore import InputError, OutOfRangeError, Params
 from embcore.control import AngleRamp, TimeOptimalResult, time_optimal
 
-P = Params.optimised()  # Table 4.3, as Ch. 5 (SPEC §6)
+P = Params.optimised()  # Table 4.3, as Ch. 5 (docs/modelling/readings.md#which-parameter-set-the-later-chapters-use)
 
 
 @pytest.fixture(scope="module")
@@ -36,7 +36,7 @@ def test_fig_5_1_one_switch(fig_5_1: TimeOptimalResult) -> None:
     assert len(r.switch_times) == 1
     assert r.switch_times[0] == pytest.approx(0.0232, rel=0.01)
     assert r.final_time == pytest.approx(0.0436, rel=0.01)
-    # SPEC §6, re-derived: 0.02323 s, 0.04363 s, 228.9 rad/s at the switch.
+    # docs/modelling/readings.md#which-parameter-set-the-later-chapters-use, re-derived: 0.02323 s, 0.04363 s, 228.9 rad/s at the switch.
     assert r.switch_times[0] == pytest.approx(0.02323, abs=1e-5)
     assert r.final_time == pytest.approx(0.04363, abs=1e-5)
     assert r.motor_speed[at_time(r, r.switch_times[0])] == pytest.approx(228.9, rel=0.01)
@@ -143,7 +143,7 @@ def test_reference_function_matches_the_ramp(fig_5_2: TimeOptimalResult) -> None
 
 
 def test_final_time_barely_depends_on_eps(fig_5_1: TimeOptimalResult) -> None:
-    # SPEC §6: tf changes by ≈ 2e-6 s over eps = 1…1e4.
+    # docs/modelling/readings.md#slope-of-the-smooth-friction: tf changes by ≈ 2e-6 s over eps = 1…1e4.
     for eps in (10.0, 1e4):
         r = time_optimal(P, (0.0, 10.0), (5.12, 0.0), eps=eps)
         assert abs(r.final_time - fig_5_1.final_time) < 5e-6

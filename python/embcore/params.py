@@ -1,6 +1,6 @@
 """EMB parameter sets: Table 3.1 ("nominal") and Table 4.3 ("optimised").
 
-Field names are the thesis' symbols (SPEC §1.1); units are SI. Validation happens in one
+Field names are the thesis' symbols (docs/modelling/parameters.md#emb-parameter-sets); units are SI. Validation happens in one
 place, the Rust core, whenever a :class:`Params` is created or replaced.
 """
 
@@ -41,7 +41,7 @@ class Params:
     Kt : float
         Motor torque constant [N·m/A].
     Kb : float
-        Back-EMF constant [V·s/rad]; ``(2/3)·Kt`` by (3.5), SPEC §6. Not updated when ``Kt``
+        Back-EMF constant [V·s/rad]; ``(2/3)·Kt`` by (3.5), docs/modelling/readings.md#back-emf-constant. Not updated when ``Kt``
         is replaced.
     Lm, Rm : float
         Armature inductance [H] and resistance [Ω].

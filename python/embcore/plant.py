@@ -1,6 +1,6 @@
 """Open-loop simulation of the three EMB models and a plant stepper for your own loop.
 
-Models (SPEC §1.4):
+Models (docs/modelling/plant.md#the-three-models):
 
 ``"full"``
     Σemb,sim (3.6) with the discrete 5 kHz PI current loop (3.13)–(3.14), ±vq_max saturation

@@ -42,7 +42,7 @@ pub trait ClampForceController {
 }
 
 /// The controller's model of the brake: nominal parameters, its own friction smoothing
-/// (SPEC §6: tanh(eps·ω) with the plant's eps flips ±Ts on speed noise) and the angle maps.
+/// (docs/modelling/readings.md#friction-feed-forward-with-noisy-speed: tanh(eps·ω) with the plant's eps flips ±Ts on speed noise) and the angle maps.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct ControlModel {
     pub params: EmbParams,

@@ -2,11 +2,11 @@
 //! simplified set-point law (5.30)–(5.31), on the approximate switching curve φa (5.23).
 //!
 //! The speed term is saturated on its own, sat(e2/e2_sat), as the thesis prints (5.24) and
-//! (5.30) (SPEC §3.2 drops that inner sat): with ks ≥ 2 this keeps ±Tm_max far from the curve
+//! (5.30) (docs/modelling/readings.md#saturated-speed-term): with ks ≥ 2 this keeps ±Tm_max far from the curve
 //! at any speed, so the motor accelerates to the velocity limit as time-optimal control does.
 //!
 //! Beyond the thesis, the boundary layer can be scheduled on the step size: the linear layer
-//! |s_a| < s_sat adds a slow pole that makes small steps 3–5× slower than time-optimal (SPEC §6).
+//! |s_a| < s_sat adds a slow pole that makes small steps 3–5× slower than time-optimal (docs/modelling/readings.md#rise-time-against-time-optimal).
 //! With [`BoundaryLayer::Scheduled`], each reference jump sets s_sat = clip(Δθ²/divisor,
 //! min, max) and re-derives ω_sat for a chosen damping ratio of the layer's linearised dynamics
 //! (default 1, critically damped; the nominal gains are overdamped, ζ ≈ 1.7); steps whose s_sat

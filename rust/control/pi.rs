@@ -5,7 +5,7 @@
 //!
 //! with clamping anti-wind-up (the integrator is frozen while the output is saturated in the
 //! direction of the error), so the loop uses the full torque without winding up. The force gain
-//! is tuned by the rule in `embcore.control.tuning.tune_baseline_pi` (SPEC §6).
+//! is tuned by the rule in `embcore.control.tuning.tune_baseline_pi` (docs/modelling/readings.md#baseline-pi-tuning-rule).
 
 use super::{ClampForceController, Measurement};
 use crate::error::{EmbError, Result};

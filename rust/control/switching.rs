@@ -192,7 +192,7 @@ mod tests {
 
     #[test]
     fn fitted_curve_has_the_thesis_slope_at_zero() {
-        // SPEC §6: fitting over |e2| ≤ 700 rad/s gives ξ(0) ≈ −0.0067.
+        // docs/modelling/readings.md#switching-curve-slope-at-the-origin: fitting over |e2| ≤ 700 rad/s gives ξ(0) ≈ −0.0067.
         let p = EmbParams::optimised();
         let poly = SwitchingPolynomial::for_model(&p, p.eps, 700.0).unwrap();
         assert!((poly.slope(0.0) + 0.0067).abs() < 0.0007, "{}", poly.slope(0.0));

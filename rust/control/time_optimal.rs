@@ -5,7 +5,7 @@
 //! The extended state is z = [θ, ω, p1, p2] with H = 1 + p1·ω + p2·ω' (5.6). Integration is
 //! fixed-step classical RK4; the caller chooses the step. Near ω = 0, inside the tanh band of
 //! (3.12), the friction slope (Tv + eps·Ts)/J is large (≈ 3e5 /s at 822 N, 6e6 /s at 30 kN
-//! with eps = 1000): it would make RK4 unstable (SPEC §6) and, even where the state is barely
+//! with eps = 1000): it would make RK4 unstable (docs/modelling/readings.md#slope-of-the-smooth-friction) and, even where the state is barely
 //! affected because its right-hand side stays bounded, lose the fast change of p2 there
 //! (p2' ∝ eps·Ts/J·p2). Steps that meet the band are therefore split into substeps that
 //! resolve it (`advance`). Bang arcs cross the band in well under a microsecond.
@@ -375,7 +375,7 @@ mod tests {
     fn bang_arc_stops_on_the_speed_limit() {
         let end = run(ArcMode::MaxTorque, 0.1, true, Vector4::new(0.0, 10.0, 0.0, 0.0));
         assert!(end.at_speed_limit && end.state[1] == 300.0);
-        // Fig. 5.2 (SPEC §6): the limit is reached at ≈ 0.0313 s from (0, 10).
+        // Fig. 5.2 (docs/modelling/readings.md#velocity-limit-of-the-tracking-example): the limit is reached at ≈ 0.0313 s from (0, 10).
         assert!((end.time - 0.0313).abs() < 2e-4, "{}", end.time);
         // Located inside the last step: a slightly shorter fixed arc stays below the limit.
         let before = run(ArcMode::MaxTorque, end.time - 1e-7, true, Vector4::new(0.0, 10.0, 0.0, 0.0));

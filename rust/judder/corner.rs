@@ -9,7 +9,7 @@
 //! φa(e2) ≈ ξ(0)·e2 is Tm = hold − Tm_max·(ks/s_sat·(e1 − ξ(0)·e2) + e2/ω_sat), so
 //! J·θ̈ = −b·J·(ks/s_sat)·e1 − b·J·(1/ω_sat − ks·ξ(0)/s_sat)·e2 with b = Tm_max/J:
 //! kp = b·ks/s_sat and **kd = b/ω_sat − b·ks·ξ(0)/s_sat** (ξ(0) < 0 adds damping; (6.1) prints
-//! "+", SPEC §6). With the experimental gains (2, 4 rad, 50 rad/s) and ξ(0) = −0.00687:
+//! "+", docs/modelling/readings.md#sign-of-kd). With the experimental gains (2, 4 rad, 50 rad/s) and ξ(0) = −0.00687:
 //! kp = 5155 s⁻², kd = 241.6 s⁻¹, poles −23.6 and −218 s⁻¹.
 //!
 //! Exosystem (6.7)–(6.9): w = [Td, w_1, …, w_n], S = diag(0, S_1, …, S_n),

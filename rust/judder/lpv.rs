@@ -1,7 +1,7 @@
 //! The LPV brake-torque-variation compensator scheduled by wheel speed and acceleration (6.33),
 //! its wheel-acceleration estimator (6.35) and its run-time discretisations (6.39)–(6.41).
 //!
-//! Compensator (6.33), observer driven by ū in x̄ coordinates (SPEC §6):
+//! Compensator (6.33), observer driven by ū in x̄ coordinates (docs/modelling/readings.md#observer-input):
 //!
 //! ```text
 //! x̂' = A·x̂ + Bu·ū + Lx·(C·x̂ + Dew·ŵ − e_b)

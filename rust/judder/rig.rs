@@ -335,7 +335,7 @@ mod tests {
 
     #[test]
     fn tustin_leaves_only_the_unmodelled_harmonics() {
-        // Floors sqrt(Σ_{k>n} a_k² / Σ a_k²) = 33.8 / 12.5 / 0 % (SPEC §6).
+        // Floors sqrt(Σ_{k>n} a_k² / Σ a_k²) = 33.8 / 12.5 / 0 % (docs/modelling/readings.md#steady-state-floor).
         let reference = simulate_rig(rig(None, Discretisation::Tustin, 1e-3, 5.0), 20.0).unwrap();
         let window = 16_000..20_000;
         let base = ac_rms(&reference.column("brake_torque_error").unwrap()[window.clone()]);

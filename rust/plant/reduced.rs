@@ -3,7 +3,7 @@
 //!
 //! Both take the motor torque directly (the current loop reduced away: Tm = Tm_ref), limited to
 //! ±Tm_max, and use the smooth friction (3.12) with the parameters' `eps`. The discrete model is
-//! explicit by definition: it is stable near ω = 0 only for small `eps·Ts·ts/J` (SPEC §6).
+//! explicit by definition: it is stable near ω = 0 only for small `eps·Ts·ts/J` (docs/modelling/readings.md#slope-of-the-smooth-friction).
 //! With LuGre friction the control-oriented model carries the bristle state, x = [θ, ω, z]
 //! (Jacobian by forward-mode AD); the explicit discrete model refuses it (its Euler map is
 //! unstable on the stiff bristles at any useful sample time).

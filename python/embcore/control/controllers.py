@@ -42,7 +42,7 @@ def friction_eps_for(speed_noise_std: float, product: float = 0.1) -> float:
     """Friction-feed-forward slope for a speed-noise level: eps = product/σω, at most the default.
 
     With eps·σω = 0.1 the tanh(eps·ω) term hardly flips on noise at rest: at a 30 kN hold with
-    σω = 0.5 rad/s the torque std is 0.13 N·m, against 1.6 N·m with the plant's eps (SPEC §6).
+    σω = 0.5 rad/s the torque std is 0.13 N·m, against 1.6 N·m with the plant's eps (docs/modelling/readings.md#friction-feed-forward-with-noisy-speed).
 
     Parameters
     ----------
@@ -144,7 +144,7 @@ class NtocGains:
 
 @dataclass(frozen=True)
 class ScheduledLayer:
-    """Boundary layer scheduled on the step size (beyond the thesis, SPEC §6).
+    """Boundary layer scheduled on the step size (beyond the thesis, docs/modelling/readings.md#scheduled-boundary-layer).
 
     At each reference jump larger than ``jump`` [rad], s_sat = clip(Δθ²/divisor, min_s_sat,
     max_s_sat) with Δθ the angle still to go (defaults chosen on the nominal plant: 1 and 2 kN

@@ -49,7 +49,7 @@ class SwitchingCurveFit:
     speed_extent : float
         Fit range |e2| ≤ speed_extent [rad/s].
     xi0 : float
-        ξ(0) = dφa/de2 at 0 [s] (SPEC §6: ≈ −0.0067 over 700 rad/s).
+        ξ(0) = dφa/de2 at 0 [s] (docs/modelling/readings.md#switching-curve-slope-at-the-origin: ≈ −0.0067 over 700 rad/s).
     e2_delta : float
         Smallest e2δ with |e2| + a_r·ξ(e2) > 0 on [e2δ, check_extent] (SC-4, thesis: 29 rad/s).
     sc1, sc2, sc3, sc4 : bool
@@ -97,7 +97,7 @@ def fit_switching_curve(
     params : Params
         The design model (Table 4.3).
     speed_extent : float
-        Fit range [rad/s]; ξ(0) depends on it (SPEC §6).
+        Fit range [rad/s]; ξ(0) depends on it (docs/modelling/readings.md#switching-curve-slope-at-the-origin).
     reference_acceleration : float
         a_r of Assumption 5.2 [rad/s²] used in SC-4 (with a_b = 0).
     check_extent : float

@@ -452,7 +452,7 @@ def time_optimal(
         Speed limit ω_max of (5.3) [rad/s]; default ``params.omega_max``; ``math.inf`` for none.
     step : float
         RK4 step [s]. Steps that can reach the tanh band near ω = 0, where the friction is
-        stiff (SPEC §6), are split by the core; elsewhere the dynamics are slow, and 1 µs and
+        stiff (docs/modelling/readings.md#slope-of-the-smooth-friction), are split by the core; elsewhere the dynamics are slow, and 1 µs and
         100 µs give switch times within 1e-12 s of each other for Fig. 5.1–5.2.
     output_step : float
         Spacing of the returned samples [s] (rounded to a multiple of ``step``).

@@ -41,11 +41,11 @@ def lqr_gains(params: Params, rho: float, gamma: float) -> tuple[float, float]:
 def ntoc_gains_from_lqr(
     params: Params, rho: float, gamma: float, ks: float = 2.0, *, xi0: float | None = None
 ) -> NtocGains:
-    """(ρ, γ, ks) → NtocGains by the literal mapping of (5.37)–(5.39) (SPEC §6).
+    """(ρ, γ, ks) → NtocGains by the literal mapping of (5.37)–(5.39) (docs/modelling/readings.md#gain-mapping).
 
     s_sat = b·ks/kp and ω_sat = (kd/b + ks·ξ(0)/s_sat)⁻¹ with b = Tm_max/J. This reproduces the
     published s_sat = 4.12 rad at ρ = 4e-8, and gives ω_sat = 86.6 rad/s at γ = 0.03 (the thesis
-    prints 50; no reading reproduces both that and "γ = 0.001 → negative", SPEC §6), so the
+    prints 50; no reading reproduces both that and "γ = 0.001 → negative", docs/modelling/readings.md#gain-mapping), so the
     experimental ``NtocGains()`` defaults remain the recommended gains.
 
     Raises
@@ -88,7 +88,7 @@ def tune_baseline_pi(
     duration: float = 0.4,
     iterations: int = 30,
 ) -> PiGains:
-    """The baseline PI tuning rule (SPEC §6, the thesis' "full torque, no wind-up").
+    """The baseline PI tuning rule (docs/modelling/readings.md#baseline-pi-tuning-rule, the thesis' "full torque, no wind-up").
 
     Force P loop with its speed command clipped to ±omega_max, speed PI with a double pole at
     ``speed_bandwidth`` and clamping anti-wind-up, torque clipped to ±Tm_max; the force gain is

@@ -207,7 +207,7 @@ def run_ekf(
     substeps : int
         Backward-Euler substeps per sample.
     eps : float
-        tanh slope of the identification model's smooth friction [s/rad] (SPEC §6 uses 10);
+        tanh slope of the identification model's smooth friction [s/rad] (docs/modelling/readings.md#identification-model uses 10);
         unused with LuGre friction, whose bristles need no smoothing.
     gradient : bool
         Also compute ∂V/∂θ (about 3–4× the time of the filter alone).

@@ -42,7 +42,7 @@ __all__ = [
 #: The identified parameters of the thesis' structure, in the order of p̄ (J and N are known).
 IDENTIFIED = ("k1", "k2", "TC", "Ts0", "Tv", "mu_s", "omega_s")
 
-#: A parameter whose Cramér–Rao std exceeds this share of its value is flagged weak (SPEC §6).
+#: A parameter whose Cramér–Rao std exceeds this share of its value is flagged weak (docs/modelling/readings.md#identifiability).
 WEAK_RELATIVE_BOUND = 0.15
 
 FloatArray = NDArray[np.float64]
@@ -186,7 +186,7 @@ def simulate_identification_model(
     nominal : Params, optional
         The normalisation p_nom, of ``params``' structure (default :func:`default_nominal`).
     eps : float
-        tanh slope of the identification model's friction [s/rad] (SPEC §6 uses 10).
+        tanh slope of the identification model's friction [s/rad] (docs/modelling/readings.md#identification-model uses 10).
     """
     base, bar, p_nom, start = model_inputs(params, p_bar, nominal, x0, eps)
     u = as_vector("torque", torque)

@@ -10,7 +10,7 @@ Compensator (7.2), scheduled by the disc angle θd, wheel speed ω_d and acceler
 Φ·G·ϖ = G·Dewᵀ independent of θd, which the error system below needs (Remark 7.2 allows any
 diagonal; unequal gains in a pair make the error dynamics turn with θd).
 
-**Error system (7.11)–(7.12)** with χ = [e_b, ė_b] and w̃ = ŵ − w (SPEC §6: (7.3) needs brackets,
+**Error system (7.11)–(7.12)** with χ = [e_b, ė_b] and w̃ = ŵ − w (docs/modelling/readings.md#brackets-in-the-error-coordinates: (7.3) needs brackets,
 B̄u = [0, 2·μ̂·rd·kp]ᵀ, Γ of (6.32))::
 
     χ' = A·χ + B̄u·Γ(ω_d, α_d)·w̃,     w̃' = S(ω_d)·w̃ + G·Dewᵀ·[1, 0]·χ
@@ -317,7 +317,7 @@ def tune_gain(
     Scalar: the best of ``candidates`` (the grid of Fig. 7.2). Diagonal: from that scalar, a
     pattern search on (g_offset, g_1, …, g_n) in log steps (×/÷ 2, 1.4, 1.19, 1.09) that keeps
     any improvement. Raises :class:`EmbcoreError` if no candidate is feasible (orders 2–3 over
-    0.5–10 Hz: SPEC §6; narrow the region or choose the gain by the sampled loop).
+    0.5–10 Hz: docs/modelling/readings.md#orders-2-and-3; narrow the region or choose the gain by the sampled loop).
     """
     bounds = lmi.sweep(candidates, tolerance=tolerance)
     best = max(bounds, key=lambda b: b.alpha)

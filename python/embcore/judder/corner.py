@@ -10,7 +10,7 @@ simplified NTOC (5.30) in its boundary layer with φa(e2) ≈ ξ(0)·e2 gives
 
     kp = b·ks/s_sat,    kd = b/ω_sat − b·ks·ξ(0)/s_sat,    b = Tm_max/J
 
-(ξ(0) < 0, so the switching-curve slope adds damping; (6.1) prints "+", SPEC §6). The
+(ξ(0) < 0, so the switching-curve slope adds damping; (6.1) prints "+", docs/modelling/readings.md#sign-of-kd). The
 experimental gains ks = 2, s_sat = 4 rad, ω_sat = 50 rad/s with the NTOC's default curve
 (ξ(0) = −0.00687 s) give kp = 5155 s⁻², kd = 241.6 s⁻¹: poles at −23.6 and −218 s⁻¹.
 

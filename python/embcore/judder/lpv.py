@@ -2,7 +2,7 @@
 gain by the LMI (6.38) with cvxpy, and the compensator that runs them in Rust (6.33)–(6.41).
 
 **Controller gain (6.37).** LQR on (A, Bu) with weights Q (on x̄, default I) and R (on ū,
-default 1): ``Kx = −R⁻¹·Buᵀ·P`` for ``ū = Kx·x̂`` (6.37) prints it without the minus, SPEC §6).
+default 1): ``Kx = −R⁻¹·Buᵀ·P`` for ``ū = Kx·x̂`` (6.37) prints it without the minus, docs/modelling/readings.md#sign-of-the-lqr-gain).
 
 **Observer gain (6.38): the LMI we solve.** For the augmented state z = [x̄; w] with
 A_aug(ω_d) = blockdiag(A, S(ω_d)), C_aug = [C, Dew], process noise Bw·v₁ and measurement noise
@@ -14,7 +14,7 @@ Dw·v₂ (independent unit white noises), the estimation error of the observer w
           A_aug,iᵀ·P + P·A_aug,i + C_augᵀ·Wᵀ + W·C_aug + I ⪯ 0,   i = 1, 2 (ω_d at both ends)
 
 and L = P⁻¹·W. The first constraint is tr(B_eᵀ·P·B_e) ≤ tr(N) with B_e = [Bw, L·Dw]; the second,
-with the identity as the weight on the error (the "LᵀL" of (6.38), SPEC §6), makes P bound the
+with the identity as the weight on the error (the "LᵀL" of (6.38), docs/modelling/readings.md#observer-lmi), makes P bound the
 error's observability Gramian at both vertices, so tr(N) bounds the H2 norm from the noises to the
 estimation error (E‖x̃‖² in steady state, (6.19)) for every frozen ω_d in the range (A_aug is
 affine in ω_d). We read the printed ``P·Bw + W·Dw`` as the two noise channels side by side: a

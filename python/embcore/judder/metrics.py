@@ -1,4 +1,4 @@
-"""Judder metrics (Sec. 6.3, SPEC §4.1).
+"""Judder metrics (Sec. 6.3, docs/modelling/judder.md#metrics).
 
 - **RMSE w/o DC**: RMS of e_b = Tb − Tb_r with its mean removed, over a steady-state window;
 - **normalised RMSE**: compensated RMSE w/o DC / uncompensated RMSE w/o DC (Table 6.1);

@@ -1,5 +1,6 @@
-"""Chapter 4 reproductions: optimal experiment design, OEM/PEM studies and validation (SPEC §2,
-§6). The truth is the full-order model with Table 4.3 parameters, estimation starts from Table 3.1.
+"""Chapter 4 reproductions: optimal experiment design, OEM/PEM studies and validation
+(docs/modelling/identification.md#published-results, docs/modelling/readings.md#chapter-4-identification).
+The truth is the full-order model with Table 4.3 parameters, estimation starts from Table 3.1.
 """
 
 from __future__ import annotations
@@ -23,11 +24,11 @@ from .figure import figure
 
 NOMINAL, TRUTH = Params.nominal(), Params.optimised()
 P_TRUE = normalised(TRUTH)
-#: Table 4.1 (OEM, PEM) and Table 4.2 (non-optimal OEM) means and variances, SPEC §2.
+#: Table 4.1 (OEM, PEM) and Table 4.2 (non-optimal OEM) means and variances, docs/modelling/identification.md#published-results.
 THESIS_OEM = ([0.7985, 0.9015, 1.6624, 0.9298, 2.2158, 1.0508, 0.4261], [0.004162, 0.003235, 0.014324, 0.014876, 0.059713, 0.018334, 0.012167])
 THESIS_PEM = ([0.8438, 0.9363, 1.6682, 0.9212, 2.4498, 0.8747, 0.4063], [0.004331, 0.000898, 0.006034, 0.008480, 0.065986, 0.002355, 0.026712])
 THESIS_STEP_OEM = [0.8147, 0.8912, 1.6093, 0.9251, 1.6597, 0.9616, 0.3837]
-#: Tolerances on mean/truth − 1 by identifiability (issue 5, SPEC §6); Ts0 is reported only.
+#: Tolerances on mean/truth − 1 by identifiability (issue 5, docs/modelling/readings.md#identifiability); Ts0 is reported only.
 TIERS = {"k1": 0.03, "k2": 0.03, "TC": 0.05, "Tv": 0.05, "mu_s": 0.10, "omega_s": 0.15}
 STEP_LEVEL = 10e3
 OUTPUT_NOISE = (20.0, 1.0)  # N, rad/s: SensorNoise's defaults
@@ -130,8 +131,8 @@ def fig4_1(folder: Path, quick: bool) -> Reproduction:
         axes[2].set_xlabel("time [s]")
         axes[0].legend(fontsize=7, ncol=4)
     d = study.designs["D"][list(np.round(study.lengths, 3)).index(0.3)]
-    rep.add("0.3 s design: peak clamp force [kN]", 23.0, d.peak_force / 1e3, "reported (SPEC §6: not robust)", None,
-            erratum="the design's peak force depends on R and on local optima within ≈ 1.2 in −log det M (SPEC §6)")
+    rep.add("0.3 s design: peak clamp force [kN]", 23.0, d.peak_force / 1e3, "reported (docs/modelling/readings.md#shape-of-the-optimal-experiment: not robust)", None,
+            erratum="the design's peak force depends on R and on local optima within ≈ 1.2 in −log det M (docs/modelling/readings.md#shape-of-the-optimal-experiment)")
     worst = max(x.constraint_violation for ds in study.designs.values() for x in ds)
     rep.add("largest constraint violation [%]", None, 100 * worst, "≤ 1 %", worst <= 0.01)
     return rep
@@ -191,7 +192,7 @@ def table4_2(folder: Path, quick: bool) -> Reproduction:
     rep.add("sum of variances (not weak): optimal vs step", None, f"{a.sum_of_variances():.3g} vs {b.sum_of_variances():.3g}", "optimal lower", a.sum_of_variances() < b.sum_of_variances())
     rep.add("step fits with a parameter at a bound", None, float(sum(map(bool, b.at_bound))), "reported", None)
     rep.notes += _table(b, THESIS_STEP_OEM)
-    rep.notes.append("\nThe thesis' quoted sums of variances (0.0048/0.0039/0.0073) are not the sums of its tables (SPEC §6).")
+    rep.notes.append("\nThe thesis' quoted sums of variances (0.0048/0.0039/0.0073) are not the sums of its tables (docs/modelling/readings.md#sums-of-variances).")
     return rep
 
 

@@ -1,4 +1,5 @@
-"""Chapter 5 reproductions: time-optimal control, NTOC, the baseline PI (SPEC §3, §6)."""
+"""Chapter 5 reproductions: time-optimal control, NTOC, the baseline PI (docs/modelling/control.md#published-behaviour,
+docs/modelling/readings.md#chapter-5-clamp-force-control)."""
 
 from __future__ import annotations
 
@@ -52,7 +53,7 @@ def gains(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("gains", "NTOC gains from LQR (5.35)–(5.39), Sec. 5.2.4")
     g = ntoc_gains_from_lqr(P, 4e-8, 0.03)
     rep.add("s_sat at rho = 4e-8 [rad]", 4.12, g.s_sat, "±0.01", abs(g.s_sat - 4.12) <= 0.01)
-    rep.add("omega_sat at gamma = 0.03 [rad/s]", 50.0, g.omega_sat, "reported (SPEC §6: literal mapping gives 86.6)", None,
+    rep.add("omega_sat at gamma = 0.03 [rad/s]", 50.0, g.omega_sat, "reported (docs/modelling/readings.md#gain-mapping: literal mapping gives 86.6)", None,
             erratum="the printed mapping (5.37) gives this; no reading gives both 50 rad/s at γ = 0.03 and a negative ω_sat at γ = 0.001")
     try:
         ntoc_gains_from_lqr(P, 4e-8, 0.001)
@@ -68,7 +69,7 @@ def gains(folder: Path, quick: bool) -> Reproduction:
 def fig5_10(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("fig5.10", "Approximate switching curve: exact x_f = (0, 0) curve, 5th-order fit, SC-4")
     fit = fit_switching_curve(P)
-    rep.add("xi(0) [s]", -0.0067, fit.xi0, "±3e-4 (SPEC §6)", abs(fit.xi0 + 0.0067) <= 3e-4)
+    rep.add("xi(0) [s]", -0.0067, fit.xi0, "±3e-4 (docs/modelling/readings.md#switching-curve-slope-at-the-origin)", abs(fit.xi0 + 0.0067) <= 3e-4)
     rep.add("e2_delta [rad/s]", 29.0, fit.e2_delta, "±1.5", abs(fit.e2_delta - 29.0) <= 1.5)
     for name in ("sc1", "sc2", "sc3", "sc4"):
         rep.add(name.upper().replace("SC", "SC-"), "holds", "holds" if getattr(fit, name) else "violated", "must hold", getattr(fit, name))
@@ -115,7 +116,7 @@ def _niae(controller: ClampForceController, reference: Triangle | Sine) -> float
     return metrics.niae(r.time[keep], r.clamp_force_reference[keep], r.clamp_force[keep])
 
 
-#: Table 5.2 entries that simulation does not reproduce, and why (SPEC §6).
+#: Table 5.2 entries that simulation does not reproduce, and why (docs/modelling/readings.md#tracking-errors-on-the-hardware-trajectories).
 TABLE_5_2_ERRATA = {
     ("simplified NTOC", "triangle"): "(5.31) is a set-point law (a ≈ 46 ms first-order lag here); 5.79 % cannot come from it as written",
     ("general NTOC", "sine"): "hardware figure; on the simulated plant the general NTOC (5.26) tracks the 1 Hz sine almost exactly",
@@ -142,7 +143,7 @@ def table5_2(folder: Path, quick: bool) -> Reproduction:
         rep.add(f"general NTOC / PI, {ref}", None, ratio, "≤ 0.25", ratio <= 0.25)
     ratio = scores[("simplified NTOC", "sine")] / scores[("PI", "sine")]
     rep.add("simplified NTOC / PI, sine", 9.71 / 28.19, ratio, "≤ 1.2", ratio <= 1.2)
-    rep.notes.append("SPEC §6: the thesis' triangle figure for the simplified NTOC (5.79 %) cannot come from (5.31) as written.")
+    rep.notes.append("docs/modelling/readings.md#tracking-errors-on-the-hardware-trajectories: the thesis' triangle figure for the simplified NTOC (5.79 %) cannot come from (5.31) as written.")
     return rep
 
 

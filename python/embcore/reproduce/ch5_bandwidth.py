@@ -87,7 +87,7 @@ def fig5_15(folder: Path, quick: bool) -> Reproduction:
     falls = all(f3[a] >= f3[b] for a, b in zip(LEVELS[1:], LEVELS[2:]))
     rep.add("−3 dB falls as the level rises (5→30 kN)", "yes", "yes" if falls else "no", "monotone", falls)
     lag = _first_order_lag(Ntoc(P), 10e3)
-    rep.add("simplified NTOC effective first-order lag [s]", None, lag, "reported (SPEC §6: ≈ 0.046)", None)
+    rep.add("simplified NTOC effective first-order lag [s]", None, lag, "reported (docs/modelling/readings.md#bandwidth: ≈ 0.046)", None)
     _plot(folder, "fig5.15.png", rep, freqs, gains)
     return rep
 

@@ -158,8 +158,8 @@ def empc_tables(folder: Path, quick: bool) -> Reproduction:
                         rep.add(f"{prefix}: rise vs NMPC", 0.01, d_rise, "within ±3 %", abs(d_rise) <= 0.03)
                         rep.add(f"{prefix}: overshoot vs NMPC [points]", None, d_over, "within ±1", abs(d_over) <= 1.0)
                     else:
-                        rep.add(f"{prefix}: rise vs NMPC", -0.14, d_rise, "reported (SPEC §6)", None)
-                        rep.add(f"{prefix}: overshoot vs NMPC [points]", 6.0, d_over, "reported (SPEC §6)", None)
+                        rep.add(f"{prefix}: rise vs NMPC", -0.14, d_rise, "reported (docs/modelling/readings.md#explicit-mpc-grid)", None)
+                        rep.add(f"{prefix}: overshoot vs NMPC [points]", 6.0, d_over, "reported (docs/modelling/readings.md#explicit-mpc-grid)", None)
                 else:
                     rep.add(f"{prefix}: rise vs NMPC / overshoot [points]", None, f"{d_rise:+.4f} / {d_over:+.2f}", "reported", None)
                 shipped = not name.startswith("thesis")

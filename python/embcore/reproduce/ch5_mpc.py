@@ -1,5 +1,6 @@
 """Chapter 5, Sec. 5.3 reproductions: the NMPC's law, horizons, weights, energy front and
-responses (Fig. 5.24–5.28), on the full-order plant at 250 Hz (SPEC §3.3, §6)."""
+responses (Fig. 5.24–5.28), on the full-order plant at 250 Hz
+(docs/modelling/control.md#model-predictive-control, docs/modelling/readings.md#chapter-5-clamp-force-control)."""
 
 from __future__ import annotations
 
@@ -30,7 +31,7 @@ from .figure import figure
 MPC_RATE = 250.0
 RECORD_RATE = 5000.0  # 0.2 ms resolution of the rise time
 ENERGY_WINDOW = 0.15  # [s], as fig5.14
-NTOC_GAMMAS = (0.02, 0.03)  # the legends' 0.2 / 0.3 (SPEC §6)
+NTOC_GAMMAS = (0.02, 0.03)  # the legends' 0.2 / 0.3 (docs/modelling/readings.md#legends-of-the-energy-figures)
 
 
 def mpc_step(controller: ClampForceController, start: float, target: float, *, rate: float = MPC_RATE, duration: float = 0.3) -> ClosedLoopResult:
@@ -109,7 +110,7 @@ def fig5_25(folder: Path, quick: bool) -> Reproduction:
         gated = target == 2e3
         rep.add(f"{label}: Hu = 1 rise / Hu = 2 rise at Hp = 20", None, slow_hu1, "≥ 1.5" if gated else "reported", slow_hu1 >= 1.5 if gated else None)
         rep.add(f"{label}: Hu = 1 rise at Hp = 20 / at Hp = 10", None, grows, "≥ 1.2", grows >= 1.2)
-    rep.notes.append("Force error scaled by 100 N in the cost (SPEC §6); rise time 0–95 % at 0.2 ms resolution.")
+    rep.notes.append("Force error scaled by 100 N in the cost (docs/modelling/readings.md#unit-of-the-force-error-in-the-mpc-cost); rise time 0–95 % at 0.2 ms resolution.")
     with figure(folder, "fig5.25.png", rep) as fig:
         axes = fig.subplots(2, 2, sharex=True)
         for col, target in enumerate((2e3, 20e3)):

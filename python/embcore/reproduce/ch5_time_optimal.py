@@ -192,7 +192,7 @@ def fig5_20(folder: Path, quick: bool) -> Reproduction:
             mt = step_metrics(closed_loop_step(thesis_ntoc, target), START, target)
             same = abs(ms.rise_time - mt.rise_time) < 1e-9 and abs(ms.overshoot - mt.overshoot) < 1e-9
             rep.add(f"{label} scheduled NTOC identical to the thesis NTOC", "yes", "yes" if same else "no", "identical", same)
-    rep.notes.append("'thesis' column for ratios: SPEC §6's independent implementation (5.5 / 2.9 / 1.05 / 0.98–1.00; scheduled 1.12 / 1.17).")
+    rep.notes.append("'thesis' column for ratios: the cross-check values of docs/modelling/readings.md#rise-time-against-time-optimal (5.5 / 2.9 / 1.05 / 0.98–1.00; scheduled 1.12 / 1.17).")
     with figure(folder, "fig5.20.png", rep) as fig:
         ax = fig.subplots()
         for name, values in curves.items():

@@ -1,7 +1,7 @@
 """Chapter 6 reproductions, simulation part (Sec. 6.3.1): compensator order (Fig. 6.3, Table 6.1),
 gain tuning (Figs. 6.4–6.6) and discretisation (Figs. 6.7–6.8).
 
-Scenario (SPEC §4, §6): Table 4.3, Tb_r = 100 N·m, μ = 0.607, μ̂ = 0.9·μ, NTOC gains (2, 4 rad,
+Scenario (docs/modelling/judder.md#simulation-scenarios, docs/modelling/readings.md#steady-state-floor): Table 4.3, Tb_r = 100 N·m, μ = 0.607, μ̂ = 0.9·μ, NTOC gains (2, 4 rad,
 50 rad/s), design Q = I, R = 1, Bw = Dw = 1 over 0.5–10 Hz, BTV profile ``reference`` (15 / 5 / 2 N·m)
 with fixed amplitude. The thesis never published its BTV coefficients nor its averaging window, so
 its percentages are reported beside ours; the gates are what a correct implementation must reach:

@@ -1,5 +1,6 @@
 """Chapter 7 reproductions, simulation part: the decay-rate bound (Fig. 7.2) and the simulated
-AFC responses (Figs. 7.3–7.5) (SPEC §4.2, §6).
+AFC responses (Figs. 7.3–7.5)
+(docs/modelling/judder.md#adaptive-feed-forward-compensator, docs/modelling/readings.md#chapter-7-adaptive-feed-forward-compensator).
 
 Scenario unless stated: Table 4.3 truth, full-order plant (5 kHz current loop, Karnopp friction)
 under the simplified NTOC (2, 4 rad, 50 rad/s) at 1 kHz, μ = 0.607, μ̂ = 0.9·μ, fixed-amplitude BTV,
@@ -96,7 +97,7 @@ def fig7_2(folder: Path, quick: bool) -> Reproduction:
     rep.add("α(g = 0) [1/s]", 0.0, float(alpha[0]), "= 0", alpha[0] == 0.0)
     rep.add("α(g = 10) [1/s]", 0.0, float(alpha[-1]), "= 0", alpha[-1] == 0.0)
     zero = gains[(gains > gains[best]) & (alpha == 0.0)]
-    rep.add("smallest g above the peak with α = 0", None, float(zero[0]) if zero.size else float("nan"), "reported (SPEC §6: ≈ 7.75)", None)
+    rep.add("smallest g above the peak with α = 0", None, float(zero[0]) if zero.size else float("nan"), "reported (docs/modelling/readings.md#decay-rate-bound-against-the-gain: ≈ 7.75)", None)
     frozen = np.array([min(frozen_decay_rate(corner, 1, g, w, a) for w, a in lmi.points) for g in gains])
     rep.add("α ≤ slowest frozen vertex decay, every g", "holds", "holds" if np.all(alpha <= np.maximum(frozen, 0) + 1e-9) else "violated",
             "must hold", bool(np.all(alpha <= np.maximum(frozen, 0) + 1e-9)))
@@ -123,12 +124,12 @@ def _fig7_2_extras(rep: Reproduction, corner: BrakeCorner, best: float) -> None:
     for order in (2, 3):
         full = DecayRateLmi(corner, order).bound(3.0, tolerance=1e-3)
         narrow = DecayRateLmi(corner, order, (TWO_PI * 1.0, TWO_PI * 7.0)).bound(3.0, tolerance=1e-3)
-        rep.add(f"order {order}, g = 3, 0.5–10 Hz: α [1/s]", None, full.alpha, "reported (SPEC §6: infeasible)", None)
+        rep.add(f"order {order}, g = 3, 0.5–10 Hz: α [1/s]", None, full.alpha, "reported (docs/modelling/readings.md#orders-2-and-3: infeasible)", None)
         rep.add(f"order {order}, g = 3, 1–7 Hz: α [1/s]", 0.19 if order == 2 else None, narrow.alpha, "reported", None)
     printed_kd = 2.0 * P.Tm_max / P.J / NtocGains().omega_sat - corner.kd  # (6.1) as printed: b/ω_sat + b·ks·ξ(0)/s_sat
     printed = BrakeCorner.from_gains(P, 100.0, corner.kp, printed_kd)
     sweep = DecayRateLmi(printed, 1).sweep(np.arange(3.0, 7.01, 0.25), tolerance=1e-3)
-    rep.add("α_max with (6.1)'s printed kd sign [1/s]", None, max(s.alpha for s in sweep), "reported (SPEC §6: 0.061)", None)
+    rep.add("α_max with (6.1)'s printed kd sign [1/s]", None, max(s.alpha for s in sweep), "reported (docs/modelling/readings.md#decay-rate-bound-against-the-gain: 0.061)", None)
 
 
 def _settling(run: JudderResult, revolution: float, initial: float) -> tuple[float, float]:

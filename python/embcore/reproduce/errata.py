@@ -1,4 +1,5 @@
-"""The thesis' printed equations and numbers that must be read differently (SPEC §6), for the
+"""The thesis' printed equations and numbers that must be read differently
+(docs/modelling/errata.md#printed-equations-and-numbers-read-differently), for the
 report's errata. Numbers that simulation does not reproduce are recorded by each reproduction
 (:meth:`~embcore.reproduce.Reproduction.erratum`); this list holds what no run measures: typos
 and equation readings, each with where embcore applies the reading."""

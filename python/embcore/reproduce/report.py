@@ -59,7 +59,7 @@ def report_markdown(results: Sequence[Reproduction], *, quick: bool, seconds: di
         lines += [f"| {rid} | {cell(e.name)} | {cell(e.thesis)} | {cell(e.ours)} | {cell(e.reason)} |" for rid, e in rows]
     else:
         lines.append("None recorded in this run.")
-    lines += ["", "### Printed equations and numbers read differently (SPEC §6)", "",
+    lines += ["", "### Printed equations and numbers read differently (docs/modelling/errata.md#printed-equations-and-numbers-read-differently)", "",
               "| where | printed | read as | reason |", "|---|---|---|---|"]
     lines += [f"| {cell(x.where)} | {cell(x.printed)} | {cell(x.read_as)} | {cell(x.reason)} |" for x in READINGS]
     return "\n".join(lines) + "\n"

@@ -12,7 +12,7 @@
 //!
 //! **Force scaling.** The thesis never states the unit of the force error in (5.42). With forces in
 //! N the move weight W_R does nothing; in kN, W_R = 30 already freezes small steps (the flat start
-//! Fcl ∝ θ² gives a short horizon no reason to move). SPEC §6: scaling the force error by
+//! Fcl ∝ θ² gives a short horizon no reason to move). docs/modelling/readings.md#unit-of-the-force-error-in-the-mpc-cost: scaling the force error by
 //! ≈ 100 N reproduces the trends of Fig. 5.25–5.26, so e = (Fcl − Fcl_r)/`force_scale` with
 //! `force_scale` = 100 N by default.
 //!
@@ -56,7 +56,7 @@ pub struct MpcSettings {
     pub w_q: f64,
     /// Move weight W_R on ΔTm(k+i)², i = 1..Hu [1/(N·m)²].
     pub w_r: f64,
-    /// Force-error scale: e = (Fcl − Fcl_r)/force_scale [N] (≈ 100 N, SPEC §6).
+    /// Force-error scale: e = (Fcl − Fcl_r)/force_scale [N] (≈ 100 N, docs/modelling/readings.md#unit-of-the-force-error-in-the-mpc-cost).
     pub force_scale: f64,
     /// State constraint Fcl ≤ force_limit on the predicted trajectory [N].
     pub force_limit: f64,
@@ -80,7 +80,7 @@ pub struct MpcSettings {
 
 impl Default for MpcSettings {
     /// The thesis' choice (Sec. 5.3): Hp = 10, Hu = 2, ts = 4 ms, W_P = 50, W_Q = 1, W_R = 30,
-    /// with force errors in units of 100 N (SPEC §6).
+    /// with force errors in units of 100 N (docs/modelling/readings.md#unit-of-the-force-error-in-the-mpc-cost).
     fn default() -> Self {
         Self {
             hp: 10,

@@ -14,7 +14,7 @@
 //! ```
 //!
 //! Why: the friction slope at rest is eps·Ts/J, so plain Euler at 4 ms is stable only for
-//! eps < 2J/(Ts·ts) ≈ 0.09 s/rad at 30 kN (SPEC §6). With the tanh factor implicit, the speed
+//! eps < 2J/(Ts·ts) ≈ 0.09 s/rad at 30 kN (docs/modelling/readings.md#mpc-prediction-model). With the tanh factor implicit, the speed
 //! update solves w + a·tanh(eps·w) = c (a = ts·L/(J + ts·Tv) > 0), whose left side is strictly
 //! increasing: one root for every eps, and near rest the linearised update
 //! δω(k+1) = δω(k)/(1 + ts·(Tv + L·eps)/J) is stable for any eps and step. It also reproduces

@@ -10,7 +10,7 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 
-/// Torque-noise std [N·m] and output-noise std [N, rad/s] of the synthetic data (SPEC §6).
+/// Torque-noise std [N·m] and output-noise std [N, rad/s] of the synthetic data (docs/modelling/readings.md#sensor-noise-of-the-experiments).
 const TORQUE_NOISE: f64 = 0.014;
 const OUTPUT_NOISE: [f64; 2] = [20.0, 1.0];
 

@@ -3,7 +3,7 @@
 //! normalised parameters p̄ = p / p_nom (4.8) and the initial state.
 //!
 //! Discretisation: backward Euler with `substeps` steps per sample. It is L-stable, so the steep
-//! smooth-friction slope eps·Ts/J near ω = 0 cannot make it blow up, whatever eps (SPEC §6: forward
+//! smooth-friction slope eps·Ts/J near ω = 0 cannot make it blow up, whatever eps (docs/modelling/readings.md#slope-of-the-smooth-friction: forward
 //! Euler at 1 ms is stable only for eps < 0.35 at 30 kN). The sensitivities are those of this
 //! discrete map, exactly: each implicit step x⁺ = x + h·f(x⁺) gives
 //! (I − h·∂f/∂x(x⁺))·∂x⁺/∂θ = ∂x/∂θ + h·∂f/∂θ(x⁺).

@@ -21,7 +21,7 @@ the hold and warm-start points and a break-away seed just past the stick band
 (see ``rust/control/mpc/nmpc/solver.rs``).
 
 Force scaling: the thesis gives no unit for the force error; with e in units of 100 N the
-thesis' weights reproduce the trends of Fig. 5.25–5.26 (SPEC §6), so ``force_scale = 100``.
+thesis' weights reproduce the trends of Fig. 5.25–5.26 (docs/modelling/readings.md#unit-of-the-force-error-in-the-mpc-cost), so ``force_scale = 100``.
 """
 
 from __future__ import annotations
@@ -76,7 +76,7 @@ class MpcSettings:
         Terminal, stage and move weights of (5.42) (thesis: 50, 1, 30), ≥ 0.
     force_scale : float
         Force-error unit [N]: e = (Fcl − Fcl_r)/force_scale (≈ 100 N reproduces the thesis'
-        trends, SPEC §6).
+        trends, docs/modelling/readings.md#unit-of-the-force-error-in-the-mpc-cost).
     force_limit : float
         State constraint Fcl ≤ force_limit [N].
     speed_limit : float

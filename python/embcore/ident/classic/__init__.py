@@ -13,7 +13,7 @@ The tests (Procedure 3.1, Steps 2 and 3):
 ``stiffness`` (Step 2)
     The existing clamp-force controller (NTOC on the prior model, Table 3.1) steps the clamp force
     through a staircase of levels up to 30 kN; at each level, once the encoder is still, the torque
-    is released (the brake is self-locking, ``mu_s > N``, SPEC §6), and the encoder angle and the
+    is released (the brake is self-locking, ``mu_s > N``, docs/modelling/readings.md#self-locking), and the encoder angle and the
     mean measured clamp force are recorded over a dwell. ``Fcl = k1·θ³ + k2·θ²`` (3.8) is fitted
     by linear least squares, contact at θ = 0 (the encoder is assumed zeroed at contact).
 ``breakaway_air_gap`` (Step 3a)
@@ -50,7 +50,7 @@ The tests (Procedure 3.1, Steps 2 and 3):
     the air-gap value (:func:`fit_friction_curve`; the thesis took TC, Tv and ωs from this test).
 
 Sensors (1 kHz): encoder angle exact; clamp force, motor speed and motor torque (``Kt·iq``) with
-additive Gaussian noise, σ = 20 N, 1 rad/s and 0.014 N·m by default (SPEC §6).
+additive Gaussian noise, σ = 20 N, 1 rad/s and 0.014 N·m by default (docs/modelling/readings.md#sensor-noise-of-the-experiments).
 
 **Simulated vs scheduled time.** Every second in which the procedure takes data or moves the brake
 is simulated on the full-order model: each approach, dwell and wait for rest, each torque increment

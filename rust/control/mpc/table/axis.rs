@@ -3,7 +3,7 @@
 //!
 //! **Layouts.** The thesis tabulates ΔTm over (Fcl_r, Fcl, ω, Tm(k−1)) on a uniform grid
 //! (31 × 34 × 23 × 26 = 630,292 points, [`TableLayout::thesis`]). Its 1 kN force axis leaves
-//! about two cells across a 2 kN step, so the interpolated law misses small steps (SPEC §6);
+//! about two cells across a 2 kN step, so the interpolated law misses small steps (docs/modelling/readings.md#explicit-mpc-grid);
 //! [`LayoutKind::ForceError`] tabulates over the force error Fcl − Fcl_r instead, on an axis
 //! that can be dense near 0 ([`Axis::dense_near_zero`]). Either way the law and the lookup see
 //! the physical inputs (Fcl_r, Fcl, ω, Tm(k−1)); the layout maps them to table coordinates.

@@ -2,7 +2,7 @@
 physical inputs (Fcl_r, Fcl, ω, Tm(k−1)) and table coordinates (``rust/control/mpc/table/axis.rs``).
 
 :func:`thesis_layout` is the thesis grid (31 × 34 × 23 × 26 = 630,292 points, uniform). Its 1 kN
-force axis cannot resolve small steps (SPEC §6), so :func:`error_layout` tabulates over the force
+force axis cannot resolve small steps (docs/modelling/readings.md#explicit-mpc-grid), so :func:`error_layout` tabulates over the force
 error ``Fcl − Fcl_r`` instead, on an axis dense near 0 (:meth:`Axis.dense_near_zero`), beside the
 measured force (``"error_at_force"``; a ``"force_error"`` layout pairs it with the reference). The
 law and the lookup always take the physical inputs.
@@ -185,7 +185,7 @@ def error_layout(
 ) -> TableLayout:
     """The compact force-error layout ``"error_at_force"``: (Fcl, Fcl − Fcl_r, ω, Tm(k−1)).
 
-    Against the thesis grid it resolves what the closed loop needs (SPEC §6): the force error
+    Against the thesis grid it resolves what the closed loop needs (docs/modelling/readings.md#explicit-mpc-grid): the force error
     near 0, where interpolation error becomes a steady offset (the brake self-locks), small
     forces, where the stiffness changes fastest, low speeds and the holding torques. Tabulating
     beside the measured force rather than the reference keeps every grid point a physical state
