@@ -92,3 +92,40 @@ def test_stubs_match_the_extension() -> None:
 def test_package_is_typed() -> None:
     root = Path(embcore.__file__).parent
     assert (root / "py.typed").exists() and (root / "_core.pyi").exists()
+
+
+def test_stub_docstrings_are_the_extensions_own() -> None:
+    """The API reference renders ``_core.pyi``; where the Rust binding has a doc comment, the
+    stub's docstring is that comment (whitespace aside), so the two cannot drift apart."""
+    import ast
+    import inspect
+
+    from embcore import _core
+
+    def runtime(path: list[str]) -> str | None:
+        obj: object = _core
+        for part in path:
+            obj = inspect.getattr_static(obj, part) if isinstance(obj, type) else getattr(obj, part)
+        if isinstance(obj, (staticmethod, classmethod)):
+            obj = obj.__func__
+        return inspect.cleandoc(obj.__doc__) if obj.__doc__ and obj.__doc__.strip() else None
+
+    stub = ast.parse((Path(embcore.__file__).parent / "_core.pyi").read_text(encoding="utf-8"))
+    differ, compared = [], 0
+
+    def visit(body: list[ast.stmt], prefix: list[str]) -> None:
+        nonlocal compared
+        for node in body:
+            if isinstance(node, (ast.FunctionDef, ast.ClassDef)) and not node.name.startswith("_"):
+                path = [*prefix, node.name]
+                theirs, ours = runtime(path), ast.get_docstring(node)
+                if theirs is not None and ours is not None and not theirs.startswith(("int(", "str(", "float(")):
+                    compared += 1
+                    if " ".join(theirs.split()) != " ".join(ours.replace("'''", '"""').split()):
+                        differ.append(".".join(path))
+                if isinstance(node, ast.ClassDef):
+                    visit(node.body, path)
+
+    visit(stub.body, [])
+    assert compared > 50
+    assert not differ, f"stub docstrings that differ from the binding's doc comment: {differ}"

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from embcore import _core
-from embcore.errors import LogExistsError
+from embcore.errors import InputError, LogExistsError
 from embcore.io.rerun import RerunSink
 from embcore.params import Params
 from embcore.scenario import ScenarioError
