@@ -51,6 +51,18 @@ plugins:
 
 nav:
   - Home: index.md
+  - Getting started: getting-started.md
+  - How-to guides:
+      - Run a simulation and look at it: how-to/run-and-view.md
+      - Any calliper: how-to/any-calliper.md
+      - Identify a brake: how-to/identify.md
+      - Identify from a rig recording: how-to/rig-recordings.md
+      - Clamp-force controllers: how-to/controllers.md
+      - Explicit MPC and C export: how-to/explicit-mpc.md
+      - Judder compensation: how-to/judder.md
+      - Drive cycles and fleets: how-to/drive-cycles.md
+      - FMU export: how-to/fmu.md
+      - Reproductions and notebooks: how-to/reproductions.md
   - API reference:
       - embcore: api/embcore.md
       - embcore.control: api/control.md
@@ -66,3 +78,4 @@ nav:
       - embcore.sim: api/sim.md
       - embcore.validation: api/validation.md
       - embcore._core: api/core.md
+  - Development: development.md
