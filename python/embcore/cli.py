@@ -406,7 +406,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     batch.add_argument("--out", type=Path, default=None, help="write the result table to this parquet file")
     batch.add_argument("--target", type=float, default=20e3, help="step target [N] (monte-carlo, sweep)")
     batch.add_argument("--parameter", default="k2", help="Params field to scale (sweep)")
-    batch.add_argument("--scales", type=float, nargs="+", default=[0.5, 0.75, 1.0, 1.25, 1.5], help="scale factors (sweep)")
+    batch.add_argument("--scales", type=float, nargs="+", default=[0.8, 0.9, 1.0, 1.25, 1.5], help="scale factors (sweep; default 0.8 0.9 1 1.25 1.5: k2 below ≈ 0.8× makes the curve peak below Fcl_max)")
     batch.add_argument("--method", choices=["oem", "pem"], default="oem", help="estimator (eol)")
     batch.add_argument("--step-experiment", action="store_true", help="eol: a 15 kN step instead of the D-optimal design")
     batch.add_argument("--stiffness-spread", type=float, default=0.05, help="relative std of the stiffness (k1, k2)")

@@ -117,7 +117,7 @@ class SweepStudy:
     :class:`StepStudy` (seeded noise per point). Row: ``scale`` and the step figures."""
 
     parameter: str = "k2"
-    scales: tuple[float, ...] = (0.5, 0.75, 1.0, 1.25, 1.5)
+    scales: tuple[float, ...] = (0.8, 0.9, 1.0, 1.25, 1.5)
     seed: int = 0
     target: float = 20e3
     initial: float = 400.0

@@ -44,7 +44,7 @@ def ntoc_gains_from_lqr(
     """(ρ, γ, ks) → NtocGains by the literal mapping of (5.37)–(5.39) (docs/modelling/readings.md#gain-mapping).
 
     s_sat = b·ks/kp and ω_sat = (kd/b + ks·ξ(0)/s_sat)⁻¹ with b = Tm_max/J. This reproduces the
-    published s_sat = 4.12 rad at ρ = 4e-8, and gives ω_sat = 86.6 rad/s at γ = 0.03 (the thesis
+    published s_sat = 4.12 rad at ρ = 4e-8, and gives ω_sat ≈ 88 rad/s at γ = 0.03 (the thesis
     prints 50; no reading reproduces both that and "γ = 0.001 → negative", docs/modelling/readings.md#gain-mapping), so the
     experimental ``NtocGains()`` defaults remain the recommended gains.
 

@@ -2,7 +2,7 @@
 follows a standard speed–time cycle, with the EMB (full-order plant, clamp-force controller,
 optional LPV judder compensator) on its braked wheel and a disc with thickness variation.
 
-The loop runs in Rust (``rust/vehicle.rs``, ``rust/driver.rs``, ``rust/drive.rs``) at the
+The loop runs in Rust (``rust/drive/vehicle_corner.rs``, ``driver.rs``, ``run.rs``) at the
 5 kHz current-loop rate; Python advances it in chunks, streams them to an MCAP log and rerun, and
 tabulates the braking events (:class:`BrakingEvents`, a polars DataFrame per run).
 

@@ -81,7 +81,7 @@ class CycleSpec:
 
 @dataclass(frozen=True)
 class VehicleParams:
-    """``[vehicle]``: the corner (``rust/vehicle.rs``): its share of the vehicle mass, wheel, its
+    """``[vehicle]``: the corner (``rust/drive/vehicle_corner.rs``): its share of the vehicle mass, wheel, its
     share of the drag area, rolling resistance, magic-formula tyre Fz·D·sin(C·atan(B·s)), and the
     speed at the start. Defaults: a quarter of a 1600 kg car on a dry road."""
 
