@@ -23,8 +23,8 @@ RUN_PAGES = sorted((DOCS / "how-to").glob("*.md"))
 RUN_LANGUAGES = {"python", "bash"}
 #: A citation of the documentation from the code: ``docs/<page>.md`` with an optional anchor.
 CITATION = re.compile(r"docs/((?:[\w.-]+/)*[\w.-]+\.md)(#[\w-]+)?")
-#: Files outside the repository that earlier versions cited.
-OUTSIDE = re.compile(r"\.\./shared|\bSPEC\.md\b|\bARCHITECTURE\.md\b|\bSPEC §")
+#: Files outside the repository that earlier versions cited, and absolute paths of one machine.
+OUTSIDE = re.compile(r"\.\./shared|\bSPEC\.md\b|\bARCHITECTURE\.md\b|\bSPEC §|(?<![\w.])/(?:work|root|home)/")
 
 
 def tracked_text_files() -> list[Path]:

@@ -97,15 +97,18 @@ fn foreign_and_truncated_files() {
 #[test]
 fn a_killed_writer_leaves_every_row_before_the_previous_flush() {
     let path = temp("flushed");
-    let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), LogOptions { flush_period: 0.2, ..Default::default() }).unwrap();
-    // Chunks of 0.1 s: a flush is asked for after rows 200, 400, 600; asking for the third waits
-    // until the second (rows < 400) is on disk, whatever the thread has done since.
+    let options = LogOptions { flush_period: 0.2, rows_per_block: 100, ..Default::default() };
+    let mut writer = LogWriter::create(&path, "", &BTreeMap::new(), options).unwrap();
+    // Chunks of 0.1 s (1 ms rows), one block each: a flush is asked for when a chunk ends 0.2 s
+    // or more after the last one, after rows 300 (t = 0.299 s) and 600 (t = 0.599 s); asking for
+    // the second waits until the first (the blocks of rows < 300) is on disk, whatever the thread
+    // has done since.
     for chunk in 0..6 {
         append(&mut writer, &columns(100, chunk * 100)).unwrap();
     }
     let read = read_log(&path, None, None, None).unwrap();
     assert!(read.warning.is_some());
-    assert!(read.columns[0].1.len() >= 400, "{} rows on disk", read.columns[0].1.len());
+    assert!(read.columns[0].1.len() >= 300, "{} rows on disk", read.columns[0].1.len());
     writer.finish().unwrap();
     assert_eq!(read_log(&path, None, None, None).unwrap().columns[0].1.len(), 600);
     std::fs::remove_file(&path).ok();
