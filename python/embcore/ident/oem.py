@@ -18,6 +18,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares  # type: ignore[import-untyped]
+from threadpoolctl import threadpool_limits  # type: ignore[import-untyped]
 
 from embcore._arrays import as_float_array, as_vector
 from embcore.errors import InputError, IntegrationError
@@ -256,7 +257,10 @@ def _fit(
         def jacobian(t: FloatArray) -> FloatArray:
             return -stacked_jacobian(whiten, model(t)[1])
 
-        fit = least_squares(residual, theta, jac=jacobian, bounds=(lower, upper), x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-10, max_nfev=200)
+        # One BLAS thread: the fit's SVDs are small, and a threaded OpenBLAS spins on a busy
+        # machine (2.2-3.2x faster on 2 cores with the other one loaded; same estimates).
+        with threadpool_limits(limits=1, user_api="blas"):
+            fit = least_squares(residual, theta, jac=jacobian, bounds=(lower, upper), x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-10, max_nfev=200)
         theta = fit.x
         r = target - model(theta)[0]
         covariance = r.T @ r / r.shape[0]
