@@ -64,7 +64,7 @@ def test_lqr_mapping() -> None:
 
 
 def test_baseline_pi_rule_is_reproducible(pi_baseline: CascadedPi) -> None:
-    assert 0.05 < pi_baseline.gains.force_gain < 0.09  # docs/modelling/readings.md#baseline-pi-tuning-rule: ≈ 0.06–0.07 rad/s per N
+    assert 0.05 < pi_baseline.gains.force_gain < 0.09  # docs/modelling/readings.md#baseline-pi-tuning-rule: ≈ 0.07 rad/s per N
     for target in (2e3, 20e3, 30e3):
         r = simulate_closed_loop(P, pi_baseline, Step(target), 0.4)
         assert metrics.overshoot(r.clamp_force, 0.0, target) <= 0.01

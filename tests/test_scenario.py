@@ -10,7 +10,7 @@ import sys
 import time
 import warnings
 from concurrent.futures import ThreadPoolExecutor
-from datetime import UTC, datetime, tzinfo
+from datetime import datetime, timezone, tzinfo
 from pathlib import Path
 from typing import Any
 
@@ -162,7 +162,7 @@ class _FrozenClock(datetime):
 
     @classmethod
     def now(cls, tz: tzinfo | None = None) -> _FrozenClock:
-        return cls(2026, 12, 18, 19, 30, 0, 123456, tzinfo=UTC)
+        return cls(2026, 12, 18, 19, 30, 0, 123456, tzinfo=timezone.utc)
 
 
 def _logs(folder: Path) -> list[Path]:

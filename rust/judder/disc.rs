@@ -8,7 +8,7 @@
 //! a thickness change δ(θd) squeezes the calliper by δ, so the clamp force changes by
 //! k_c(F)·δ, with k_c the calliper stiffness at the present force, and the torque by
 //! 2·μ·rd·k_c(F)·δ. With Table 4.3 at the measured 732 N, k_c = Fcl'(θ)/N = 1.1e7 N/m, and the
-//! measured ≈ 18 µm peak-to-peak DTV (±9 µm) gives ±15.4 N·m: the measured ≈ 15 N·m first harmonic
+//! measured ≈ 18 µm peak-to-peak DTV (±9 µm) gives ±15.7 N·m: the measured ≈ 15 N·m first harmonic
 //! (Sec. 3.4). So [`BtvScaling::Stiffness`] scales each harmonic by
 //! Fcl'(θ(F)) / Fcl'(θ(F_ref)), with F_ref the force at which the profile's amplitudes hold (≈ √F
 //! for the quadratic calliper; zero without contact). [`BtvScaling::Proportional`] (F/F_ref) is the

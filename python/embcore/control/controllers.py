@@ -148,7 +148,7 @@ class ScheduledLayer:
 
     At each reference jump larger than ``jump`` [rad], s_sat = clip(Δθ²/divisor, min_s_sat,
     max_s_sat) with Δθ the angle still to go (defaults chosen on the nominal plant: 1 and 2 kN
-    steps from 0.4 kN come within 1.22× and 1.10× of time-optimal without overshoot), and ω_sat re-derived so that the layer's
+    steps from 0.4 kN come within 1.22× and 1.12× of time-optimal without overshoot), and ω_sat re-derived so that the layer's
     linearised dynamics have damping ratio ``damping``. A step whose s_sat reaches the nominal
     one runs the nominal gains: the thesis controller.
     """

@@ -11,7 +11,7 @@ angle (3.29), ``Tbtv = a_0 + Σ_k s(Fcl)·a_k·cos(k·θd + φ_k)``.
   across force levels. The BTV comes from the disc thickness variation (DTV) δ(θd): the disc
   squeezes the calliper by δ, so the force changes by k_c(F)·δ with k_c = Fcl'(θ)/N the calliper
   stiffness at the present force, and the torque by 2·mu·rd·k_c·δ. With Table 4.3 at the measured
-  732.28 N this gives 15.4 N·m for the measured ±9 µm (18 µm peak-to-peak) DTV, which is the
+  732.28 N this gives 15.7 N·m for the measured ±9 µm (18 µm peak-to-peak) DTV, which is the
   measured ≈ 15 N·m first harmonic (Sec. 3.4), so the mechanism accounts for the magnitude. For the
   quadratic calliper s ≈ √(F/F_ref); s = 0 without contact.
 - ``"proportional"``: s = Fcl/F_ref, the other reading (a friction-coefficient variation μ(θd)).

@@ -53,7 +53,7 @@ def gains(folder: Path, quick: bool) -> Reproduction:
     rep = Reproduction("gains", "NTOC gains from LQR (5.35)–(5.39), Sec. 5.2.4")
     g = ntoc_gains_from_lqr(P, 4e-8, 0.03)
     rep.add("s_sat at rho = 4e-8 [rad]", 4.12, g.s_sat, "±0.01", abs(g.s_sat - 4.12) <= 0.01)
-    rep.add("omega_sat at gamma = 0.03 [rad/s]", 50.0, g.omega_sat, "reported (docs/modelling/readings.md#gain-mapping: literal mapping gives 86.6)", None,
+    rep.add("omega_sat at gamma = 0.03 [rad/s]", 50.0, g.omega_sat, "reported (docs/modelling/readings.md#gain-mapping: the literal mapping gives ≈ 88)", None,
             erratum="the printed mapping (5.37) gives this; no reading gives both 50 rad/s at γ = 0.03 and a negative ω_sat at γ = 0.001")
     try:
         ntoc_gains_from_lqr(P, 4e-8, 0.001)

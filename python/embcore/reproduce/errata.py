@@ -31,7 +31,7 @@ READINGS: tuple[Reading, ...] = (
             "N·Fcl + Tf_bar = 1.25 N·m at 30 kN there, a_p ≈ 6000 rad/s²"),
     Reading("Fig. 5.14, 5.27 legends", "γ = 0.2 / 0.3", "γ = 0.02 / 0.03", "the gains of the text (Sec. 5.2.4)"),
     Reading("(5.37) gain mapping", "γ = 0.03 → ω_sat = 50 rad/s; γ = 0.001 → negative",
-            "the literal mapping (86.6 rad/s at γ = 0.03)",
+            "the literal mapping (≈ 88 rad/s at γ = 0.03)",
             "no reading gives both printed numbers (a γ typo); the experimental gains ks = 2, s_sat = 4, ω_sat = 50 are the default"),
     Reading("Table 4.3", "mu_s = 5.40e-5", "kept as printed (the simulation truth)",
             "every other entry is the PEM mean × nominal; mu_s is 1.52× nominal while PEM gave 0.87× and OEM 1.05×"),
