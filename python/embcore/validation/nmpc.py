@@ -26,6 +26,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 from itertools import product
 from typing import Literal
@@ -251,7 +252,11 @@ def reference_solve(
             if method == "SLSQP"
             else {"ftol": 1e-15, "gtol": 1e-11, "maxiter": 500, "maxls": 60}
         )
-        out = minimize(scaled, x0, jac=True, method=method, bounds=[(-tm, tm)] * hu, options=options)
+        with warnings.catch_warnings():
+            # SciPy < 1.16's SLSQP can step past a bound by round-off; SciPy clips the point and
+            # says so. The result is clipped below in any case.
+            warnings.filterwarnings("ignore", "Values in x were outside bounds", RuntimeWarning)
+            out = minimize(scaled, x0, jac=True, method=method, bounds=[(-tm, tm)] * hu, options=options)
         x = np.clip(np.asarray(out.x, dtype=np.float64), -tm, tm)
         results.append((fun(x)[0], x))
     results.sort(key=lambda r: r[0])
