@@ -248,26 +248,27 @@ def _fit(
     covariance = np.diag(np.var(target - model(theta)[0], axis=0) + 1e-18)
     previous = np.inf
     iterations = 0
-    for iterations in range(1, max_relaxations + 1):
-        whiten = np.linalg.inv(np.linalg.cholesky(covariance))
+    # One BLAS thread for the whole fit (entering the limit scans the loaded libraries, ≈ 1 ms):
+    # its SVDs are small, and a threaded OpenBLAS spins on a busy machine
+    # (benchmarks/blas_threads.py: 2.06x with another core busy, 0.97x idle; same estimates).
+    with threadpool_limits(limits=1, user_api="blas"):
+        for iterations in range(1, max_relaxations + 1):
+            whiten = np.linalg.inv(np.linalg.cholesky(covariance))
 
-        def residual(t: FloatArray) -> FloatArray:
-            return np.asarray(((target - model(t)[0]) @ whiten.T).ravel(), dtype=np.float64)
+            def residual(t: FloatArray) -> FloatArray:
+                return np.asarray(((target - model(t)[0]) @ whiten.T).ravel(), dtype=np.float64)
 
-        def jacobian(t: FloatArray) -> FloatArray:
-            return -stacked_jacobian(whiten, model(t)[1])
+            def jacobian(t: FloatArray) -> FloatArray:
+                return -stacked_jacobian(whiten, model(t)[1])
 
-        # One BLAS thread: the fit's SVDs are small, and a threaded OpenBLAS spins on a busy
-        # machine (2.2-3.2x faster on 2 cores with the other one loaded; same estimates).
-        with threadpool_limits(limits=1, user_api="blas"):
             fit = least_squares(residual, theta, jac=jacobian, bounds=(lower, upper), x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-10, max_nfev=200)
-        theta = fit.x
-        r = target - model(theta)[0]
-        covariance = r.T @ r / r.shape[0]
-        cost = 0.5 * r.shape[0] * np.log(np.linalg.det(covariance))
-        if abs(previous - cost) <= 1e-9 * max(1.0, abs(cost)):
-            break
-        previous = cost
+            theta = fit.x
+            r = target - model(theta)[0]
+            covariance = r.T @ r / r.shape[0]
+            cost = 0.5 * r.shape[0] * np.log(np.linalg.det(covariance))
+            if abs(previous - cost) <= 1e-9 * max(1.0, abs(cost)):
+                break
+            previous = cost
     whiten = np.linalg.inv(np.linalg.cholesky(covariance))
     j = stacked_jacobian(whiten, model(theta)[1])
     if not estimate_initial_state:
